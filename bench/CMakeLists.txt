@@ -1,0 +1,8 @@
+find_package(benchmark REQUIRED)
+file(GLOB LIDARQ_BENCH_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cpp")
+if(LIDARQ_BENCH_SOURCES)
+  add_executable(lidarq_bench ${LIDARQ_BENCH_SOURCES})
+  set_target_properties(lidarq_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}")
+  target_compile_definitions(lidarq_bench PRIVATE LIDARQ_DATA_DIR="${LIDARQ_DATA_DIR}")
+  target_link_libraries(lidarq_bench PRIVATE lidarq benchmark::benchmark Eigen3::Eigen fmt::fmt)
+endif()

@@ -1,0 +1,37 @@
+#pragma once
+// A LiDAR frame as the sensor delivered it: one entry per return, structure of arrays.
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace lidarq {
+
+/// The points of one frame. x, y, z in metres in the sensor frame (x forward, z up);
+/// intensity in the sensor's own scale. `ring` (beam index) and `label` (per-point class, e.g.
+/// SemanticKITTI) are empty when the source has none, else the same length as x.
+struct PointCloud {
+  std::vector<float> x, y, z, intensity;
+  std::vector<uint16_t> ring;
+  std::vector<uint32_t> label;
+
+  std::size_t size() const { return x.size(); }
+  bool has_ring() const { return !ring.empty(); }
+  bool has_labels() const { return !label.empty(); }
+
+  /// Appends one point (ring and label only where the cloud carries them).
+  void push_back(float px, float py, float pz, float pi) {
+    x.push_back(px);
+    y.push_back(py);
+    z.push_back(pz);
+    intensity.push_back(pi);
+  }
+  void reserve(std::size_t n) {
+    x.reserve(n);
+    y.reserve(n);
+    z.reserve(n);
+    intensity.reserve(n);
+  }
+};
+
+}  // namespace lidarq

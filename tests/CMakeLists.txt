@@ -1,0 +1,28 @@
+# One GoogleTest binary per tests/test_*.cpp, each test registered with ctest. Tests run on
+# lavapipe with validation layers (see tests/test_env.hpp); real frames come from
+# LIDARQ_DATA_DIR and tests that need them skip with the reason when it is absent.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+file(GLOB LIDARQ_TEST_SUPPORT CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp")
+add_library(lidarq_test_support STATIC ${LIDARQ_TEST_SUPPORT})
+target_include_directories(lidarq_test_support PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
+target_compile_definitions(lidarq_test_support PUBLIC
+  LIDARQ_DATA_DIR="${LIDARQ_DATA_DIR}"
+  LIDARQ_CLI="$<TARGET_FILE:lidarq_cli>")
+target_link_libraries(lidarq_test_support PUBLIC lidarq GTest::gtest)
+
+set(LIDARQ_TEST_ENV
+  "VK_DRIVER_FILES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json"
+  "MESA_SHADER_CACHE_DISABLE=true"
+  "LIDARQ_VALIDATION=1")
+
+file(GLOB LIDARQ_TESTS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp")
+foreach(src IN LISTS LIDARQ_TESTS)
+  get_filename_component(name "${src}" NAME_WE)
+  add_executable(${name} "${src}")
+  target_link_libraries(${name} PRIVATE lidarq_test_support GTest::gtest_main)
+  add_dependencies(${name} lidarq_cli)
+  gtest_discover_tests(${name}
+    PROPERTIES ENVIRONMENT "${LIDARQ_TEST_ENV}"
+    DISCOVERY_TIMEOUT 60)
+endforeach()

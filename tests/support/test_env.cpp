@@ -1,0 +1,76 @@
+#include "support/test_env.hpp"
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace lidarq::test {
+
+std::string data_path(const std::string& relative) {
+  const char* env = std::getenv("LIDARQ_DATA_DIR");
+  fs::path base = env && *env ? fs::path(env) : fs::path(LIDARQ_DATA_DIR);
+  return (base / relative).lexically_normal().string();
+}
+
+bool have_data() { return fs::is_directory(data_path("")); }
+
+std::unique_ptr<Scorer> make_checked_scorer(const std::string& backend,
+                                            const std::shared_ptr<ValidationLog>& log) {
+  ScorerOptions options;
+  options.validation = log;
+  auto scorer = make_scorer(backend, options);
+  if (!scorer) {
+    ADD_FAILURE() << "make_scorer(" << backend << "): " << scorer.error().message;
+    return nullptr;
+  }
+  return std::move(scorer).value();
+}
+
+void expect_no_validation_messages(const ValidationLog& log) {
+  for (const auto& m : log.messages()) ADD_FAILURE() << "Vulkan validation: " << m;
+}
+
+static std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+CommandResult run_cli(const std::string& args) {
+  static int counter = 0;
+  fs::path dir = temp_dir();
+  fs::path out = dir / ("cli" + std::to_string(counter) + ".out");
+  fs::path err = dir / ("cli" + std::to_string(counter++) + ".err");
+  std::string cmd = std::string("'") + LIDARQ_CLI + "' " + args + " >'" + out.string() +
+                    "' 2>'" + err.string() + "' </dev/null";
+  int status = std::system(cmd.c_str());
+  CommandResult r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  r.out = slurp(out);
+  r.err = slurp(err);
+  return r;
+}
+
+std::string temp_dir() {
+  static fs::path dir = [] {
+    std::string tmpl = (fs::temp_directory_path() / "lidarq-test-XXXXXX").string();
+    char* made = mkdtemp(tmpl.data());
+    fs::path p = made ? fs::path(made) : fs::temp_directory_path();
+    std::atexit([] {
+      std::error_code ec;
+      fs::remove_all(dir, ec);
+    });
+    return p;
+  }();
+  return dir.string();
+}
+
+}  // namespace lidarq::test

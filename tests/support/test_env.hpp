@@ -1,0 +1,47 @@
+#pragma once
+// What every test needs besides GoogleTest: where the real frames are, a scorer with the
+// validation layers on, and a way to run the `lidarq` command and read what it printed.
+
+#include <gtest/gtest.h>
+
+#include <memory>
+#include <string>
+
+#include "lidarq/scorer.hpp"
+#include "lidarq/validation_log.hpp"
+
+namespace lidarq::test {
+
+/// ../shared/data (or $LIDARQ_DATA_DIR) joined with `relative`.
+std::string data_path(const std::string& relative);
+/// True when the real-data folder exists.
+bool have_data();
+
+/// A scorer of `backend` whose Vulkan instance (if any) reports into `log` (validation on).
+std::unique_ptr<Scorer> make_checked_scorer(const std::string& backend,
+                                            const std::shared_ptr<ValidationLog>& log);
+
+/// Fails the current test with every message in the log.
+void expect_no_validation_messages(const ValidationLog& log);
+
+/// The outcome of running a command.
+struct CommandResult {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+/// Runs `lidarq <args>` (args already shell-quoted as needed), capturing stdout and stderr.
+CommandResult run_cli(const std::string& args);
+
+/// This process's own scratch directory under the system temp dir, removed at exit.
+std::string temp_dir();
+
+}  // namespace lidarq::test
+
+/// Skips the test, with the reason, when ../shared/data is not there.
+#define LIDARQ_REQUIRE_DATA()                                                             \
+  do {                                                                                   \
+    if (!::lidarq::test::have_data())                                                    \
+      GTEST_SKIP() << "real LiDAR data not found at " << ::lidarq::test::data_path("") \
+                   << " (set LIDARQ_DATA_DIR)";                                          \
+  } while (0)
