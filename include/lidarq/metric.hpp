@@ -72,7 +72,11 @@ double intensity_multiplier(double mean_intensity, const MetricConfig& config);
 /// How a cell's I and K combine into its contribution to the score.
 double combine(double moran, double multiplier, IntensityMode mode);
 
-enum class FrameStatus { ok, no_returns };
+enum class FrameStatus {
+  ok,          // a finite score
+  no_returns,  // no pixel has a return: a blocked or dead sensor; score null
+  non_finite,  // some cell's value is NaN or infinite (corrupt input); score null, not averaged
+};
 const char* to_string(FrameStatus s);
 
 /// A scored frame: per-cell values (row-major over the grid) and the frame score.

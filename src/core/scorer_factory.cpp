@@ -1,0 +1,31 @@
+#include <fmt/format.h>
+
+#include "lidarq/scorer.hpp"
+#include "vulkan/vulkan_scorer.hpp"
+
+namespace lidarq {
+
+Result<std::vector<FrameScore>> Scorer::score_batch(std::span<const RangeImage> images,
+                                                    const MetricConfig& config) {
+  std::vector<FrameScore> out;
+  out.reserve(images.size());
+  for (const RangeImage& image : images) {
+    auto s = score(image, config);
+    if (!s) return s.error();
+    out.push_back(std::move(s).value());
+  }
+  return out;
+}
+
+std::vector<std::string> scorer_backends() { return {"reference", "vulkan"}; }
+
+Result<std::unique_ptr<Scorer>> make_scorer(const std::string& backend,
+                                            const ScorerOptions& options) {
+  if (backend == "reference") return make_reference_scorer();
+  if (backend == "vulkan") return make_vulkan_scorer(options);
+  return fail(Errc::invalid_argument,
+              fmt::format("unknown backend '{}' (choose from: {})", backend,
+                          fmt::join(scorer_backends(), ", ")));
+}
+
+}  // namespace lidarq
