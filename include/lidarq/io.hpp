@@ -1,6 +1,7 @@
 #pragma once
 // Reading frames from files. One reader per format in src/io/; read_frame picks by extension.
 
+#include <optional>
 #include <string>
 #include <variant>
 
@@ -18,6 +19,10 @@ enum class BinFields {
 
 struct ReadOptions {
   BinFields bin_fields = BinFields::xyzi;
+  /// When true, names ending `.pcd.bin` are read as xyzir whatever bin_fields says: nuScenes
+  /// writes 5 floats, and 20-byte records read as 16-byte ones would pass the size check for
+  /// 4 in 5 files and give garbage points. The CLI clears it when --fields is given.
+  bool pcd_bin_is_xyzir = true;
   /// Geometry given to `.npy` range images: their rows and cols come from the array, the
   /// angles from here.
   ImageGeometry image_geometry;
@@ -35,5 +40,23 @@ Result<RangeImage> read_npy_range_image(const std::string& path, const ImageGeom
 
 /// Reads any supported file, chosen by extension (.bin, .csv, .txt, .npy).
 Result<Frame> read_frame(const std::string& path, const ReadOptions& options = {});
+
+/// The name of a record layout as --fields spells it ("xyzi", "xyzir").
+const char* to_string(BinFields fields);
+/// Parses a --fields value; nullopt for an unknown name.
+std::optional<BinFields> parse_bin_fields(const std::string& s);
+
+// Writers, for test fixtures and tools that convert frames. Each writes the format its reader
+// reads, so that write then read gives back the same values.
+
+/// Writes float32 records; xyzir needs a cloud with a ring per point.
+Status write_bin(const std::string& path, const PointCloud& cloud, BinFields fields);
+/// Writes one `x,y,z,intensity[,ring]` line per point, floats with round-trip precision.
+Status write_csv(const std::string& path, const PointCloud& cloud);
+
+enum class NpyDtype { float32, float64 };
+/// Writes an image as a NumPy v1.0 (rows, cols, 2) array of (range, intensity), C order.
+Status write_npy(const std::string& path, const RangeImage& image,
+                 NpyDtype dtype = NpyDtype::float32);
 
 }  // namespace lidarq

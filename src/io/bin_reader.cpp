@@ -1,0 +1,86 @@
+// Headerless little-endian float32 records (KITTI .bin, nuScenes .pcd.bin), and the writer the
+// tests make fixtures with.
+
+#include <bit>
+#include <cstring>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "io/file_bytes.hpp"
+#include "lidarq/io.hpp"
+
+namespace lidarq {
+
+static_assert(std::endian::native == std::endian::little,
+              ".bin files are little-endian; this reader copies them as they are");
+
+namespace {
+
+std::size_t floats_per_record(BinFields fields) { return fields == BinFields::xyzir ? 5 : 4; }
+
+const char* record_layout(BinFields fields) {
+  return fields == BinFields::xyzir ? "x y z intensity ring" : "x y z intensity";
+}
+
+}  // namespace
+
+const char* to_string(BinFields fields) { return fields == BinFields::xyzir ? "xyzir" : "xyzi"; }
+
+std::optional<BinFields> parse_bin_fields(const std::string& s) {
+  if (s == "xyzi") return BinFields::xyzi;
+  if (s == "xyzir") return BinFields::xyzir;
+  return std::nullopt;
+}
+
+Result<PointCloud> read_bin(const std::string& path, BinFields fields) {
+  auto bytes = io::read_file(path);
+  if (!bytes) return bytes.error();
+  const std::size_t per = floats_per_record(fields);
+  const std::size_t record = per * sizeof(float);
+  if (bytes->size() % record != 0)
+    return fail(Errc::parse,
+                fmt::format("{}: size {} bytes is not a multiple of the {}-byte record ({})", path,
+                            bytes->size(), record, record_layout(fields)));
+  const std::size_t n = bytes->size() / record;
+  std::vector<float> values(n * per);
+  std::memcpy(values.data(), bytes->data(), bytes->size());
+
+  PointCloud cloud;
+  cloud.x.resize(n);
+  cloud.y.resize(n);
+  cloud.z.resize(n);
+  cloud.intensity.resize(n);
+  if (fields == BinFields::xyzir) cloud.ring.resize(n);
+  // NaN or infinite coordinates are kept: projection drops and counts them as invalid.
+  for (std::size_t i = 0; i < n; ++i) {
+    const float* r = &values[i * per];
+    cloud.x[i] = r[0];
+    cloud.y[i] = r[1];
+    cloud.z[i] = r[2];
+    cloud.intensity[i] = r[3];
+    if (fields == BinFields::xyzir) {
+      auto ring = io::ring_from_number(r[4]);
+      if (!ring) return ring.error().with_context(fmt::format("{}: point {}", path, i));
+      cloud.ring[i] = *ring;
+    }
+  }
+  return cloud;
+}
+
+Status write_bin(const std::string& path, const PointCloud& cloud, BinFields fields) {
+  const std::size_t n = cloud.size();
+  if (fields == BinFields::xyzir && cloud.ring.size() != n)
+    return fail(Errc::invalid_argument, path + ": xyzir needs a ring for every point");
+  const std::size_t per = floats_per_record(fields);
+  std::vector<float> values;
+  values.reserve(n * per);
+  for (std::size_t i = 0; i < n; ++i) {
+    values.insert(values.end(), {cloud.x[i], cloud.y[i], cloud.z[i], cloud.intensity[i]});
+    if (fields == BinFields::xyzir) values.push_back(static_cast<float>(cloud.ring[i]));
+  }
+  return io::write_file(path, {reinterpret_cast<const char*>(values.data()),
+                               values.size() * sizeof(float)});
+}
+
+}  // namespace lidarq

@@ -1,0 +1,140 @@
+// `x,y,z,intensity[,ring]` text, one point per line, and the writer the tests make fixtures with.
+//
+// Decisions: fields are separated by commas or whitespace (or both, "1, 2"); '#' starts a
+// comment, to the end of the line; blank lines are skipped; the first non-comment line may be a
+// header of names (no token a number). Every data line has the count of the first, 4 or 5.
+// "nan" and "inf" are read as values, like the binary formats carry them: projection drops and
+// counts such points as invalid rather than the reader refusing the frame. A ring must be a
+// finite integer in [0, 65535].
+
+#include <charconv>
+#include <string_view>
+#include <system_error>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "io/file_bytes.hpp"
+#include "lidarq/io.hpp"
+
+namespace lidarq {
+
+namespace {
+
+bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
+
+// Splits one line (comment already removed) into fields. An empty field (",," or a trailing
+// comma) is reported as an empty token, so the caller can name it.
+std::vector<std::string_view> split_fields(std::string_view line) {
+  std::vector<std::string_view> out;
+  std::size_t i = 0;
+  bool after_comma = false;  // a comma was seen since the last token
+  while (true) {
+    while (i < line.size() && is_space(line[i])) ++i;
+    if (i == line.size()) {
+      if (after_comma) out.emplace_back();
+      break;
+    }
+    if (line[i] == ',') {
+      if (after_comma || out.empty()) out.emplace_back();
+      after_comma = true;
+      ++i;
+      continue;
+    }
+    std::size_t start = i;
+    while (i < line.size() && !is_space(line[i]) && line[i] != ',') ++i;
+    out.push_back(line.substr(start, i - start));
+    after_comma = false;
+  }
+  return out;
+}
+
+// A whole token as a number; nullopt when it is not one (or is out of double's range).
+std::optional<double> parse_number(std::string_view token) {
+  if (!token.empty() && token.front() == '+') token.remove_prefix(1);  // from_chars refuses '+'
+  double value = 0;
+  auto [end, ec] = std::from_chars(token.data(), token.data() + token.size(), value);
+  if (ec != std::errc{} || end != token.data() + token.size()) return std::nullopt;
+  return value;
+}
+
+}  // namespace
+
+Result<PointCloud> read_csv(const std::string& path) {
+  auto bytes = io::read_file(path);
+  if (!bytes) return bytes.error();
+  std::string_view text = *bytes;
+
+  PointCloud cloud;
+  cloud.reserve(text.size() / 32);  // a typical line is 30-40 characters
+  std::size_t fields = 0;           // of the first data line; 0 until then
+  std::size_t first_data_line = 0;
+  bool seen_content = false;
+  std::size_t line_no = 0;
+  std::vector<double> values;
+  while (!text.empty()) {
+    ++line_no;
+    std::size_t eol = text.find('\n');
+    std::string_view line = text.substr(0, eol);
+    text.remove_prefix(eol == std::string_view::npos ? text.size() : eol + 1);
+    if (auto hash = line.find('#'); hash != std::string_view::npos) line = line.substr(0, hash);
+    auto tokens = split_fields(line);
+    if (tokens.empty()) continue;
+    auto where = [&] { return fmt::format("{}:{}", path, line_no); };
+
+    values.clear();
+    std::size_t not_numbers = 0;
+    for (auto t : tokens) {
+      auto v = parse_number(t);
+      if (v) values.push_back(*v);
+      else ++not_numbers;
+    }
+    if (!seen_content && not_numbers == tokens.size()) {  // a header line
+      seen_content = true;
+      continue;
+    }
+    seen_content = true;
+    if (not_numbers != 0) {
+      for (std::size_t k = 0; k < tokens.size(); ++k) {
+        if (parse_number(tokens[k])) continue;
+        if (tokens[k].empty())
+          return fail(Errc::parse, fmt::format("{}: field {} is empty", where(), k + 1));
+        return fail(Errc::parse, fmt::format("{}: field {} '{}' is not a number", where(), k + 1,
+                                             tokens[k]));
+      }
+    }
+    if (fields == 0) {
+      if (values.size() != 4 && values.size() != 5)
+        return fail(Errc::parse,
+                    fmt::format("{}: expected 4 or 5 numbers, got {}", where(), values.size()));
+      fields = values.size();
+      first_data_line = line_no;
+    } else if (values.size() != fields) {
+      return fail(Errc::parse, fmt::format("{}: expected {} numbers like line {}, got {}",
+                                           where(), fields, first_data_line, values.size()));
+    }
+    cloud.push_back(static_cast<float>(values[0]), static_cast<float>(values[1]),
+                    static_cast<float>(values[2]), static_cast<float>(values[3]));
+    if (fields == 5) {
+      auto ring = io::ring_from_number(values[4]);
+      if (!ring) return ring.error().with_context(where());
+      cloud.ring.push_back(*ring);
+    }
+  }
+  return cloud;
+}
+
+Status write_csv(const std::string& path, const PointCloud& cloud) {
+  std::string text;
+  text.reserve(cloud.size() * 48);
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    // {} gives the shortest text that reads back as the same float.
+    fmt::format_to(std::back_inserter(text), "{},{},{},{}", cloud.x[i], cloud.y[i], cloud.z[i],
+                   cloud.intensity[i]);
+    if (cloud.has_ring()) fmt::format_to(std::back_inserter(text), ",{}", cloud.ring[i]);
+    text.push_back('\n');
+  }
+  return io::write_file(path, text);
+}
+
+}  // namespace lidarq

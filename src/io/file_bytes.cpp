@@ -1,0 +1,78 @@
+#include "io/file_bytes.hpp"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+
+#include <fmt/format.h>
+
+namespace lidarq::io {
+
+namespace {
+
+Error system_error(const std::string& path, const char* what, int err) {
+  return fail(Errc::io, path + ": " + what + ": " + std::strerror(err));
+}
+
+// Closes the descriptor on every return path.
+struct Fd {
+  int fd = -1;
+  ~Fd() {
+    if (fd >= 0) ::close(fd);
+  }
+};
+
+}  // namespace
+
+Result<std::string> read_file(const std::string& path) {
+  Fd f{::open(path.c_str(), O_RDONLY | O_CLOEXEC)};
+  if (f.fd < 0) return system_error(path, "cannot open", errno);
+  struct stat st {};
+  if (::fstat(f.fd, &st) != 0) return system_error(path, "cannot stat", errno);
+  if (S_ISDIR(st.st_mode)) return system_error(path, "cannot read", EISDIR);
+  std::string bytes;
+  // The size is a hint only (pipes and /proc files report 0): read until end of file.
+  bytes.resize(S_ISREG(st.st_mode) ? static_cast<std::size_t>(st.st_size) : 0);
+  std::size_t have = 0;
+  for (;;) {
+    if (have == bytes.size()) bytes.resize(bytes.size() < 4096 ? 4096 : bytes.size() * 2);
+    ssize_t got = ::read(f.fd, bytes.data() + have, bytes.size() - have);
+    if (got < 0) {
+      if (errno == EINTR) continue;
+      return system_error(path, "cannot read", errno);
+    }
+    if (got == 0) break;
+    have += static_cast<std::size_t>(got);
+  }
+  bytes.resize(have);
+  return bytes;
+}
+
+Status write_file(const std::string& path, std::string_view bytes) {
+  Fd f{::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644)};
+  if (f.fd < 0) return system_error(path, "cannot create", errno);
+  while (!bytes.empty()) {
+    ssize_t put = ::write(f.fd, bytes.data(), bytes.size());
+    if (put < 0) {
+      if (errno == EINTR) continue;
+      return system_error(path, "cannot write", errno);
+    }
+    bytes.remove_prefix(static_cast<std::size_t>(put));
+  }
+  int fd = f.fd;
+  f.fd = -1;
+  if (::close(fd) != 0) return system_error(path, "cannot write", errno);
+  return {};
+}
+
+Result<uint16_t> ring_from_number(double value) {
+  if (!std::isfinite(value) || value != std::floor(value) || value < 0 || value > 65535)
+    return fail(Errc::parse, fmt::format("ring {} is not an integer in [0, 65535]", value));
+  return static_cast<uint16_t>(value);
+}
+
+}  // namespace lidarq::io
