@@ -15,3 +15,21 @@ target_link_libraries(lidarq
   PUBLIC Threads::Threads
   PRIVATE Vulkan::Vulkan Eigen3::Eigen fmt::fmt lidarq_shaders)
 target_compile_options(lidarq PRIVATE -Wall -Wextra -Wpedantic)
+
+# The cpu backend's float GEMMs run about 2.7x faster with AVX2 and FMA than with x86-64's SSE2
+# baseline. Only where the build host runs them (tests and benchmarks run where they are
+# built; LIDARQ_AVX2=OFF for binaries meant for other machines). PUBLIC because every
+# translation unit that includes Eigen must agree: its inline allocator and packet code differ
+# with the flags, and a mix would violate the one-definition rule.
+option(LIDARQ_AVX2 "Compile with -mavx2 -mfma when the build host supports them" ON)
+if(LIDARQ_AVX2)
+  include(CheckCXXSourceRuns)
+  set(CMAKE_REQUIRED_FLAGS "-mavx2 -mfma")
+  check_cxx_source_runs([[
+    int main() { return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") ? 0 : 1; }
+  ]] LIDARQ_HOST_HAS_AVX2)
+  unset(CMAKE_REQUIRED_FLAGS)
+  if(LIDARQ_HOST_HAS_AVX2)
+    target_compile_options(lidarq PUBLIC -mavx2 -mfma)
+  endif()
+endif()

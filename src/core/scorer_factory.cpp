@@ -1,5 +1,6 @@
 #include <fmt/format.h>
 
+#include "cpu/cpu_scorer.hpp"
 #include "lidarq/scorer.hpp"
 #include "vulkan/vulkan_scorer.hpp"
 
@@ -17,11 +18,12 @@ Result<std::vector<FrameScore>> Scorer::score_batch(std::span<const RangeImage> 
   return out;
 }
 
-std::vector<std::string> scorer_backends() { return {"reference", "vulkan"}; }
+std::vector<std::string> scorer_backends() { return {"reference", "cpu", "vulkan"}; }
 
 Result<std::unique_ptr<Scorer>> make_scorer(const std::string& backend,
                                             const ScorerOptions& options) {
   if (backend == "reference") return make_reference_scorer();
+  if (backend == "cpu") return make_cpu_scorer();
   if (backend == "vulkan") return make_vulkan_scorer(options);
   return fail(Errc::invalid_argument,
               fmt::format("unknown backend '{}' (choose from: {})", backend,
