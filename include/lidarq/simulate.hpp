@@ -152,9 +152,10 @@ struct NoiseStats {
 };
 
 /// Applies one noise model. Surviving originals come first, in input order, then the added
-/// points. Labels: an input with labels keeps them on its surviving points (changed or not),
-/// otherwise those get kLabelOriginal / kLabelChanged; added points always get their model's
-/// label. (Input labels such as SemanticKITTI's may use the same numbers: then tell originals
+/// points. Labels: a surviving original keeps its input label (0 when the input has none),
+/// except that a label 0 becomes kLabelChanged when the model changed the point; added points
+/// get their model's label. So models chain: a second model keeps the first one's marks.
+/// (Input labels such as SemanticKITTI's use the same numbers for classes: then tell originals
 /// from added points by position, using stats.kept.) Rings: an input with rings keeps them and
 /// added points get their beam's row index. Deterministic in context.seed.
 Result<PointCloud> apply_noise(const PointCloud& cloud, const NoiseSpec& spec,

@@ -122,7 +122,10 @@ class NoiseBuilder {
       const float k = range_scale_[i];
       out.push_back(in_.x[i] * k, in_.y[i] * k, in_.z[i] * k, new_intensity_[i]);
       if (rings) out.ring.push_back(in_.ring[i]);
-      out.label.push_back(labels ? in_.label[i] : changed ? kLabelChanged : kLabelOriginal);
+      // A changed point loses label 0 ("original, unchanged"); any other label is the input's
+      // own (a class, or an earlier model's mark) and is kept.
+      const uint32_t was = labels ? in_.label[i] : kLabelOriginal;
+      out.label.push_back(changed && was == kLabelOriginal ? kLabelChanged : was);
       ++s.kept;
       if (changed) ++s.changed;
     }
