@@ -1,0 +1,47 @@
+// Pass 1, one workgroup per cell: the count of valid pixels, the mean range and intensity,
+// the sum of squared centred ranges and whether every range is equal. A second, centred pass
+// finds the mean's rounding error (sum(r - mean) / n), kept beside it so float32 keeps the
+// digits the pair sums need. Each invocation visits cell_pixels / WG_SIZE pixels per loop.
+#include "common.glsl"
+
+void main() {
+  uint cell = group_index();
+  if (cell >= pc.cells) return;  // the whole workgroup leaves together
+  uint lid = gl_LocalInvocationID.x;
+
+  vec4 sums = vec4(0.0);                  // n, sum r, sum intensity
+  vec4 extremes = vec4(-kFloatMax);       // -min r, max r
+  for (uint p = lid; p < pc.cell_pixels; p += WG_SIZE) {
+    uint idx = pixel_index(cell, p);
+    float r = inputs[idx];
+    if (r > 0.0) {
+      sums += vec4(1.0, r, inputs[pc.intensity_offset + idx], 0.0);
+      extremes = max(extremes, vec4(-r, r, 0.0, 0.0));
+    }
+  }
+  sums = wg_sum(sums);
+  extremes = wg_max(extremes);
+  float n = sums.x;
+  float mean0 = n > 0.0 ? sums.y / n : 0.0;
+
+  vec4 centred = vec4(0.0);  // sum z, sum z^2
+  for (uint p = lid; p < pc.cell_pixels; p += WG_SIZE) {
+    float r = inputs[pixel_index(cell, p)];
+    if (r > 0.0) {
+      float z = r - mean0;
+      centred += vec4(z, z * z, 0.0, 0.0);
+    }
+  }
+  centred = wg_sum(centred);
+
+  if (lid == 0u) {
+    CellStats s;
+    s.n = uint(n);
+    s.mean_range = mean0;
+    s.mean_correction = n > 0.0 ? centred.x / n : 0.0;
+    s.sum_z2 = n > 0.0 ? max(centred.y - centred.x * centred.x / n, 0.0) : 0.0;
+    s.mean_intensity = n > 0.0 ? sums.z / n : 0.0;
+    s.all_equal = (n > 0.0 && -extremes.x == extremes.y) ? 1u : 0u;
+    stats[cell] = s;
+  }
+}

@@ -1,0 +1,100 @@
+// Constants, buffer records and the push-constant block shared by the host (C++) and the
+// compute shaders (GLSL), so each is defined once. Included from C++ as
+// "shader_config.h" and from GLSL through GL_GOOGLE_include_directive (glslangValidator -I).
+#ifndef LIDARQ_SHADER_CONFIG_H
+#define LIDARQ_SHADER_CONFIG_H
+
+#ifdef __cplusplus
+#include <cstdint>
+namespace lidarq::shader {
+using uint = std::uint32_t;
+#define LIDARQ_CONST(type, name, value) inline constexpr type name = value
+#else
+#define LIDARQ_CONST(type, name, value) const type name = value
+#endif
+
+// Largest workgroup any kernel is built with: sizes the shared arrays (2 x 16 B per
+// invocation in cell_pairs) well inside lavapipe's 32 KiB and every device's 16 KiB minimum.
+LIDARQ_CONST(uint, kMaxWorkgroupSize, 256u);
+// Pixels j one cell_pairs workgroup visits for its block of pixels i. It bounds the loop
+// trip count of every invocation (lavapipe silently ends loops after 65,535 iterations);
+// larger cells get more chunks, that is more workgroups, never longer loops.
+LIDARQ_CONST(uint, kPairChunk, 4096u);
+
+// Descriptor bindings of set 0, the same for every kernel.
+LIDARQ_CONST(uint, kBindingInputs, 0u);    // float[]: ranges, intensities, row angles
+LIDARQ_CONST(uint, kBindingStats, 1u);     // CellStats[]
+LIDARQ_CONST(uint, kBindingPartials, 2u);  // vec2[]: (sum w z_i z_j, sum w) per workgroup
+LIDARQ_CONST(uint, kBindingResults, 3u);   // FrameResult then CellResult[]: read by the host
+LIDARQ_CONST(uint, kBindingCount, 4u);
+
+// Specialization constant ids.
+LIDARQ_CONST(uint, kSpecWorkgroupSize, 0u);
+
+// FrameConstants::weights and ::empty_cells values (lidarq::Weights, lidarq::EmptyCells).
+LIDARQ_CONST(uint, kWeightsInverseSquare, 0u);
+LIDARQ_CONST(uint, kWeightsUniform, 1u);
+LIDARQ_CONST(uint, kEmptySkip, 0u);
+LIDARQ_CONST(uint, kEmptyZero, 1u);
+LIDARQ_CONST(uint, kIntensityPaper, 0u);
+
+// What cell_stats learns about a cell (device only).
+// The mean is kept as two floats, z = (r - mean_range) - mean_correction: r - mean_range is
+// exact for ranges near the mean, so z keeps float precision of its own rather than of r.
+struct CellStats {
+  float mean_range;
+  float mean_correction;
+  float sum_z2;  // sum of squared centred ranges
+  float mean_intensity;
+  uint n;
+  uint all_equal;
+};
+
+// One cell as the host reads it back.
+struct CellResult {
+  float moran;  // NaN for an empty cell
+  float multiplier;
+  float mean_intensity;  // NaN for an empty cell
+  uint n;
+};
+
+// The frame as frame_score leaves it, at the start of the results buffer.
+struct FrameResult {
+  float score;  // NaN when no cell is occupied or a contribution is not finite
+  uint cells_occupied;
+  uint non_finite;  // cells whose contribution is NaN or infinite
+  uint pad;
+};
+
+// The push constants of every kernel: they all describe the same frame, so one block serves
+// the four of them (GLSL twin: `layout(push_constant) uniform Push { FrameConstants pc; }` in
+// common.glsl). Scalars only, so C++ and std430 lay it out alike.
+struct FrameConstants {
+  uint image_cols;        // N
+  uint grid_cols;         // H
+  uint cells;             // V * H
+  uint cell_rows;         // a
+  uint cell_cols;         // b
+  uint cell_pixels;       // a * b
+  uint pair_blocks;       // workgroups of pixels i per cell in cell_pairs
+  uint pair_chunks;       // chunks of kPairChunk pixels j per cell in cell_pairs
+  uint intensity_offset;  // where the intensities start in the inputs buffer
+  uint angle_offset;      // where the row elevations start (degrees, minus the cell top row's)
+  uint weights;           // kWeights*
+  uint empty_cells;       // kEmpty*
+  uint intensity_mode;    // kIntensity*
+  uint use_gamma;         // 0: K = 1
+  float gamma_ref;
+  float k;
+  float delta_az;  // degrees per column
+};
+
+#ifdef __cplusplus
+static_assert(sizeof(FrameConstants) <= 128, "push constants beyond the guaranteed 128 bytes");
+static_assert(sizeof(CellResult) == 16 && sizeof(FrameResult) == 16, "std430 mirror");
+static_assert(sizeof(CellStats) == 24, "std430 mirror");
+}  // namespace lidarq::shader
+#endif
+
+#undef LIDARQ_CONST
+#endif  // LIDARQ_SHADER_CONFIG_H

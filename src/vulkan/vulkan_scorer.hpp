@@ -1,0 +1,43 @@
+#pragma once
+// The Vulkan scorer: the metric on any Vulkan 1.1 device, lavapipe included. This header uses
+// only the public API, so tests and benchmarks can include it for the extra accessors.
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+
+#include "lidarq/devices.hpp"
+#include "lidarq/scorer.hpp"
+
+namespace lidarq {
+
+/// Knobs for tests and benchmarks; the defaults are what the library uses.
+struct VulkanTuning {
+  /// Use the shared-memory reductions even where subgroup arithmetic is available.
+  bool force_shared_reduction = false;
+  /// Stage host buffers through transfers even where device memory is host-visible.
+  bool force_staging = false;
+};
+
+/// A Scorer on one Vulkan device, with what a benchmark wants to read after a frame.
+class VulkanScorer : public Scorer {
+ public:
+  /// The chosen device's description.
+  virtual const DeviceInfo& device_info() const = 0;
+  /// Why each device was or was not chosen (select_device's reasons).
+  virtual const std::vector<std::string>& selection_reasons() const = 0;
+  /// GPU time of the last score() submission from timestamp queries; nullopt without them.
+  virtual std::optional<double> last_device_time_ms() const = 0;
+  /// True when the kernels reduce with subgroup arithmetic (else shared memory only).
+  virtual bool uses_subgroups() const = 0;
+  /// Device buffers allocated so far: constant once frames stop growing.
+  virtual int buffer_allocations() const = 0;
+};
+
+/// Builds a Vulkan scorer on the device ScorerOptions selects (devices.hpp).
+Result<std::unique_ptr<Scorer>> make_vulkan_scorer(const ScorerOptions& options);
+/// The same with tuning, returning the concrete interface.
+Result<std::unique_ptr<VulkanScorer>> make_vulkan_scorer(const ScorerOptions& options,
+                                                         const VulkanTuning& tuning);
+
+}  // namespace lidarq

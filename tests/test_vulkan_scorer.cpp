@@ -1,0 +1,512 @@
+// The Vulkan scorer against lidarq's double-precision reference scorer on random range images
+// of awkward sizes, on edge cases and on real frames, with the subgroup reductions, the
+// shared-memory fallback and the staged-buffer path. Every scorer runs under the validation
+// layer, and each test fails on any message, checked after the scorer (device, instance) is
+// gone.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <sstream>
+
+#include "../src/vulkan/vulkan_scorer.hpp"  // for the tuning knobs and device-time accessor
+#include "lidarq/io.hpp"
+#include "lidarq/projection.hpp"
+#include "support/test_env.hpp"
+
+namespace lidarq {
+namespace {
+
+// Tolerances of the float32 device path against the double reference.
+constexpr double kCellTolerance = 1e-4;   // |dI| and |d(K I)| per cell
+constexpr double kScoreTolerance = 1e-5;  // |d score|
+
+// The worst differences seen over the whole run, printed at the end for the issue notes.
+struct Worst {
+  double moran = 0, contribution = 0, score = 0;
+  std::string moran_case, score_case;
+} g_worst;
+
+class ReportWorst : public ::testing::Environment {
+ public:
+  void TearDown() override {
+    std::printf("[vulkan vs reference] max |dI| = %.3g (%s), max |d(K*I)| = %.3g, "
+                "max |dscore| = %.3g (%s)\n",
+                g_worst.moran, g_worst.moran_case.c_str(), g_worst.contribution, g_worst.score,
+                g_worst.score_case.c_str());
+  }
+};
+const auto* const g_report = ::testing::AddGlobalTestEnvironment(new ReportWorst);
+
+enum class Structure { smooth, scattered, constant_cells };
+const char* to_string(Structure s) {
+  switch (s) {
+    case Structure::smooth: return "smooth";
+    case Structure::scattered: return "scattered";
+    case Structure::constant_cells: return "constant-cells";
+  }
+  return "?";
+}
+
+// One random frame and the configuration it is scored with.
+struct Case {
+  int grid_rows = 1, grid_cols = 1;  // V x H cells
+  MetricConfig config;
+  double valid = 1.0;  // fraction of pixels with a return
+  Structure structure = Structure::smooth;
+  bool elevation_table = false;
+  uint32_t seed = 1;
+
+  std::string describe() const {
+    std::ostringstream s;
+    s << "cells " << config.cell_rows << "x" << config.cell_cols << ", grid " << grid_rows << "x"
+      << grid_cols << " (image " << grid_rows * config.cell_rows << "x"
+      << grid_cols * config.cell_cols << "), valid " << valid << ", " << to_string(structure)
+      << ", weights " << to_string(config.weights) << ", empty " << to_string(config.empty_cells)
+      << ", gamma_ref " << (config.gamma_ref ? std::to_string(*config.gamma_ref) : "off")
+      << ", k " << config.k << (elevation_table ? ", elevation table" : "") << ", seed " << seed;
+    return s.str();
+  }
+};
+
+ImageGeometry geometry_of(const Case& c) {
+  ImageGeometry g;
+  g.rows = c.grid_rows * c.config.cell_rows;
+  g.cols = c.grid_cols * c.config.cell_cols;
+  g.el_max_deg = 3.0;
+  g.el_min_deg = -25.0;
+  if (c.elevation_table) {
+    // Unevenly spaced beams, dense near the horizon like real sensors.
+    std::mt19937 rng(c.seed ^ 0x5eedu);
+    const double mean_step = std::min(0.5, 50.0 / g.rows);  // keep within [-90, 90]
+    std::uniform_real_distribution<double> step(0.2 * mean_step, 1.8 * mean_step);
+    double el = 3.0;
+    for (int u = 0; u < g.rows; ++u) {
+      g.row_elevation_deg.push_back(el);
+      el -= step(rng);
+    }
+    g.el_min_deg = el;
+  }
+  return g;
+}
+
+RangeImage make_image(const Case& c) {
+  RangeImage im = RangeImage::empty(geometry_of(c));
+  std::mt19937 rng(c.seed);
+  std::uniform_real_distribution<float> uniform(0.0f, 1.0f);
+  const int a = c.config.cell_rows, b = c.config.cell_cols;
+  std::vector<float> cell_range(static_cast<std::size_t>(c.grid_rows * c.grid_cols));
+  for (float& r : cell_range) r = 2.0f + 70.0f * uniform(rng);
+  for (int u = 0; u < im.rows(); ++u) {
+    for (int v = 0; v < im.cols(); ++v) {
+      const std::size_t i = static_cast<std::size_t>(u) * im.cols() + v;
+      if (uniform(rng) >= c.valid) continue;
+      float r = 0;
+      switch (c.structure) {
+        case Structure::smooth:
+          r = 30.0f + 12.0f * std::sin(0.21f * u) * std::cos(0.037f * v) + 0.2f * uniform(rng);
+          break;
+        case Structure::scattered: r = 1.0f + 79.0f * uniform(rng); break;
+        case Structure::constant_cells:
+          r = cell_range[static_cast<std::size_t>((u / a) * c.grid_cols + v / b)];
+          break;
+      }
+      im.range[i] = r;
+      im.intensity[i] = c.structure == Structure::smooth ? 0.3f + 0.2f * std::sin(0.1f * v)
+                                                          : uniform(rng);
+    }
+  }
+  return im;
+}
+
+bool same_nan(double a, double b) { return std::isnan(a) == std::isnan(b); }
+
+// Compares two scored frames cell by cell; at most a few cell failures are reported.
+void expect_match(const FrameScore& ref, const FrameScore& got, const std::string& what) {
+  SCOPED_TRACE(what);
+  ASSERT_EQ(got.grid.cells(), ref.grid.cells());
+  ASSERT_EQ(got.n.size(), ref.n.size());
+  ASSERT_EQ(got.moran.size(), ref.moran.size());
+  EXPECT_EQ(got.grid.rows, ref.grid.rows);
+  EXPECT_EQ(got.grid.cols, ref.grid.cols);
+  int reported = 0;
+  for (std::size_t c = 0; c < ref.n.size(); ++c) {
+    const double dI = std::abs(got.moran[c] - ref.moran[c]);
+    const double dKI =
+        std::abs(got.multiplier[c] * got.moran[c] - ref.multiplier[c] * ref.moran[c]);
+    const double dgamma = std::abs(got.mean_intensity[c] - ref.mean_intensity[c]);
+    const bool ok = got.n[c] == ref.n[c] && same_nan(got.moran[c], ref.moran[c]) &&
+                    same_nan(got.mean_intensity[c], ref.mean_intensity[c]) &&
+                    (std::isnan(ref.moran[c]) || (dI <= kCellTolerance && dKI <= kCellTolerance)) &&
+                    (std::isnan(ref.mean_intensity[c]) || dgamma <= 1e-5 * (1 + std::abs(ref.mean_intensity[c]))) &&
+                    std::abs(got.multiplier[c] - ref.multiplier[c]) <= 1e-5 * ref.multiplier[c];
+    if (!std::isnan(ref.moran[c]) && !std::isnan(got.moran[c])) {
+      if (dI > g_worst.moran) {
+        g_worst.moran = dI;
+        g_worst.moran_case = what;
+      }
+      g_worst.contribution = std::max(g_worst.contribution, dKI);
+    }
+    if (!ok && reported++ < 5)
+      ADD_FAILURE() << "cell " << c << ": n " << got.n[c] << " vs " << ref.n[c] << ", I "
+                    << got.moran[c] << " vs " << ref.moran[c] << ", K " << got.multiplier[c]
+                    << " vs " << ref.multiplier[c] << ", mean intensity " << got.mean_intensity[c]
+                    << " vs " << ref.mean_intensity[c];
+  }
+  EXPECT_EQ(got.status, ref.status);
+  EXPECT_EQ(got.cells_occupied, ref.cells_occupied);
+  ASSERT_EQ(got.score.has_value(), ref.score.has_value());
+  if (ref.score) {
+    const double d = std::abs(*got.score - *ref.score);
+    if (d > g_worst.score) {
+      g_worst.score = d;
+      g_worst.score_case = what;
+    }
+    EXPECT_LE(d, kScoreTolerance) << "score " << *got.score << " vs " << *ref.score;
+  }
+}
+
+void score_and_compare(Scorer& vulkan, const RangeImage& image, const MetricConfig& config,
+                       const std::string& what) {
+  auto ref = make_reference_scorer()->score(image, config);
+  ASSERT_TRUE(ref.ok()) << what << ": " << ref.error().message;
+  auto got = vulkan.score(image, config);
+  ASSERT_TRUE(got.ok()) << what << ": " << got.error().message;
+  expect_match(*ref, *got, what);
+}
+
+// The random cases: every cell size with several sparsities, structures and options, each
+// option cycling so that every one meets every cell size. Grids are awkward (23 x 29) where
+// the O(n^2) reference allows and shrink for big cells to keep the suite fast.
+std::vector<Case> random_cases() {
+  const std::vector<std::pair<int, int>> cell_sizes = {
+      {1, 1}, {2, 3}, {3, 5}, {1, 7}, {5, 1}, {7, 33}, {13, 11}, {8, 64}, {16, 16}, {64, 64}};
+  const std::vector<double> sparsities = {1.0, 0.5, 0.05, 0.0, 0.9};
+  const std::vector<Structure> structures = {Structure::smooth, Structure::scattered,
+                                             Structure::constant_cells};
+  std::vector<Case> cases;
+  uint32_t seed = 1;
+  for (auto [a, b] : cell_sizes) {
+    const double cell_pixels = double(a) * b;
+    const double budget = 1.2e7;  // reference pairs per frame
+    int gr = 23, gc = 29;
+    while (gr * gc * cell_pixels * cell_pixels > budget && gr * gc > 2) {
+      if (gr >= gc) gr = std::max(1, gr / 2); else gc = std::max(1, gc / 2);
+    }
+    for (int variant = 0; variant < 5; ++variant) {
+      Case c;
+      c.config.cell_rows = a;
+      c.config.cell_cols = b;
+      c.grid_rows = gr;
+      c.grid_cols = gc;
+      c.valid = sparsities[variant % sparsities.size()];
+      c.structure = structures[(variant + a) % structures.size()];
+      c.config.weights = variant % 2 == 0 ? Weights::inverse_square : Weights::uniform;
+      if (variant == 1 || variant == 3) c.config.weights = Weights::inverse_square;
+      c.config.empty_cells = (variant + b) % 2 == 0 ? EmptyCells::skip : EmptyCells::zero;
+      if (variant % 3 != 1) c.config.gamma_ref = 0.5;
+      c.config.k = variant == 2 ? 2.0 : 1.0;
+      c.elevation_table = variant == 3 || variant == 4;
+      c.seed = seed++;
+      cases.push_back(c);
+    }
+  }
+  return cases;
+}
+
+enum class Path { default_path, shared_reduction, staged_buffers };
+const char* to_string(Path p) {
+  switch (p) {
+    case Path::default_path: return "default";
+    case Path::shared_reduction: return "shared-memory reduction";
+    case Path::staged_buffers: return "staged buffers";
+  }
+  return "?";
+}
+
+std::unique_ptr<VulkanScorer> make_scorer_on(Path path, const std::shared_ptr<ValidationLog>& log) {
+  ScorerOptions options;
+  options.validation = log;
+  VulkanTuning tuning;
+  tuning.force_shared_reduction = path == Path::shared_reduction;
+  tuning.force_staging = path == Path::staged_buffers;
+  auto scorer = make_vulkan_scorer(options, tuning);
+  if (!scorer) {
+    ADD_FAILURE() << "make_vulkan_scorer: " << scorer.error().message;
+    return nullptr;
+  }
+  return std::move(scorer).value();
+}
+
+class VulkanVsReference : public ::testing::TestWithParam<Path> {};
+
+TEST_P(VulkanVsReference, RandomFramesThroughOneScorer) {
+  auto log = std::make_shared<ValidationLog>();
+  {
+    auto scorer = make_scorer_on(GetParam(), log);
+    ASSERT_TRUE(scorer);
+    if (GetParam() == Path::default_path && !scorer->device_info().subgroup_arithmetic())
+      GTEST_SKIP() << scorer->device() << " has no subgroup arithmetic in compute";
+    EXPECT_EQ(scorer->uses_subgroups(), GetParam() != Path::shared_reduction);
+    // The staged path runs a subset: it changes the transfers, not the arithmetic.
+    const auto cases = random_cases();
+    for (std::size_t i = 0; i < cases.size(); ++i) {
+      if (GetParam() == Path::staged_buffers && i % 4 != 0) continue;
+      const Case& c = cases[i];
+      const std::string what = std::string(to_string(GetParam())) + ": " + c.describe();
+      score_and_compare(*scorer, make_image(c), c.config, what);
+      if (HasFatalFailure()) return;
+    }
+  }
+  test::expect_no_validation_messages(*log);
+}
+
+INSTANTIATE_TEST_SUITE_P(Paths, VulkanVsReference,
+                         ::testing::Values(Path::default_path, Path::shared_reduction,
+                                           Path::staged_buffers),
+                         [](const auto& info) {
+                           switch (info.param) {
+                             case Path::default_path: return std::string("Subgroup");
+                             case Path::shared_reduction: return std::string("SharedMemory");
+                             case Path::staged_buffers: return std::string("Staged");
+                           }
+                           return std::string("Unknown");
+                         });
+
+// Fully populated 64 x 64 cells: 16.7M pairs each, far beyond what one invocation may loop on
+// lavapipe. Both reductions.
+TEST(VulkanScorer, FullLargeCellsAreExact) {
+  auto log = std::make_shared<ValidationLog>();
+  {
+    for (Path path : {Path::default_path, Path::shared_reduction}) {
+      auto scorer = make_scorer_on(path, log);
+      ASSERT_TRUE(scorer);
+      for (Structure s : {Structure::scattered, Structure::smooth}) {
+        Case c;
+        c.config.cell_rows = 64;
+        c.config.cell_cols = 64;
+        c.grid_rows = 1;
+        c.grid_cols = 2;
+        c.structure = s;
+        c.config.gamma_ref = 0.4;
+        c.seed = 77;
+        score_and_compare(*scorer, make_image(c), c.config,
+                          std::string(to_string(path)) + ": " + c.describe());
+      }
+    }
+  }
+  test::expect_no_validation_messages(*log);
+}
+
+// Cells bigger than one chunk of pixels j (kPairChunk = 4096) need several chunks.
+TEST(VulkanScorer, CellsLargerThanOneChunk) {
+  auto log = std::make_shared<ValidationLog>();
+  {
+    auto scorer = make_scorer_on(Path::default_path, log);
+    ASSERT_TRUE(scorer);
+    Case c;
+    c.config.cell_rows = 40;
+    c.config.cell_cols = 150;  // 6000 pixels: two chunks, 24 blocks
+    c.grid_rows = 1;
+    c.grid_cols = 1;
+    c.valid = 0.9;
+    c.structure = Structure::smooth;
+    c.seed = 5;
+    score_and_compare(*scorer, make_image(c), c.config, c.describe());
+  }
+  test::expect_no_validation_messages(*log);
+}
+
+TEST(VulkanScorer, BuffersAreReusedAcrossFrames) {
+  auto log = std::make_shared<ValidationLog>();
+  {
+    auto scorer = make_scorer_on(Path::default_path, log);
+    ASSERT_TRUE(scorer);
+    Case small;
+    small.config.cell_rows = 4;
+    small.config.cell_cols = 8;
+    small.grid_rows = 3;
+    small.grid_cols = 5;
+    small.structure = Structure::scattered;
+    small.valid = 0.7;
+    Case big = small;
+    big.grid_rows = 16;
+    big.grid_cols = 32;
+    big.seed = 2;
+
+    score_and_compare(*scorer, make_image(small), small.config, "small: " + small.describe());
+    const int after_small = scorer->buffer_allocations();
+    score_and_compare(*scorer, make_image(big), big.config, "big: " + big.describe());
+    const int after_big = scorer->buffer_allocations();
+    EXPECT_GT(after_big, after_small);
+    for (uint32_t seed = 10; seed < 13; ++seed) {
+      small.seed = big.seed = seed;
+      score_and_compare(*scorer, make_image(small), small.config, "small again: " + small.describe());
+      score_and_compare(*scorer, make_image(big), big.config, "big again: " + big.describe());
+    }
+    EXPECT_EQ(scorer->buffer_allocations(), after_big) << "a steady-state frame allocated";
+  }
+  test::expect_no_validation_messages(*log);
+}
+
+TEST(VulkanScorer, FrameWithoutReturns) {
+  auto log = std::make_shared<ValidationLog>();
+  {
+    auto scorer = test::make_checked_scorer("vulkan", log);
+    ASSERT_TRUE(scorer);
+    EXPECT_EQ(scorer->backend(), "vulkan");
+    EXPECT_FALSE(scorer->device().empty());
+    for (EmptyCells e : {EmptyCells::skip, EmptyCells::zero}) {
+      Case c;
+      c.grid_rows = 2;
+      c.grid_cols = 3;
+      c.valid = 0.0;
+      c.config.empty_cells = e;
+      auto got = scorer->score(make_image(c), c.config);
+      ASSERT_TRUE(got.ok()) << got.error().message;
+      EXPECT_EQ(got->status, FrameStatus::no_returns);
+      EXPECT_FALSE(got->score.has_value());
+      EXPECT_EQ(got->cells_occupied, 0);
+      for (std::size_t i = 0; i < got->moran.size(); ++i) {
+        EXPECT_TRUE(std::isnan(got->moran[i]));
+        EXPECT_TRUE(std::isnan(got->mean_intensity[i]));
+        EXPECT_EQ(got->multiplier[i], 1.0);
+        EXPECT_EQ(got->n[i], 0);
+      }
+    }
+  }
+  test::expect_no_validation_messages(*log);
+}
+
+// A few pixels per cell: n = 1 and 2 give -1, equal ranges give +1.
+TEST(VulkanScorer, SpecialCasesOfSmallAndConstantCells) {
+  auto log = std::make_shared<ValidationLog>();
+  {
+    auto scorer = test::make_checked_scorer("vulkan", log);
+    ASSERT_TRUE(scorer);
+    MetricConfig config;
+    config.cell_rows = 2;
+    config.cell_cols = 2;
+    ImageGeometry g;
+    g.rows = 2;
+    g.cols = 8;
+    RangeImage im = RangeImage::empty(g);
+    im.range[0] = 10;                                     // cell 0: n = 1
+    im.range[2] = 10, im.range[3] = 12;                   // cell 1: n = 2
+    im.range[4] = im.range[5] = im.range[12] = 7.5f;      // cell 2: constant, n = 3
+    auto got = scorer->score(im, config);
+    ASSERT_TRUE(got.ok()) << got.error().message;
+    EXPECT_EQ(got->moran[0], -1.0);
+    EXPECT_EQ(got->moran[1], -1.0);
+    EXPECT_EQ(got->moran[2], 1.0);
+    EXPECT_TRUE(std::isnan(got->moran[3]));
+    score_and_compare(*scorer, im, config, "special cases");
+  }
+  test::expect_no_validation_messages(*log);
+}
+
+TEST(VulkanScorer, RejectsAConfigurationThatDoesNotFit) {
+  auto log = std::make_shared<ValidationLog>();
+  {
+    auto scorer = test::make_checked_scorer("vulkan", log);
+    ASSERT_TRUE(scorer);
+    MetricConfig config;
+    config.cell_rows = 5;  // does not divide 64
+    auto got = scorer->score(RangeImage::empty(ImageGeometry{}), config);
+    ASSERT_FALSE(got.ok());
+    EXPECT_EQ(got.error().code, Errc::invalid_argument);
+  }
+  test::expect_no_validation_messages(*log);
+}
+
+TEST(VulkanScorer, DeviceBySelectorAndUnknownDevice) {
+  auto log = std::make_shared<ValidationLog>();
+  {
+    ScorerOptions options;
+    options.validation = log;
+    options.device = "0";
+    auto by_index = make_vulkan_scorer(options);
+    ASSERT_TRUE(by_index.ok()) << by_index.error().message;
+    options.device = (*by_index)->device().substr(0, 4);
+    auto by_name = make_vulkan_scorer(options);
+    ASSERT_TRUE(by_name.ok()) << by_name.error().message;
+    EXPECT_EQ((*by_name)->device(), (*by_index)->device());
+    options.device = "no-such-device-anywhere";
+    auto none = make_vulkan_scorer(options);
+    ASSERT_FALSE(none.ok());
+    EXPECT_EQ(none.error().code, Errc::no_device);
+    EXPECT_NE(none.error().message.find("does not match"), std::string::npos)
+        << none.error().message;
+  }
+  test::expect_no_validation_messages(*log);
+}
+
+TEST(VulkanScorer, RecordsDeviceTime) {
+  auto log = std::make_shared<ValidationLog>();
+  {
+    auto scorer = make_scorer_on(Path::default_path, log);
+    ASSERT_TRUE(scorer);
+    if (!scorer->device_info().timestamps) GTEST_SKIP() << scorer->device() << ": no timestamps";
+    Case c;
+    c.grid_rows = 2;
+    c.grid_cols = 4;
+    ASSERT_TRUE(scorer->score(make_image(c), c.config).ok());
+    ASSERT_TRUE(scorer->last_device_time_ms().has_value());
+    EXPECT_GT(*scorer->last_device_time_ms(), 0.0);
+  }
+  test::expect_no_validation_messages(*log);
+}
+
+// Real frames projected to 64 x 2048: KITTI (clear) and WADS (snow), at the default 8 x 64
+// cells and at 64 x 64.
+struct RealFrame {
+  const char* file;
+  double fov_up;
+  double gamma_ref;  // in the sensor's intensity scale
+};
+
+class RealFrames : public ::testing::TestWithParam<RealFrame> {};
+
+TEST_P(RealFrames, MatchReference) {
+  LIDARQ_REQUIRE_DATA();
+  const std::string path = test::data_path(GetParam().file);
+  auto cloud = read_bin(path, BinFields::xyzi);
+  ASSERT_TRUE(cloud.ok()) << cloud.error().message;
+  ImageGeometry g;
+  g.rows = 64;
+  g.cols = 2048;
+  g.el_max_deg = GetParam().fov_up;
+  g.el_min_deg = -25.0;
+  auto image = project(*cloud, g);
+  ASSERT_TRUE(image.ok()) << image.error().message;
+
+  auto log = std::make_shared<ValidationLog>();
+  {
+    auto scorer = make_scorer_on(Path::default_path, log);
+    ASSERT_TRUE(scorer);
+    for (auto [a, b] : {std::pair{8, 64}, std::pair{64, 64}}) {
+      MetricConfig config;
+      config.cell_rows = a;
+      config.cell_cols = b;
+      config.gamma_ref = GetParam().gamma_ref;
+      score_and_compare(*scorer, *image, config,
+                        std::string(GetParam().file) + ", cells " + std::to_string(a) + "x" +
+                            std::to_string(b));
+    }
+  }
+  test::expect_no_validation_messages(*log);
+}
+
+INSTANTIATE_TEST_SUITE_P(Data, RealFrames,
+                         ::testing::Values(RealFrame{"kitti_hdl64/000000.bin", 3.0, 0.3},
+                                           RealFrame{"wads_snow_sample/sample.bin", 15.0, 12.0}),
+                         [](const auto& info) {
+                           return std::string(info.index == 0 ? "KittiHdl64" : "WadsSnow");
+                         });
+
+}  // namespace
+}  // namespace lidarq
