@@ -9,6 +9,7 @@
 
 #include <fmt/format.h>
 
+#include "core/project_points.hpp"
 #include "lidarq/simulate.hpp"
 #include "sim/random.hpp"
 
@@ -56,8 +57,8 @@ class NoiseBuilder {
     fate_[i] = Fate::changed;
   }
 
-  // The pixel of an original point by the projection's rules (nearest beam when the geometry
-  // has an elevation table), or -1 outside the field of view.
+  // The pixel of an original point (nearest beam when the geometry has an elevation table),
+  // or -1 outside the field of view.
   int pixel_of(std::size_t i) const {
     const double x = in_.x[i], y = in_.y[i], z = in_.z[i];
     const int u = row_of(std::atan2(z, std::hypot(x, y)) / kRad);
@@ -143,28 +144,9 @@ class NoiseBuilder {
  private:
   enum class Fate : uint8_t { kept, changed, dropped };
 
-  int row_of(double el) const {
-    if (el > g_.el_max_deg || el < g_.el_min_deg) return -1;
-    if (g_.row_elevation_deg.empty())
-      return std::min(g_.rows - 1, static_cast<int>((g_.el_max_deg - el) / g_.delta_el()));
-    const auto& t = g_.row_elevation_deg;  // strictly decreasing: nearest entry
-    auto it = std::lower_bound(t.begin(), t.end(), el, [](double a, double b) { return a > b; });
-    if (it == t.end()) return g_.rows - 1;
-    int u = static_cast<int>(it - t.begin());
-    if (u > 0 && std::abs(t[u - 1] - el) <= std::abs(*it - el)) --u;
-    return u;
-  }
-  int col_of(double az) const {
-    if (g_.full_circle()) {
-      while (az < g_.az_min_deg) az += 360.0;
-      while (az > g_.az_max_deg) az -= 360.0;
-    } else if (az > g_.az_max_deg || az < g_.az_min_deg) {
-      return -1;
-    }
-    const int v = static_cast<int>(std::floor((g_.az_max_deg - az) / g_.delta_az()));
-    if (v >= g_.cols) return g_.full_circle() ? 0 : g_.cols - 1;
-    return std::max(v, 0);
-  }
+  // The projection's own rules, so a point's pixel here is the pixel project() gives it.
+  int row_of(double el) const { return detail::row_of_elevation(el, g_); }
+  int col_of(double az) const { return detail::col_of_azimuth(az, g_); }
 
   const PointCloud& in_;
   const NoiseContext& ctx_;

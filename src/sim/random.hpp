@@ -27,7 +27,8 @@ class Random {
   double uniform() { return static_cast<double>(engine_() >> 11) * 0x1.0p-53; }
   /// Uniform in [lo, hi).
   double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
-  /// Uniform integer in [0, n) (n > 0); the modulo bias is below 2^-40 for any n used here.
+  /// Uniform integer in [0, n) (n > 0); the modulo bias, n / 2^64, is below 2^-38 for any
+  /// n used here (at most 2^26 pixels).
   uint64_t below(uint64_t n) { return engine_() % n; }
   bool chance(double p) { return uniform() < p; }
   /// Standard normal by Box-Muller (one of the pair; simple beats fast here).
@@ -39,7 +40,7 @@ class Random {
   double normal(double mean, double sigma) { return mean + sigma * normal(); }
   /// Exponential with the given mean.
   double exponential(double mean) { return -mean * std::log(1.0 - uniform()); }
-  /// Poisson-free rounding of an expected count: floor(x) plus one with probability frac(x),
+  /// Stochastic rounding of an expected count: floor(x) plus one with probability frac(x),
   /// so counts scale continuously with severity.
   uint64_t count(double expected) {
     if (!(expected > 0.0)) return 0;
