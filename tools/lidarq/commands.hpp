@@ -1,0 +1,13 @@
+#pragma once
+// The subcommands of `lidarq`, one file each; main.cpp registers them and runs the chosen one.
+
+#include "options.hpp"
+
+namespace lidarq::cli {
+
+/// `lidarq score [options] FILE...`: one JSON record per frame on stdout (score.cpp).
+Command add_score_command(CLI::App& parent);
+/// `lidarq demo`: the real frames of the data folder (or synthetic ones) in a table (demo.cpp).
+Command add_demo_command(CLI::App& parent);
+
+}  // namespace lidarq::cli

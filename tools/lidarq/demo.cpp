@@ -1,0 +1,221 @@
+// `lidarq demo`: the README's main job on a built-in default. Scores the real frames of the data
+// folder (clear, snow, fog) and prints a table; without the folder it scores synthetic scenes
+// made here, so the command always shows something.
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <numbers>
+#include <random>
+#include <variant>
+
+#include <fmt/format.h>
+
+#include "commands.hpp"
+#include "lidarq/io.hpp"
+#include "lidarq/projection.hpp"
+
+namespace fs = std::filesystem;
+
+namespace lidarq::cli {
+
+namespace {
+
+struct DemoOptions {
+  BackendOptions backend;
+  std::string data;
+};
+
+// A frame to score: a file of the data folder, or a synthetic cloud.
+struct DemoFrame {
+  std::string name;
+  std::string condition;
+  ImageGeometry geometry;
+  std::string path;   // empty for a synthetic frame
+  PointCloud cloud;   // the synthetic frame's points
+};
+
+ImageGeometry kitti_hdl64() { return ImageGeometry{}; }
+
+ImageGeometry wads_64() {
+  ImageGeometry g;
+  g.el_max_deg = 15.0;  // the WADS sensor's beams span -24.9 ... +14.8 degrees
+  g.el_min_deg = -25.0;
+  return g;
+}
+
+// HDL-32E: 32 beams from -30.67 to +10.67 degrees, 1.333 apart. The field of view reaches half
+// a beam spacing past the outer beams so that every row's centre sits on a beam.
+ImageGeometry hdl32() {
+  ImageGeometry g;
+  g.rows = 32;
+  g.cols = 1024;
+  g.el_max_deg = 10.67 + 1.333 / 2;
+  g.el_min_deg = -30.67 - 1.333 / 2;
+  return g;
+}
+
+std::string data_dir(const DemoOptions& o) {
+  if (!o.data.empty()) return o.data;
+  const char* env = std::getenv("LIDARQ_DATA_DIR");
+  return env && *env ? env : LIDARQ_DATA_DIR;
+}
+
+// The files of `folder` with `extension`, sorted, at most `limit`.
+std::vector<fs::path> files_in(const fs::path& folder, const std::string& extension,
+                               std::size_t limit) {
+  std::vector<fs::path> out;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(folder, ec))
+    if (e.is_regular_file() && e.path().string().ends_with(extension)) out.push_back(e.path());
+  std::sort(out.begin(), out.end());
+  if (out.size() > limit) out.resize(limit);
+  return out;
+}
+
+std::vector<DemoFrame> real_frames(const fs::path& dir) {
+  struct Source {
+    const char* folder;
+    const char* extension;
+    std::size_t limit;
+    const char* condition;
+    ImageGeometry geometry;
+  };
+  const Source sources[] = {
+      {"kitti_hdl64", ".bin", 6, "clear", kitti_hdl64()},
+      {"nuscenes_hdl32", ".pcd.bin", 1, "clear", hdl32()},
+      {"wads_snow_sample", ".bin", 1, "heavy snow", wads_64()},
+      {"radiate_fog_hdl32/velo_lidar", ".csv", 3, "fog", hdl32()},
+  };
+  std::vector<DemoFrame> frames;
+  for (const auto& s : sources)
+    for (const auto& p : files_in(dir / s.folder, s.extension, s.limit))
+      frames.push_back({fs::relative(p, dir).string(), s.condition, s.geometry, p.string(), {}});
+  return frames;
+}
+
+// A street-like scene seen from 1.73 m up: ground, two boxes and a far wall, one point per
+// pixel centre of the KITTI grid. `noise` of the rays instead return from a scatterer between
+// 1 and 8 m (falling snow); `fog_range` > 0 loses every return beyond it.
+PointCloud synthetic_scene(const ImageGeometry& g, double noise, double fog_range,
+                           uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  constexpr double kHeight = 1.73, kDeg = std::numbers::pi / 180;
+  PointCloud cloud;
+  for (int u = 0; u < g.rows; ++u) {
+    const double el = g.row_angle(u) * kDeg;
+    for (int v = 0; v < g.cols; ++v) {
+      const double az_deg = g.col_angle(v);
+      const double az = az_deg * kDeg;
+      // Horizontal distance to what the ray meets: wall at 40 m, boxes at 8 and 12 m.
+      double horizontal = 40.0;
+      float intensity = 0.2f;
+      const double box = az_deg > 20 && az_deg < 40 ? 8.0 : az_deg > -100 && az_deg < -70 ? 12.0 : 0;
+      if (box > 0 && box * std::tan(el) < 0.5) {
+        horizontal = box;
+        intensity = 0.6f;
+      }
+      if (el < 0 && kHeight / std::tan(-el) < horizontal) {
+        horizontal = kHeight / std::tan(-el);
+        intensity = 0.4f;
+      }
+      double range = horizontal / std::cos(el);
+      if (unit(rng) < noise) {
+        range = 1.0 + 7.0 * unit(rng);
+        intensity = 0.02f;
+      }
+      if (range > 80.0 || (fog_range > 0 && range > fog_range)) continue;
+      cloud.push_back(static_cast<float>(range * std::cos(el) * std::cos(az)),
+                      static_cast<float>(range * std::cos(el) * std::sin(az)),
+                      static_cast<float>(range * std::sin(el)), intensity);
+    }
+  }
+  return cloud;
+}
+
+std::vector<DemoFrame> synthetic_frames() {
+  const ImageGeometry g = kitti_hdl64();
+  return {
+      {"synthetic street", "clear", g, "", synthetic_scene(g, 0.0, 0.0, 1)},
+      {"synthetic street", "snow (25% scatter)", g, "", synthetic_scene(g, 0.25, 0.0, 2)},
+      {"synthetic street", "fog (20 m, 10% scatter)", g, "", synthetic_scene(g, 0.10, 20.0, 3)},
+  };
+}
+
+// The name cut in the middle to fit the table's first column.
+std::string fit(const std::string& name, std::size_t width) {
+  if (name.size() <= width) return name;
+  const std::size_t head = (width - 3) / 2;
+  return name.substr(0, head) + "..." + name.substr(name.size() - (width - 3 - head));
+}
+
+Result<FrameScore> score_frame(DemoFrame& f, const MetricConfig& config, Scorer& scorer) {
+  if (!f.path.empty()) {
+    ReadOptions read;
+    read.image_geometry = f.geometry;
+    auto frame = read_frame(f.path, read);
+    if (!frame) return frame.error();
+    if (!std::holds_alternative<PointCloud>(*frame))
+      return fail(Errc::unsupported, f.path + ": the demo scores point clouds only");
+    f.cloud = std::get<PointCloud>(std::move(frame).value());
+  }
+  auto image = project(f.cloud, f.geometry);
+  if (!image) return image.error().with_context(f.name);
+  LIDARQ_TRY(validate(config, image->geometry));
+  return scorer.score(*image, config);
+}
+
+int run_demo(const DemoOptions& o) {
+  if (auto ok = check_backend(o.backend); !ok) return usage_error(ok.error().message);
+  const fs::path dir = fs::path(data_dir(o)).lexically_normal();
+  const bool real = fs::is_directory(dir);
+  std::vector<DemoFrame> frames = real ? real_frames(dir) : synthetic_frames();
+  const MetricConfig config;  // the defaults: 8x64 cells, inverse-square weights, no multiplier
+
+  return run_with_scorer(o.backend, [&](Scorer& scorer) {
+    if (real)
+      fmt::print("Real frames from {}\n", dir.string());
+    else
+      fmt::print("No data folder at {} (set LIDARQ_DATA_DIR): synthetic frames instead\n",
+                 dir.string());
+    fmt::print("backend {} on {}, cells {}x{}, {} weights, intensity multiplier off\n\n",
+               scorer.backend(), scorer.device(), config.cell_rows, config.cell_cols,
+               to_string(config.weights));
+    fmt::print("{:<44} {:<24} {:>8} {:>15}\n", "frame", "condition", "score", "cells occupied");
+    int failed = 0;
+    for (auto& f : frames) {
+      auto s = score_frame(f, config, scorer);
+      if (!s) {
+        ++failed;
+        std::cerr << "lidarq: " << s.error().message << '\n';
+        fmt::print("{:<44} {:<24} {:>8}\n", fit(f.name, 44), f.condition, "error");
+        continue;
+      }
+      std::string score = s->score ? fmt::format("{:.4f}", *s->score) : "-";
+      fmt::print("{:<44} {:<24} {:>8} {:>15}\n", fit(f.name, 44), f.condition, score,
+                 fmt::format("{}/{}", s->cells_occupied, s->grid.cells()));
+    }
+    fmt::print("\nThe score is the mean over cells of Moran's I of the ranges: near 1 when returns\n"
+               "come from continuous surfaces, lower is more anomalous (scattered returns of\n"
+               "snow, fog, spray).\n");
+    return static_cast<int>(failed > 0 ? kExitFailed : kExitOk);
+  });
+}
+
+}  // namespace
+
+Command add_demo_command(CLI::App& parent) {
+  auto o = std::make_shared<DemoOptions>();
+  CLI::App* app =
+      parent.add_subcommand("demo", "Score the bundled real frames (clear, snow, fog) in a table");
+  add_backend_options(*app, o->backend);
+  app->add_option("--data", o->data,
+                  "Folder of real frames (default: $LIDARQ_DATA_DIR, else the build's)");
+  return {app, [o] { return run_demo(*o); }};
+}
+
+}  // namespace lidarq::cli

@@ -1,0 +1,35 @@
+// `lidarq`: scores LiDAR frames for anomalies. One file per subcommand; this one registers them,
+// parses the command line and turns parse errors into one line and exit code 2.
+
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "commands.hpp"
+
+#ifndef LIDARQ_VERSION
+#define LIDARQ_VERSION "0.1.0"  // the project() version; tools/CMakeLists.txt may pass it
+#endif
+
+int main(int argc, char** argv) {
+  using namespace lidarq::cli;
+  CLI::App app{"lidarq: scores LiDAR frames for anomalies by the spatial autocorrelation of "
+               "their ranges, weighted by intensity"};
+  app.set_version_flag("--version", std::string("lidarq ") + LIDARQ_VERSION);
+  // Not require_subcommand(): CLI11 would then answer "a subcommand is required" to a
+  // misspelt one instead of naming it.
+  const std::vector<Command> commands = {add_score_command(app), add_demo_command(app)};
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);
+    std::string message = e.what();
+    for (char& c : message)
+      if (c == '\n') c = ' ';
+    std::cerr << "lidarq: " << message << " (see lidarq --help)\n";
+    return kExitUsage;
+  }
+  for (const auto& c : commands)
+    if (c.app->parsed()) return c.run();
+  return usage_error("a subcommand is required: score or demo (see lidarq --help)");
+}

@@ -1,0 +1,60 @@
+#include "record.hpp"
+
+#include <cmath>
+
+namespace lidarq::cli {
+
+Json number_or_null(double value) { return std::isfinite(value) ? Json(value) : Json(nullptr); }
+
+namespace {
+
+Json numbers_or_nulls(const std::vector<double>& values) {
+  Json out = Json::array();
+  for (double v : values) out.push_back(number_or_null(v));
+  return out;
+}
+
+}  // namespace
+
+Json frame_record(const std::string& source, const FrameScore& frame, const PointCounts& counts,
+                  const ScoreContext& context) {
+  const MetricConfig& config = *context.config;
+  Json r;
+  r["source"] = source;
+  r["status"] = to_string(frame.status);
+  r["score"] = frame.score ? number_or_null(*frame.score) : Json(nullptr);
+  r["grid"] = {{"rows", frame.grid.rows},
+               {"cols", frame.grid.cols},
+               {"cell_rows", frame.grid.cell_rows},
+               {"cell_cols", frame.grid.cell_cols}};
+  r["cells_occupied"] = frame.cells_occupied;
+  r["points_in"] = counts.points_in;
+  r["points_used"] = counts.points_used;
+  r["points_dropped"] = {{"out_of_fov", counts.out_of_fov}, {"invalid", counts.invalid}};
+  r["backend"] = context.backend;
+  r["device"] = context.device;
+  if (config.gamma_ref)
+    r["intensity_multiplier"] = {{"gamma_ref", *config.gamma_ref}, {"k", config.k}};
+  else
+    r["intensity_multiplier"] = "off";
+  r["weights"] = to_string(config.weights);
+  r["empty_cells"] = to_string(config.empty_cells);
+  if (context.cells) {
+    r["cells"] = {{"n", frame.n},
+                  {"moran", numbers_or_nulls(frame.moran)},
+                  {"k", numbers_or_nulls(frame.multiplier)},
+                  {"mean_intensity", numbers_or_nulls(frame.mean_intensity)}};
+  }
+  return r;
+}
+
+Json error_record(const std::string& source, const Error& error) {
+  Json r;
+  r["source"] = source;
+  r["status"] = "error";
+  r["error"] = error.message;
+  r["error_code"] = errc_name(error.code);
+  return r;
+}
+
+}  // namespace lidarq::cli

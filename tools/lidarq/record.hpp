@@ -1,0 +1,42 @@
+#pragma once
+// The JSON record `lidarq score` prints for each frame: a scored frame or an error.
+
+#include <cstdint>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "lidarq/metric.hpp"
+#include "lidarq/result.hpp"
+
+namespace lidarq::cli {
+
+using Json = nlohmann::ordered_json;  // keys in the order the record is documented
+
+/// What happened to a frame's points before scoring.
+struct PointCounts {
+  uint64_t points_in = 0;
+  uint64_t points_used = 0;
+  uint64_t out_of_fov = 0;
+  uint64_t invalid = 0;
+};
+
+/// Where a score came from, for the record.
+struct ScoreContext {
+  const MetricConfig* config = nullptr;
+  std::string backend;
+  std::string device;
+  bool cells = false;  // include the per-cell arrays
+};
+
+/// {"source", "status", "score", "grid", ..., "cells"?} for a scored frame.
+Json frame_record(const std::string& source, const FrameScore& frame, const PointCounts& counts,
+                  const ScoreContext& context);
+
+/// {"source", "status": "error", "error", "error_code"} for a frame that could not be scored.
+Json error_record(const std::string& source, const Error& error);
+
+/// A number, or null for NaN and infinities (JSON has no such numbers).
+Json number_or_null(double value);
+
+}  // namespace lidarq::cli

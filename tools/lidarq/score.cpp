@@ -1,0 +1,164 @@
+// `lidarq score`: reads, projects and scores each file, printing one JSON record per file.
+
+#include <algorithm>
+#include <iostream>
+#include <memory>
+#include <variant>
+
+#include "commands.hpp"
+#include "lidarq/io.hpp"
+#include "lidarq/projection.hpp"
+#include "output.hpp"
+#include "record.hpp"
+
+namespace lidarq::cli {
+
+namespace {
+
+struct ScoreOptions {
+  GeometryOptions geometry;
+  MetricOptions metric;
+  BackendOptions backend;
+  std::string fields = "xyzi";
+  CLI::Option* fields_option = nullptr;
+  bool cells = false;
+  std::string output;
+  std::vector<std::string> files;
+};
+
+constexpr const char* kFooter = R"(Records: one JSON object per line and per FILE, in order, on stdout (or in --output,
+written to FILE.tmp and renamed when the batch is done):
+  {"source", "status": "ok" | "no_returns" | "non_finite", "score" (null unless ok), "grid",
+   "cells_occupied", "points_in", "points_used", "points_dropped": {"out_of_fov", "invalid"},
+   "backend", "device", "intensity_multiplier" ("off" without --gamma-ref), "weights",
+   "empty_cells", "cells" (with --cells: "n", "moran", "k", "mean_intensity", row-major,
+   null for empty cells)}
+A file that cannot be scored gives {"source", "status": "error", "error", "error_code"}
+and a line "lidarq: <file>: <problem>" on stderr; the other files are still scored.
+Lower scores are more anomalous.
+
+Files: .bin (float32 x y z intensity; .pcd.bin and --fields xyzir add a ring), .csv/.txt
+(x,y,z,intensity[,ring]), .npy ((rows, cols, 2) range and intensity; rows and cols come from
+the array, the angles from the geometry options).
+
+Exit status: 0 every file scored (no_returns and non_finite included), 1 a file failed or
+no scorer could be made, 2 bad options, 3 Vulkan validation messages (LIDARQ_VALIDATION=1).)";
+
+bool is_npy(const std::string& path) {
+  return path.size() >= 4 && std::equal(path.end() - 4, path.end(), ".npy",
+                                        [](char a, char b) { return std::tolower(a) == b; });
+}
+
+// Everything fixed for the batch.
+struct Batch {
+  ImageGeometry geometry;
+  MetricConfig config;
+  ReadOptions read;
+  bool cells = false;
+};
+
+Result<Json> score_file(const std::string& path, const Batch& batch, Scorer& scorer) {
+  auto frame = read_frame(path, batch.read);
+  if (!frame) return frame.error();
+  PointCounts counts;
+  RangeImage image;
+  if (auto* cloud = std::get_if<PointCloud>(&frame.value())) {
+    ProjectionStats stats;
+    auto projected = project(*cloud, batch.geometry, &stats);
+    if (!projected) return projected.error().with_context(path);
+    image = std::move(projected).value();
+    counts = {stats.points_in, stats.points_used, stats.out_of_fov, stats.invalid};
+  } else {
+    image = std::get<RangeImage>(std::move(frame).value());
+    // The array's size is known only now: the cells must divide it.
+    if (auto ok = validate(batch.config, image.geometry); !ok) return ok.error().with_context(path);
+    counts.points_in = counts.points_used = static_cast<uint64_t>(
+        std::count_if(image.range.begin(), image.range.end(), [](float r) { return r > 0; }));
+  }
+  auto scored = scorer.score(image, batch.config);
+  if (!scored) return scored.error().with_context(path);
+  if (scored->status == FrameStatus::non_finite)
+    std::cerr << "lidarq: " << path << ": warning: a cell's value is not finite (corrupt "
+                                       "intensity or range?); score null\n";
+  return frame_record(path, *scored,
+                      counts, {&batch.config, scorer.backend(), scorer.device(), batch.cells});
+}
+
+std::string dump(const Json& record) {
+  // Paths need not be UTF-8; replace what is not rather than throw.
+  return record.dump(-1, ' ', false, Json::error_handler_t::replace);
+}
+
+int run_score(const ScoreOptions& o) {
+  Batch batch;
+  auto geometry = to_geometry(o.geometry);
+  if (!geometry) return usage_error(geometry.error().message);
+  batch.geometry = *geometry;
+  auto config = to_config(o.metric);
+  if (!config) return usage_error(config.error().message);
+  batch.config = *config;
+  // Point clouds are projected onto the options' grid, so the cells must divide it; .npy
+  // images bring their own size, checked per file.
+  const bool all_npy = std::all_of(o.files.begin(), o.files.end(), is_npy);
+  auto valid = all_npy ? validate_alone(batch.config, batch.geometry)
+                       : validate(batch.config, batch.geometry);
+  if (!valid) return usage_error(valid.error().message);
+  if (auto ok = check_backend(o.backend); !ok) return usage_error(ok.error().message);
+  auto fields = parse_bin_fields(o.fields);
+  if (!fields) return usage_error("--fields '" + o.fields + "' is not xyzi or xyzir");
+  batch.read.bin_fields = *fields;
+  batch.read.pcd_bin_is_xyzir = o.fields_option->count() == 0;
+  batch.read.image_geometry = batch.geometry;
+  batch.cells = o.cells;
+
+  JsonlSink sink;
+  if (auto ok = sink.open(o.output); !ok) {
+    std::cerr << "lidarq: " << ok.error().message << '\n';
+    return kExitFailed;
+  }
+  return run_with_scorer(o.backend, [&](Scorer& scorer) {
+    int failed = 0;
+    for (const auto& path : o.files) {
+      auto record = score_file(path, batch, scorer);
+      if (!record) {
+        ++failed;
+        std::cerr << "lidarq: " << record.error().message << '\n';
+      }
+      auto ok = sink.write(dump(record ? *record : error_record(path, record.error())));
+      if (!ok) {
+        std::cerr << "lidarq: " << ok.error().message << '\n';
+        return static_cast<int>(kExitFailed);
+      }
+    }
+    if (auto ok = sink.commit(); !ok) {
+      std::cerr << "lidarq: " << ok.error().message << '\n';
+      return static_cast<int>(kExitFailed);
+    }
+    return static_cast<int>(failed > 0 ? kExitFailed : kExitOk);
+  });
+}
+
+}  // namespace
+
+Command add_score_command(CLI::App& parent) {
+  auto o = std::make_shared<ScoreOptions>();
+  CLI::App* app = parent.add_subcommand("score", "Score LiDAR frames, one JSON line per file");
+  app->footer(kFooter);
+  add_geometry_options(*app, o->geometry);
+  add_metric_options(*app, o->metric);
+  add_backend_options(*app, o->backend);
+  o->fields_option =
+      app->add_option("--fields", o->fields,
+                      "Record layout of .bin files: xyzi or xyzir (default: xyzir for names "
+                      "ending .pcd.bin, else xyzi)")
+          ->group("Input");
+  app->add_flag("--cells", o->cells, "Include the per-cell arrays in each record")
+      ->group("Output");
+  app->add_option("--output", o->output, "Write the JSON Lines to FILE instead of stdout")
+      ->group("Output");
+  app->add_option("FILE", o->files, "Frames to score (.bin, .pcd.bin, .csv, .txt, .npy)")
+      ->required();
+  return {app, [o] { return run_score(*o); }};
+}
+
+}  // namespace lidarq::cli
