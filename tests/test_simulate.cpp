@@ -13,6 +13,7 @@
 #include "lidarq/baselines.hpp"
 #include "lidarq/projection.hpp"
 #include "lidarq/scorer.hpp"
+#include "lidarq/sensors.hpp"
 #include "lidarq/simulate.hpp"
 
 namespace lidarq {
@@ -367,6 +368,33 @@ TEST(Noise, LabelledInputKeepsItsLabelsAndRingsAndChains) {
   // Without rings in, no rings out.
   cloud.ring.clear();
   EXPECT_FALSE(noisy(cloud, NoiseKind::emi, 0.5, g).has_ring());
+}
+
+// Presets plug in through their geometry and intensity scale: uneven beam tables, a
+// forward-looking unit's narrow field of view, 8-bit intensity. Every model's output stays on
+// the sensor's beams and inside its field of view.
+TEST(Noise, EveryModelWorksOnEverySensorPresetsGeometry) {
+  for (const char* name : {"vlp16", "hdl64", "wads", "forward-120x25"}) {
+    SCOPED_TRACE(name);
+    auto preset = sensor_preset(name, 512);
+    ASSERT_TRUE(preset.ok()) << preset.error().message;
+    SensorModel sensor;
+    sensor.intensity_max = preset->intensity_max;
+    const PointCloud clean = clean_frame(preset->geometry, 7, sensor);
+    ASSERT_GT(clean.size(), 0u);
+    NoiseContext ctx = context_for(preset->geometry);
+    ctx.intensity_max = preset->intensity_max;
+    for (NoiseKind k : noise_kinds()) {
+      NoiseStats stats;
+      auto out = apply_noise(clean, {k, 0.5}, ctx, &stats);
+      ASSERT_TRUE(out.ok()) << to_string(k) << ": " << out.error().message;
+      EXPECT_GT(stats.added, 0u) << to_string(k);
+      ProjectionStats projected;
+      ASSERT_TRUE(project(*out, preset->geometry, &projected).ok());
+      EXPECT_EQ(projected.out_of_fov + projected.invalid, 0u) << to_string(k);
+      for (float gamma : out->intensity) ASSERT_LE(gamma, preset->intensity_max);
+    }
+  }
 }
 
 // ---- baselines ---------------------------------------------------------------------------
