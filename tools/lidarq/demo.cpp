@@ -17,6 +17,7 @@
 #include "commands.hpp"
 #include "lidarq/io.hpp"
 #include "lidarq/projection.hpp"
+#include "lidarq/sensors.hpp"
 
 namespace fs = std::filesystem;
 
@@ -34,29 +35,10 @@ struct DemoFrame {
   std::string name;
   std::string condition;
   ImageGeometry geometry;
+  MetricConfig config;
   std::string path;   // empty for a synthetic frame
   PointCloud cloud;   // the synthetic frame's points
 };
-
-ImageGeometry kitti_hdl64() { return ImageGeometry{}; }
-
-ImageGeometry wads_64() {
-  ImageGeometry g;
-  g.el_max_deg = 15.0;  // the WADS sensor's beams span -24.9 ... +14.8 degrees
-  g.el_min_deg = -25.0;
-  return g;
-}
-
-// HDL-32E: 32 beams from -30.67 to +10.67 degrees, 1.333 apart. The field of view reaches half
-// a beam spacing past the outer beams so that every row's centre sits on a beam.
-ImageGeometry hdl32() {
-  ImageGeometry g;
-  g.rows = 32;
-  g.cols = 1024;
-  g.el_max_deg = 10.67 + 1.333 / 2;
-  g.el_min_deg = -30.67 - 1.333 / 2;
-  return g;
-}
 
 std::string data_dir(const DemoOptions& o) {
   if (!o.data.empty()) return o.data;
@@ -76,24 +58,32 @@ std::vector<fs::path> files_in(const fs::path& folder, const std::string& extens
   return out;
 }
 
-std::vector<DemoFrame> real_frames(const fs::path& dir) {
+// The frames of the data folder, each with its sensor's preset geometry and cell.
+Result<std::vector<DemoFrame>> real_frames(const fs::path& dir) {
   struct Source {
     const char* folder;
     const char* extension;
     std::size_t limit;
     const char* condition;
-    ImageGeometry geometry;
+    const char* sensor;
   };
   const Source sources[] = {
-      {"kitti_hdl64", ".bin", 6, "clear", kitti_hdl64()},
-      {"nuscenes_hdl32", ".pcd.bin", 1, "clear", hdl32()},
-      {"wads_snow_sample", ".bin", 1, "heavy snow", wads_64()},
-      {"radiate_fog_hdl32/velo_lidar", ".csv", 3, "fog", hdl32()},
+      {"kitti_hdl64", ".bin", 6, "clear", "hdl64"},
+      {"nuscenes_hdl32", ".pcd.bin", 1, "clear", "hdl32"},
+      {"wads_snow_sample", ".bin", 1, "heavy snow", "wads"},
+      {"radiate_fog_hdl32/velo_lidar", ".csv", 3, "fog", "hdl32"},
   };
   std::vector<DemoFrame> frames;
-  for (const auto& s : sources)
+  for (const auto& s : sources) {
+    auto preset = sensor_preset(s.sensor);
+    if (!preset) return preset.error();
+    MetricConfig config;
+    config.cell_rows = preset->cell_rows;
+    config.cell_cols = preset->cell_cols;
     for (const auto& p : files_in(dir / s.folder, s.extension, s.limit))
-      frames.push_back({fs::relative(p, dir).string(), s.condition, s.geometry, p.string(), {}});
+      frames.push_back({fs::relative(p, dir).string(), std::string(s.condition) + " (" + s.sensor + ")",
+                        preset->geometry, config, p.string(), {}});
+  }
   return frames;
 }
 
@@ -137,12 +127,14 @@ PointCloud synthetic_scene(const ImageGeometry& g, double noise, double fog_rang
   return cloud;
 }
 
+// On `lidarq score`'s default grid and cells.
 std::vector<DemoFrame> synthetic_frames() {
-  const ImageGeometry g = kitti_hdl64();
+  const ImageGeometry g;
+  const MetricConfig c;
   return {
-      {"synthetic street", "clear", g, "", synthetic_scene(g, 0.0, 0.0, 1)},
-      {"synthetic street", "snow (25% scatter)", g, "", synthetic_scene(g, 0.25, 0.0, 2)},
-      {"synthetic street", "fog (20 m, 10% scatter)", g, "", synthetic_scene(g, 0.10, 20.0, 3)},
+      {"synthetic street", "clear", g, c, "", synthetic_scene(g, 0.0, 0.0, 1)},
+      {"synthetic street", "snow (25% scatter)", g, c, "", synthetic_scene(g, 0.25, 0.0, 2)},
+      {"synthetic street", "fog (20 m, 10% scatter)", g, c, "", synthetic_scene(g, 0.10, 20.0, 3)},
   };
 }
 
@@ -153,7 +145,7 @@ std::string fit(const std::string& name, std::size_t width) {
   return name.substr(0, head) + "..." + name.substr(name.size() - (width - 3 - head));
 }
 
-Result<FrameScore> score_frame(DemoFrame& f, const MetricConfig& config, Scorer& scorer) {
+Result<FrameScore> score_frame(DemoFrame& f, Scorer& scorer) {
   if (!f.path.empty()) {
     ReadOptions read;
     read.image_geometry = f.geometry;
@@ -165,16 +157,20 @@ Result<FrameScore> score_frame(DemoFrame& f, const MetricConfig& config, Scorer&
   }
   auto image = project(f.cloud, f.geometry);
   if (!image) return image.error().with_context(f.name);
-  LIDARQ_TRY(validate(config, image->geometry));
-  return scorer.score(*image, config);
+  LIDARQ_TRY(validate(f.config, image->geometry));
+  return scorer.score(*image, f.config);
 }
 
 int run_demo(const DemoOptions& o) {
   if (auto ok = check_backend(o.backend); !ok) return usage_error(ok.error().message);
   const fs::path dir = fs::path(data_dir(o)).lexically_normal();
   const bool real = fs::is_directory(dir);
-  std::vector<DemoFrame> frames = real ? real_frames(dir) : synthetic_frames();
-  const MetricConfig config;  // the defaults: 8x64 cells, inverse-square weights, no multiplier
+  auto listed = real ? real_frames(dir) : Result<std::vector<DemoFrame>>(synthetic_frames());
+  if (!listed) {
+    std::cerr << "lidarq: " << listed.error().message << '\n';
+    return static_cast<int>(kExitFailed);
+  }
+  std::vector<DemoFrame> frames = std::move(listed).value();
 
   return run_with_scorer(o.backend, [&](Scorer& scorer) {
     if (real)
@@ -182,13 +178,13 @@ int run_demo(const DemoOptions& o) {
     else
       fmt::print("No data folder at {} (set LIDARQ_DATA_DIR): synthetic frames instead\n",
                  dir.string());
-    fmt::print("backend {} on {}, cells {}x{}, {} weights, intensity multiplier off\n\n",
-               scorer.backend(), scorer.device(), config.cell_rows, config.cell_cols,
-               to_string(config.weights));
-    fmt::print("{:<44} {:<24} {:>8} {:>15}\n", "frame", "condition", "score", "cells occupied");
+    fmt::print("backend {} on {}; inverse-square weights, intensity multiplier off\n\n",
+               scorer.backend(), scorer.device());
+    fmt::print("{:<44} {:<24} {:>8} {:>6} {:>15}\n", "frame", "condition (sensor)", "score",
+               "cell", "cells occupied");
     int failed = 0;
     for (auto& f : frames) {
-      auto s = score_frame(f, config, scorer);
+      auto s = score_frame(f, scorer);
       if (!s) {
         ++failed;
         std::cerr << "lidarq: " << s.error().message << '\n';
@@ -196,7 +192,8 @@ int run_demo(const DemoOptions& o) {
         continue;
       }
       std::string score = s->score ? fmt::format("{:.4f}", *s->score) : "-";
-      fmt::print("{:<44} {:<24} {:>8} {:>15}\n", fit(f.name, 44), f.condition, score,
+      fmt::print("{:<44} {:<24} {:>8} {:>6} {:>15}\n", fit(f.name, 44), f.condition, score,
+                 fmt::format("{}x{}", f.config.cell_rows, f.config.cell_cols),
                  fmt::format("{}/{}", s->cells_occupied, s->grid.cells()));
     }
     fmt::print("\nThe score is the mean over cells of Moran's I of the ranges: near 1 when returns\n"
