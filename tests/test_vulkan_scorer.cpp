@@ -73,6 +73,19 @@ struct Case {
   }
 };
 
+Case make_case(int cell_rows, int cell_cols, int grid_rows, int grid_cols, double valid,
+               Structure structure, uint32_t seed) {
+  Case c;
+  c.config.cell_rows = cell_rows;
+  c.config.cell_cols = cell_cols;
+  c.grid_rows = grid_rows;
+  c.grid_cols = grid_cols;
+  c.valid = valid;
+  c.structure = structure;
+  c.seed = seed;
+  return c;
+}
+
 ImageGeometry geometry_of(const Case& c) {
   ImageGeometry g;
   g.rows = c.grid_rows * c.config.cell_rows;
@@ -198,20 +211,14 @@ std::vector<Case> random_cases() {
       if (gr >= gc) gr = std::max(1, gr / 2); else gc = std::max(1, gc / 2);
     }
     for (int variant = 0; variant < 5; ++variant) {
-      Case c;
-      c.config.cell_rows = a;
-      c.config.cell_cols = b;
-      c.grid_rows = gr;
-      c.grid_cols = gc;
-      c.valid = sparsities[variant % sparsities.size()];
-      c.structure = structures[(variant + a) % structures.size()];
+      Case c = make_case(a, b, gr, gc, sparsities[variant % sparsities.size()],
+                         structures[(variant + a) % structures.size()], seed++);
       c.config.weights = variant % 2 == 0 ? Weights::inverse_square : Weights::uniform;
       if (variant == 1 || variant == 3) c.config.weights = Weights::inverse_square;
       c.config.empty_cells = (variant + b) % 2 == 0 ? EmptyCells::skip : EmptyCells::zero;
       if (variant % 3 != 1) c.config.gamma_ref = 0.5;
       c.config.k = variant == 2 ? 2.0 : 1.0;
       c.elevation_table = variant == 3 || variant == 4;
-      c.seed = seed++;
       cases.push_back(c);
     }
   }
@@ -228,41 +235,41 @@ const char* to_string(Path p) {
   return "?";
 }
 
-std::unique_ptr<VulkanScorer> make_scorer_on(Path path, const std::shared_ptr<ValidationLog>& log) {
-  ScorerOptions options;
-  options.validation = log;
-  VulkanTuning tuning;
-  tuning.force_shared_reduction = path == Path::shared_reduction;
-  tuning.force_staging = path == Path::staged_buffers;
-  auto scorer = make_vulkan_scorer(options, tuning);
-  if (!scorer) {
-    ADD_FAILURE() << "make_vulkan_scorer: " << scorer.error().message;
-    return nullptr;
+// Runs `body` on a Vulkan scorer of `path` under the validation layer, then fails the test on
+// any message, including those of the scorer's device and instance teardown.
+template <class Body>
+void with_scorer(Path path, Body body) {
+  auto log = std::make_shared<ValidationLog>();
+  {
+    ScorerOptions options;
+    options.validation = log;
+    VulkanTuning tuning;
+    tuning.force_shared_reduction = path == Path::shared_reduction;
+    tuning.force_staging = path == Path::staged_buffers;
+    auto scorer = make_vulkan_scorer(options, tuning);
+    ASSERT_TRUE(scorer.ok()) << "make_vulkan_scorer: " << scorer.error().message;
+    body(**scorer);
   }
-  return std::move(scorer).value();
+  test::expect_no_validation_messages(*log);
 }
 
 class VulkanVsReference : public ::testing::TestWithParam<Path> {};
 
 TEST_P(VulkanVsReference, RandomFramesThroughOneScorer) {
-  auto log = std::make_shared<ValidationLog>();
-  {
-    auto scorer = make_scorer_on(GetParam(), log);
-    ASSERT_TRUE(scorer);
-    if (GetParam() == Path::default_path && !scorer->device_info().subgroup_arithmetic())
-      GTEST_SKIP() << scorer->device() << " has no subgroup arithmetic in compute";
-    EXPECT_EQ(scorer->uses_subgroups(), GetParam() != Path::shared_reduction);
+  with_scorer(GetParam(), [](VulkanScorer& scorer) {
+    if (GetParam() == Path::default_path && !scorer.device_info().subgroup_arithmetic())
+      GTEST_SKIP() << scorer.device() << " has no subgroup arithmetic in compute";
+    EXPECT_EQ(scorer.uses_subgroups(), GetParam() != Path::shared_reduction);
     // The staged path runs a subset: it changes the transfers, not the arithmetic.
     const auto cases = random_cases();
     for (std::size_t i = 0; i < cases.size(); ++i) {
       if (GetParam() == Path::staged_buffers && i % 4 != 0) continue;
       const Case& c = cases[i];
-      const std::string what = std::string(to_string(GetParam())) + ": " + c.describe();
-      score_and_compare(*scorer, make_image(c), c.config, what);
-      if (HasFatalFailure()) return;
+      score_and_compare(scorer, make_image(c), c.config,
+                        std::string(to_string(GetParam())) + ": " + c.describe());
+      if (::testing::Test::HasFatalFailure()) return;
     }
-  }
-  test::expect_no_validation_messages(*log);
+  });
 }
 
 INSTANTIATE_TEST_SUITE_P(Paths, VulkanVsReference,
@@ -280,80 +287,45 @@ INSTANTIATE_TEST_SUITE_P(Paths, VulkanVsReference,
 // Fully populated 64 x 64 cells: 16.7M pairs each, far beyond what one invocation may loop on
 // lavapipe. Both reductions.
 TEST(VulkanScorer, FullLargeCellsAreExact) {
-  auto log = std::make_shared<ValidationLog>();
-  {
-    for (Path path : {Path::default_path, Path::shared_reduction}) {
-      auto scorer = make_scorer_on(path, log);
-      ASSERT_TRUE(scorer);
+  for (Path path : {Path::default_path, Path::shared_reduction}) {
+    with_scorer(path, [path](VulkanScorer& scorer) {
       for (Structure s : {Structure::scattered, Structure::smooth}) {
-        Case c;
-        c.config.cell_rows = 64;
-        c.config.cell_cols = 64;
-        c.grid_rows = 1;
-        c.grid_cols = 2;
-        c.structure = s;
+        Case c = make_case(64, 64, 1, 2, 1.0, s, 77);
         c.config.gamma_ref = 0.4;
-        c.seed = 77;
-        score_and_compare(*scorer, make_image(c), c.config,
+        score_and_compare(scorer, make_image(c), c.config,
                           std::string(to_string(path)) + ": " + c.describe());
       }
-    }
+    });
   }
-  test::expect_no_validation_messages(*log);
 }
 
 // Cells bigger than one chunk of pixels j (kPairChunk = 4096) need several chunks.
 TEST(VulkanScorer, CellsLargerThanOneChunk) {
-  auto log = std::make_shared<ValidationLog>();
-  {
-    auto scorer = make_scorer_on(Path::default_path, log);
-    ASSERT_TRUE(scorer);
-    Case c;
-    c.config.cell_rows = 40;
-    c.config.cell_cols = 150;  // 6000 pixels: two chunks, 24 blocks
-    c.grid_rows = 1;
-    c.grid_cols = 1;
-    c.valid = 0.9;
-    c.structure = Structure::smooth;
-    c.seed = 5;
-    score_and_compare(*scorer, make_image(c), c.config, c.describe());
-  }
-  test::expect_no_validation_messages(*log);
+  with_scorer(Path::default_path, [](VulkanScorer& scorer) {
+    const Case c = make_case(40, 150, 1, 1, 0.9, Structure::smooth, 5);  // 2 chunks, 24 blocks
+    score_and_compare(scorer, make_image(c), c.config, c.describe());
+  });
 }
 
 TEST(VulkanScorer, BuffersAreReusedAcrossFrames) {
-  auto log = std::make_shared<ValidationLog>();
-  {
-    auto scorer = make_scorer_on(Path::default_path, log);
-    ASSERT_TRUE(scorer);
-    Case small;
-    small.config.cell_rows = 4;
-    small.config.cell_cols = 8;
-    small.grid_rows = 3;
-    small.grid_cols = 5;
-    small.structure = Structure::scattered;
-    small.valid = 0.7;
-    Case big = small;
-    big.grid_rows = 16;
-    big.grid_cols = 32;
-    big.seed = 2;
-
-    score_and_compare(*scorer, make_image(small), small.config, "small: " + small.describe());
-    const int after_small = scorer->buffer_allocations();
-    score_and_compare(*scorer, make_image(big), big.config, "big: " + big.describe());
-    const int after_big = scorer->buffer_allocations();
+  with_scorer(Path::default_path, [](VulkanScorer& scorer) {
+    Case small = make_case(4, 8, 3, 5, 0.7, Structure::scattered, 1);
+    Case big = make_case(4, 8, 16, 32, 0.7, Structure::scattered, 2);
+    score_and_compare(scorer, make_image(small), small.config, "small: " + small.describe());
+    const int after_small = scorer.buffer_allocations();
+    score_and_compare(scorer, make_image(big), big.config, "big: " + big.describe());
+    const int after_big = scorer.buffer_allocations();
     EXPECT_GT(after_big, after_small);
     for (uint32_t seed = 10; seed < 13; ++seed) {
       small.seed = big.seed = seed;
-      score_and_compare(*scorer, make_image(small), small.config, "small again: " + small.describe());
-      score_and_compare(*scorer, make_image(big), big.config, "big again: " + big.describe());
+      score_and_compare(scorer, make_image(small), small.config, "small again: " + small.describe());
+      score_and_compare(scorer, make_image(big), big.config, "big again: " + big.describe());
     }
-    EXPECT_EQ(scorer->buffer_allocations(), after_big) << "a steady-state frame allocated";
-  }
-  test::expect_no_validation_messages(*log);
+    EXPECT_EQ(scorer.buffer_allocations(), after_big) << "a steady-state frame allocated";
+  });
 }
 
-TEST(VulkanScorer, FrameWithoutReturns) {
+TEST(VulkanScorer, FactoryAndFrameWithoutReturns) {
   auto log = std::make_shared<ValidationLog>();
   {
     auto scorer = test::make_checked_scorer("vulkan", log);
@@ -361,10 +333,7 @@ TEST(VulkanScorer, FrameWithoutReturns) {
     EXPECT_EQ(scorer->backend(), "vulkan");
     EXPECT_FALSE(scorer->device().empty());
     for (EmptyCells e : {EmptyCells::skip, EmptyCells::zero}) {
-      Case c;
-      c.grid_rows = 2;
-      c.grid_cols = 3;
-      c.valid = 0.0;
+      Case c = make_case(8, 64, 2, 3, 0.0, Structure::smooth, 1);
       c.config.empty_cells = e;
       auto got = scorer->score(make_image(c), c.config);
       ASSERT_TRUE(got.ok()) << got.error().message;
@@ -384,10 +353,7 @@ TEST(VulkanScorer, FrameWithoutReturns) {
 
 // A few pixels per cell: n = 1 and 2 give -1, equal ranges give +1.
 TEST(VulkanScorer, SpecialCasesOfSmallAndConstantCells) {
-  auto log = std::make_shared<ValidationLog>();
-  {
-    auto scorer = test::make_checked_scorer("vulkan", log);
-    ASSERT_TRUE(scorer);
+  with_scorer(Path::default_path, [](VulkanScorer& scorer) {
     MetricConfig config;
     config.cell_rows = 2;
     config.cell_cols = 2;
@@ -395,32 +361,27 @@ TEST(VulkanScorer, SpecialCasesOfSmallAndConstantCells) {
     g.rows = 2;
     g.cols = 8;
     RangeImage im = RangeImage::empty(g);
-    im.range[0] = 10;                                     // cell 0: n = 1
-    im.range[2] = 10, im.range[3] = 12;                   // cell 1: n = 2
-    im.range[4] = im.range[5] = im.range[12] = 7.5f;      // cell 2: constant, n = 3
-    auto got = scorer->score(im, config);
+    im.range[0] = 10;                                 // cell 0: n = 1
+    im.range[2] = 10, im.range[3] = 12;               // cell 1: n = 2
+    im.range[4] = im.range[5] = im.range[12] = 7.5f;  // cell 2: constant, n = 3
+    auto got = scorer.score(im, config);
     ASSERT_TRUE(got.ok()) << got.error().message;
     EXPECT_EQ(got->moran[0], -1.0);
     EXPECT_EQ(got->moran[1], -1.0);
     EXPECT_EQ(got->moran[2], 1.0);
     EXPECT_TRUE(std::isnan(got->moran[3]));
-    score_and_compare(*scorer, im, config, "special cases");
-  }
-  test::expect_no_validation_messages(*log);
+    score_and_compare(scorer, im, config, "special cases");
+  });
 }
 
 TEST(VulkanScorer, RejectsAConfigurationThatDoesNotFit) {
-  auto log = std::make_shared<ValidationLog>();
-  {
-    auto scorer = test::make_checked_scorer("vulkan", log);
-    ASSERT_TRUE(scorer);
+  with_scorer(Path::default_path, [](VulkanScorer& scorer) {
     MetricConfig config;
     config.cell_rows = 5;  // does not divide 64
-    auto got = scorer->score(RangeImage::empty(ImageGeometry{}), config);
+    auto got = scorer.score(RangeImage::empty(ImageGeometry{}), config);
     ASSERT_FALSE(got.ok());
     EXPECT_EQ(got.error().code, Errc::invalid_argument);
-  }
-  test::expect_no_validation_messages(*log);
+  });
 }
 
 TEST(VulkanScorer, DeviceBySelectorAndUnknownDevice) {
@@ -446,19 +407,13 @@ TEST(VulkanScorer, DeviceBySelectorAndUnknownDevice) {
 }
 
 TEST(VulkanScorer, RecordsDeviceTime) {
-  auto log = std::make_shared<ValidationLog>();
-  {
-    auto scorer = make_scorer_on(Path::default_path, log);
-    ASSERT_TRUE(scorer);
-    if (!scorer->device_info().timestamps) GTEST_SKIP() << scorer->device() << ": no timestamps";
-    Case c;
-    c.grid_rows = 2;
-    c.grid_cols = 4;
-    ASSERT_TRUE(scorer->score(make_image(c), c.config).ok());
-    ASSERT_TRUE(scorer->last_device_time_ms().has_value());
-    EXPECT_GT(*scorer->last_device_time_ms(), 0.0);
-  }
-  test::expect_no_validation_messages(*log);
+  with_scorer(Path::default_path, [](VulkanScorer& scorer) {
+    if (!scorer.device_info().timestamps) GTEST_SKIP() << scorer.device() << ": no timestamps";
+    const Case c = make_case(8, 64, 2, 4, 1.0, Structure::smooth, 1);
+    ASSERT_TRUE(scorer.score(make_image(c), c.config).ok());
+    ASSERT_TRUE(scorer.last_device_time_ms().has_value());
+    EXPECT_GT(*scorer.last_device_time_ms(), 0.0);
+  });
 }
 
 // Real frames projected to 64 x 2048: KITTI (clear) and WADS (snow), at the default 8 x 64
@@ -473,8 +428,7 @@ class RealFrames : public ::testing::TestWithParam<RealFrame> {};
 
 TEST_P(RealFrames, MatchReference) {
   LIDARQ_REQUIRE_DATA();
-  const std::string path = test::data_path(GetParam().file);
-  auto cloud = read_bin(path, BinFields::xyzi);
+  auto cloud = read_bin(test::data_path(GetParam().file), BinFields::xyzi);
   ASSERT_TRUE(cloud.ok()) << cloud.error().message;
   ImageGeometry g;
   g.rows = 64;
@@ -483,22 +437,17 @@ TEST_P(RealFrames, MatchReference) {
   g.el_min_deg = -25.0;
   auto image = project(*cloud, g);
   ASSERT_TRUE(image.ok()) << image.error().message;
-
-  auto log = std::make_shared<ValidationLog>();
-  {
-    auto scorer = make_scorer_on(Path::default_path, log);
-    ASSERT_TRUE(scorer);
+  with_scorer(Path::default_path, [&](VulkanScorer& scorer) {
     for (auto [a, b] : {std::pair{8, 64}, std::pair{64, 64}}) {
       MetricConfig config;
       config.cell_rows = a;
       config.cell_cols = b;
       config.gamma_ref = GetParam().gamma_ref;
-      score_and_compare(*scorer, *image, config,
+      score_and_compare(scorer, *image, config,
                         std::string(GetParam().file) + ", cells " + std::to_string(a) + "x" +
                             std::to_string(b));
     }
-  }
-  test::expect_no_validation_messages(*log);
+  });
 }
 
 INSTANTIATE_TEST_SUITE_P(Data, RealFrames,
