@@ -4,5 +4,7 @@ if(LIDARQ_BENCH_SOURCES)
   add_executable(lidarq_bench ${LIDARQ_BENCH_SOURCES})
   set_target_properties(lidarq_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}")
   target_compile_definitions(lidarq_bench PRIVATE LIDARQ_DATA_DIR="${LIDARQ_DATA_DIR}")
+  # src/ for the cpu scorer's thread pool, which the GEMM ceiling (sgemm_probe) runs on.
+  target_include_directories(lidarq_bench PRIVATE "${CMAKE_SOURCE_DIR}/src")
   target_link_libraries(lidarq_bench PRIVATE lidarq benchmark::benchmark Eigen3::Eigen fmt::fmt)
 endif()

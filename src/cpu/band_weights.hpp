@@ -26,6 +26,13 @@ struct BandWeights {
 
   int pixels() const { return cell_rows * cell_cols; }
   bool has_matrix() const { return matrix.size() > 0; }
+  /// w_ij between pixels i != j (index du * b + dv): the matrix's float where there is one (a
+  /// load instead of a division; its rounding is far below the metric's tolerance).
+  double at(int i, int j) const {
+    // The matrix is exactly symmetric; (j, i) walks down column i when j is the inner loop.
+    if (has_matrix()) return matrix(j, i);
+    return weight(i / cell_cols, i % cell_cols, j / cell_cols, j % cell_cols);
+  }
   /// w_ij in double between pixels (du_i, dv_i) and (du_j, dv_j), which must differ.
   double weight(int du_i, int dv_i, int du_j, int dv_j) const {
     const int dv = dv_i > dv_j ? dv_i - dv_j : dv_j - dv_i;

@@ -1,48 +1,113 @@
 #include "cpu/cell_sums.hpp"
 
 #include <algorithm>
+#include <cstring>
 #include <limits>
 
 namespace lidarq::cpu {
 
+namespace {
+
+// Eight floats and four doubles to a register with AVX (two SSE registers without), as GCC and
+// Clang vector extensions: the loops below keep double sums, which compilers do not vectorise
+// on their own since that reorders the additions.
+using F4 = float __attribute__((vector_size(16)));
+using F8 = float __attribute__((vector_size(32)));
+using D4 = double __attribute__((vector_size(32)));
+constexpr int kLanes = 8;
+
+F8 load(const float* p) {
+  F8 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+void store(float* p, F8 v) { std::memcpy(p, &v, sizeof v); }
+D4 low(F8 v) { return __builtin_convertvector(__builtin_shufflevector(v, v, 0, 1, 2, 3), D4); }
+D4 high(F8 v) { return __builtin_convertvector(__builtin_shufflevector(v, v, 4, 5, 6, 7), D4); }
+F8 join(D4 a, D4 b) {
+  return __builtin_shufflevector(__builtin_convertvector(a, F4), __builtin_convertvector(b, F4), 0, 1,
+                                 2, 3, 4, 5, 6, 7);
+}
+double sum(D4 v) { return (v[0] + v[1]) + (v[2] + v[3]); }
+F8 splat(float x) { return F8{} + x; }
+
+}  // namespace
+
 CellStats cell_stats(const CellView& c) {
-  CellStats s;
-  double range_sum = 0.0, intensity_sum = 0.0;
-  float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+  const F8 zero{}, one = splat(1.0f), inf = splat(std::numeric_limits<float>::infinity());
+  F8 count{}, lo = inf, hi = -inf;
+  D4 range_sum[2] = {}, intensity_sum[2] = {};
+  double range_tail = 0.0, intensity_tail = 0.0;
+  int n_tail = 0;
+  float lo_tail = inf[0], hi_tail = -inf[0];
   for (int du = 0; du < c.rows; ++du) {
     const float* r = c.range + static_cast<std::ptrdiff_t>(du) * c.stride;
     const float* g = c.intensity + static_cast<std::ptrdiff_t>(du) * c.stride;
-    for (int dv = 0; dv < c.cols; ++dv) {
+    int dv = 0;
+    for (; dv + kLanes <= c.cols; dv += kLanes) {
+      const F8 x = load(r + dv), y = load(g + dv);
+      const auto valid = x > zero;  // false for NaN
+      const F8 xv = valid ? x : zero, yv = valid ? y : zero;
+      count += valid ? one : zero;
+      const F8 x_lo = valid ? x : inf, x_hi = valid ? x : -inf;
+      lo = x_lo < lo ? x_lo : lo;
+      hi = x_hi > hi ? x_hi : hi;
+      range_sum[0] += low(xv);
+      range_sum[1] += high(xv);
+      intensity_sum[0] += low(yv);
+      intensity_sum[1] += high(yv);
+    }
+    for (; dv < c.cols; ++dv) {
       if (!(r[dv] > 0.0f)) continue;
-      ++s.n;
-      range_sum += r[dv];
-      intensity_sum += g[dv];
-      lo = std::min(lo, r[dv]);
-      hi = std::max(hi, r[dv]);
+      ++n_tail;
+      range_tail += r[dv];
+      intensity_tail += g[dv];
+      lo_tail = std::min(lo_tail, r[dv]);
+      hi_tail = std::max(hi_tail, r[dv]);
     }
   }
+  CellStats s;
+  s.n = n_tail;
+  for (int k = 0; k < kLanes; ++k) {
+    s.n += static_cast<int>(count[k]);  // exact: a lane counts far fewer than 2^24 pixels
+    lo_tail = std::min(lo_tail, lo[k]);
+    hi_tail = std::max(hi_tail, hi[k]);
+  }
   if (s.n > 0) {
-    s.mean_range = range_sum / s.n;
-    s.mean_intensity = intensity_sum / s.n;
-    s.all_equal = lo == hi;
+    s.mean_range = (sum(range_sum[0]) + sum(range_sum[1]) + range_tail) / s.n;
+    s.mean_intensity = (sum(intensity_sum[0]) + sum(intensity_sum[1]) + intensity_tail) / s.n;
+    s.all_equal = lo_tail == hi_tail;
   }
   return s;
 }
 
 double centred_column(const CellView& c, double mean, float* z) {
-  double den = 0.0;
+  // Centred in double: ranges of a cell share most leading digits, which centring in float
+  // would lose.
+  const F8 zero{}, one = splat(1.0f);
+  const D4 m = D4{} + mean;
+  D4 den[2] = {};
+  double tail = 0.0;
   for (int du = 0; du < c.rows; ++du) {
     const float* r = c.range + static_cast<std::ptrdiff_t>(du) * c.stride;
     float* out = z + static_cast<std::ptrdiff_t>(du) * c.cols;
-    for (int dv = 0; dv < c.cols; ++dv) {
-      // Centred in double: ranges of a cell share most leading digits, so centring in float
-      // would lose them.
+    int dv = 0;
+    for (; dv + kLanes <= c.cols; dv += kLanes) {
+      const F8 x = load(r + dv);
+      const auto valid = x > zero;
+      const F8 xv = valid ? x : zero, keep = valid ? one : zero;
+      const D4 d0 = (low(xv) - m) * low(keep), d1 = (high(xv) - m) * high(keep);
+      den[0] += d0 * d0;
+      den[1] += d1 * d1;
+      store(out + dv, join(d0, d1));
+    }
+    for (; dv < c.cols; ++dv) {
       const double d = r[dv] > 0.0f ? r[dv] - mean : 0.0;
       out[dv] = static_cast<float>(d);
-      den += d * d;
+      tail += d * d;
     }
   }
-  return den;
+  return sum(den[0]) + sum(den[1]) + tail;
 }
 
 double centred_sum_squares(const CellView& c, double mean) {
@@ -70,8 +135,7 @@ double valid_pixels(const CellView& c, double mean, PixelList& out) {
     for (int dv = 0; dv < c.cols; ++dv) {
       const float r = c.range_at(du, dv);
       if (!(r > 0.0f)) continue;
-      out.du.push_back(du);
-      out.dv.push_back(dv);
+      out.index.push_back(du * c.cols + dv);
       out.z.push_back(r - mean);
       den += out.z.back() * out.z.back();
     }
@@ -82,10 +146,7 @@ void invalid_pixels(const CellView& c, PixelList& out) {
   out.clear();
   for (int du = 0; du < c.rows; ++du)
     for (int dv = 0; dv < c.cols; ++dv)
-      if (!(c.range_at(du, dv) > 0.0f)) {
-        out.du.push_back(du);
-        out.dv.push_back(dv);
-      }
+      if (!(c.range_at(du, dv) > 0.0f)) out.index.push_back(du * c.cols + dv);
 }
 
 PairSums direct_pairs(const BandWeights& w, const PixelList& v) {
@@ -94,7 +155,7 @@ PairSums direct_pairs(const BandWeights& w, const PixelList& v) {
   for (int i = 0; i < n; ++i) {
     double row_num = 0.0, row_w = 0.0;
     for (int j = i + 1; j < n; ++j) {
-      const double wij = w.weight(v.du[i], v.dv[i], v.du[j], v.dv[j]);
+      const double wij = w.at(v.index[i], v.index[j]);
       row_num += wij * v.z[j];
       row_w += wij;
     }
@@ -109,8 +170,8 @@ double weight_sum_without(const BandWeights& w, const PixelList& inv) {
   const int k = inv.size();
   double touching = 0.0, among = 0.0;
   for (int i = 0; i < k; ++i) {
-    touching += w.row_sum[static_cast<std::size_t>(inv.du[i] * w.cell_cols + inv.dv[i])];
-    for (int j = i + 1; j < k; ++j) among += w.weight(inv.du[i], inv.dv[i], inv.du[j], inv.dv[j]);
+    touching += w.row_sum[static_cast<std::size_t>(inv.index[i])];
+    for (int j = i + 1; j < k; ++j) among += w.at(inv.index[i], inv.index[j]);
   }
   // Pairs with one end invalid were subtracted once per end; pairs with both ends twice, so
   // they are added back (2 * among counts both orders).

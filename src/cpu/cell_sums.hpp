@@ -37,12 +37,13 @@ double centred_sum_squares(const CellView& cell, double mean);
 /// Writes 1 where a pixel has a return, else 0.
 void mask_column(const CellView& cell, float* m);
 
-/// Pixels of a cell as offsets, with their centred range (valid pixels) or not (invalid ones).
+/// Pixels of a cell by index du * b + dv, with their centred range (valid pixels) or without
+/// (invalid ones).
 struct PixelList {
-  std::vector<int> du, dv;
+  std::vector<int> index;
   std::vector<double> z;
-  void clear() { du.clear(); dv.clear(); z.clear(); }
-  int size() const { return static_cast<int>(du.size()); }
+  void clear() { index.clear(); z.clear(); }
+  int size() const { return static_cast<int>(index.size()); }
 };
 /// The cell's valid pixels with z = r - mean; returns sum z^2.
 double valid_pixels(const CellView& cell, double mean, PixelList& out);
@@ -53,7 +54,7 @@ struct PairSums {
   double numerator = 0.0;   // sum_{i != j} w_ij z_i z_j
   double weight_sum = 0.0;  // sum_{i != j} w_ij
 };
-/// Both sums over every pair of `valid`, weights in double.
+/// Both sums over every pair of `valid`.
 PairSums direct_pairs(const BandWeights& w, const PixelList& valid);
 /// W of a cell whose pixels without a return are `invalid`: the full cell's total less the
 /// pairs that touch them, O(k^2) for k such pixels.

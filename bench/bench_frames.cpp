@@ -1,0 +1,89 @@
+#include "bench_frames.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <random>
+
+#include "lidarq/io.hpp"
+#include "lidarq/projection.hpp"
+
+namespace lidarq::bench {
+namespace {
+
+std::string data_dir() {
+  const char* env = std::getenv("LIDARQ_DATA_DIR");
+  return env && *env ? env : LIDARQ_DATA_DIR;
+}
+
+constexpr const char* kSources[] = {
+    "kitti_hdl64/000000.bin", "kitti_hdl64/000001.bin", "kitti_hdl64/000002.bin",
+    "kitti_hdl64/000003.bin", "kitti_hdl64/000004.bin", "kitti_hdl64/000005.bin",
+    "wads_snow_sample/sample.bin",
+};
+
+// Every source goes through one geometry (the HDL-64's +3 / -25 degrees at the sensor's grid
+// size), so a batch is one geometry and the cpu scorer batches its GEMMs; WADS loses its
+// points above +3 degrees.
+ImageGeometry geometry_of(const Sensor& s) {
+  ImageGeometry g;
+  g.rows = s.rows;
+  g.cols = s.cols;
+  g.el_max_deg = 3.0;
+  g.el_min_deg = -25.0;
+  return g;
+}
+
+// A street-like frame: ground rings below the horizon, walls and objects above, about 10% of
+// pixels without a return in speckles and 15% in sky rows, as in the KITTI projections.
+RangeImage synthetic_frame(const Sensor& s, uint32_t seed) {
+  RangeImage im = RangeImage::empty(geometry_of(s));
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const int sky = s.rows * 15 / 100;
+  for (int u = sky; u < s.rows; ++u)
+    for (int v = 0; v < s.cols; ++v) {
+      if (unit(rng) < 0.1) continue;
+      const double el = im.geometry.row_angle(u) * M_PI / 180.0;
+      const double az = im.geometry.col_angle(v) * M_PI / 180.0;
+      const double ground = el < -0.02 ? 1.73 / std::sin(-el) : 80.0;
+      const double wall = 8.0 + 6.0 * std::abs(std::sin(3.0 * az + seed));
+      const std::size_t px = static_cast<std::size_t>(u) * s.cols + v;
+      im.range[px] = static_cast<float>(std::min({ground, wall, 80.0}) + 0.02 * unit(rng));
+      im.intensity[px] = static_cast<float>(unit(rng));
+    }
+  return im;
+}
+
+}  // namespace
+
+const std::vector<Sensor>& sensors() {
+  static const std::vector<Sensor> list = {
+      {"vlp16", 16, 1800}, {"hdl32", 32, 2048}, {"hdl64", 64, 2048}, {"os128", 128, 2048}};
+  return list;
+}
+
+FramePool load_frames(const Sensor& sensor, int max_batch) {
+  FramePool pool;
+  std::vector<RangeImage> frames;
+  for (const char* source : kSources) {
+    const std::string path = data_dir() + "/" + source;
+    if (!std::filesystem::exists(path)) continue;
+    auto cloud = read_bin(path, BinFields::xyzi);
+    if (!cloud) continue;
+    auto image = project(*cloud, geometry_of(sensor));
+    if (image) frames.push_back(std::move(image).value());
+  }
+  pool.source = "kitti+wads";
+  if (frames.empty()) {
+    pool.source = "synthetic";
+    for (uint32_t seed = 1; seed <= 7; ++seed) frames.push_back(synthetic_frame(sensor, seed));
+  }
+  pool.distinct = static_cast<int>(frames.size());
+  for (int i = 0; i < pool.distinct + max_batch; ++i)
+    pool.ring.push_back(frames[static_cast<std::size_t>(i % pool.distinct)]);
+  return pool;
+}
+
+}  // namespace lidarq::bench

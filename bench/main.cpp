@@ -1,0 +1,321 @@
+// The benchmark suite's main (README.md): every case registered once per path, named
+// score/<path>/<sensor>/<cell>/<weights>/batch:<B>, its output checked before it is timed, and
+// a limit/sgemm case that gives each run its own ceiling.
+
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <cstring>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "bench_frames.hpp"
+#include "lidarq/devices.hpp"
+#include "lidarq/scorer.hpp"
+#include "naive_scorer.hpp"
+#include "sgemm_probe.hpp"
+#include "verify.hpp"
+
+namespace lidarq::bench {
+namespace {
+
+constexpr int kBatches[] = {1, 16};
+constexpr int kMaxBatch = 16;
+
+struct CellSize {
+  int rows, cols;
+};
+constexpr CellSize kCells[] = {{4, 32}, {8, 64}, {16, 128}};
+
+// Per-iteration time above which a slow path is not registered for a case: the naive loop
+// (about 1 ns a pair on one core) and the reference (a few ns a pair, in double).
+constexpr double kNaiveSecondsPerPair = 1e-9;
+constexpr double kNaiveMaxSeconds = 3.0;
+constexpr double kReferenceSecondsPerPair = 4e-9;
+constexpr double kReferenceMaxSeconds = 0.3;
+// A frame is checked against the reference on every cell below this many pairs, else on
+// kSampledCells cells (and against the cpu path on every cell).
+constexpr double kFullCheckPairs = 8e7;
+constexpr int kSampledCells = 12;
+
+// The cell used on `sensor`: the nominal one when its width divides the sensor's columns, else
+// the divisor nearest to it (vlp16's 1800 columns take 30, 60 and 120).
+CellSize fit_cell(CellSize c, const Sensor& s) {
+  if (s.rows % c.rows != 0) return {0, 0};
+  int best = 0;
+  for (int w = 1; w <= s.cols; ++w)
+    if (s.cols % w == 0 && (best == 0 || std::abs(w - c.cols) < std::abs(best - c.cols))) best = w;
+  return {c.rows, best};
+}
+
+struct Case {
+  const Sensor* sensor;
+  CellSize cell;
+  Weights weights;
+  int batch;
+
+  MetricConfig config() const {
+    MetricConfig c;
+    c.cell_rows = cell.rows;
+    c.cell_cols = cell.cols;
+    c.weights = weights;
+    c.gamma_ref = 0.3;  // the multiplier on, as in use
+    return c;
+  }
+  std::string key() const {
+    return fmt::format("{}/{}x{}/{}/batch:{}", sensor->name, cell.rows, cell.cols,
+                       to_string(weights), batch);
+  }
+};
+
+// Work per frame: what the counters report.
+struct FrameCost {
+  double pairs = 0;    // sum over cells of n (n - 1)
+  double squares = 0;  // sum over cells of n^2
+};
+
+struct SensorFrames {
+  FramePool pool;
+  std::map<std::pair<int, int>, std::vector<FrameCost>> costs;  // by cell size, per frame
+};
+
+std::map<std::string, SensorFrames>& frames() {
+  static std::map<std::string, SensorFrames> f;
+  return f;
+}
+
+std::vector<FrameCost> frame_costs(const FramePool& pool, CellSize cell) {
+  std::vector<FrameCost> out;
+  for (int f = 0; f < pool.distinct; ++f) {
+    const RangeImage& im = pool.ring[static_cast<std::size_t>(f)];
+    FrameCost cost;
+    for (int cu = 0; cu < im.rows() / cell.rows; ++cu)
+      for (int cv = 0; cv < im.cols() / cell.cols; ++cv) {
+        double n = 0;
+        for (int u = cu * cell.rows; u < (cu + 1) * cell.rows; ++u)
+          for (int v = cv * cell.cols; v < (cv + 1) * cell.cols; ++v) n += im.range_at(u, v) > 0.0f;
+        cost.pairs += n * (n - 1);
+        cost.squares += n * n;
+      }
+    out.push_back(cost);
+  }
+  return out;
+}
+
+double batch_squares(const std::vector<FrameCost>& costs, int batch) {
+  double s = 0;
+  for (int f = 0; f < batch; ++f) s += costs[static_cast<std::size_t>(f) % costs.size()].squares;
+  return s;
+}
+
+// Float flops per second of Eigen's GEMM on every core, measured once at start-up.
+double g_sgemm_rate = 0;
+
+// A path: how to build its scorer. Scorers are built on first use and kept, so a Vulkan
+// device's start-up is paid once, outside any timing.
+struct Path {
+  std::string name;
+  std::function<Result<std::unique_ptr<Scorer>>()> make;
+};
+
+Result<Scorer*> scorer_for(const Path& path) {
+  static std::map<std::string, std::unique_ptr<Scorer>> scorers;
+  auto it = scorers.find(path.name);
+  if (it == scorers.end()) {
+    auto made = path.make();
+    if (!made) return made.error();
+    it = scorers.emplace(path.name, std::move(made).value()).first;
+  }
+  return it->second.get();
+}
+
+Result<std::vector<FrameScore>> run_path(Scorer& scorer, std::span<const RangeImage> images,
+                                         const MetricConfig& config) {
+  if (images.size() == 1) {
+    auto one = scorer.score(images[0], config);
+    if (!one) return one.error();
+    return std::vector<FrameScore>{std::move(one).value()};
+  }
+  return scorer.score_batch(images, config);
+}
+
+// The reference and cpu scores of a case's frames, computed once and shared by its paths.
+const FrameScore* oracle(const std::string& backend, const Case& k, int frame) {
+  static std::map<std::string, std::unique_ptr<FrameScore>> cache;
+  const std::string key = fmt::format("{}/{}/{}", backend, k.key(), frame);
+  auto it = cache.find(key);
+  if (it != cache.end()) return it->second.get();
+  auto scorer = make_scorer(backend);
+  if (!scorer) return nullptr;
+  auto s = (*scorer)->score(frames()[k.sensor->name].pool.ring[static_cast<std::size_t>(frame)], k.config());
+  if (!s) return nullptr;
+  return cache.emplace(key, std::make_unique<FrameScore>(std::move(s).value())).first->second.get();
+}
+
+// Empty when the path's output for the case's first batch agrees with the oracles.
+std::string verify(const Path& path, Scorer& scorer, const Case& k) {
+  if (path.name == "reference") return {};  // the oracle itself
+  const SensorFrames& sf = frames()[k.sensor->name];
+  const MetricConfig config = k.config();
+  const std::span<const RangeImage> images(sf.pool.ring.data(), static_cast<std::size_t>(k.batch));
+  auto got = run_path(scorer, images, config);
+  if (!got) return "scoring failed: " + got.error().message;
+  const auto& costs = sf.costs.at({k.cell.rows, k.cell.cols});
+  // The first frame, and in a batch also the last distinct one (WADS when the data is there).
+  std::vector<int> checked = {0};
+  if (k.batch > 1) checked.push_back(std::min(k.batch, sf.pool.distinct) - 1);
+  for (int f : checked) {
+    const FrameScore& mine = (*got)[static_cast<std::size_t>(f)];
+    std::string m;
+    if (costs[static_cast<std::size_t>(f)].pairs <= kFullCheckPairs) {
+      const FrameScore* ref = oracle("reference", k, f);
+      m = ref ? compare_frames(mine, *ref) : "reference failed";
+    } else {
+      m = compare_sampled_cells(sf.pool.ring[static_cast<std::size_t>(f)], config, mine, kSampledCells);
+      if (m.empty() && path.name != "cpu") {
+        const FrameScore* cpu = oracle("cpu", k, f);
+        m = cpu ? compare_frames(mine, *cpu) : "cpu failed";
+      }
+    }
+    if (!m.empty()) return fmt::format("frame {} differs from the oracle: {}", f, m);
+  }
+  return {};
+}
+
+void run_case(benchmark::State& state, const Path& path, const Case& k) {
+  auto scorer = scorer_for(path);
+  if (!scorer) {
+    state.SkipWithError(("no scorer: " + scorer.error().message).c_str());
+    return;
+  }
+  static std::map<std::string, std::string> verdicts;  // one check per case and path
+  const std::string name = path.name + "/" + k.key();
+  if (!verdicts.count(name)) verdicts[name] = verify(path, **scorer, k);
+  if (!verdicts[name].empty()) {
+    state.SkipWithError(verdicts[name].c_str());
+    return;
+  }
+  const SensorFrames& sf = frames()[k.sensor->name];
+  const auto& costs = sf.costs.at({k.cell.rows, k.cell.cols});
+  const MetricConfig config = k.config();
+  double pairs = 0, squares = 0;
+  int first = 0;
+  const auto start = std::chrono::steady_clock::now();
+  for (auto _ : state) {
+    const std::span<const RangeImage> images(sf.pool.ring.data() + first, static_cast<std::size_t>(k.batch));
+    auto out = run_path(**scorer, images, config);
+    if (!out) {
+      state.SkipWithError(out.error().message.c_str());
+      break;
+    }
+    benchmark::DoNotOptimize(out->data());
+    for (int f = 0; f < k.batch; ++f) {
+      const FrameCost& c = costs[static_cast<std::size_t>((first + f) % sf.pool.distinct)];
+      pairs += c.pairs;
+      squares += c.squares;
+    }
+    first = (first + k.batch) % sf.pool.distinct;
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  using benchmark::Counter;
+  const double pixels = static_cast<double>(k.sensor->rows) * k.sensor->cols * k.batch;
+  state.counters["frames/s"] = Counter(k.batch, Counter::kIsIterationInvariantRate);
+  state.counters["pixels/s"] = Counter(pixels, Counter::kIsIterationInvariantRate);
+  state.counters["pairs/s"] = Counter(pairs, Counter::kIsRate);
+  // The share of the GEMM ceiling: 4 n^2 flops a cell (the GEMM columns of Z and of the mask,
+  // 2 n^2 each) at the rate limit/sgemm measured, over the time taken. A plain ratio rather
+  // than a kIsRate counter, which would print it as "/s".
+  state.counters["roofline"] = seconds > 0 ? 4.0 * squares / g_sgemm_rate / seconds : 0.0;
+  state.SetLabel(sf.pool.source);
+}
+
+void run_sgemm(benchmark::State& state) {
+  SgemmProbe probe;
+  for (auto _ : state) probe.run();
+  state.counters["flops"] = benchmark::Counter(probe.flops(), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["threads"] = probe.threads();
+  state.SetLabel(fmt::format("{0}x{0}x{0} float per thread", probe.size()));
+}
+
+std::vector<Path> paths() {
+  std::vector<Path> out = {
+      {"naive", [] { return Result<std::unique_ptr<Scorer>>(make_naive_scorer()); }},
+      {"reference", [] { return make_scorer("reference"); }},
+      {"cpu", [] { return make_scorer("cpu"); }},
+  };
+  auto devices = list_devices();
+  if (!devices) {
+    fmt::print(stderr, "lidarq_bench: no Vulkan paths: {}\n", devices.error().message);
+    return out;
+  }
+  for (const DeviceInfo& d : *devices) {
+    const std::string index = std::to_string(d.index);
+    out.push_back({"vulkan:" + index, [index] {
+                     ScorerOptions options;
+                     options.device = index;
+                     return make_scorer("vulkan", options);
+                   }});
+  }
+  return out;
+}
+
+void register_all() {
+  for (const Sensor& s : sensors()) {
+    SensorFrames& sf = frames()[s.name];
+    sf.pool = load_frames(s, kMaxBatch);
+    for (CellSize nominal : kCells) {
+      const CellSize cell = fit_cell(nominal, s);
+      if (cell.rows == 0) continue;
+      sf.costs[{cell.rows, cell.cols}] = frame_costs(sf.pool, cell);
+    }
+  }
+  benchmark::RegisterBenchmark("limit/sgemm", run_sgemm)->UseRealTime()->Unit(benchmark::kMillisecond);
+  const std::vector<Path> all_paths = paths();
+  for (const Sensor& s : sensors())
+    for (CellSize nominal : kCells) {
+      const CellSize cell = fit_cell(nominal, s);
+      if (cell.rows == 0) continue;
+      for (Weights w : {Weights::inverse_square, Weights::uniform})
+        for (int batch : kBatches) {
+          const Case k{&s, cell, w, batch};
+          const double squares = batch_squares(frames()[s.name].costs.at({cell.rows, cell.cols}), batch);
+          for (const Path& path : all_paths) {
+            if (path.name == "naive" && squares * kNaiveSecondsPerPair > kNaiveMaxSeconds) continue;
+            if (path.name == "reference" && squares * kReferenceSecondsPerPair > kReferenceMaxSeconds)
+              continue;
+            benchmark::RegisterBenchmark(("score/" + path.name + "/" + k.key()).c_str(),
+                                         [path, k](benchmark::State& st) { run_case(st, path, k); })
+                ->UseRealTime()
+                ->Unit(benchmark::kMillisecond);
+          }
+        }
+    }
+}
+
+}  // namespace
+}  // namespace lidarq::bench
+
+int main(int argc, char** argv) {
+  using namespace lidarq::bench;
+  // A short default: the suite has about 150 cases and CI machines have few cores.
+  std::vector<char*> args(argv, argv + argc);
+  static char min_time[] = "--benchmark_min_time=0.1";
+  bool has_min_time = false;
+  for (int i = 1; i < argc; ++i) has_min_time |= std::strncmp(argv[i], "--benchmark_min_time", 20) == 0;
+  if (!has_min_time) args.insert(args.begin() + 1, min_time);
+  int n = static_cast<int>(args.size());
+  benchmark::Initialize(&n, args.data());
+  if (benchmark::ReportUnrecognizedArguments(n, args.data())) return 1;
+
+  g_sgemm_rate = SgemmProbe().measure(0.3);
+  benchmark::AddCustomContext("sgemm_gflops", fmt::format("{:.1f}", g_sgemm_rate / 1e9));
+  register_all();
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -1,0 +1,83 @@
+#include "naive_scorer.hpp"
+
+#include <limits>
+#include <vector>
+
+namespace lidarq::bench {
+namespace {
+
+class NaiveScorer final : public Scorer {
+ public:
+  Result<FrameScore> score(const RangeImage& image, const MetricConfig& config) override {
+    LIDARQ_TRY(validate(config, image.geometry));
+    const ImageGeometry& g = image.geometry;
+    FrameScore frame;
+    frame.grid = grid_shape(config, g);
+    const auto cells = static_cast<std::size_t>(frame.grid.cells());
+    frame.n.assign(cells, 0);
+    frame.moran.assign(cells, std::numeric_limits<double>::quiet_NaN());
+    frame.multiplier.assign(cells, 1.0);
+    frame.mean_intensity.assign(cells, std::numeric_limits<double>::quiet_NaN());
+    const auto daz = static_cast<float>(g.delta_az());
+    std::vector<float> el_of_row(static_cast<std::size_t>(g.rows));
+    for (int u = 0; u < g.rows; ++u) el_of_row[static_cast<std::size_t>(u)] = static_cast<float>(g.row_angle(u));
+
+    for (int cu = 0; cu < frame.grid.rows; ++cu)
+      for (int cv = 0; cv < frame.grid.cols; ++cv) {
+        el_.clear(), col_.clear(), r_.clear();
+        double range_sum = 0.0, intensity_sum = 0.0;
+        for (int u = cu * config.cell_rows; u < (cu + 1) * config.cell_rows; ++u)
+          for (int v = cv * config.cell_cols; v < (cv + 1) * config.cell_cols; ++v) {
+            const float r = image.range_at(u, v);
+            if (!(r > 0.0f)) continue;
+            el_.push_back(el_of_row[static_cast<std::size_t>(u)]);
+            col_.push_back(static_cast<float>(v) * daz);
+            r_.push_back(r);
+            range_sum += r;
+            intensity_sum += image.intensity_at(u, v);
+          }
+        const int n = static_cast<int>(r_.size());
+        const std::size_t c = static_cast<std::size_t>(cu * frame.grid.cols + cv);
+        frame.n[c] = n;
+        if (n == 0) continue;
+        const auto mean = static_cast<float>(range_sum / n);
+        double numerator = 0.0, weight_sum = 0.0, den = 0.0;
+        bool all_equal = true;
+        for (int i = 0; i < n; ++i) {
+          const float zi = r_[i] - mean;
+          float row_num = 0.0f, row_w = 0.0f;
+          for (int j = 0; j < n; ++j) {
+            if (i == j) continue;
+            float w = 1.0f;
+            if (config.weights == Weights::inverse_square) {
+              const float da = col_[i] - col_[j], de = el_[i] - el_[j];
+              w = 1.0f / (da * da + de * de);
+            }
+            row_num += w * (r_[j] - mean);
+            row_w += w;
+          }
+          numerator += static_cast<double>(zi) * row_num;
+          weight_sum += row_w;
+          den += static_cast<double>(zi) * zi;
+          all_equal = all_equal && r_[i] == r_[0];
+        }
+        frame.moran[c] = moran_from_sums(n, numerator, weight_sum, den, all_equal);
+        frame.mean_intensity[c] = intensity_sum / n;
+        frame.multiplier[c] = intensity_multiplier(frame.mean_intensity[c], config);
+      }
+    finish_frame(frame, config);
+    return frame;
+  }
+
+  std::string backend() const override { return "naive"; }
+  std::string device() const override { return "cpu"; }
+
+ private:
+  std::vector<float> el_, col_, r_;  // the current cell's valid pixels
+};
+
+}  // namespace
+
+std::unique_ptr<Scorer> make_naive_scorer() { return std::make_unique<NaiveScorer>(); }
+
+}  // namespace lidarq::bench
