@@ -44,7 +44,7 @@ Result<PointCloud> read_bin(const std::string& path, BinFields fields) {
                             bytes->size(), record, record_layout(fields)));
   const std::size_t n = bytes->size() / record;
   std::vector<float> values(n * per);
-  std::memcpy(values.data(), bytes->data(), bytes->size());
+  if (n > 0) std::memcpy(values.data(), bytes->data(), bytes->size());  // data() may be null
 
   PointCloud cloud;
   cloud.x.resize(n);
