@@ -33,3 +33,9 @@ if(LIDARQ_AVX2)
     target_compile_options(lidarq PUBLIC -mavx2 -mfma)
   endif()
 endif()
+
+# LZF, for PCD's binary_compressed data (Debian: liblzf-dev, which puts lzf.h in liblzf/).
+find_path(LZF_INCLUDE_DIR lzf.h PATH_SUFFIXES liblzf REQUIRED)
+find_library(LZF_LIB lzf REQUIRED)
+target_include_directories(lidarq PRIVATE "${LZF_INCLUDE_DIR}")
+target_link_libraries(lidarq PRIVATE "${LZF_LIB}")

@@ -1,0 +1,27 @@
+#pragma once
+// PCD (the Point Cloud Library's format), read and written without PCL.
+
+#include <string>
+
+#include "lidarq/point_cloud.hpp"
+#include "lidarq/result.hpp"
+
+namespace lidarq {
+
+enum class PcdEncoding { ascii, binary, binary_compressed };
+
+/// Reads a PCD file, VERSION 0.5 to 0.7 (or none), DATA ascii, binary or binary_compressed.
+/// Fields in any order and of any type (F 4/8, I and U 1/2/4/8); x, y, z required,
+/// intensity (or reflectance, i) and ring optional; of a COUNT > 1 field only the first
+/// element is used; padding '_' and other fields are skipped. VIEWPOINT is ignored: points
+/// stay in the frame the file has them in. Errors name the file and the header line or byte.
+Result<PointCloud> read_pcd(const std::string& path);
+
+/// Writes x y z intensity as float32 (and ring as uint16 when the cloud has rings).
+Status write_pcd(const std::string& path, const PointCloud& cloud,
+                 PcdEncoding encoding = PcdEncoding::binary);
+
+/// "ascii", "binary", "binary_compressed".
+const char* to_string(PcdEncoding encoding);
+
+}  // namespace lidarq
