@@ -12,7 +12,8 @@ float moran_from_sums(uint n, float numerator, float weight_sum, float denominat
 
 float intensity_multiplier(float mean_intensity) {
   if (pc.use_gamma == 0u) return 1.0;
-  float deficit = mean_intensity < pc.gamma_ref ? (pc.gamma_ref - mean_intensity) / pc.gamma_ref : 0.0;
+  // Clamped to [0, 1] like the host rule: a negative mean intensity counts as zero.
+  float deficit = clamp((pc.gamma_ref - mean_intensity) / pc.gamma_ref, 0.0, 1.0);
   return exp(pc.k * deficit);
 }
 

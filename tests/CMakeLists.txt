@@ -5,7 +5,8 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 file(GLOB LIDARQ_TEST_SUPPORT CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp")
 add_library(lidarq_test_support STATIC ${LIDARQ_TEST_SUPPORT})
-target_include_directories(lidarq_test_support PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
+# Tests reach internal headers (src/...) for tuning knobs and device-time accessors.
+target_include_directories(lidarq_test_support PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}" "${CMAKE_SOURCE_DIR}/src")
 target_compile_definitions(lidarq_test_support PUBLIC
   LIDARQ_DATA_DIR="${LIDARQ_DATA_DIR}"
   LIDARQ_CLI="$<TARGET_FILE:lidarq_cli>")

@@ -124,6 +124,8 @@ TEST(Metric, IntensityMultiplier) {
   EXPECT_NEAR(intensity_multiplier(2.5, c), std::exp(1.5), 1e-12);
   c.k = 0.0;
   EXPECT_EQ(intensity_multiplier(0.0, c), 1.0);
+  c.k = 1.0;
+  EXPECT_NEAR(intensity_multiplier(-50.0, c), std::exp(1.0), 1e-12);  // deficit capped at 1
 }
 
 TEST(Metric, MultiplierScalesTheScore) {

@@ -13,7 +13,7 @@
 #include <random>
 #include <sstream>
 
-#include "../src/vulkan/vulkan_scorer.hpp"  // for the tuning knobs and device-time accessor
+#include "vulkan/vulkan_scorer.hpp"  // for the tuning knobs and device-time accessor
 #include "lidarq/io.hpp"
 #include "lidarq/projection.hpp"
 #include "support/test_env.hpp"

@@ -1,5 +1,6 @@
 #include "lidarq/metric.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -36,8 +37,9 @@ std::optional<IntensityMode> parse_intensity_mode(const std::string& s) {
   return std::nullopt;
 }
 
-// Beyond this K = e^100 is no longer a useful weight and K * I can overflow a float.
-constexpr double kMaxK = 100.0;
+// K <= e^50 stays far inside float range on the device (the deficit is at most 1), so every
+// backend agrees on a finite K * I; beyond it K is no longer a useful weight anyway.
+constexpr double kMaxK = 50.0;
 
 Status validate(const MetricConfig& c, const ImageGeometry& g) {
   LIDARQ_TRY(validate(g));
@@ -76,7 +78,8 @@ double intensity_multiplier(double mean_intensity, const MetricConfig& c) {
   if (!c.gamma_ref) return 1.0;
   if (std::isnan(mean_intensity)) return mean_intensity;
   const double g = *c.gamma_ref;
-  const double deficit = mean_intensity < g ? (g - mean_intensity) / g : 0.0;
+  // Clamped to [0, 1]: a negative mean intensity is not physical and counts as zero.
+  const double deficit = std::clamp((g - mean_intensity) / g, 0.0, 1.0);
   return std::exp(c.k * deficit);
 }
 
