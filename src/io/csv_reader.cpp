@@ -7,14 +7,13 @@
 // counts such points as invalid rather than the reader refusing the frame. A ring must be a
 // finite integer in [0, 65535].
 
-#include <charconv>
 #include <string_view>
-#include <system_error>
 #include <vector>
 
 #include <fmt/format.h>
 
 #include "io/file_bytes.hpp"
+#include "io/text_cursor.hpp"
 #include "lidarq/io.hpp"
 
 namespace lidarq {
@@ -49,34 +48,22 @@ std::vector<std::string_view> split_fields(std::string_view line) {
   return out;
 }
 
-// A whole token as a number; nullopt when it is not one (or is out of double's range).
-std::optional<double> parse_number(std::string_view token) {
-  if (!token.empty() && token.front() == '+') token.remove_prefix(1);  // from_chars refuses '+'
-  double value = 0;
-  auto [end, ec] = std::from_chars(token.data(), token.data() + token.size(), value);
-  if (ec != std::errc{} || end != token.data() + token.size()) return std::nullopt;
-  return value;
-}
-
 }  // namespace
 
 Result<PointCloud> read_csv(const std::string& path) {
   auto bytes = io::read_file(path);
   if (!bytes) return bytes.error();
-  std::string_view text = *bytes;
+  io::TextCursor text(*bytes);
 
   PointCloud cloud;
-  cloud.reserve(text.size() / 32);  // a typical line is 30-40 characters
-  std::size_t fields = 0;           // of the first data line; 0 until then
+  cloud.reserve(bytes->size() / 32);  // a typical line is 30-40 characters
+  std::size_t fields = 0;             // of the first data line; 0 until then
   std::size_t first_data_line = 0;
   bool seen_content = false;
-  std::size_t line_no = 0;
   std::vector<double> values;
-  while (!text.empty()) {
-    ++line_no;
-    std::size_t eol = text.find('\n');
-    std::string_view line = text.substr(0, eol);
-    text.remove_prefix(eol == std::string_view::npos ? text.size() : eol + 1);
+  std::string_view line;
+  while (text.next_line(line)) {
+    const std::size_t line_no = text.line();
     if (auto hash = line.find('#'); hash != std::string_view::npos) line = line.substr(0, hash);
     auto tokens = split_fields(line);
     if (tokens.empty()) continue;
@@ -85,7 +72,7 @@ Result<PointCloud> read_csv(const std::string& path) {
     values.clear();
     std::size_t not_numbers = 0;
     for (auto t : tokens) {
-      auto v = parse_number(t);
+      auto v = io::parse_number(t);
       if (v) values.push_back(*v);
       else ++not_numbers;
     }
@@ -96,7 +83,7 @@ Result<PointCloud> read_csv(const std::string& path) {
     seen_content = true;
     if (not_numbers != 0) {
       for (std::size_t k = 0; k < tokens.size(); ++k) {
-        if (parse_number(tokens[k])) continue;
+        if (io::parse_number(tokens[k])) continue;
         if (tokens[k].empty())
           return fail(Errc::parse, fmt::format("{}: field {} is empty", where(), k + 1));
         return fail(Errc::parse, fmt::format("{}: field {} '{}' is not a number", where(), k + 1,
