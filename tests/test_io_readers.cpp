@@ -13,6 +13,8 @@
 #include <vector>
 
 #include "lidarq/io.hpp"
+#include "lidarq/pcd.hpp"
+#include "lidarq/ply.hpp"
 #include "support/test_env.hpp"
 
 namespace lidarq {
@@ -180,10 +182,10 @@ TEST(ReadFrame, DirectoryIsAnIoError) {
 }
 
 TEST(ReadFrame, UnknownExtensionIsUnsupported) {
-  const std::string path = fixture("frame.pcd");
+  const std::string path = fixture("frame.las");
   write_text(path, "x");
   auto e = expect_error(read_frame(path), path, Errc::unsupported);
-  EXPECT_NE(e.message.find("'.pcd'"), std::string::npos) << e.message;
+  EXPECT_NE(e.message.find("'.las'"), std::string::npos) << e.message;
 }
 
 TEST(ReadFrame, ChoosesTheReaderByExtensionIgnoringCase) {
@@ -191,6 +193,13 @@ TEST(ReadFrame, ChoosesTheReaderByExtensionIgnoringCase) {
   ASSERT_TRUE(write_bin(fixture("a.BIN"), cloud, BinFields::xyzi).ok());
   ASSERT_TRUE(write_csv(fixture("a.txt"), cloud).ok());
   ASSERT_TRUE(write_npy(fixture("a.npy"), RangeImage::empty(grid(2, 3))).ok());
+  ASSERT_TRUE(write_pcd(fixture("a.pcd"), cloud).ok());
+  ASSERT_TRUE(write_ply(fixture("a.ply"), cloud).ok());
+  for (const char* name : {"a.pcd", "a.ply"}) {
+    auto f = read_frame(fixture(name));
+    ASSERT_TRUE(f.ok()) << f.error().message;
+    EXPECT_EQ(std::get<PointCloud>(*f).x, cloud.x) << name;
+  }
   auto bin = read_frame(fixture("a.BIN"));
   ASSERT_TRUE(bin.ok()) << bin.error().message;
   EXPECT_EQ(std::get<PointCloud>(*bin).size(), 3u);

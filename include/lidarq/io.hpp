@@ -38,7 +38,7 @@ Result<PointCloud> read_csv(const std::string& path);
 /// Reads a NumPy (M, N, 2) float32/float64 array of (range, intensity).
 Result<RangeImage> read_npy_range_image(const std::string& path, const ImageGeometry& angles);
 
-/// Reads any supported file, chosen by extension (.bin, .csv, .txt, .npy).
+/// Reads any supported file, chosen by extension (.bin, .csv, .txt, .npy, .pcd, .ply).
 Result<Frame> read_frame(const std::string& path, const ReadOptions& options = {});
 
 /// The name of a record layout as --fields spells it ("xyzi", "xyzir").

@@ -5,6 +5,8 @@
 #include <filesystem>
 
 #include "lidarq/io.hpp"
+#include "lidarq/pcd.hpp"
+#include "lidarq/ply.hpp"
 
 namespace lidarq {
 
@@ -32,10 +34,12 @@ Result<Frame> read_frame(const std::string& path, const ReadOptions& options) {
   }
   if (ends_with(path, ".csv") || ends_with(path, ".txt")) return as_frame(read_csv(path));
   if (ends_with(path, ".npy")) return as_frame(read_npy_range_image(path, options.image_geometry));
+  if (ends_with(path, ".pcd")) return as_frame(read_pcd(path));
+  if (ends_with(path, ".ply")) return as_frame(read_ply(path));
   const std::string ext = std::filesystem::path(path).extension().string();
   return fail(Errc::unsupported,
               path + ": unsupported file type " + (ext.empty() ? "(no extension)" : "'" + ext + "'") +
-                  " (expected .bin, .pcd.bin, .csv, .txt or .npy)");
+                  " (expected .bin, .pcd.bin, .csv, .txt, .npy, .pcd or .ply)");
 }
 
 }  // namespace lidarq

@@ -38,8 +38,8 @@ and a line "lidarq: <file>: <problem>" on stderr; the other files are still scor
 Lower scores are more anomalous.
 
 Files: .bin (float32 x y z intensity; .pcd.bin and --fields xyzir add a ring), .csv/.txt
-(x,y,z,intensity[,ring]), .npy ((rows, cols, 2) range and intensity; rows and cols come from
-the array, the angles from the geometry options).
+(x,y,z,intensity[,ring]), .pcd, .ply, .npy ((rows, cols, 2) range and intensity; rows and
+cols come from the array, the angles from the geometry options).
 
 Exit status: 0 every file scored (no_returns and non_finite included), 1 a file failed or
 no scorer could be made, 2 bad options, 3 Vulkan validation messages (LIDARQ_VALIDATION=1).)";
@@ -156,7 +156,7 @@ Command add_score_command(CLI::App& parent) {
       ->group("Output");
   app->add_option("--output", o->output, "Write the JSON Lines to FILE instead of stdout")
       ->group("Output");
-  app->add_option("FILE", o->files, "Frames to score (.bin, .pcd.bin, .csv, .txt, .npy)")
+  app->add_option("FILE", o->files, "Frames to score (.bin, .pcd.bin, .csv, .txt, .pcd, .ply, .npy)")
       ->required();
   return {app, [o] { return run_score(*o); }};
 }
