@@ -76,6 +76,17 @@ struct Case {
   }
 };
 
+// A case of a x b cells on a grid of rows x cols cells, the rest default.
+Case grid_of(int a, int b, int rows, int cols, double drop) {
+  Case k;
+  k.cell_rows = a;
+  k.cell_cols = b;
+  k.grid_rows = rows;
+  k.grid_cols = cols;
+  k.drop = drop;
+  return k;
+}
+
 // A geometry of `rows` x `cols` over a 28-degree band and the full circle; with a table, rows
 // are unevenly spaced as on a real HDL-64.
 ImageGeometry make_geometry(int rows, int cols, bool table, std::mt19937& rng) {
@@ -211,12 +222,7 @@ TEST(CpuScorer, MatchesReferenceOverCellSizes) {
   for (auto [a, b] : sizes)
     for (Pattern pattern : {Pattern::smooth, Pattern::scattered})
       for (bool table : {false, true}) {
-        Case k;
-        k.cell_rows = a;
-        k.cell_cols = b;
-        k.grid_rows = 23;
-        k.grid_cols = 29;
-        k.drop = kMixed;
+        Case k = grid_of(a, b, 23, 29, kMixed);
         k.pattern = pattern;
         k.elevation_table = table;
         k.seed = ++seed;
@@ -232,12 +238,7 @@ TEST(CpuScorer, MatchesReferenceOverSparsity) {
   for (double drop : {0.0, 0.02, 0.2, 0.5, 0.8, 0.9, 0.97, 1.0})
     for (Weights w : {Weights::inverse_square, Weights::uniform})
       for (EmptyCells e : {EmptyCells::skip, EmptyCells::zero}) {
-        Case k;
-        k.cell_rows = 8;
-        k.cell_cols = 64;
-        k.grid_rows = 3;
-        k.grid_cols = 7;
-        k.drop = drop;
+        Case k = grid_of(8, 64, 3, 7, drop);
         k.pattern = drop < 0.5 ? Pattern::smooth : Pattern::scattered;
         k.weights = w;
         k.empty_cells = e;
@@ -255,12 +256,7 @@ TEST(CpuScorer, MatchesReferenceOnQuantizedRangesAndConstantCells) {
   uint32_t seed = 900;
   for (auto [a, b] : {std::pair{2, 3}, std::pair{3, 5}, std::pair{8, 64}})
     for (Weights w : {Weights::inverse_square, Weights::uniform}) {
-      Case k;
-      k.cell_rows = a;
-      k.cell_cols = b;
-      k.grid_rows = 11;
-      k.grid_cols = 13;
-      k.drop = kMixed;
+      Case k = grid_of(a, b, 11, 13, kMixed);
       k.pattern = Pattern::quantized;
       k.constant_cells = 0.3;
       k.weights = w;
@@ -275,22 +271,11 @@ TEST(CpuScorer, MatchesReferenceOnQuantizedRangesAndConstantCells) {
 TEST(CpuScorer, ScoresFrameAfterFrameThroughOneScorer) {
   auto cpu = cpu_scorer();
   ASSERT_TRUE(cpu);
-  Case big;
-  big.cell_rows = 8;
-  big.cell_cols = 64;
-  big.grid_rows = 4;
-  big.grid_cols = 8;
-  big.drop = kMixed;
-  Case small = big;
-  small.grid_rows = 2;
-  small.grid_cols = 3;
+  const Case big = grid_of(8, 64, 4, 8, kMixed);
+  const Case small = grid_of(8, 64, 2, 3, kMixed);
   Case table = small;
   table.elevation_table = true;
-  Case odd = big;
-  odd.cell_rows = 7;
-  odd.cell_cols = 33;
-  odd.grid_rows = 5;
-  odd.grid_cols = 6;
+  const Case odd = grid_of(7, 33, 5, 6, kMixed);
   Case uniform = small;
   uniform.weights = Weights::uniform;
   uint32_t seed = 1300;
@@ -334,9 +319,7 @@ TEST(CpuScorer, EmptyFrameHasNoScore) {
 TEST(CpuScorer, NonFiniteInputMatchesReference) {
   auto cpu = cpu_scorer();
   ASSERT_TRUE(cpu);
-  Case k;
-  k.grid_rows = 2;
-  k.grid_cols = 2;
+  Case k = grid_of(8, 64, 2, 2, 0.0);
   k.gamma_ref = true;
   std::mt19937 rng(7);
   RangeImage im = make_image(k, rng);
