@@ -24,5 +24,7 @@ if ((${#missing[@]})); then
 fi
 
 build="${LIDARQ_BUILD_DIR:-build}"
-cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release ${LIDARQ_CMAKE_ARGS:-} >/dev/null
+launcher=""
+command -v ccache >/dev/null && launcher="-DCMAKE_CXX_COMPILER_LAUNCHER=ccache"  # optional speed-up
+cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release $launcher ${LIDARQ_CMAKE_ARGS:-} >/dev/null
 cmake --build "$build" -j"$(nproc)"

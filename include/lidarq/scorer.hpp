@@ -1,6 +1,7 @@
 #pragma once
 // Scorers: the metric computed by one backend. `reference` is the plain double-precision
-// definition and the oracle for every other path; `vulkan` runs it on any Vulkan device.
+// definition and the oracle for every other path; `vulkan` runs it on any Vulkan device;
+// `cpu` is the multithreaded matrix form for machines without one.
 
 #include <memory>
 #include <span>
@@ -43,7 +44,7 @@ struct ScorerOptions {
 /// The names make_scorer accepts.
 std::vector<std::string> scorer_backends();
 
-/// Builds a scorer by backend name ("reference", "vulkan").
+/// Builds a scorer by backend name ("reference", "vulkan", "cpu"; see scorer_backends()).
 Result<std::unique_ptr<Scorer>> make_scorer(const std::string& backend,
                                             const ScorerOptions& options = {});
 
