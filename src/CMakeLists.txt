@@ -6,7 +6,8 @@ file(GLOB_RECURSE LIDARQ_SOURCES CONFIGURE_DEPENDS
   "${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp"
   "${CMAKE_CURRENT_SOURCE_DIR}/vulkan/*.cpp"
   "${CMAKE_CURRENT_SOURCE_DIR}/cpu/*.cpp"
-  "${CMAKE_CURRENT_SOURCE_DIR}/sim/*.cpp")
+  "${CMAKE_CURRENT_SOURCE_DIR}/sim/*.cpp"
+  "${CMAKE_CURRENT_SOURCE_DIR}/monitor/*.cpp")
 add_library(lidarq STATIC ${LIDARQ_SOURCES})
 target_include_directories(lidarq
   PUBLIC "${CMAKE_SOURCE_DIR}/include"

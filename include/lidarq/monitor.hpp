@@ -1,0 +1,178 @@
+#pragma once
+// The online health monitor: frames go in as the sensor delivers them (10-20 Hz), a debounced
+// decision comes out per frame: nominal, degraded (scattered returns: rain, spray, fog, ...),
+// no_returns (a blocked or dead sensor), or fault (the frame could not be scored at all).
+//
+// Pipeline (src/monitor/README.md has the details): submit() only moves the frame into a
+// one-frame mailbox and returns. A staging thread takes it, projects point clouds onto the
+// monitor's grid and checks the image, and hands it to a second one-frame slot; the scoring
+// thread scores it. So the projection of frame k+1 overlaps the scoring (upload, dispatch,
+// read-back on a device) of frame k. When a stage is behind, the OLDEST waiting frame is
+// dropped and counted: for a health monitor the newest frame is the one that matters, and a
+// bounded queue keeps latency bounded. The hysteresis counts scored frames; dropped frames give
+// no evidence.
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "lidarq/metric.hpp"
+#include "lidarq/point_cloud.hpp"
+#include "lidarq/projection.hpp"
+#include "lidarq/range_image.hpp"
+#include "lidarq/result.hpp"
+#include "lidarq/scorer.hpp"
+
+namespace lidarq {
+
+/// The monitor's decision about the sensor.
+enum class HealthState {
+  unknown,     // no frame scored yet
+  nominal,     // scores above the thresholds
+  degraded,    // D_enter consecutive low (or non-finite) scores, not yet D_exit good ones
+  no_returns,  // consecutive frames without a single return: blocked or dead sensor
+  fault,       // the last frame could not be scored by any backend (invalid input, device)
+};
+/// The state's name as reports and the replay tool print it.
+const char* to_string(HealthState s);
+
+/// The thresholds and debounce counts of the state machine. Scores are the metric's frame
+/// scores (low = anomalous); counts are in scored frames, not in time.
+struct HealthThresholds {
+  double enter_below = 0.2;  // T_enter: a score below it is evidence of degradation
+  double exit_above = 0.3;   // T_exit >= T_enter: a score above it is evidence of recovery
+  int enter_frames = 3;      // D_enter: consecutive low frames to enter degraded
+  int exit_frames = 5;       // D_exit: consecutive good frames to go back to nominal
+  int no_returns_frames = 2;   // consecutive no_returns frames to enter no_returns
+  int returns_frames = 2;      // consecutive frames with returns to leave no_returns
+};
+/// Checks counts >= 1, finite thresholds and T_exit >= T_enter.
+Status validate(const HealthThresholds& thresholds);
+
+/// What one frame says about the sensor, as the state machine sees it.
+struct FrameEvidence {
+  enum class Kind { scored, no_returns, non_finite, failed } kind = Kind::failed;
+  double score = 0.0;  // meaningful for `scored` only
+};
+
+/// The debounced state machine on its own: pure, single-threaded, driven one frame at a time.
+/// The Monitor runs one; tools replaying logs offline can run one directly.
+class HealthTracker {
+ public:
+  explicit HealthTracker(HealthThresholds thresholds) : t_(thresholds) {}
+
+  /// Feeds one frame's evidence and returns the state after it.
+  HealthState update(const FrameEvidence& evidence);
+  /// The current state (unknown before the first frame).
+  HealthState state() const { return state_; }
+
+ private:
+  HealthThresholds t_;
+  HealthState state_ = HealthState::unknown;
+  int low_streak_ = 0;      // consecutive frames below T_enter or non-finite
+  int good_streak_ = 0;     // consecutive frames above T_exit
+  int blocked_streak_ = 0;  // consecutive no_returns frames
+  int returns_streak_ = 0;  // consecutive frames with returns (scored or non-finite)
+};
+
+/// Frame counts since the monitor started.
+struct MonitorCounters {
+  uint64_t submitted = 0;  // accepted by submit()
+  uint64_t scored = 0;     // reached the scorer and produced a report (failed ones included)
+  uint64_t dropped = 0;    // replaced by a newer frame before being scored
+  uint64_t failed = 0;     // reports with state fault: no backend could score the frame
+  uint64_t fallbacks = 0;  // times the monitor switched to the fallback backend
+  uint64_t reports_dropped = 0;  // reports discarded because nobody polled (queue full)
+};
+
+/// The monitor's answer for one frame.
+struct MonitorReport {
+  uint64_t sequence = 0;   // 0-based submit order; gaps are dropped frames
+  double timestamp = 0.0;  // as given to submit() (the sensor's clock, seconds)
+  std::optional<FrameStatus> status;  // the scorer's status; empty when scoring failed
+  std::optional<double> score;        // set when status is ok
+  HealthState state = HealthState::unknown;     // the debounced state after this frame
+  HealthState previous = HealthState::unknown;  // the state before it
+  bool state_changed = false;                   // state != previous
+  std::string backend;  // the backend that produced the score ("" when none could)
+  /// Set when something went wrong with this frame even if it was scored: the primary backend
+  /// failed and the fallback rescored it, or the frame could not be scored (then state is
+  /// fault). One line.
+  std::string warning;
+  std::optional<Error> error;  // why the frame could not be scored (state fault)
+  std::chrono::nanoseconds latency{0};     // submit() -> report ready
+  std::chrono::nanoseconds projection{0};  // projecting the cloud (0 for range images)
+  std::chrono::nanoseconds scoring{0};     // the scorer's calls for this frame, rescoring included
+  MonitorCounters counters;                // the counts when this report was made
+};
+
+/// Builds a scorer by backend name; tests inject fakes through it.
+using ScorerFactory = std::function<Result<std::unique_ptr<Scorer>>(const std::string& backend)>;
+
+/// How to build a monitor.
+struct MonitorOptions {
+  HealthThresholds thresholds;
+  MetricConfig metric;
+  /// The grid point clouds are projected onto (range images bring their own geometry).
+  ImageGeometry geometry;
+  /// Rows from each point's ring when non-empty (sensor presets provide one), else from its
+  /// elevation.
+  RingMapping rings;
+  std::string backend = "vulkan";
+  /// Used for every frame after the primary backend fails with device_lost, vulkan or
+  /// out_of_memory; the failed frame is rescored with it. Empty: no fallback (the frame's
+  /// state is fault and the primary is used again for the next frame).
+  std::string fallback_backend = "cpu";
+  /// Empty: make_scorer(backend, scorer).
+  ScorerFactory scorer_factory;
+  ScorerOptions scorer;
+  /// Called on the scoring thread for every report, instead of queueing it for poll(). Keep it
+  /// short: the next frame waits for it.
+  std::function<void(const MonitorReport&)> on_report;
+  /// The most reports poll() can fall behind by; older ones are discarded and counted.
+  std::size_t max_queued_reports = 256;
+};
+
+/// Scores frames on its own threads and reports a debounced health state per frame. Thread-safe
+/// for one producer (submit) and one consumer (poll / wait_for); other calls from either.
+class Monitor {
+ public:
+  /// Checks the options and makes the primary scorer (here, so a missing device is reported at
+  /// start-up rather than at the first frame); starts the threads.
+  static Result<std::unique_ptr<Monitor>> create(MonitorOptions options);
+  /// Stops the threads; frames not yet scored are discarded.
+  ~Monitor();
+  Monitor(const Monitor&) = delete;
+  Monitor& operator=(const Monitor&) = delete;
+
+  /// Hands a cloud over to be projected and scored; returns at once. Fails only after close().
+  Status submit(PointCloud cloud, double timestamp);
+  /// Hands a projected image over; fails at once for an image whose arrays do not match its
+  /// geometry or whose size the cells do not divide, and after close().
+  Status submit(RangeImage image, double timestamp);
+
+  /// The oldest report not yet taken, if any.
+  std::optional<MonitorReport> poll();
+  /// Waits up to `timeout` for a report.
+  std::optional<MonitorReport> wait_for(std::chrono::nanoseconds timeout);
+  /// Refuses further frames and waits until every accepted frame is scored or dropped; the
+  /// reports stay available to poll().
+  void close();
+
+  /// The counts now.
+  MonitorCounters counters() const;
+  /// The debounced state after the last scored frame.
+  HealthState state() const;
+  /// The backend scoring now (the fallback's name after a fallback).
+  std::string backend() const;
+
+ private:
+  struct Impl;
+  explicit Monitor(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace lidarq

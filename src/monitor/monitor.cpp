@@ -1,0 +1,280 @@
+// The online monitor: a one-frame mailbox, a staging thread (projection), a one-frame staged
+// slot and a scoring thread (README.md says what overlaps and what is dropped when).
+
+#include "lidarq/monitor.hpp"
+
+#include <condition_variable>
+#include <deque>
+#include <mutex>
+#include <thread>
+#include <variant>
+
+#include "core/image_checks.hpp"
+#include "monitor/scoring_chain.hpp"
+
+namespace lidarq {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// A frame on its way through the pipeline.
+struct Job {
+  uint64_t sequence = 0;
+  double timestamp = 0.0;
+  Clock::time_point submitted;
+  std::variant<PointCloud, RangeImage> frame;
+  std::chrono::nanoseconds projection{0};
+  std::optional<Error> error;  // staging failed: the frame is reported as fault
+};
+
+FrameEvidence evidence_of(const Result<FrameScore>& r) {
+  if (!r.ok()) return {FrameEvidence::Kind::failed, 0.0};
+  switch (r->status) {
+    case FrameStatus::ok: return {FrameEvidence::Kind::scored, r->score.value_or(0.0)};
+    case FrameStatus::no_returns: return {FrameEvidence::Kind::no_returns, 0.0};
+    case FrameStatus::non_finite: return {FrameEvidence::Kind::non_finite, 0.0};
+  }
+  return {FrameEvidence::Kind::failed, 0.0};
+}
+
+}  // namespace
+
+struct Monitor::Impl {
+  MonitorOptions options;
+  monitor::ScoringChain chain;  // scoring thread only
+  HealthTracker tracker;        // scoring thread only
+
+  mutable std::mutex m;
+  std::condition_variable staging_cv;  // a frame in the mailbox, or stopping
+  std::condition_variable scoring_cv;  // a frame in the staged slot, or stopping
+  std::condition_variable reports_cv;  // a report queued
+  std::condition_variable idle_cv;     // a stage finished a frame
+  std::optional<Job> mailbox;          // submitted, not yet taken by the staging thread
+  std::optional<Job> staged;           // projected, not yet taken by the scoring thread
+  bool staging_busy = false;
+  bool scoring_busy = false;
+  bool closed = false;
+  bool stopping = false;
+  uint64_t next_sequence = 0;
+  MonitorCounters counters;
+  HealthState state = HealthState::unknown;
+  std::string backend;
+  std::deque<MonitorReport> reports;
+
+  std::thread staging_thread;
+  std::thread scoring_thread;
+
+  Impl(MonitorOptions o, std::unique_ptr<Scorer> primary)
+      : options(std::move(o)),
+        chain(std::move(primary), options.fallback_backend, options.scorer_factory),
+        tracker(options.thresholds),
+        backend(chain.backend()) {}
+
+  bool idle() const { return !mailbox && !staged && !staging_busy && !scoring_busy; }
+
+  Status accept(std::variant<PointCloud, RangeImage> frame, double timestamp) {
+    Job job;
+    job.timestamp = timestamp;
+    job.submitted = Clock::now();
+    job.frame = std::move(frame);
+    std::lock_guard lk(m);
+    if (closed) return fail(Errc::invalid_argument, "monitor: submit after close");
+    job.sequence = next_sequence++;
+    ++counters.submitted;
+    // The newest frame replaces the one waiting: the staging thread is behind.
+    if (mailbox) ++counters.dropped;
+    mailbox = std::move(job);
+    staging_cv.notify_one();
+    return {};
+  }
+
+  // Projects a cloud; images were checked at submit.
+  void stage(Job& job) const {
+    auto* cloud = std::get_if<PointCloud>(&job.frame);
+    if (!cloud) return;
+    const auto t0 = Clock::now();
+    auto image = options.rings.ring_to_row.empty()
+                     ? project(*cloud, options.geometry)
+                     : project(*cloud, options.geometry, options.rings);
+    job.projection = Clock::now() - t0;
+    if (!image) {
+      job.error = image.error();
+      return;
+    }
+    job.frame = std::move(image).value();
+  }
+
+  void staging_loop() {
+    std::unique_lock lk(m);
+    for (;;) {
+      staging_cv.wait(lk, [&] { return stopping || mailbox; });
+      if (stopping) return;
+      Job job = std::move(*mailbox);
+      mailbox.reset();
+      staging_busy = true;
+      lk.unlock();
+      stage(job);
+      lk.lock();
+      // The scoring thread is behind: the older staged frame gives way to this one.
+      if (staged) ++counters.dropped;
+      staged = std::move(job);
+      staging_busy = false;
+      scoring_cv.notify_one();
+      idle_cv.notify_all();
+    }
+  }
+
+  MonitorReport score(Job& job) {
+    MonitorReport r;
+    r.sequence = job.sequence;
+    r.timestamp = job.timestamp;
+    r.projection = job.projection;
+    FrameEvidence evidence{FrameEvidence::Kind::failed, 0.0};
+    if (job.error) {
+      r.error = job.error;
+      r.warning = "frame could not be projected: " + job.error->message;
+    } else {
+      auto c = chain.score(std::get<RangeImage>(job.frame), options.metric);
+      r.scoring = c.elapsed;
+      r.backend = c.backend;
+      r.warning = c.warning;
+      evidence = evidence_of(c.score);
+      if (c.score.ok()) {
+        r.status = c.score->status;
+        r.score = c.score->score;
+      } else {
+        r.error = c.score.error();
+        if (r.warning.empty()) r.warning = "frame could not be scored: " + c.score.error().message;
+      }
+      if (c.fell_back) {
+        std::lock_guard lk(m);
+        ++counters.fallbacks;
+      }
+    }
+    r.previous = tracker.state();
+    r.state = tracker.update(evidence);
+    r.state_changed = r.state != r.previous;
+    return r;
+  }
+
+  void scoring_loop() {
+    std::unique_lock lk(m);
+    for (;;) {
+      scoring_cv.wait(lk, [&] { return stopping || staged; });
+      if (stopping) return;
+      Job job = std::move(*staged);
+      staged.reset();
+      scoring_busy = true;
+      lk.unlock();
+      MonitorReport r = score(job);
+      lk.lock();
+      ++counters.scored;
+      if (r.state == HealthState::fault) ++counters.failed;
+      state = r.state;
+      backend = chain.backend();
+      r.latency = Clock::now() - job.submitted;
+      r.counters = counters;
+      if (options.on_report) {
+        lk.unlock();
+        options.on_report(r);
+        lk.lock();
+      } else {
+        if (reports.size() >= options.max_queued_reports) {
+          reports.pop_front();
+          ++counters.reports_dropped;
+        }
+        reports.push_back(std::move(r));
+        reports_cv.notify_one();
+      }
+      scoring_busy = false;
+      idle_cv.notify_all();
+    }
+  }
+};
+
+Result<std::unique_ptr<Monitor>> Monitor::create(MonitorOptions options) {
+  LIDARQ_TRY(validate(options.thresholds));
+  LIDARQ_TRY(validate(options.geometry));
+  LIDARQ_TRY(validate(options.metric, options.geometry));
+  if (!options.rings.ring_to_row.empty()) LIDARQ_TRY(validate(options.rings, options.geometry));
+  if (options.max_queued_reports < 1)
+    return fail(Errc::invalid_argument, "monitor: max_queued_reports must be >= 1");
+  if (!options.scorer_factory) {
+    options.scorer_factory = [scorer = options.scorer](const std::string& backend) {
+      return make_scorer(backend, scorer);
+    };
+  }
+  auto primary = options.scorer_factory(options.backend);
+  if (!primary) return primary.error().with_context("monitor: backend " + options.backend);
+  if (!*primary) return fail(Errc::internal, "monitor: the scorer factory returned null");
+  auto impl = std::make_unique<Impl>(std::move(options), std::move(primary).value());
+  Impl* p = impl.get();
+  p->staging_thread = std::thread([p] { p->staging_loop(); });
+  p->scoring_thread = std::thread([p] { p->scoring_loop(); });
+  return std::unique_ptr<Monitor>(new Monitor(std::move(impl)));
+}
+
+Monitor::Monitor(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+Monitor::~Monitor() {
+  {
+    std::lock_guard lk(impl_->m);
+    impl_->stopping = true;
+  }
+  impl_->staging_cv.notify_all();
+  impl_->scoring_cv.notify_all();
+  impl_->staging_thread.join();
+  impl_->scoring_thread.join();
+}
+
+Status Monitor::submit(PointCloud cloud, double timestamp) {
+  return impl_->accept(std::move(cloud), timestamp);
+}
+
+Status Monitor::submit(RangeImage image, double timestamp) {
+  // Checked here, on the caller's thread, so a malformed image is the caller's error and not a
+  // fault of the sensor.
+  LIDARQ_TRY(check_image(image, impl_->options.metric));
+  return impl_->accept(std::move(image), timestamp);
+}
+
+std::optional<MonitorReport> Monitor::poll() {
+  std::lock_guard lk(impl_->m);
+  if (impl_->reports.empty()) return std::nullopt;
+  MonitorReport r = std::move(impl_->reports.front());
+  impl_->reports.pop_front();
+  return r;
+}
+
+std::optional<MonitorReport> Monitor::wait_for(std::chrono::nanoseconds timeout) {
+  std::unique_lock lk(impl_->m);
+  if (!impl_->reports_cv.wait_for(lk, timeout, [&] { return !impl_->reports.empty(); }))
+    return std::nullopt;
+  MonitorReport r = std::move(impl_->reports.front());
+  impl_->reports.pop_front();
+  return r;
+}
+
+void Monitor::close() {
+  std::unique_lock lk(impl_->m);
+  impl_->closed = true;
+  impl_->idle_cv.wait(lk, [&] { return impl_->idle(); });
+}
+
+MonitorCounters Monitor::counters() const {
+  std::lock_guard lk(impl_->m);
+  return impl_->counters;
+}
+
+HealthState Monitor::state() const {
+  std::lock_guard lk(impl_->m);
+  return impl_->state;
+}
+
+std::string Monitor::backend() const {
+  std::lock_guard lk(impl_->m);
+  return impl_->backend;
+}
+
+}  // namespace lidarq
