@@ -6,3 +6,17 @@ target_include_directories(lidarq_cli PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/lidar
 target_compile_definitions(lidarq_cli PRIVATE LIDARQ_DATA_DIR="${LIDARQ_DATA_DIR}")
 target_link_libraries(lidarq_cli PRIVATE lidarq CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_options(lidarq_cli PRIVATE -Wall -Wextra)
+
+# `lidarq-monitor-replay`: a recorded drive through lidarq::Monitor at its real rate
+# (tools/monitor_replay/). test_monitor runs it, so it is built before that test.
+file(GLOB LIDARQ_MONITOR_REPLAY_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/monitor_replay/*.cpp")
+add_executable(lidarq_monitor_replay ${LIDARQ_MONITOR_REPLAY_SOURCES})
+set_target_properties(lidarq_monitor_replay PROPERTIES OUTPUT_NAME lidarq-monitor-replay RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}")
+target_link_libraries(lidarq_monitor_replay PRIVATE lidarq CLI11::CLI11 fmt::fmt)
+target_compile_options(lidarq_monitor_replay PRIVATE -Wall -Wextra)
+function(lidarq_monitor_replay_test_dependency)
+  if(TARGET test_monitor)
+    add_dependencies(test_monitor lidarq_monitor_replay)
+  endif()
+endfunction()
+cmake_language(DEFER DIRECTORY "${CMAKE_SOURCE_DIR}" CALL lidarq_monitor_replay_test_dependency)

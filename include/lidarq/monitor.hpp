@@ -40,10 +40,13 @@ enum class HealthState {
 const char* to_string(HealthState s);
 
 /// The thresholds and debounce counts of the state machine. Scores are the metric's frame
-/// scores (low = anomalous); counts are in scored frames, not in time.
+/// scores (low = anomalous); counts are in scored frames, not in time. The default thresholds
+/// come from the real frames in ../shared/data with each sensor's preset (cpu backend): clear
+/// KITTI 0.61-0.63, RADIATE fog 0.44-0.63, WADS heavy snow 0.36. They are a starting point;
+/// calibrate them on the sensor's own clear-weather frames.
 struct HealthThresholds {
-  double enter_below = 0.2;  // T_enter: a score below it is evidence of degradation
-  double exit_above = 0.3;   // T_exit >= T_enter: a score above it is evidence of recovery
+  double enter_below = 0.45;  // T_enter: a score below it is evidence of degradation
+  double exit_above = 0.50;   // T_exit >= T_enter: a score above it is evidence of recovery
   int enter_frames = 3;      // D_enter: consecutive low frames to enter degraded
   int exit_frames = 5;       // D_exit: consecutive good frames to go back to nominal
   int no_returns_frames = 2;   // consecutive no_returns frames to enter no_returns
@@ -109,6 +112,16 @@ struct MonitorReport {
   MonitorCounters counters;                // the counts when this report was made
 };
 
+/// What submit() does when the pipeline is full.
+enum class Backpressure {
+  /// The newest frame replaces the frame waiting in a slot (counted as dropped); submit never
+  /// waits. For live sensors.
+  drop_oldest,
+  /// submit() waits until the frame fits and no frame is ever dropped. For replaying logs
+  /// offline, where every frame must be scored; never on the vehicle.
+  block,
+};
+
 /// Builds a scorer by backend name; tests inject fakes through it.
 using ScorerFactory = std::function<Result<std::unique_ptr<Scorer>>(const std::string& backend)>;
 
@@ -132,6 +145,7 @@ struct MonitorOptions {
   /// Called on the scoring thread for every report, instead of queueing it for poll(). Keep it
   /// short: the next frame waits for it.
   std::function<void(const MonitorReport&)> on_report;
+  Backpressure backpressure = Backpressure::drop_oldest;
   /// The most reports poll() can fall behind by; older ones are discarded and counted.
   std::size_t max_queued_reports = 256;
 };
@@ -148,7 +162,8 @@ class Monitor {
   Monitor(const Monitor&) = delete;
   Monitor& operator=(const Monitor&) = delete;
 
-  /// Hands a cloud over to be projected and scored; returns at once. Fails only after close().
+  /// Hands a cloud over to be projected and scored; returns at once (under
+  /// Backpressure::block, once the frame fits). Fails only after close().
   Status submit(PointCloud cloud, double timestamp);
   /// Hands a projected image over; fails at once for an image whose arrays do not match its
   /// geometry or whose size the cells do not divide, and after close().

@@ -49,7 +49,7 @@ struct Monitor::Impl {
   std::condition_variable staging_cv;  // a frame in the mailbox, or stopping
   std::condition_variable scoring_cv;  // a frame in the staged slot, or stopping
   std::condition_variable reports_cv;  // a report queued
-  std::condition_variable idle_cv;     // a stage finished a frame
+  std::condition_variable idle_cv;     // a stage took or finished a frame (a slot freed)
   std::optional<Job> mailbox;          // submitted, not yet taken by the staging thread
   std::optional<Job> staged;           // projected, not yet taken by the scoring thread
   bool staging_busy = false;
@@ -78,8 +78,10 @@ struct Monitor::Impl {
     job.timestamp = timestamp;
     job.submitted = Clock::now();
     job.frame = std::move(frame);
-    std::lock_guard lk(m);
-    if (closed) return fail(Errc::invalid_argument, "monitor: submit after close");
+    std::unique_lock lk(m);
+    if (options.backpressure == Backpressure::block)
+      idle_cv.wait(lk, [&] { return stopping || closed || !mailbox; });
+    if (closed || stopping) return fail(Errc::invalid_argument, "monitor: submit after close");
     job.sequence = next_sequence++;
     ++counters.submitted;
     // The newest frame replaces the one waiting: the staging thread is behind.
@@ -113,9 +115,14 @@ struct Monitor::Impl {
       Job job = std::move(*mailbox);
       mailbox.reset();
       staging_busy = true;
+      idle_cv.notify_all();
       lk.unlock();
       stage(job);
       lk.lock();
+      if (options.backpressure == Backpressure::block) {
+        idle_cv.wait(lk, [&] { return stopping || !staged; });
+        if (stopping) return;
+      }
       // The scoring thread is behind: the older staged frame gives way to this one.
       if (staged) ++counters.dropped;
       staged = std::move(job);
@@ -166,6 +173,7 @@ struct Monitor::Impl {
       Job job = std::move(*staged);
       staged.reset();
       scoring_busy = true;
+      idle_cv.notify_all();
       lk.unlock();
       MonitorReport r = score(job);
       lk.lock();
@@ -224,6 +232,7 @@ Monitor::~Monitor() {
   }
   impl_->staging_cv.notify_all();
   impl_->scoring_cv.notify_all();
+  impl_->idle_cv.notify_all();
   impl_->staging_thread.join();
   impl_->scoring_thread.join();
 }

@@ -1,0 +1,249 @@
+// `lidarq-monitor-replay`: feeds a recorded drive to lidarq::Monitor at the rate it was
+// recorded (or faster) and prints the monitor's state changes, as the vehicle would see them.
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <iostream>
+#include <sstream>
+#include <thread>
+#include <variant>
+
+#include "frame_list.hpp"
+#include "lidarq/io.hpp"
+#include "lidarq/monitor.hpp"
+#include "lidarq/sensors.hpp"
+
+namespace {
+
+using namespace lidarq;
+using Clock = std::chrono::steady_clock;
+
+constexpr const char* kName = "lidarq-monitor-replay";
+
+struct Options {
+  std::string dir;
+  std::string ext;
+  std::string timestamps;
+  double rate_hz = 10.0;
+  std::string sensor = "hdl32";
+  int cols = 0;
+  std::string rows_from = "ring";
+  std::string cell;
+  std::string backend = "vulkan";
+  std::string fallback = "cpu";
+  double speed = 1.0;
+  bool fast = false;
+  bool verbose = false;
+  HealthThresholds thresholds;
+};
+
+double ms(std::chrono::nanoseconds d) { return std::chrono::duration<double, std::milli>(d).count(); }
+
+std::string score_text(const MonitorReport& r) {
+  if (r.score) return fmt::format("{:.4f}", *r.score);
+  return r.status ? to_string(*r.status) : "error";
+}
+
+// Latency summary over the reports seen.
+struct Stats {
+  uint64_t n = 0;
+  double latency_sum = 0, latency_max = 0, scoring_sum = 0, scoring_max = 0;
+  void add(const MonitorReport& r) {
+    ++n;
+    latency_sum += ms(r.latency);
+    latency_max = std::max(latency_max, ms(r.latency));
+    scoring_sum += ms(r.scoring);
+    scoring_max = std::max(scoring_max, ms(r.scoring));
+  }
+};
+
+class Printer {
+ public:
+  Printer(const std::vector<replay::TimedFrame>& frames, bool verbose)
+      : frames_(frames), verbose_(verbose) {}
+  void submitted(std::size_t frame_index) { index_of_sequence_.push_back(frame_index); }
+  void print(const MonitorReport& r) {
+    stats_.add(r);
+    const auto& f = frames_[index_of_sequence_[r.sequence]];
+    if (!r.warning.empty()) std::cerr << kName << ": frame " << f.name << ": " << r.warning << '\n';
+    if (verbose_)
+      std::cout << fmt::format(
+          "frame {} t={:.3f} score={} state={} backend={} latency_ms={:.2f} scoring_ms={:.2f} "
+          "projection_ms={:.2f}\n",
+          f.name, r.timestamp, score_text(r), to_string(r.state),
+          r.backend.empty() ? "none" : r.backend, ms(r.latency), ms(r.scoring), ms(r.projection));
+    if (r.state_changed)
+      std::cout << fmt::format("state {} -> {} at frame {} t={:.3f} score={}\n",
+                               to_string(r.previous), to_string(r.state), f.name, r.timestamp,
+                               score_text(r));
+    std::cout.flush();
+  }
+  const Stats& stats() const { return stats_; }
+
+ private:
+  const std::vector<replay::TimedFrame>& frames_;
+  bool verbose_;
+  std::vector<std::size_t> index_of_sequence_;
+  Stats stats_;
+};
+
+Result<MonitorOptions> monitor_options(const Options& o) {
+  auto preset = sensor_preset(o.sensor, o.cols);
+  if (!preset) return preset.error();
+  MonitorOptions m;
+  m.thresholds = o.thresholds;
+  m.geometry = preset->geometry;
+  m.metric.cell_rows = preset->cell_rows;
+  m.metric.cell_cols = preset->cell_cols;
+  if (!o.cell.empty()) {
+    int a = 0, b = 0;
+    char x = 0;
+    std::istringstream s(o.cell);
+    if (!(s >> a >> x >> b) || x != 'x' || !s.eof())
+      return fail(Errc::invalid_argument, "--cell '" + o.cell + "' is not ROWSxCOLS");
+    m.metric.cell_rows = a;
+    m.metric.cell_cols = b;
+  }
+  if (o.rows_from == "ring") {
+    if (preset->rings.ring_to_row.empty())
+      return fail(Errc::invalid_argument,
+                  "sensor " + o.sensor + " has no ring convention: use --rows-from elevation");
+    m.rings = preset->rings;
+  } else if (o.rows_from != "elevation") {
+    return fail(Errc::invalid_argument, "--rows-from '" + o.rows_from + "' is not ring or elevation");
+  }
+  m.backend = o.backend;
+  m.fallback_backend = o.fallback == "none" ? "" : o.fallback;
+  m.backpressure = o.fast ? Backpressure::block : Backpressure::drop_oldest;
+  return m;
+}
+
+int run(const Options& o) {
+  if (!(o.speed > 0)) {
+    std::cerr << kName << ": --speed must be > 0\n";
+    return 2;
+  }
+  auto frames = replay::list_frames(o.dir, o.ext, o.timestamps, o.rate_hz);
+  if (!frames) {
+    std::cerr << kName << ": " << frames.error().message << '\n';
+    return 2;
+  }
+  auto options = monitor_options(o);
+  if (!options) {
+    std::cerr << kName << ": " << options.error().message << '\n';
+    return 2;
+  }
+  auto monitor = Monitor::create(std::move(options).value());
+  if (!monitor) {
+    std::cerr << kName << ": " << monitor.error().message << '\n';
+    return 1;
+  }
+  Monitor& mon = **monitor;
+  Printer printer(*frames, o.verbose);
+  auto drain = [&] {
+    while (auto r = mon.poll()) printer.print(*r);
+  };
+
+  int unreadable = 0;
+  const auto wall0 = Clock::now();
+  const double t0 = frames->front().timestamp;
+  for (std::size_t i = 0; i < frames->size(); ++i) {
+    const auto& f = (*frames)[i];
+    auto frame = read_frame(f.path);
+    if (!frame) {
+      ++unreadable;
+      std::cerr << kName << ": " << f.path << ": " << frame.error().message << '\n';
+      continue;
+    }
+    if (!o.fast) {
+      // Sleep until the frame's time on the replay clock, printing reports as they come.
+      const auto due = wall0 + std::chrono::duration_cast<Clock::duration>(
+                                   std::chrono::duration<double>((f.timestamp - t0) / o.speed));
+      while (Clock::now() < due)
+        if (auto r = mon.wait_for(due - Clock::now())) printer.print(*r);
+    }
+    printer.submitted(i);
+    Status ok = std::visit(
+        [&](auto&& v) { return mon.submit(std::move(v), f.timestamp); }, std::move(frame).value());
+    if (!ok) {
+      ++unreadable;
+      std::cerr << kName << ": " << f.path << ": " << ok.error().message << '\n';
+    }
+    drain();
+  }
+  mon.close();
+  drain();
+
+  const MonitorCounters c = mon.counters();
+  const Stats& s = printer.stats();
+  std::cout << fmt::format(
+      "frames: {} submitted, {} scored, {} dropped, {} failed, {} unreadable; fallbacks: {}; "
+      "final state: {} (backend {})\n",
+      c.submitted, c.scored, c.dropped, c.failed, unreadable, c.fallbacks, to_string(mon.state()),
+      mon.backend());
+  if (s.n > 0)
+    std::cout << fmt::format("latency_ms: mean {:.2f} max {:.2f}; scoring_ms: mean {:.2f} max {:.2f}\n",
+                             s.latency_sum / s.n, s.latency_max, s.scoring_sum / s.n, s.scoring_max);
+  return unreadable > 0 || c.failed > 0 ? 1 : 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  CLI::App app{"Replay a recorded drive through the online health monitor and print its state "
+               "changes (nominal / degraded / no_returns / fault)"};
+  app.footer(
+      "DIR holds frame files (.bin .csv .npy .pcd .ply, or --ext; replayed in name order), or is a "
+      "RADIATE sequence (DIR/velo_lidar/*.csv with DIR/velo_lidar.txt timestamps).\n"
+      "Prints 'state A -> B at frame NAME t=T score=S' per change, a line per frame with "
+      "--verbose, and a summary.\nExit status: 0 every frame scored, 1 a frame unreadable or "
+      "unscorable or no scorer, 2 bad options or input directory.");
+  app.add_option("DIR", o.dir, "The recorded frames")->required();
+  app.add_option("--ext", o.ext,
+                 "Replay only files with this extension (default: .bin .csv .npy .pcd .ply)");
+  app.add_option("--timestamps", o.timestamps,
+                 "Timestamp file, lines 'Frame: NAME Time: SECONDS' (default: RADIATE's "
+                 "velo_lidar.txt when present)");
+  app.add_option("--rate", o.rate_hz, "Frame rate (Hz) when there is no timestamp file")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--sensor", o.sensor, "Sensor preset (lidarq sensors lists them)")
+      ->capture_default_str();
+  app.add_option("--cols", o.cols, "Image columns (0: the preset's)");
+  app.add_option("--rows-from", o.rows_from, "Image rows from each point's 'ring' or its 'elevation'")
+      ->capture_default_str();
+  app.add_option("--cell", o.cell, "Cell size ROWSxCOLS (default: the preset's)");
+  app.add_option("--backend", o.backend, "Scoring backend")->capture_default_str();
+  app.add_option("--fallback", o.fallback, "Backend after a device failure, or 'none'")
+      ->capture_default_str();
+  app.add_option("--enter-below", o.thresholds.enter_below, "T_enter")->capture_default_str();
+  app.add_option("--exit-above", o.thresholds.exit_above, "T_exit (>= T_enter)")
+      ->capture_default_str();
+  app.add_option("--enter-frames", o.thresholds.enter_frames,
+                 "D_enter: consecutive low frames to enter degraded")
+      ->capture_default_str();
+  app.add_option("--exit-frames", o.thresholds.exit_frames,
+                 "D_exit: consecutive good frames to leave degraded")
+      ->capture_default_str();
+  app.add_option("--no-returns-frames", o.thresholds.no_returns_frames,
+                 "Consecutive empty frames to enter no_returns")
+      ->capture_default_str();
+  app.add_option("--returns-frames", o.thresholds.returns_frames,
+                 "Consecutive frames with returns to leave no_returns")
+      ->capture_default_str();
+  auto* speed = app.add_option("--speed", o.speed, "Replay X times faster than recorded")
+                    ->capture_default_str();
+  app.add_flag("--as-fast-as-possible", o.fast,
+               "No pacing, and no frame dropped: each submit waits for room")
+      ->excludes(speed);
+  app.add_flag("--verbose", o.verbose, "A line per frame: score, state, backend, latencies");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  return run(o);
+}
