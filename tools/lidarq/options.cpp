@@ -1,14 +1,21 @@
 #include "options.hpp"
 
 #include <algorithm>
+#include <filesystem>
+#include <map>
+#include <vector>
 #include <charconv>
 #include <cstdlib>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <string_view>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <toml++/toml.h>
 
+#include "lidarq/sensors.hpp"
 #include "lidarq/validation_log.hpp"
 
 namespace lidarq::cli {
@@ -36,7 +43,150 @@ bool validation_requested() {
   return env && *env && std::string_view(env) != "0";
 }
 
+// A config file's entries as the command line would give them: key -> values.
+using ConfigEntries = std::vector<std::pair<std::string, std::vector<std::string>>>;
+
+std::string lowercase_extension(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext;
+}
+
+// One TOML value as option text; nullopt for tables and other values no option takes.
+std::optional<std::string> toml_scalar(const toml::node& node) {
+  if (auto v = node.as_string()) return v->get();
+  if (auto v = node.as_integer()) return std::to_string(v->get());
+  if (auto v = node.as_floating_point()) return fmt::format("{}", v->get());
+  if (auto v = node.as_boolean()) return v->get() ? "true" : "false";
+  return std::nullopt;
+}
+
+Result<ConfigEntries> read_toml_config(const std::string& path) {
+  toml::table table;
+  try {
+    table = toml::parse_file(path);
+  } catch (const toml::parse_error& e) {
+    return fail(Errc::parse, fmt::format("{}: line {}: {}", path, e.source().begin.line,
+                                         e.description()));
+  }
+  ConfigEntries out;
+  for (const auto& [key, node] : table) {
+    std::vector<std::string> values;
+    if (auto array = node.as_array()) {
+      for (const auto& item : *array) {
+        auto v = toml_scalar(item);
+        if (!v) return fail(Errc::parse, fmt::format("{}: {}: not a list of values", path, key.str()));
+        values.push_back(*v);
+      }
+    } else {
+      auto v = toml_scalar(node);
+      if (!v) return fail(Errc::parse, fmt::format("{}: {}: a table is not an option value", path, key.str()));
+      values.push_back(*v);
+    }
+    out.emplace_back(std::string(key.str()), std::move(values));
+  }
+  return out;
+}
+
+// One JSON value as option text; nullopt for objects and null.
+std::optional<std::string> json_scalar(const nlohmann::json& v) {
+  if (v.is_string()) return v.get<std::string>();
+  if (v.is_boolean()) return v.get<bool>() ? "true" : "false";
+  if (v.is_number()) return v.dump();
+  return std::nullopt;
+}
+
+Result<ConfigEntries> read_json_config(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return fail(Errc::io, path + ": cannot open");
+  auto doc = nlohmann::json::parse(in, nullptr, false);
+  if (doc.is_discarded()) return fail(Errc::parse, path + ": not valid JSON");
+  if (!doc.is_object()) return fail(Errc::parse, path + ": not a JSON object of option values");
+  ConfigEntries out;
+  for (const auto& [key, value] : doc.items()) {
+    std::vector<std::string> values;
+    if (value.is_array()) {
+      for (const auto& item : value) {
+        auto v = json_scalar(item);
+        if (!v) return fail(Errc::parse, fmt::format("{}: {}: not a list of values", path, key));
+        values.push_back(*v);
+      }
+    } else {
+      auto v = json_scalar(value);
+      if (!v) return fail(Errc::parse, fmt::format("{}: {}: not an option value", path, key));
+      values.push_back(*v);
+    }
+    out.emplace_back(key, std::move(values));
+  }
+  return out;
+}
+
 }  // namespace
+
+void add_frame_options(CLI::App& app, FrameOptions& o) {
+  add_geometry_options(app, o.geometry);
+  const char* group = "Frames";
+  app.add_option("--sensor", o.sensor,
+                 fmt::format("Sensor preset (rows, columns, beam angles, default cell): {}. "
+                             "Geometry and --cell options given explicitly override it",
+                             fmt::join(sensor_names(), ", ")))
+      ->group(group);
+  app.add_option("--elevations", o.elevations,
+                 "File of beam elevations in degrees, one per line: rows follow the beams "
+                 "(sets --rows and the vertical field of view)")
+      ->group(group);
+  app.add_option("--rows-from", o.rows_from,
+                 "elevation: a point's row from its elevation; ring: from its ring field "
+                 "(through the --sensor's convention, else Velodyne's row = rows-1-ring)")
+      ->capture_default_str()->group(group);
+  app.add_flag("--labels", o.labels,
+               "Attach the SemanticKITTI .label file of each .bin (NAME.label beside it, or "
+               "../labels/NAME.label)")
+      ->group(group);
+  app.add_option("--fields", o.fields,
+                 "Record layout of .bin files: xyzi or xyzir (default: xyzir for names ending "
+                 ".pcd.bin, else xyzi)")
+      ->group(group);
+}
+
+CLI::Option* add_config_option(CLI::App& app, std::string& path) {
+  return app.add_option("--config", path,
+                        "Options from a TOML (.toml) or JSON (.json) file, keys the long "
+                        "options without dashes; the command line overrides it")
+      ->group("Config");
+}
+
+bool given(const CLI::App& app, const std::string& name) {
+  const CLI::Option* opt = app.get_option_no_throw(name);
+  return opt && opt->count() > 0;
+}
+
+Status apply_config_file(CLI::App& app, const std::string& path) {
+  const std::string ext = lowercase_extension(path);
+  Result<ConfigEntries> entries =
+      ext == ".json" ? read_json_config(path)
+      : ext == ".toml"
+          ? read_toml_config(path)
+          : Result<ConfigEntries>(fail(Errc::invalid_argument,
+                                       path + ": a config file must end .toml or .json"));
+  if (!entries) return entries.error();
+  for (const auto& [key, values] : *entries) {
+    CLI::Option* opt = key == "config" || key == "help" ? nullptr
+                                                        : app.get_option_no_throw("--" + key);
+    if (!opt)
+      return fail(Errc::invalid_argument,
+                  fmt::format("{}: unknown key '{}' (keys are the long options of lidarq {} "
+                              "without dashes)", path, key, app.get_name()));
+    if (opt->count() > 0) continue;  // the command line wins
+    try {
+      for (const auto& v : values) opt->add_result(v);
+      opt->run_callback();
+    } catch (const CLI::Error& e) {
+      return fail(Errc::invalid_argument, fmt::format("{}: {}: {}", path, key, e.what()));
+    }
+  }
+  return {};
+}
 
 void add_geometry_options(CLI::App& app, GeometryOptions& o) {
   const char* group = "Image geometry (defaults: KITTI HDL-64E)";
@@ -136,10 +286,23 @@ int usage_error(const std::string& message) {
   return kExitUsage;
 }
 
-int run_with_scorer(const BackendOptions& options, const std::function<int(Scorer&)>& body) {
+ScorerOptions scorer_options(const BackendOptions& options) {
   ScorerOptions so;
   so.device = options.device;
   if (validation_requested()) so.validation = std::make_shared<ValidationLog>();
+  return so;
+}
+
+int report_validation(const ScorerOptions& so, int code) {
+  if (so.validation && so.validation->count() > 0) {
+    for (const auto& m : so.validation->messages()) std::cerr << "lidarq: validation: " << m << '\n';
+    return kExitValidation;
+  }
+  return code;
+}
+
+int run_with_scorer(const BackendOptions& options, const std::function<int(Scorer&)>& body) {
+  const ScorerOptions so = scorer_options(options);
   int code = kExitOk;
   {
     auto made = make_scorer(options.backend, so);
@@ -150,11 +313,7 @@ int run_with_scorer(const BackendOptions& options, const std::function<int(Score
     std::unique_ptr<Scorer> scorer = std::move(made).value();
     code = body(*scorer);
   }  // the scorer is gone: messages of device and instance teardown are in the log now
-  if (so.validation && so.validation->count() > 0) {
-    for (const auto& m : so.validation->messages()) std::cerr << "lidarq: validation: " << m << '\n';
-    return kExitValidation;
-  }
-  return code;
+  return report_validation(so, code);
 }
 
 }  // namespace lidarq::cli

@@ -1,6 +1,9 @@
 #pragma once
-// Option groups shared by the subcommands (geometry, metric, backend), their conversion into
-// the library's configuration, and the exit codes every subcommand uses.
+// Option groups shared by the subcommands (geometry, frames, metric, backend, --config), their
+// conversion into the library's configuration, and the exit codes every subcommand uses.
+//
+// Where a value comes from, first match wins: the command line, then --config FILE, then the
+// --sensor preset, then the built-in default below.
 
 #include <CLI/CLI.hpp>
 
@@ -40,6 +43,30 @@ void add_geometry_options(CLI::App& app, GeometryOptions& options);
 /// The geometry the options describe, checked by lidarq::validate.
 Result<ImageGeometry> to_geometry(const GeometryOptions& options);
 
+/// How frames are read and projected: --sensor --elevations --rows-from --labels --fields, plus
+/// the geometry options. Resolved into a FrameSettings by frame_loader.hpp.
+struct FrameOptions {
+  GeometryOptions geometry;
+  std::string sensor;      // empty: no preset
+  std::string elevations;  // a file of beam elevations (one per line), for sensors not listed
+  std::string rows_from = "elevation";  // or "ring"
+  bool labels = false;     // attach SemanticKITTI .label files
+  std::string fields = "xyzi";
+};
+/// Adds the geometry options and the frame options of FrameOptions.
+void add_frame_options(CLI::App& app, FrameOptions& options);
+
+/// --config FILE: TOML (.toml) or JSON (.json) whose keys are the long options without their
+/// dashes (`sensor = "hdl32"`, `cell = "4x64"`, `gamma-ref = 10`); the command line overrides
+/// it. Returns the option, for add_config_option's callers to test whether it was given.
+CLI::Option* add_config_option(CLI::App& app, std::string& path);
+/// Gives every option of `app` that the command line left unset its value from the config
+/// file. An unknown key, or a value the option rejects, is an error naming the file and key.
+Status apply_config_file(CLI::App& app, const std::string& path);
+/// True when the option `name` ("--rows") received a value from the command line or the
+/// config file (so a sensor preset must not replace it).
+bool given(const CLI::App& app, const std::string& name);
+
 /// --cell --weights --gamma-ref --k --empty-cells.
 struct MetricOptions {
   std::string cell = "8x64";
@@ -67,6 +94,12 @@ Status check_backend(const BackendOptions& options);
 
 /// Prints "lidarq: <message>" on stderr and returns kExitUsage.
 int usage_error(const std::string& message);
+
+/// The ScorerOptions of the backend options (validation layers when LIDARQ_VALIDATION=1).
+ScorerOptions scorer_options(const BackendOptions& options);
+/// Prints every validation message of the options' log; kExitValidation when there was one,
+/// else `code`. Call after the scorer is destroyed (teardown messages come last).
+int report_validation(const ScorerOptions& options, int code);
 
 /// Makes the scorer (with the validation layers when LIDARQ_VALIDATION=1), runs `body` with it,
 /// destroys it and then returns kExitValidation if the layers said anything, else body's code.

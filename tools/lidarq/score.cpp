@@ -6,8 +6,7 @@
 #include <variant>
 
 #include "commands.hpp"
-#include "lidarq/io.hpp"
-#include "lidarq/projection.hpp"
+#include "frame_loader.hpp"
 #include "output.hpp"
 #include "record.hpp"
 
@@ -16,11 +15,11 @@ namespace lidarq::cli {
 namespace {
 
 struct ScoreOptions {
-  GeometryOptions geometry;
+  CLI::App* app = nullptr;
+  std::string config;
+  FrameOptions frame;
   MetricOptions metric;
   BackendOptions backend;
-  std::string fields = "xyzi";
-  CLI::Option* fields_option = nullptr;
   bool cells = false;
   std::string output;
   std::vector<std::string> files;
@@ -32,7 +31,7 @@ written to FILE.tmp and renamed when the batch is done):
    "cells_occupied", "points_in", "points_used", "points_dropped": {"out_of_fov", "invalid"},
    "backend", "device", "intensity_multiplier" ("off" without --gamma-ref), "weights",
    "empty_cells", "cells" (with --cells: "n", "moran", "k", "mean_intensity", row-major,
-   null for empty cells)}
+   null for empty cells), "labels" (with --labels: points per class, {"<class>": count})}
 A file that cannot be scored gives {"source", "status": "error", "error", "error_code"}
 and a line "lidarq: <file>: <problem>" on stderr; the other files are still scored.
 Lower scores are more anomalous.
@@ -51,37 +50,29 @@ bool is_npy(const std::string& path) {
 
 // Everything fixed for the batch.
 struct Batch {
-  ImageGeometry geometry;
+  FrameSettings frames;
   MetricConfig config;
-  ReadOptions read;
   bool cells = false;
 };
 
 Result<Json> score_file(const std::string& path, const Batch& batch, Scorer& scorer) {
-  auto frame = read_frame(path, batch.read);
+  auto frame = load_frame(path, batch.frames);
   if (!frame) return frame.error();
-  PointCounts counts;
-  RangeImage image;
-  if (auto* cloud = std::get_if<PointCloud>(&frame.value())) {
-    ProjectionStats stats;
-    auto projected = project(*cloud, batch.geometry, &stats);
-    if (!projected) return projected.error().with_context(path);
-    image = std::move(projected).value();
-    counts = {stats.points_in, stats.points_used, stats.out_of_fov, stats.invalid};
-  } else {
-    image = std::get<RangeImage>(std::move(frame).value());
-    // The array's size is known only now: the cells must divide it.
-    if (auto ok = validate(batch.config, image.geometry); !ok) return ok.error().with_context(path);
-    counts.points_in = counts.points_used = static_cast<uint64_t>(
-        std::count_if(image.range.begin(), image.range.end(), [](float r) { return r > 0; }));
-  }
-  auto scored = scorer.score(image, batch.config);
+  // A .npy array's size is known only now: the cells must divide it.
+  if (!frame->projected)
+    if (auto ok = validate(batch.config, frame->image.geometry); !ok)
+      return ok.error().with_context(path);
+  const ProjectionStats& stats = frame->stats;
+  const PointCounts counts{stats.points_in, stats.points_used, stats.out_of_fov, stats.invalid};
+  auto scored = scorer.score(frame->image, batch.config);
   if (!scored) return scored.error().with_context(path);
   if (scored->status == FrameStatus::non_finite)
     std::cerr << "lidarq: " << path << ": warning: a cell's value is not finite (corrupt "
                                        "intensity or range?); score null\n";
-  return frame_record(path, *scored,
-                      counts, {&batch.config, scorer.backend(), scorer.device(), batch.cells});
+  Json record = frame_record(path, *scored, counts,
+                             {&batch.config, scorer.backend(), scorer.device(), batch.cells});
+  if (frame->cloud) add_label_counts(record, *frame->cloud);
+  return record;
 }
 
 std::string dump(const Json& record) {
@@ -89,26 +80,21 @@ std::string dump(const Json& record) {
   return record.dump(-1, ' ', false, Json::error_handler_t::replace);
 }
 
-int run_score(const ScoreOptions& o) {
+int run_score(ScoreOptions& o) {
   Batch batch;
-  auto geometry = to_geometry(o.geometry);
-  if (!geometry) return usage_error(geometry.error().message);
-  batch.geometry = *geometry;
+  auto frames = resolve_frame_options(*o.app, o.config, o.frame, o.metric);
+  if (!frames) return usage_error(frames.error().message);
+  batch.frames = std::move(frames).value();
   auto config = to_config(o.metric);
   if (!config) return usage_error(config.error().message);
   batch.config = *config;
   // Point clouds are projected onto the options' grid, so the cells must divide it; .npy
   // images bring their own size, checked per file.
   const bool all_npy = std::all_of(o.files.begin(), o.files.end(), is_npy);
-  auto valid = all_npy ? validate_alone(batch.config, batch.geometry)
-                       : validate(batch.config, batch.geometry);
+  auto valid = all_npy ? validate_alone(batch.config, batch.frames.geometry)
+                       : validate(batch.config, batch.frames.geometry);
   if (!valid) return usage_error(valid.error().message);
   if (auto ok = check_backend(o.backend); !ok) return usage_error(ok.error().message);
-  auto fields = parse_bin_fields(o.fields);
-  if (!fields) return usage_error("--fields '" + o.fields + "' is not xyzi or xyzir");
-  batch.read.bin_fields = *fields;
-  batch.read.pcd_bin_is_xyzir = o.fields_option->count() == 0;
-  batch.read.image_geometry = batch.geometry;
   batch.cells = o.cells;
 
   JsonlSink sink;
@@ -144,14 +130,11 @@ Command add_score_command(CLI::App& parent) {
   auto o = std::make_shared<ScoreOptions>();
   CLI::App* app = parent.add_subcommand("score", "Score LiDAR frames, one JSON line per file");
   app->footer(kFooter);
-  add_geometry_options(*app, o->geometry);
+  o->app = app;
+  add_config_option(*app, o->config);
+  add_frame_options(*app, o->frame);
   add_metric_options(*app, o->metric);
   add_backend_options(*app, o->backend);
-  o->fields_option =
-      app->add_option("--fields", o->fields,
-                      "Record layout of .bin files: xyzi or xyzir (default: xyzir for names "
-                      "ending .pcd.bin, else xyzi)")
-          ->group("Input");
   app->add_flag("--cells", o->cells, "Include the per-cell arrays in each record")
       ->group("Output");
   app->add_option("--output", o->output, "Write the JSON Lines to FILE instead of stdout")

@@ -1,0 +1,60 @@
+#pragma once
+// One way for every subcommand to turn a file into a range image ready to score: the frame
+// options resolved once per run (sensor preset, elevation table, ring mapping, config file),
+// then read + label + project per file.
+
+#include <CLI/CLI.hpp>
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+
+#include "lidarq/io.hpp"
+#include "lidarq/projection.hpp"
+#include "options.hpp"
+#include "record.hpp"
+
+namespace lidarq::cli {
+
+/// The frame options resolved for a run: what load_frame needs, fixed for every file.
+struct FrameSettings {
+  ImageGeometry geometry;
+  std::optional<RingMapping> rings;  // set: rows from each point's ring (--rows-from ring)
+  ReadOptions read;
+  bool labels = false;      // attach each .bin's SemanticKITTI .label
+  bool keep_cloud = false;  // keep the points in LoadedFrame::cloud even without labels
+  std::string sensor;       // the preset's name, empty without --sensor
+  double intensity_max = 0;  // the preset's intensity scale, 0 without --sensor
+};
+
+/// Resolves the frame options of a parsed command: applies --config (when `config_path` is
+/// not empty) to every option the command line left unset, then the --sensor preset or the
+/// --elevations table to the geometry and cell options still unset, and checks the result.
+/// Precedence: command line > config file > sensor preset > built-in default.
+Result<FrameSettings> resolve_frame_options(CLI::App& app, const std::string& config_path,
+                                            FrameOptions& frame, MetricOptions& metric);
+
+/// A frame ready to score.
+struct LoadedFrame {
+  RangeImage image;
+  ProjectionStats stats;  // for .npy images: points_in = points_used = pixels with a return
+  bool projected = true;  // false for .npy range images (their size comes from the array)
+  std::optional<PointCloud> cloud;  // with labels or keep_cloud
+};
+
+/// Reads `path`, attaches its labels when asked, and projects it. Errors name the file.
+Result<LoadedFrame> load_frame(const std::string& path, const FrameSettings& settings);
+
+/// Where --labels looks for the labels of `path`: NAME.label beside it, else
+/// ../labels/NAME.label (SemanticKITTI's velodyne/ + labels/ layout); the first that exists,
+/// or the first when neither does (so the error names it).
+std::string label_path_for(const std::string& path);
+
+/// How many points of the cloud carry each class (empty without labels).
+std::map<uint32_t, uint64_t> label_counts(const PointCloud& cloud);
+
+/// Adds "labels": {"<class>": points} to a record when the cloud has labels.
+void add_label_counts(Json& record, const PointCloud& cloud);
+
+}  // namespace lidarq::cli
