@@ -7,7 +7,8 @@ file(GLOB_RECURSE LIDARQ_SOURCES CONFIGURE_DEPENDS
   "${CMAKE_CURRENT_SOURCE_DIR}/vulkan/*.cpp"
   "${CMAKE_CURRENT_SOURCE_DIR}/cpu/*.cpp"
   "${CMAKE_CURRENT_SOURCE_DIR}/sim/*.cpp"
-  "${CMAKE_CURRENT_SOURCE_DIR}/monitor/*.cpp")
+  "${CMAKE_CURRENT_SOURCE_DIR}/monitor/*.cpp"
+  "${CMAKE_CURRENT_SOURCE_DIR}/plot/*.cpp")
 add_library(lidarq STATIC ${LIDARQ_SOURCES})
 target_include_directories(lidarq
   PUBLIC "${CMAKE_SOURCE_DIR}/include"
@@ -34,6 +35,10 @@ if(LIDARQ_AVX2)
     target_compile_options(lidarq PUBLIC -mavx2 -mfma)
   endif()
 endif()
+
+# libpng, for the pictures of src/plot (Debian: libpng-dev).
+find_package(PNG REQUIRED)
+target_link_libraries(lidarq PRIVATE PNG::PNG)
 
 # LZF, for PCD's binary_compressed data (Debian: liblzf-dev, which puts lzf.h in liblzf/).
 find_path(LZF_INCLUDE_DIR lzf.h PATH_SUFFIXES liblzf REQUIRED)
