@@ -7,6 +7,8 @@ namespace lidarq::cli {
 
 /// `lidarq score [options] FILE...`: one JSON record per frame on stdout (score.cpp).
 Command add_score_command(CLI::App& parent);
+/// `lidarq scan DIR|FILE... [options]`: a sequence scored resumably into JSON Lines (scan.cpp).
+Command add_scan_command(CLI::App& parent);
 /// `lidarq demo`: the real frames of the data folder (or synthetic ones) in a table (demo.cpp).
 Command add_demo_command(CLI::App& parent);
 

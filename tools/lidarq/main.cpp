@@ -18,7 +18,8 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("lidarq ") + LIDARQ_VERSION);
   // Not require_subcommand(): CLI11 would then answer "a subcommand is required" to a
   // misspelt one instead of naming it.
-  const std::vector<Command> commands = {add_score_command(app), add_demo_command(app)};
+  const std::vector<Command> commands = {add_score_command(app), add_scan_command(app),
+                                         add_demo_command(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -31,5 +32,5 @@ int main(int argc, char** argv) {
   }
   for (const auto& c : commands)
     if (c.app->parsed()) return c.run();
-  return usage_error("a subcommand is required: score or demo (see lidarq --help)");
+  return usage_error("a subcommand is required: score, scan or demo (see lidarq --help)");
 }

@@ -1,0 +1,294 @@
+// `lidarq scan`: the offline job. Scores a sequence of frames (directories, files, a list),
+// one JSON record per frame appended durably to --output as it is produced, so that a killed
+// run resumes (--resume) with nothing lost and nothing scored twice. Reading and projecting
+// run one thread ahead of scoring; a failing device falls back to the cpu backend.
+
+#include <csignal>
+#include <iostream>
+#include <memory>
+#include <set>
+
+#include <fmt/format.h>
+
+#include "commands.hpp"
+#include "frame_loader.hpp"
+#include "scan_inputs.hpp"
+#include "scan_journal.hpp"
+#include "scan_prefetch.hpp"
+#include "scan_progress.hpp"
+#include "scan_report.hpp"
+#include "scan_scorer.hpp"
+
+namespace lidarq::cli {
+
+namespace {
+
+struct ScanOptions {
+  CLI::App* app = nullptr;
+  std::string config;
+  FrameOptions frame;
+  MetricOptions metric;
+  BackendOptions backend;
+  std::vector<std::string> inputs;
+  std::string files_from;
+  bool recursive = false;
+  int every = 1;
+  std::string timestamps;
+  std::string output;
+  bool resume = false;
+  bool force = false;
+  std::string csv;
+  std::string summary;
+  std::string timeline;
+  double threshold = 0;
+  int queue = 3;
+  bool cells = false;
+};
+
+constexpr const char* kFooter = R"(Records: one JSON object per line and per frame, as `lidarq score` writes them, with
+"index" (the frame's position in the whole sequence, before --every) and "timestamp" (with
+--timestamps) after "source". Without --output they go to stdout.
+
+Nothing lost: each record is appended to --output with one write as soon as it is scored (a
+sync to disk at most once a second), so a run killed at any point keeps every finished
+frame. --resume reads the output back, cuts off a partial last line, and scores only the
+frames whose source has no record yet. SIGINT/SIGTERM finish the current frame, close the
+output and exit 130/143 with the command to resume. --csv, --summary and --timeline are
+written (via FILE.tmp and rename) when the sequence is complete, from every record.
+
+A device that cannot be made or that fails mid-run (no_device, vulkan, device_lost,
+out_of_memory) gives one warning and the rest of the run on the cpu backend; each record's
+"backend" and "device" say which scored it.
+
+Precedence of values: command line > --config FILE > --sensor preset > built-in default.
+
+Exit status: 0 every frame scored, 1 a frame failed (an error record, the others scored) or
+no scorer could be made, 2 bad options, 3 Vulkan validation messages (LIDARQ_VALIDATION=1),
+130 SIGINT, 143 SIGTERM.)";
+
+volatile std::sig_atomic_t g_signal = 0;
+
+extern "C" void on_signal(int signo) { g_signal = signo; }
+
+// Catches SIGINT and SIGTERM for the scan's lifetime; restores the previous handlers.
+class SignalGuard {
+ public:
+  SignalGuard() {
+    struct sigaction sa {};
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = SA_RESTART;
+    sigaction(SIGINT, &sa, &old_int_);
+    sigaction(SIGTERM, &sa, &old_term_);
+  }
+  ~SignalGuard() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  SignalGuard(const SignalGuard&) = delete;
+  SignalGuard& operator=(const SignalGuard&) = delete;
+
+ private:
+  struct sigaction old_int_ {}, old_term_ {};
+};
+
+// Everything fixed for the run.
+struct Plan {
+  FrameSettings frames;
+  MetricConfig config;
+  std::vector<ScanInput> sequence;
+  std::optional<double> threshold;
+};
+
+// The record of one frame: source, index, timestamp, then the rest as `lidarq score` has it.
+Json sequence_record(const ScanInput& input, const Json& body) {
+  Json r;
+  r["source"] = input.path;
+  r["index"] = input.index;
+  if (input.timestamp) r["timestamp"] = *input.timestamp;
+  for (const auto& [key, value] : body.items())
+    if (key != "source") r[key] = value;
+  return r;
+}
+
+Result<Json> score_frame(Prefetched& p, const Plan& plan, FallbackScorer& scorer, bool cells) {
+  if (!p.frame) return p.frame.error();
+  LoadedFrame& frame = *p.frame;
+  if (!frame.projected)
+    if (auto ok = validate(plan.config, frame.image.geometry); !ok)
+      return ok.error().with_context(p.input->path);
+  auto scored = scorer.score(frame.image, plan.config);
+  if (!scored) return scored.error().with_context(p.input->path);
+  const ProjectionStats& st = frame.stats;
+  Json body = frame_record(p.input->path, *scored,
+                           {st.points_in, st.points_used, st.out_of_fov, st.invalid},
+                           {&plan.config, scorer.current().backend(), scorer.current().device(),
+                            cells});
+  if (frame.cloud) add_label_counts(body, *frame.cloud);
+  return body;
+}
+
+Result<Plan> make_plan(ScanOptions& o) {
+  Plan plan;
+  auto frames = resolve_frame_options(*o.app, o.config, o.frame, o.metric);
+  if (!frames) return frames.error();
+  plan.frames = std::move(frames).value();
+  auto config = to_config(o.metric);
+  if (!config) return config.error();
+  plan.config = *config;
+  LIDARQ_TRY(check_backend(o.backend));
+  if (o.every < 1) return fail(Errc::invalid_argument, fmt::format("--every {} is not >= 1", o.every));
+  if (o.queue < 0 || o.queue > 64)
+    return fail(Errc::invalid_argument, fmt::format("--queue {} is not in 0..64", o.queue));
+  if (o.resume && o.output.empty())
+    return fail(Errc::invalid_argument, "--resume needs --output: the records to continue");
+  if (o.resume && o.force) return fail(Errc::invalid_argument, "--resume and --force contradict");
+  auto paths = expand_inputs(o.inputs, o.files_from, o.recursive);
+  if (!paths) return paths.error();
+  std::vector<double> times;
+  if (!o.timestamps.empty()) {
+    auto t = read_timestamps(o.timestamps);
+    if (!t) return t.error();
+    times = std::move(t).value();
+  }
+  auto sequence = make_sequence(*paths, times, o.every);
+  if (!sequence) return sequence.error();
+  plan.sequence = std::move(sequence).value();
+  const bool all_npy = std::all_of(plan.sequence.begin(), plan.sequence.end(), [](const ScanInput& s) {
+    return s.path.size() >= 4 && s.path.compare(s.path.size() - 4, 4, ".npy") == 0;
+  });
+  LIDARQ_TRY(all_npy ? validate_alone(plan.config, plan.frames.geometry)
+                     : validate(plan.config, plan.frames.geometry));
+  if (given(*o.app, "--threshold")) plan.threshold = o.threshold;
+  return plan;
+}
+
+// The finished run's csv, summary and timeline, from every record of the output.
+Status write_reports(const ScanOptions& o, const Plan& plan, const std::vector<Json>& all) {
+  const std::vector<Json> records = by_index(all);
+  const Json summary = summarize(records, plan.threshold);
+  std::cerr << summary_text(summary);
+  if (!o.csv.empty()) LIDARQ_TRY(write_file_atomically(o.csv, records_csv(records)));
+  if (!o.summary.empty()) LIDARQ_TRY(write_file_atomically(o.summary, summary.dump(2) + "\n"));
+  if (!o.timeline.empty()) {
+    const std::string title =
+        o.output.empty() ? std::string("lidarq scan") : fmt::format("lidarq scan: {}", o.output);
+    LIDARQ_TRY(plot::write_plot(o.timeline, timeline(records, plan.threshold, title)));
+  }
+  return {};
+}
+
+int fail_run(const Error& e) {
+  std::cerr << "lidarq: " << e.message << '\n';
+  return kExitFailed;
+}
+
+int run_scan(ScanOptions& o) {
+  auto planned = make_plan(o);
+  if (!planned) return usage_error(planned.error().message);
+  const Plan& plan = *planned;
+
+  const auto mode = o.resume  ? ScanJournal::Mode::resume
+                    : o.force ? ScanJournal::Mode::overwrite
+                              : ScanJournal::Mode::create;
+  std::vector<Json> records;
+  auto opened = ScanJournal::open(o.output, mode, &records);
+  if (!opened) return opened.error().code == Errc::invalid_argument ? usage_error(opened.error().message)
+                                                                     : fail_run(opened.error());
+  ScanJournal journal = std::move(opened).value();
+  std::set<std::string> done;
+  for (const auto& r : records) done.insert(r.value("source", ""));
+  std::vector<ScanInput> todo;
+  for (const auto& s : plan.sequence)
+    if (!done.count(s.path)) todo.push_back(s);
+  if (o.resume)
+    std::cerr << fmt::format("lidarq: scan: resuming {}: {} frames done, {} to go\n", o.output,
+                             plan.sequence.size() - todo.size(), todo.size());
+
+  const ScorerOptions so = scorer_options(o.backend);
+  int code = kExitOk;
+  {
+    auto made = FallbackScorer::make(o.backend.backend, so);
+    if (!made) return fail_run(made.error());
+    FallbackScorer scorer = std::move(made).value();
+    SignalGuard signals;
+    g_signal = 0;
+    Progress progress(todo.size());
+    FramePrefetcher frames(todo, plan.frames, o.queue);
+    while (g_signal == 0) {
+      auto next = frames.next();
+      if (!next) break;
+      auto body = score_frame(*next, plan, scorer, o.cells);
+      if (!body) std::cerr << "lidarq: " << body.error().message << '\n';
+      Json record = sequence_record(
+          *next->input, body ? *body : error_record(next->input->path, body.error()));
+      if (auto ok = journal.append(record); !ok) return fail_run(ok.error());
+      records.push_back(std::move(record));
+      progress.frame_done();
+    }
+    progress.finish();
+  }  // the scorer is gone: its teardown's validation messages are in the log
+  if (auto ok = journal.close(); !ok) return fail_run(ok.error());
+  if (g_signal != 0) {
+    const int signo = g_signal;
+    std::cerr << fmt::format("lidarq: scan: stopped by {} after {} of {} frames; the records "
+                             "so far are in {}. To continue: the same command with --resume\n",
+                             signo == SIGINT ? "SIGINT" : "SIGTERM", records.size(),
+                             plan.sequence.size(), o.output.empty() ? "stdout" : o.output);
+    return report_validation(so, 128 + signo);
+  }
+  if (auto ok = write_reports(o, plan, records); !ok) code = fail_run(ok.error());
+  const bool any_error = std::any_of(records.begin(), records.end(), [](const Json& r) {
+    return r.value("status", "") == "error";
+  });
+  if (code == kExitOk && any_error) code = kExitFailed;
+  return report_validation(so, code);
+}
+
+}  // namespace
+
+Command add_scan_command(CLI::App& parent) {
+  auto o = std::make_shared<ScanOptions>();
+  CLI::App* app = parent.add_subcommand(
+      "scan", "Score a recorded sequence (directories, files, a list), resumably, into JSON Lines");
+  app->footer(kFooter);
+  o->app = app;
+  add_config_option(*app, o->config);
+  add_frame_options(*app, o->frame);
+  add_metric_options(*app, o->metric);
+  add_backend_options(*app, o->backend);
+  const char* in = "Sequence";
+  app->add_option("--files-from", o->files_from, "Also the frames listed in FILE, one per line ('-': stdin)")
+      ->group(in);
+  app->add_flag("--recursive", o->recursive, "Look for frames in subdirectories too")->group(in);
+  app->add_option("--every", o->every, "Score one frame in N (the first, then every Nth)")
+      ->capture_default_str()->group(in);
+  app->add_option("--timestamps", o->timestamps,
+                  "Timestamps of the frames, one per line in sequence order (the last number of "
+                  "a line, so RADIATE's velo_lidar.txt works as it is)")
+      ->group(in);
+  app->add_option("--queue", o->queue,
+                  "Frames read and projected ahead of the scorer (0: no reader thread)")
+      ->capture_default_str()->group(in);
+  const char* out = "Output";
+  app->add_option("--output", o->output, "JSON Lines of the records (default: stdout)")->group(out);
+  app->add_flag("--resume", o->resume, "Continue the scan in --output: score only frames not in it")
+      ->group(out);
+  app->add_flag("--force", o->force, "Empty an --output that already holds records")->group(out);
+  app->add_option("--csv", o->csv, "A CSV table of the records, written when the scan is complete")
+      ->group(out);
+  app->add_option("--summary", o->summary,
+                  "The summary as JSON (counts per status, frames below --threshold)")
+      ->group(out);
+  app->add_option("--timeline", o->timeline, "The score over the sequence as a plot (.png or .svg)")
+      ->group(out);
+  app->add_option("--threshold", o->threshold,
+                  "List the frames scoring below T in the summary and draw it on the timeline")
+      ->group(out);
+  app->add_flag("--cells", o->cells, "Include the per-cell arrays in each record")->group(out);
+  app->add_option("INPUT", o->inputs,
+                  "Directories (their frame files, sorted by name) and frame files");
+  return {app, [o] { return run_scan(*o); }};
+}
+
+}  // namespace lidarq::cli

@@ -1,0 +1,53 @@
+#pragma once
+// The reader side of `lidarq scan`'s pipeline: a thread that reads and projects the next
+// frames while the scorer works on the current one, at most `depth` frames ahead so memory
+// stays bounded (a projected 64 x 2048 frame is about 1 MB, its cloud about 2 MB).
+
+#include <condition_variable>
+#include <cstddef>
+#include <deque>
+#include <mutex>
+#include <optional>
+#include <thread>
+#include <vector>
+
+#include "frame_loader.hpp"
+#include "scan_inputs.hpp"
+
+namespace lidarq::cli {
+
+/// A frame as the reader left it: loaded, or the error that stopped it.
+struct Prefetched {
+  const ScanInput* input = nullptr;
+  Result<LoadedFrame> frame = fail(Errc::internal, "not loaded");
+};
+
+class FramePrefetcher {
+ public:
+  /// Starts loading `inputs` in order; depth 0 loads each frame in next() instead (no thread).
+  /// `inputs` and `settings` must outlive the prefetcher.
+  FramePrefetcher(const std::vector<ScanInput>& inputs, const FrameSettings& settings, int depth);
+  FramePrefetcher(const FramePrefetcher&) = delete;
+  FramePrefetcher& operator=(const FramePrefetcher&) = delete;
+  /// Stops the reader after the frame it is loading and joins it.
+  ~FramePrefetcher();
+
+  /// The next frame in input order; nullopt after the last.
+  std::optional<Prefetched> next();
+
+ private:
+  void run();
+
+  const std::vector<ScanInput>& inputs_;
+  const FrameSettings& settings_;
+  const std::size_t depth_;
+  std::size_t taken_ = 0;  // frames handed out by next()
+
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::deque<Prefetched> ready_;
+  bool stop_ = false;
+  std::thread reader_;
+};
+
+}  // namespace lidarq::cli

@@ -1,0 +1,127 @@
+#include "scan_report.hpp"
+
+#include <algorithm>
+#include <iterator>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+namespace lidarq::cli {
+
+namespace {
+
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"') out += '"';
+    out += c;
+  }
+  return out + '"';
+}
+
+// A field of a record as CSV text: numbers with round-trip precision, strings as they are.
+std::string field(const Json& record, const char* key) {
+  auto it = record.find(key);
+  if (it == record.end() || it->is_null()) return "";
+  if (it->is_string()) return csv_field(it->get<std::string>());
+  return it->dump();
+}
+
+bool has_score(const Json& r) {
+  return r.value("status", "") == "ok" && r.contains("score") && r["score"].is_number();
+}
+
+}  // namespace
+
+std::vector<Json> by_index(std::vector<Json> records) {
+  std::stable_sort(records.begin(), records.end(), [](const Json& a, const Json& b) {
+    return a.value("index", 0) < b.value("index", 0);
+  });
+  return records;
+}
+
+Json summarize(const std::vector<Json>& records, std::optional<double> threshold) {
+  Json s;
+  s["frames"] = records.size();
+  Json status = Json::object(), backends = Json::object();
+  for (const auto& r : records) {
+    const std::string st = r.value("status", "?");
+    status[st] = status.value(st, 0) + 1;
+    if (r.contains("backend")) {
+      const std::string b = r.value("backend", "?");
+      backends[b] = backends.value(b, 0) + 1;
+    }
+  }
+  s["status"] = std::move(status);
+  s["backends"] = std::move(backends);
+  if (threshold) {
+    s["threshold"] = *threshold;
+    Json below = Json::array();
+    for (const auto& r : records)
+      if (has_score(r) && r["score"].get<double>() < *threshold) {
+        Json b;
+        b["index"] = r.value("index", 0);
+        b["source"] = r["source"];
+        b["score"] = r["score"];
+        if (r.contains("timestamp")) b["timestamp"] = r["timestamp"];
+        below.push_back(std::move(b));
+      }
+    s["below_threshold"] = std::move(below);
+  }
+  return s;
+}
+
+std::string summary_text(const Json& s) {
+  std::vector<std::string> counts;
+  for (const auto& [name, n] : s["status"].items()) counts.push_back(fmt::format("{} {}", name, n.get<int>()));
+  std::string out = fmt::format("lidarq: scan: {} frames: {}\n", s["frames"].get<std::size_t>(),
+                                fmt::join(counts, ", "));
+  if (s.contains("threshold")) {
+    const auto& below = s["below_threshold"];
+    out += fmt::format("lidarq: scan: {} frames score below {}", below.size(),
+                       s["threshold"].get<double>());
+    out += below.empty() ? "\n" : ":\n";
+    for (const auto& b : below)
+      out += fmt::format("  {:>6}  {:.4f}  {}\n", b["index"].get<int>(), b["score"].get<double>(),
+                         b["source"].get<std::string>());
+  }
+  return out;
+}
+
+std::string records_csv(const std::vector<Json>& records) {
+  static constexpr const char* kColumns[] = {"index",   "timestamp",      "source",    "status",
+                                             "score",   "cells_occupied", "points_in",
+                                             "points_used", "backend",    "device",    "error"};
+  std::string out = fmt::format("{}\n", fmt::join(kColumns, ","));
+  for (const auto& r : records) {
+    for (std::size_t i = 0; i < std::size(kColumns); ++i) out += (i ? "," : "") + field(r, kColumns[i]);
+    out += '\n';
+  }
+  return out;
+}
+
+plot::LinePlot timeline(const std::vector<Json>& records, std::optional<double> threshold,
+                        const std::string& title) {
+  const bool timed = !records.empty() && std::all_of(records.begin(), records.end(), [](const Json& r) {
+    return r.contains("timestamp") && r["timestamp"].is_number();
+  });
+  const double t0 = timed ? records.front()["timestamp"].get<double>() : 0;
+  plot::LinePlot p;
+  p.title = title;
+  p.x_label = timed ? "time since the first frame, s" : "frame index";
+  p.y_label = "score (lower = more anomalous)";
+  plot::Series scores;
+  scores.label = "score";
+  for (const auto& r : records) {
+    if (!has_score(r)) continue;
+    scores.x.push_back(timed ? r["timestamp"].get<double>() - t0 : r.value("index", 0));
+    scores.y.push_back(r["score"].get<double>());
+  }
+  scores.markers = scores.x.size() == 1;  // a single frame has no line to draw
+  p.series.push_back(std::move(scores));
+  if (threshold) p.hlines.push_back({*threshold, fmt::format("threshold {}", *threshold), {214, 39, 40}});
+  return p;
+}
+
+}  // namespace lidarq::cli
