@@ -91,6 +91,7 @@ class Printer {
 };
 
 Result<MonitorOptions> monitor_options(const Options& o) {
+  LIDARQ_TRY(validate(o.thresholds));
   auto preset = sensor_preset(o.sensor, o.cols);
   if (!preset) return preset.error();
   MonitorOptions m;

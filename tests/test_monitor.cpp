@@ -1,0 +1,655 @@
+// The online monitor: the debounced state machine on scripted evidence, the pipeline's drop
+// policy and thread safety with fake scorers, the fallback from a failing device to the cpu
+// backend, and the replay tool on a real foggy drive.
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <condition_variable>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "lidarq/monitor.hpp"
+#include "support/test_env.hpp"
+
+namespace lidarq {
+namespace {
+
+using Kind = FrameEvidence::Kind;
+using S = HealthState;
+using namespace std::chrono_literals;
+
+FrameEvidence scored(double s) { return {Kind::scored, s}; }
+FrameEvidence blocked() { return {Kind::no_returns, 0.0}; }
+FrameEvidence corrupt() { return {Kind::non_finite, 0.0}; }
+FrameEvidence failed() { return {Kind::failed, 0.0}; }
+
+HealthThresholds thresholds(int d_enter, int d_exit, int nr_enter = 2, int nr_exit = 2) {
+  HealthThresholds t;
+  t.enter_below = 0.2;
+  t.exit_above = 0.3;
+  t.enter_frames = d_enter;
+  t.exit_frames = d_exit;
+  t.no_returns_frames = nr_enter;
+  t.returns_frames = nr_exit;
+  return t;
+}
+
+std::vector<S> run(const HealthThresholds& t, const std::vector<FrameEvidence>& frames) {
+  HealthTracker tracker(t);
+  std::vector<S> out;
+  for (const auto& f : frames) out.push_back(tracker.update(f));
+  return out;
+}
+
+// ---- The state machine ----
+
+TEST(HealthTracker, StartsUnknownAndTheFirstScoreDecides) {
+  EXPECT_EQ(HealthTracker(thresholds(3, 2)).state(), S::unknown);
+  EXPECT_EQ(run(thresholds(3, 2), {scored(0.5)}), std::vector<S>{S::nominal});
+  EXPECT_EQ(run(thresholds(3, 2), {scored(0.1)}), std::vector<S>{S::degraded});
+  // A score between the thresholds is not below T_enter: nominal.
+  EXPECT_EQ(run(thresholds(3, 2), {scored(0.25)}), std::vector<S>{S::nominal});
+}
+
+TEST(HealthTracker, EntersAfterDEnterLowFramesAndLeavesAfterDExitGoodOnes) {
+  const auto states = run(thresholds(3, 2), {scored(0.5), scored(0.1), scored(0.1), scored(0.1),
+                                             scored(0.25), scored(0.5), scored(0.25), scored(0.5),
+                                             scored(0.5), scored(0.5)});
+  // The in-between score (0.25) neither trips nor recovers, and it breaks a recovery streak.
+  EXPECT_EQ(states, (std::vector<S>{S::nominal, S::nominal, S::nominal, S::degraded, S::degraded,
+                                    S::degraded, S::degraded, S::degraded, S::nominal,
+                                    S::nominal}));
+}
+
+TEST(HealthTracker, OneOddFrameDoesNotTrip) {
+  // A close truck or a power line: isolated low frames, never D_enter in a row.
+  const auto states = run(thresholds(3, 2), {scored(0.5), scored(0.05), scored(0.5), scored(0.05),
+                                             scored(0.05), scored(0.5), scored(0.19)});
+  EXPECT_EQ(states, std::vector<S>(7, S::nominal));
+}
+
+TEST(HealthTracker, OneGoodFrameDoesNotRecover) {
+  const auto states =
+      run(thresholds(1, 3), {scored(0.1), scored(0.9), scored(0.1), scored(0.9), scored(0.9),
+                             scored(0.9)});
+  EXPECT_EQ(states, (std::vector<S>{S::degraded, S::degraded, S::degraded, S::degraded,
+                                    S::degraded, S::nominal}));
+}
+
+TEST(HealthTracker, NoReturnsNeedsItsOwnRunAndLeavesThroughDegraded) {
+  const auto states =
+      run(thresholds(3, 3, 2, 2), {scored(0.5), blocked(), scored(0.5), blocked(), blocked(),
+                                   blocked(), scored(0.5), scored(0.5), scored(0.5)});
+  EXPECT_EQ(states, (std::vector<S>{S::nominal, S::nominal,  // one empty frame: nothing
+                                    S::nominal, S::nominal,
+                                    S::no_returns,           // two in a row: blocked
+                                    S::no_returns,
+                                    S::no_returns,           // one frame with returns: not yet
+                                    S::degraded,             // two: left, but not trusted yet
+                                    S::nominal}));           // three good frames since: D_exit
+}
+
+TEST(HealthTracker, NoReturnsFromUnknownAndFromDegraded) {
+  EXPECT_EQ(run(thresholds(3, 3), {blocked(), blocked()}),
+            (std::vector<S>{S::unknown, S::no_returns}));
+  EXPECT_EQ(run(thresholds(1, 3), {scored(0.1), blocked(), blocked()}),
+            (std::vector<S>{S::degraded, S::degraded, S::no_returns}));
+}
+
+TEST(HealthTracker, NonFiniteFramesCountAsDegradedEvidence) {
+  EXPECT_EQ(run(thresholds(3, 2), {scored(0.5), corrupt(), scored(0.1), corrupt()}),
+            (std::vector<S>{S::nominal, S::nominal, S::nominal, S::degraded}));
+  // And they break a recovery streak.
+  EXPECT_EQ(run(thresholds(1, 2), {scored(0.1), scored(0.5), corrupt(), scored(0.5), scored(0.5)}),
+            (std::vector<S>{S::degraded, S::degraded, S::degraded, S::degraded, S::nominal}));
+  EXPECT_EQ(run(thresholds(3, 2), {corrupt()}), std::vector<S>{S::degraded});
+}
+
+TEST(HealthTracker, AFailedFrameIsAFaultAtOnceAndTheNextScoreDecides) {
+  EXPECT_EQ(run(thresholds(3, 5), {scored(0.5), failed(), scored(0.5)}),
+            (std::vector<S>{S::nominal, S::fault, S::nominal}));
+  EXPECT_EQ(run(thresholds(3, 5), {scored(0.5), failed(), scored(0.1)}),
+            (std::vector<S>{S::nominal, S::fault, S::degraded}));
+  // The low streak before a fault does not carry over it.
+  EXPECT_EQ(run(thresholds(2, 5), {scored(0.5), scored(0.1), failed(), scored(0.5), scored(0.1)}),
+            (std::vector<S>{S::nominal, S::nominal, S::fault, S::nominal, S::nominal}));
+}
+
+TEST(HealthTracker, ValidateRejectsFlappingAndZeroCounts) {
+  EXPECT_TRUE(validate(HealthThresholds{}).ok());
+  auto t = thresholds(3, 3);
+  t.exit_above = 0.1;
+  EXPECT_FALSE(validate(t).ok());
+  t = thresholds(0, 3);
+  EXPECT_FALSE(validate(t).ok());
+  t = thresholds(3, 3, 2, 0);
+  EXPECT_FALSE(validate(t).ok());
+  t = thresholds(3, 3);
+  t.enter_below = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(validate(t).ok());
+}
+
+// ---- Fake scorers ----
+
+// One cell of 8x64 pixels: the fake scorers read the scripted result off the image.
+ImageGeometry tiny_geometry() {
+  ImageGeometry g;
+  g.rows = 8;
+  g.cols = 64;
+  return g;
+}
+MetricConfig one_cell() {
+  MetricConfig c;
+  c.cell_rows = 8;
+  c.cell_cols = 64;
+  return c;
+}
+
+// A frame whose scripted score is `s`; NaN scripts non_finite, a negative value no_returns.
+RangeImage scripted_frame(double s) {
+  RangeImage im = RangeImage::empty(tiny_geometry());
+  if (s >= 0 || std::isnan(s)) {
+    for (std::size_t i = 0; i < im.range.size(); ++i) im.range[i] = 5.0f + 0.01f * (i % 7);
+    im.intensity[0] = static_cast<float>(s);
+  }
+  return im;
+}
+
+// Returns the score scripted into each image; optionally fails its `fail_call`-th call (0-based)
+// with `fail_code`, and optionally waits at a gate on its first call.
+class ScriptedScorer : public Scorer {
+ public:
+  struct Gate {
+    std::mutex m;
+    std::condition_variable cv;
+    bool entered = false;
+    bool open = false;
+  };
+  explicit ScriptedScorer(std::string name = "fake", int fail_call = -1,
+                          Errc fail_code = Errc::device_lost, std::shared_ptr<Gate> gate = {})
+      : name_(std::move(name)), fail_call_(fail_call), fail_code_(fail_code),
+        gate_(std::move(gate)) {}
+
+  Result<FrameScore> score(const RangeImage& image, const MetricConfig& config) override {
+    const int call = calls_++;
+    if (gate_ && call == 0) {
+      std::unique_lock lk(gate_->m);
+      gate_->entered = true;
+      gate_->cv.notify_all();
+      gate_->cv.wait(lk, [&] { return gate_->open; });
+    }
+    if (call == fail_call_) return fail(fail_code_, "scripted failure");
+    FrameScore f;
+    f.grid = grid_shape(config, image.geometry);
+    const double s = image.intensity[0];
+    if (image.range[0] == 0.0f) {
+      f.status = FrameStatus::no_returns;
+    } else if (std::isnan(s)) {
+      f.status = FrameStatus::non_finite;
+    } else {
+      f.status = FrameStatus::ok;
+      f.score = s;
+    }
+    return f;
+  }
+  std::string backend() const override { return name_; }
+  std::string device() const override { return "test"; }
+
+ private:
+  std::string name_;
+  int fail_call_;
+  Errc fail_code_;
+  std::shared_ptr<Gate> gate_;
+  int calls_ = 0;
+};
+
+MonitorOptions fake_options(ScorerFactory factory = {}) {
+  MonitorOptions o;
+  o.thresholds = thresholds(2, 2);
+  o.geometry = tiny_geometry();
+  o.metric = one_cell();
+  o.backend = "fake";
+  o.fallback_backend = "fake-fallback";
+  o.scorer_factory = factory ? std::move(factory) : [](const std::string& name) {
+    return Result<std::unique_ptr<Scorer>>(std::make_unique<ScriptedScorer>(name));
+  };
+  return o;
+}
+
+std::unique_ptr<Monitor> make_monitor(MonitorOptions o) {
+  auto m = Monitor::create(std::move(o));
+  EXPECT_TRUE(m.ok()) << (m.ok() ? "" : m.error().message);
+  return m.ok() ? std::move(m).value() : nullptr;
+}
+
+std::vector<MonitorReport> drain(Monitor& m) {
+  std::vector<MonitorReport> out;
+  while (auto r = m.poll()) out.push_back(std::move(*r));
+  return out;
+}
+
+// ---- The monitor ----
+
+TEST(Monitor, ReportsTheDebouncedStatePerFrameInOrder) {
+  auto o = fake_options();
+  o.backpressure = Backpressure::block;  // every frame scored, so the sequence is exact
+  auto mon = make_monitor(std::move(o));
+  ASSERT_TRUE(mon);
+  EXPECT_EQ(mon->state(), S::unknown);
+  const std::vector<double> script = {0.5, 0.1, 0.5, 0.1, 0.1, 0.5, 0.5, 0.5, -1, -1, 0.5, 0.5};
+  for (std::size_t i = 0; i < script.size(); ++i)
+    ASSERT_TRUE(mon->submit(scripted_frame(script[i]), 100.0 + 0.1 * i).ok());
+  mon->close();
+  const auto reports = drain(*mon);
+  ASSERT_EQ(reports.size(), script.size());
+  const std::vector<S> expected = {S::nominal,    S::nominal,    S::nominal,  S::nominal,
+                                   S::degraded,   S::degraded,   S::nominal,  S::nominal,
+                                   S::nominal,  // one empty frame changes nothing
+                                   S::no_returns,
+                                   // Two frames with returns leave no_returns; both were good,
+                                   // which is D_exit here, so straight to nominal.
+                                   S::no_returns, S::nominal};
+  S previous = S::unknown;
+  for (std::size_t i = 0; i < reports.size(); ++i) {
+    SCOPED_TRACE(i);
+    const auto& r = reports[i];
+    EXPECT_EQ(r.sequence, i);
+    EXPECT_DOUBLE_EQ(r.timestamp, 100.0 + 0.1 * i);
+    EXPECT_EQ(r.state, expected[i]);
+    EXPECT_EQ(r.previous, previous);
+    EXPECT_EQ(r.state_changed, r.state != previous);
+    EXPECT_EQ(r.backend, "fake");
+    EXPECT_TRUE(r.warning.empty());
+    ASSERT_TRUE(r.status.has_value());
+    if (script[i] >= 0) {
+      EXPECT_EQ(*r.status, FrameStatus::ok);
+      EXPECT_NEAR(r.score.value_or(-9), script[i], 1e-6);
+    } else {
+      EXPECT_EQ(*r.status, FrameStatus::no_returns);
+      EXPECT_FALSE(r.score.has_value());
+    }
+    previous = r.state;
+  }
+  const auto c = mon->counters();
+  EXPECT_EQ(c.submitted, script.size());
+  EXPECT_EQ(c.scored, script.size());
+  EXPECT_EQ(c.dropped, 0u);
+  EXPECT_EQ(c.failed, 0u);
+  EXPECT_EQ(mon->state(), S::nominal);
+}
+
+TEST(Monitor, ASlowScorerDropsTheOldestWaitingFramesNeverTheNewest) {
+  auto gate = std::make_shared<ScriptedScorer::Gate>();
+  auto mon = make_monitor(fake_options([gate](const std::string& name) {
+    return Result<std::unique_ptr<Scorer>>(
+        std::make_unique<ScriptedScorer>(name, -1, Errc::device_lost, gate));
+  }));
+  ASSERT_TRUE(mon);
+  ASSERT_TRUE(mon->submit(scripted_frame(0.5), 0.0).ok());
+  {
+    // Frame 0 is inside the scorer, which waits at the gate.
+    std::unique_lock lk(gate->m);
+    gate->cv.wait(lk, [&] { return gate->entered; });
+  }
+  constexpr int kFrames = 10;
+  for (int i = 1; i < kFrames; ++i) ASSERT_TRUE(mon->submit(scripted_frame(0.5), i).ok());
+  {
+    std::lock_guard lk(gate->m);
+    gate->open = true;
+  }
+  gate->cv.notify_all();
+  mon->close();
+  const auto reports = drain(*mon);
+  const auto c = mon->counters();
+  EXPECT_EQ(c.submitted, static_cast<uint64_t>(kFrames));
+  EXPECT_EQ(c.scored + c.dropped, c.submitted);
+  EXPECT_EQ(c.scored, reports.size());
+  // While frame 0 was scored, at most three others could wait: one in the staged slot, one
+  // being projected, one in the mailbox.
+  EXPECT_GE(c.dropped, static_cast<uint64_t>(kFrames - 4));
+  ASSERT_GE(reports.size(), 2u);
+  EXPECT_EQ(reports.front().sequence, 0u);
+  EXPECT_EQ(reports.back().sequence, static_cast<uint64_t>(kFrames - 1));  // the newest survives
+  for (std::size_t i = 1; i < reports.size(); ++i)
+    EXPECT_LT(reports[i - 1].sequence, reports[i].sequence);
+  EXPECT_EQ(reports.back().counters.dropped, c.dropped);
+}
+
+TEST(Monitor, FallsBackToCpuOnDeviceLossAndRescoresTheFailedFrame) {
+  // The primary fails its third frame with device_lost; the fallback is the real cpu backend.
+  auto o = fake_options([](const std::string& name) -> Result<std::unique_ptr<Scorer>> {
+    if (name == "fake") return std::unique_ptr<Scorer>(std::make_unique<ScriptedScorer>("fake", 2));
+    return make_scorer(name);
+  });
+  o.fallback_backend = "cpu";
+  o.backpressure = Backpressure::block;
+  auto mon = make_monitor(std::move(o));
+  ASSERT_TRUE(mon);
+  std::vector<RangeImage> frames;
+  for (int i = 0; i < 5; ++i) frames.push_back(scripted_frame(0.5));
+  for (const auto& f : frames) ASSERT_TRUE(mon->submit(f, 0.0).ok());
+  mon->close();
+  const auto reports = drain(*mon);
+  ASSERT_EQ(reports.size(), 5u);
+
+  auto cpu = make_scorer("cpu");
+  ASSERT_TRUE(cpu.ok());
+  auto expected = (*cpu)->score(frames[2], one_cell());
+  ASSERT_TRUE(expected.ok());
+  for (int i = 0; i < 5; ++i) {
+    SCOPED_TRACE(i);
+    EXPECT_EQ(reports[i].backend, i < 2 ? "fake" : "cpu");
+    EXPECT_NE(reports[i].state, S::fault);
+    EXPECT_FALSE(reports[i].error.has_value());
+    EXPECT_EQ(reports[i].status, FrameStatus::ok);
+  }
+  EXPECT_NEAR(reports[2].score.value_or(-9), expected->score.value_or(-8), 1e-9);
+  EXPECT_NE(reports[2].warning.find("device_lost"), std::string::npos) << reports[2].warning;
+  EXPECT_NE(reports[2].warning.find("cpu"), std::string::npos) << reports[2].warning;
+  EXPECT_TRUE(reports[3].warning.empty());
+  EXPECT_EQ(mon->counters().fallbacks, 1u);
+  EXPECT_EQ(mon->backend(), "cpu");
+}
+
+TEST(Monitor, WithoutAFallbackADeviceLossIsAFaultForThatFrameOnly) {
+  auto o = fake_options([](const std::string& name) {
+    return Result<std::unique_ptr<Scorer>>(std::make_unique<ScriptedScorer>(name, 1));
+  });
+  o.fallback_backend.clear();
+  o.backpressure = Backpressure::block;
+  auto mon = make_monitor(std::move(o));
+  ASSERT_TRUE(mon);
+  for (int i = 0; i < 3; ++i) ASSERT_TRUE(mon->submit(scripted_frame(0.5), i).ok());
+  mon->close();
+  const auto reports = drain(*mon);
+  ASSERT_EQ(reports.size(), 3u);
+  EXPECT_EQ(reports[0].state, S::nominal);
+  EXPECT_EQ(reports[1].state, S::fault);
+  EXPECT_TRUE(reports[1].state_changed);
+  ASSERT_TRUE(reports[1].error.has_value());
+  EXPECT_EQ(reports[1].error->code, Errc::device_lost);
+  EXPECT_FALSE(reports[1].status.has_value());
+  EXPECT_FALSE(reports[1].warning.empty());
+  EXPECT_EQ(reports[2].state, S::nominal);
+  EXPECT_EQ(reports[2].backend, "fake");
+  EXPECT_EQ(mon->counters().failed, 1u);
+  EXPECT_EQ(mon->counters().fallbacks, 0u);
+}
+
+TEST(Monitor, AFallbackThatCannotBeMadeIsAFaultAndNamesBothFailures) {
+  auto o = fake_options([](const std::string& name) -> Result<std::unique_ptr<Scorer>> {
+    if (name == "fake") return std::unique_ptr<Scorer>(std::make_unique<ScriptedScorer>("fake", 0));
+    return fail(Errc::no_device, "no fallback here");
+  });
+  o.backpressure = Backpressure::block;
+  auto mon = make_monitor(std::move(o));
+  ASSERT_TRUE(mon);
+  ASSERT_TRUE(mon->submit(scripted_frame(0.5), 0).ok());
+  ASSERT_TRUE(mon->submit(scripted_frame(0.5), 1).ok());
+  mon->close();
+  const auto reports = drain(*mon);
+  ASSERT_EQ(reports.size(), 2u);
+  EXPECT_EQ(reports[0].state, S::fault);
+  EXPECT_NE(reports[0].warning.find("scripted failure"), std::string::npos) << reports[0].warning;
+  EXPECT_NE(reports[0].warning.find("no fallback here"), std::string::npos) << reports[0].warning;
+  EXPECT_EQ(reports[1].state, S::nominal);  // the primary works again for the next frame
+  EXPECT_EQ(reports[1].backend, "fake");
+}
+
+TEST(Monitor, InputErrorsDoNotFallBack) {
+  // invalid_argument is about the frame, not the device: the cpu backend would fail the same.
+  auto o = fake_options([](const std::string& name) {
+    return Result<std::unique_ptr<Scorer>>(
+        std::make_unique<ScriptedScorer>(name, 0, Errc::invalid_argument));
+  });
+  o.backpressure = Backpressure::block;
+  auto mon = make_monitor(std::move(o));
+  ASSERT_TRUE(mon);
+  ASSERT_TRUE(mon->submit(scripted_frame(0.5), 0).ok());
+  mon->close();
+  const auto reports = drain(*mon);
+  ASSERT_EQ(reports.size(), 1u);
+  EXPECT_EQ(reports[0].state, S::fault);
+  EXPECT_EQ(mon->counters().fallbacks, 0u);
+  EXPECT_EQ(mon->backend(), "fake");
+}
+
+TEST(Monitor, PointCloudsAreProjectedAndProjectionErrorsAreFaults) {
+  auto o = fake_options();
+  o.backpressure = Backpressure::block;
+  o.rings = RingMapping::bottom_up(8);
+  auto mon = make_monitor(std::move(o));
+  ASSERT_TRUE(mon);
+  PointCloud with_rings;
+  for (int i = 0; i < 200; ++i) {
+    const double az = i * 0.03;
+    with_rings.push_back(static_cast<float>(10 * std::cos(az)), static_cast<float>(10 * std::sin(az)),
+                         -1.0f, 0.7f);
+    with_rings.ring.push_back(static_cast<uint16_t>(i % 8));
+  }
+  PointCloud without_rings = with_rings;
+  without_rings.ring.clear();
+  ASSERT_TRUE(mon->submit(with_rings, 0).ok());
+  ASSERT_TRUE(mon->submit(without_rings, 1).ok());
+  mon->close();
+  const auto reports = drain(*mon);
+  ASSERT_EQ(reports.size(), 2u);
+  // The fake scorer reads intensity[0] of the projected image: the pixel at row 0, column 0
+  // holds no return, so the score is whatever that pixel says; what matters is it was scored.
+  EXPECT_TRUE(reports[0].status.has_value());
+  EXPECT_NE(reports[0].state, S::fault);
+  EXPECT_GT(reports[0].projection.count(), 0);
+  EXPECT_EQ(reports[1].state, S::fault);
+  ASSERT_TRUE(reports[1].error.has_value());
+  EXPECT_NE(reports[1].warning.find("projected"), std::string::npos) << reports[1].warning;
+  EXPECT_EQ(reports[1].backend, "");
+}
+
+TEST(Monitor, RejectsMalformedImagesAndLateFramesAtSubmit) {
+  auto mon = make_monitor(fake_options());
+  ASSERT_TRUE(mon);
+  RangeImage short_image = scripted_frame(0.5);
+  short_image.range.pop_back();
+  EXPECT_FALSE(mon->submit(short_image, 0).ok());
+  RangeImage wrong_cells = RangeImage::empty(ImageGeometry{});  // 64x2048 is fine, but...
+  wrong_cells.geometry.cols = 100;  // ...100 columns do not divide into 64-column cells
+  wrong_cells.range.resize(static_cast<std::size_t>(wrong_cells.geometry.pixels()));
+  wrong_cells.intensity.resize(wrong_cells.range.size());
+  EXPECT_FALSE(mon->submit(wrong_cells, 0).ok());
+  mon->close();
+  EXPECT_FALSE(mon->submit(scripted_frame(0.5), 0).ok());
+  EXPECT_EQ(mon->counters().submitted, 0u);
+}
+
+TEST(Monitor, CreateRejectsBadOptionsAndAMissingBackend) {
+  auto o = fake_options();
+  o.thresholds.exit_above = 0.0;
+  EXPECT_FALSE(Monitor::create(std::move(o)).ok());
+  o = fake_options();
+  o.metric.cell_cols = 60;
+  EXPECT_FALSE(Monitor::create(std::move(o)).ok());
+  o = fake_options([](const std::string&) -> Result<std::unique_ptr<Scorer>> {
+    return fail(Errc::no_device, "nothing here");
+  });
+  auto m = Monitor::create(std::move(o));
+  ASSERT_FALSE(m.ok());
+  EXPECT_NE(m.error().message.find("nothing here"), std::string::npos);
+}
+
+TEST(Monitor, ACallbackReceivesEveryReportInsteadOfTheQueue) {
+  std::mutex m;
+  std::vector<uint64_t> seen;
+  auto o = fake_options();
+  o.backpressure = Backpressure::block;
+  o.on_report = [&](const MonitorReport& r) {
+    std::lock_guard lk(m);
+    seen.push_back(r.sequence);
+  };
+  auto mon = make_monitor(std::move(o));
+  ASSERT_TRUE(mon);
+  for (int i = 0; i < 6; ++i) ASSERT_TRUE(mon->submit(scripted_frame(0.5), i).ok());
+  mon->close();
+  EXPECT_FALSE(mon->poll().has_value());
+  std::lock_guard lk(m);
+  EXPECT_EQ(seen, (std::vector<uint64_t>{0, 1, 2, 3, 4, 5}));
+}
+
+TEST(Monitor, LatencyFieldsArePresentAndConsistent) {
+  auto o = fake_options([](const std::string& name) -> Result<std::unique_ptr<Scorer>> {
+    (void)name;
+    return make_scorer("cpu");
+  });
+  o.backpressure = Backpressure::block;
+  auto mon = make_monitor(std::move(o));
+  ASSERT_TRUE(mon);
+  PointCloud cloud;
+  for (int i = 0; i < 500; ++i)
+    cloud.push_back(static_cast<float>(5 + i % 5), static_cast<float>(i % 13) - 6.0f, -0.5f, 1.0f);
+  ASSERT_TRUE(mon->submit(cloud, 0).ok());
+  ASSERT_TRUE(mon->submit(scripted_frame(0.5), 1).ok());
+  mon->close();
+  const auto reports = drain(*mon);
+  ASSERT_EQ(reports.size(), 2u);
+  for (const auto& r : reports) {
+    EXPECT_GT(r.scoring.count(), 0);
+    // Submit-to-report spans both stages.
+    EXPECT_GE(r.latency, r.scoring + r.projection);
+  }
+  EXPECT_GT(reports[0].projection.count(), 0);   // a cloud is projected
+  EXPECT_EQ(reports[1].projection.count(), 0);   // an image is not
+  EXPECT_EQ(reports[0].backend, "cpu");
+}
+
+TEST(Monitor, OneProducerOneConsumerSmoke) {
+  auto mon = make_monitor(fake_options());
+  ASSERT_TRUE(mon);
+  constexpr int kFrames = 300;
+  std::atomic<bool> produced{false};
+  std::thread producer([&] {
+    for (int i = 0; i < kFrames; ++i) {
+      EXPECT_TRUE(mon->submit(scripted_frame(i % 10 < 5 ? 0.5 : 0.1), i).ok());
+      if (i % 16 == 0) std::this_thread::yield();
+    }
+    mon->close();
+    produced = true;
+  });
+  std::vector<MonitorReport> reports;
+  std::thread consumer([&] {
+    for (;;) {
+      const bool done = produced.load();
+      if (auto r = mon->wait_for(1ms)) {
+        reports.push_back(std::move(*r));
+        (void)mon->counters();
+        (void)mon->state();
+      } else if (done) {
+        break;
+      }
+    }
+  });
+  producer.join();
+  consumer.join();
+  const auto c = mon->counters();
+  EXPECT_EQ(c.submitted, static_cast<uint64_t>(kFrames));
+  EXPECT_EQ(c.scored + c.dropped, c.submitted);
+  EXPECT_EQ(c.scored, reports.size());
+  ASSERT_FALSE(reports.empty());
+  EXPECT_EQ(reports.back().sequence, static_cast<uint64_t>(kFrames - 1));
+  for (std::size_t i = 1; i < reports.size(); ++i)
+    ASSERT_LT(reports[i - 1].sequence, reports[i].sequence);
+}
+
+TEST(Monitor, DestroyingWithFramesInFlightDoesNotHang) {
+  auto mon = make_monitor(fake_options());
+  ASSERT_TRUE(mon);
+  for (int i = 0; i < 20; ++i) ASSERT_TRUE(mon->submit(scripted_frame(0.5), i).ok());
+  mon.reset();  // joins both threads; the test would time out otherwise
+  SUCCEED();
+}
+
+// ---- The replay tool ----
+
+// The replay tool beside the `lidarq` binary (both are built into the build directory's root).
+test::CommandResult run_replay(const std::string& args) {
+  const std::string cli = LIDARQ_CLI;
+  const std::string replay = cli.substr(0, cli.find_last_of('/') + 1) + "lidarq-monitor-replay";
+  const std::string dir = test::temp_dir();
+  static int counter = 0;
+  const std::string out = dir + "/replay" + std::to_string(counter) + ".out";
+  const std::string err = dir + "/replay" + std::to_string(counter++) + ".err";
+  const std::string cmd =
+      "'" + replay + "' " + args + " >'" + out + "' 2>'" + err + "' </dev/null";
+  const int status = std::system(cmd.c_str());
+  test::CommandResult r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  auto slurp = [](const std::string& p) {
+    std::ifstream in(p);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  r.out = slurp(out);
+  r.err = slurp(err);
+  return r;
+}
+
+TEST(MonitorReplay, ReplaysTheRadiateFogDrive) {
+  LIDARQ_REQUIRE_DATA();
+  const auto r = run_replay("'" + test::data_path("radiate_fog_hdl32") +
+                            "' --backend cpu --as-fast-as-possible --verbose");
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("frames: 21 submitted, 21 scored, 0 dropped, 0 failed, 0 unreadable"),
+            std::string::npos)
+      << r.out;
+  // The first frame leaves unknown, at the first frame's recorded time.
+  EXPECT_NE(r.out.find("state unknown -> "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("at frame 000018 t=1574859771.701"), std::string::npos) << r.out;
+  // One line per frame with --verbose, each from the cpu backend.
+  int lines = 0;
+  for (std::size_t p = r.out.find("\nframe "); p != std::string::npos; p = r.out.find("\nframe ", p + 1))
+    ++lines;
+  if (r.out.rfind("frame ", 0) == 0) ++lines;
+  EXPECT_EQ(lines, 21) << r.out;
+  EXPECT_NE(r.out.find("frame 000038 "), std::string::npos);
+}
+
+TEST(MonitorReplay, StricterThresholdsTurnTheFogDriveDegraded) {
+  LIDARQ_REQUIRE_DATA();
+  // Every RADIATE fog frame scores below 0.7 (cpu backend): with T_enter 0.7 the first frame
+  // decides degraded and the drive never recovers.
+  const auto r = run_replay("'" + test::data_path("radiate_fog_hdl32") +
+                            "' --backend cpu --as-fast-as-possible --enter-below 0.7 "
+                            "--exit-above 0.8");
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("state unknown -> degraded at frame 000018"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("final state: degraded"), std::string::npos) << r.out;
+}
+
+TEST(MonitorReplay, BadInputIsOneLineAndANonZeroExit) {
+  auto r = run_replay("/nonexistent/drive");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("/nonexistent/drive: not a directory"), std::string::npos) << r.err;
+
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(test::temp_dir()) / "bad_drive";
+  fs::create_directories(dir);
+  std::ofstream(dir / "000001.csv") << "1,2,3,4,5\n";
+  std::ofstream(dir / "000002.csv") << "1,2,3,4,5\nfoo,bar,baz,qux\n";
+  r = run_replay("'" + dir.string() + "' --backend cpu --as-fast-as-possible");
+  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  EXPECT_NE(r.err.find("000002.csv"), std::string::npos) << r.err;
+  // The good frame is still scored and reported.
+  EXPECT_NE(r.out.find("1 submitted, 1 scored, 0 dropped, 0 failed, 1 unreadable"),
+            std::string::npos)
+      << r.out;
+
+  r = run_replay("'" + dir.string() + "' --enter-below 0.5 --exit-above 0.4");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("exit threshold"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace lidarq
