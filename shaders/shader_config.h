@@ -20,13 +20,23 @@ LIDARQ_CONST(uint, kMaxWorkgroupSize, 256u);
 // trip count of every invocation (lavapipe silently ends loops after 65,535 iterations);
 // larger cells get more chunks, that is more workgroups, never longer loops.
 LIDARQ_CONST(uint, kPairChunk, 4096u);
+// Pixels per segment in cell_pairs_tiled: a tile is kPairTile x kPairTile pairs whose weights
+// take 2 kPairTile - 1 divisions. 8 keeps a tile's values within a CPU's vector registers
+// under lavapipe (measured: bench/RESULTS.md).
+LIDARQ_CONST(uint, kPairTile, 8u);
+// Cells of more segments than this take cell_pairs: an invocation of cell_pairs_tiled loops
+// segments + 1 times, which must stay below lavapipe's 65,535 (128 x 1024 pixels at most).
+LIDARQ_CONST(uint, kTiledMaxSegments, 16384u);
+// Frames one submission scores at most (score_batch splits longer batches).
+LIDARQ_CONST(uint, kMaxBatchFrames, 64u);
 
 // Descriptor bindings of set 0, the same for every kernel.
 LIDARQ_CONST(uint, kBindingInputs, 0u);    // float[]: ranges, intensities, row angles
 LIDARQ_CONST(uint, kBindingStats, 1u);     // CellStats[]
 LIDARQ_CONST(uint, kBindingPartials, 2u);  // vec2[]: (sum w z_i z_j, sum w) per workgroup
-LIDARQ_CONST(uint, kBindingResults, 3u);   // FrameResult then CellResult[]: read by the host
-LIDARQ_CONST(uint, kBindingCount, 4u);
+LIDARQ_CONST(uint, kBindingResults, 3u);   // CellResult[] of every frame: read by the host
+LIDARQ_CONST(uint, kBindingFrames, 4u);    // FrameResult[] per frame: read by the host
+LIDARQ_CONST(uint, kBindingCount, 5u);
 
 // Specialization constant ids.
 LIDARQ_CONST(uint, kSpecWorkgroupSize, 0u);
@@ -37,6 +47,7 @@ LIDARQ_CONST(uint, kWeightsUniform, 1u);
 LIDARQ_CONST(uint, kEmptySkip, 0u);
 LIDARQ_CONST(uint, kEmptyZero, 1u);
 LIDARQ_CONST(uint, kIntensityPaper, 0u);
+LIDARQ_CONST(uint, kIntensityDirectional, 1u);
 
 // What cell_stats learns about a cell (device only).
 // The mean is kept as two floats, z = (r - mean_range) - mean_correction: r - mean_range is
@@ -58,7 +69,7 @@ struct CellResult {
   uint n;
 };
 
-// The frame as frame_score leaves it, at the start of the results buffer.
+// A frame as frame_score leaves it, one per frame of the submission.
 struct FrameResult {
   float score;  // NaN when no cell is occupied or a contribution is not finite
   uint cells_occupied;
@@ -66,18 +77,23 @@ struct FrameResult {
   uint pad;
 };
 
-// The push constants of every kernel: they all describe the same frame, so one block serves
-// the four of them (GLSL twin: `layout(push_constant) uniform Push { FrameConstants pc; }` in
+// The push constants of every kernel: they all describe the same frames, so one block serves
+// all of them. A batch of B frames of one geometry is scored as one image of B x rows rows
+// (cells never straddle two frames, rows being a multiple of the cell height) (GLSL twin: `layout(push_constant) uniform Push { FrameConstants pc; }` in
 // common.glsl). Scalars only, so C++ and std430 lay it out alike.
 struct FrameConstants {
   uint image_cols;        // N
   uint grid_cols;         // H
-  uint cells;             // V * H
+  uint cells;             // V * H * frames: every cell of the submission
+  uint frame_cells;       // V * H: cells of one frame
   uint cell_rows;         // a
   uint cell_cols;         // b
   uint cell_pixels;       // a * b
-  uint pair_blocks;       // workgroups of pixels i per cell in cell_pairs
-  uint pair_chunks;       // chunks of kPairChunk pixels j per cell in cell_pairs
+  uint pair_blocks;       // cell_pairs: workgroups of pixels i per cell; tiled: segment pairs
+  uint pair_chunks;       // cell_pairs: chunks of kPairChunk pixels j per cell; tiled: 1
+  uint segments;          // cell_pairs_tiled: segments of kPairTile pixels per cell
+  uint segments_per_row;  // cell_pairs_tiled: ceil(b / kPairTile)
+  uint band_groups;       // cell_pairs_tiled: workgroups of cells per row band
   uint intensity_offset;  // where the intensities start in the inputs buffer
   uint angle_offset;      // where the row elevations start (degrees, minus the cell top row's)
   uint weights;           // kWeights*

@@ -1,12 +1,14 @@
 // The Vulkan scorer against lidarq's double-precision reference scorer on random range images
 // of awkward sizes, on edge cases and on real frames, with the subgroup reductions, the
-// shared-memory fallback and the staged-buffer path. Every scorer runs under the validation
+// shared-memory fallback, the staged-buffer path, the per-pixel pair kernel (the tiled one is
+// the default) and batches of frames in one submission. Every scorer runs under the validation
 // layer, and each test fails on any message, checked after the scorer (device, instance) is
 // gone.
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -225,12 +227,13 @@ std::vector<Case> random_cases() {
   return cases;
 }
 
-enum class Path { default_path, shared_reduction, staged_buffers };
+enum class Path { default_path, shared_reduction, staged_buffers, pixel_pairs };
 const char* to_string(Path p) {
   switch (p) {
     case Path::default_path: return "default";
     case Path::shared_reduction: return "shared-memory reduction";
     case Path::staged_buffers: return "staged buffers";
+    case Path::pixel_pairs: return "per-pixel pair kernel";
   }
   return "?";
 }
@@ -246,6 +249,7 @@ void with_scorer(Path path, Body body) {
     VulkanTuning tuning;
     tuning.force_shared_reduction = path == Path::shared_reduction;
     tuning.force_staging = path == Path::staged_buffers;
+    tuning.force_pixel_pairs = path == Path::pixel_pairs;
     auto scorer = make_vulkan_scorer(options, tuning);
     ASSERT_TRUE(scorer.ok()) << "make_vulkan_scorer: " << scorer.error().message;
     body(**scorer);
@@ -264,6 +268,7 @@ TEST_P(VulkanVsReference, RandomFramesThroughOneScorer) {
     const auto cases = random_cases();
     for (std::size_t i = 0; i < cases.size(); ++i) {
       if (GetParam() == Path::staged_buffers && i % 4 != 0) continue;
+      if (GetParam() == Path::pixel_pairs && i % 2 != 0) continue;
       const Case& c = cases[i];
       score_and_compare(scorer, make_image(c), c.config,
                         std::string(to_string(GetParam())) + ": " + c.describe());
@@ -274,20 +279,21 @@ TEST_P(VulkanVsReference, RandomFramesThroughOneScorer) {
 
 INSTANTIATE_TEST_SUITE_P(Paths, VulkanVsReference,
                          ::testing::Values(Path::default_path, Path::shared_reduction,
-                                           Path::staged_buffers),
+                                           Path::staged_buffers, Path::pixel_pairs),
                          [](const auto& info) {
                            switch (info.param) {
                              case Path::default_path: return std::string("Subgroup");
                              case Path::shared_reduction: return std::string("SharedMemory");
                              case Path::staged_buffers: return std::string("Staged");
+                             case Path::pixel_pairs: return std::string("PixelPairs");
                            }
                            return std::string("Unknown");
                          });
 
 // Fully populated 64 x 64 cells: 16.7M pairs each, far beyond what one invocation may loop on
-// lavapipe. Both reductions.
+// lavapipe. Both reductions and both pair kernels.
 TEST(VulkanScorer, FullLargeCellsAreExact) {
-  for (Path path : {Path::default_path, Path::shared_reduction}) {
+  for (Path path : {Path::default_path, Path::shared_reduction, Path::pixel_pairs}) {
     with_scorer(path, [path](VulkanScorer& scorer) {
       for (Structure s : {Structure::scattered, Structure::smooth}) {
         Case c = make_case(64, 64, 1, 2, 1.0, s, 77);
@@ -304,6 +310,96 @@ TEST(VulkanScorer, CellsLargerThanOneChunk) {
   with_scorer(Path::default_path, [](VulkanScorer& scorer) {
     const Case c = make_case(40, 150, 1, 1, 0.9, Structure::smooth, 5);  // 2 chunks, 24 blocks
     score_and_compare(scorer, make_image(c), c.config, c.describe());
+  });
+}
+
+// The tiled kernel's lanes are the cells of a row band: bands wider than one workgroup (64
+// cells), bands narrower than a subgroup, and cell widths that are not a multiple of a segment.
+TEST(VulkanScorer, TiledKernelBandShapes) {
+  with_scorer(Path::default_path, [](VulkanScorer& scorer) {
+    for (auto [a, b, gr, gc] : {std::array{2, 8, 3, 150}, std::array{3, 9, 2, 3},
+                                std::array{5, 17, 4, 65}, std::array{1, 200, 2, 2}}) {
+      Case c = make_case(a, b, gr, gc, 0.8, Structure::scattered, static_cast<uint32_t>(a * b));
+      c.config.gamma_ref = 0.5;
+      score_and_compare(scorer, make_image(c), c.config, c.describe());
+    }
+  });
+}
+
+// A batch is one submission of stacked frames; every frame must come out as if scored alone,
+// for every reduction and buffer path, including a batch longer than one submission holds.
+TEST(VulkanScorer, BatchEqualsFrameByFrame) {
+  for (Path path : {Path::default_path, Path::shared_reduction, Path::staged_buffers,
+                    Path::pixel_pairs}) {
+    with_scorer(path, [path](VulkanScorer& scorer) {
+      std::vector<RangeImage> images;
+      for (uint32_t seed = 1; seed <= 5; ++seed) {
+        Case c = make_case(4, 16, 3, 7, seed == 3 ? 0.0 : 0.85,
+                           seed % 2 ? Structure::smooth : Structure::scattered, seed);
+        c.elevation_table = seed == 4;  // other angles, same grid: still one submission
+        images.push_back(make_image(c));
+      }
+      MetricConfig config = make_case(4, 16, 3, 7, 1, Structure::smooth, 1).config;
+      config.gamma_ref = 0.4;
+      auto batch = scorer.score_batch(images, config);
+      ASSERT_TRUE(batch.ok()) << batch.error().message;
+      ASSERT_EQ(batch->size(), images.size());
+      EXPECT_EQ(scorer.last_transfer_bytes().upload,
+                images.size() * (2 * images[0].range.size() + images[0].rows()) * sizeof(float))
+          << "the batch went out in more than one submission";
+      for (std::size_t f = 0; f < images.size(); ++f) {
+        auto one = scorer.score(images[f], config);
+        ASSERT_TRUE(one.ok()) << one.error().message;
+        const std::string what = std::string(to_string(path)) + ": frame " + std::to_string(f);
+        expect_match(*one, (*batch)[f], what + " batch vs alone");
+        auto ref = make_reference_scorer()->score(images[f], config);
+        ASSERT_TRUE(ref.ok());
+        expect_match(*ref, (*batch)[f], what + " batch vs reference");
+      }
+      EXPECT_EQ((*batch)[2].status, FrameStatus::no_returns);
+    });
+  }
+}
+
+// Frames of different grids cannot share a stacked image: the batch is cut into runs of one
+// grid, each scored in its own submission, and the order of the results is kept.
+TEST(VulkanScorer, BatchOfMixedGeometries) {
+  with_scorer(Path::default_path, [](VulkanScorer& scorer) {
+    MetricConfig config;
+    config.cell_rows = 4;
+    config.cell_cols = 8;
+    std::vector<RangeImage> images;
+    for (auto [gr, gc] : {std::pair{2, 3}, std::pair{2, 3}, std::pair{5, 2}, std::pair{2, 3}})
+      images.push_back(make_image(make_case(4, 8, gr, gc, 0.9, Structure::smooth,
+                                            static_cast<uint32_t>(images.size() + 1))));
+    images[1].geometry.az_max_deg = 90.0;  // same grid, other column spacing: its own run
+    auto batch = scorer.score_batch(images, config);
+    ASSERT_TRUE(batch.ok()) << batch.error().message;
+    ASSERT_EQ(batch->size(), images.size());
+    for (std::size_t f = 0; f < images.size(); ++f) {
+      auto ref = make_reference_scorer()->score(images[f], config);
+      ASSERT_TRUE(ref.ok());
+      expect_match(*ref, (*batch)[f], "mixed batch, frame " + std::to_string(f));
+    }
+    // One bad frame fails the batch with the frame's own error.
+    images[2].range.pop_back();
+    auto bad = scorer.score_batch(images, config);
+    ASSERT_FALSE(bad.ok());
+  });
+}
+
+// A submission of the empty kernel and the pipeline timer: what the benchmark reports.
+TEST(VulkanScorer, EmptySubmissionAndPipelineTime) {
+  with_scorer(Path::default_path, [](VulkanScorer& scorer) {
+    EXPECT_EQ(scorer.pipeline_creation_ms(), 0.0);
+    auto ms = scorer.empty_submission_ms();
+    ASSERT_TRUE(ms.ok()) << ms.error().message;
+    EXPECT_GT(*ms, 0.0);
+    EXPECT_GT(scorer.pipeline_creation_ms(), 0.0);
+    const Case c = make_case(4, 8, 2, 2, 1.0, Structure::smooth, 3);
+    ASSERT_TRUE(scorer.score(make_image(c), c.config).ok());
+    EXPECT_EQ(scorer.last_transfer_bytes().readback,
+              4 * sizeof(float) * 4 + 4 * sizeof(float));  // 4 cells, 1 frame, 16 bytes each
   });
 }
 

@@ -19,26 +19,45 @@ uint32_t max_workgroup_size(const DeviceInfo& d) {
   return std::bit_floor(std::max<uint32_t>(limit, 1));
 }
 
-FramePlan plan_frame(const ImageGeometry& g, const MetricConfig& config, const DeviceInfo& d) {
+FramePlan plan_frame(const ImageGeometry& g, const MetricConfig& config, const DeviceInfo& d,
+                     uint32_t frames, PairKernel preferred) {
   const GridShape grid = grid_shape(config, g);
   const uint32_t cell_pixels = static_cast<uint32_t>(grid.cell_pixels());
   const uint32_t cap = max_workgroup_size(d);
   // At least a subgroup, so subgroups are whole; at most what a cell fills.
   const uint32_t floor = std::min(cap, std::bit_ceil(std::max<uint32_t>(d.subgroup_size, 1)));
   FramePlan p;
+  p.frames = frames;
   p.cell_workgroup = std::clamp(std::bit_ceil(cell_pixels), floor, cap);
   p.frame_workgroup = cap;
 
   shader::FrameConstants& c = p.constants;
   c.image_cols = static_cast<uint32_t>(g.cols);
   c.grid_cols = static_cast<uint32_t>(grid.cols);
-  c.cells = static_cast<uint32_t>(grid.cells());
+  c.frame_cells = static_cast<uint32_t>(grid.cells());
+  c.cells = c.frame_cells * frames;
   c.cell_rows = static_cast<uint32_t>(config.cell_rows);
   c.cell_cols = static_cast<uint32_t>(config.cell_cols);
   c.cell_pixels = cell_pixels;
-  c.pair_blocks = ceil_div(cell_pixels, p.cell_workgroup);
-  c.pair_chunks = ceil_div(cell_pixels, shader::kPairChunk);
-  const uint64_t pixels = static_cast<uint64_t>(g.pixels());
+  c.segments_per_row = ceil_div(static_cast<uint64_t>(config.cell_cols), shader::kPairTile);
+  c.segments = c.segments_per_row * static_cast<uint32_t>(config.cell_rows);
+  p.pair_kernel = preferred == PairKernel::tiled && c.segments <= shader::kTiledMaxSegments
+                      ? PairKernel::tiled
+                      : PairKernel::pixels;
+  const uint32_t bands = c.cells / c.grid_cols;
+  if (p.pair_kernel == PairKernel::tiled) {
+    // Lanes are cells of one band: as many as the band has, in whole subgroups.
+    p.tiled_workgroup = std::max(floor, std::min({std::bit_ceil(c.grid_cols), cap, 64u}));
+    c.band_groups = ceil_div(c.grid_cols, p.tiled_workgroup);
+    c.pair_blocks = ceil_div(c.segments, 2);  // segment s paired with S - 1 - s
+    c.pair_chunks = 1;
+    p.pair_groups = uint64_t{bands} * c.band_groups * c.pair_blocks;
+  } else {
+    c.pair_blocks = ceil_div(cell_pixels, p.cell_workgroup);
+    c.pair_chunks = ceil_div(cell_pixels, shader::kPairChunk);
+    p.pair_groups = uint64_t{c.cells} * c.pair_blocks * c.pair_chunks;
+  }
+  const uint64_t pixels = static_cast<uint64_t>(g.pixels()) * frames;
   c.intensity_offset = static_cast<uint32_t>(pixels);
   c.angle_offset = static_cast<uint32_t>(2 * pixels);
   c.weights = config.weights == Weights::uniform ? shader::kWeightsUniform
@@ -50,11 +69,11 @@ FramePlan plan_frame(const ImageGeometry& g, const MetricConfig& config, const D
   c.k = static_cast<float>(config.k);
   c.delta_az = static_cast<float>(g.delta_az());
 
-  p.pair_groups = uint64_t{c.cells} * c.pair_blocks * c.pair_chunks;
-  p.input_floats = 2 * pixels + static_cast<uint64_t>(g.rows);
+  p.input_floats = 2 * pixels + static_cast<uint64_t>(g.rows) * frames;
   p.stats_bytes = uint64_t{c.cells} * sizeof(shader::CellStats);
-  p.partials_bytes = p.pair_groups * 2 * sizeof(float);
-  p.results_bytes = sizeof(shader::FrameResult) + uint64_t{c.cells} * sizeof(shader::CellResult);
+  p.partials_bytes = uint64_t{c.cells} * c.pair_blocks * c.pair_chunks * 2 * sizeof(float);
+  p.results_bytes = uint64_t{c.cells} * sizeof(shader::CellResult);
+  p.frames_bytes = uint64_t{frames} * sizeof(shader::FrameResult);
   return p;
 }
 

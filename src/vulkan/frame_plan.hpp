@@ -23,17 +23,29 @@ GroupCount fold_groups(uint64_t groups, const DeviceInfo& device);
 /// kMaxWorkgroupSize, the invocation and size limits and the shared memory.
 uint32_t max_workgroup_size(const DeviceInfo& device);
 
+/// Which kernel computes the pair sums.
+enum class PairKernel {
+  tiled,   // cell_pairs_tiled: lanes are a band's cells, weights once per tile (the default)
+  pixels,  // cell_pairs: one pixel i per invocation, j staged in shared memory (any cell size)
+};
+
 struct FramePlan {
-  uint32_t cell_workgroup = 0;   // cell_stats, cell_pairs, cell_finish
+  uint32_t frames = 1;           // frames of one geometry in the submission
+  PairKernel pair_kernel = PairKernel::tiled;
+  uint32_t cell_workgroup = 0;   // cell_stats, cell_finish and cell_pairs
+  uint32_t tiled_workgroup = 0;  // cell_pairs_tiled: cells of a band per workgroup
   uint32_t frame_workgroup = 0;  // frame_score
-  uint64_t pair_groups = 0;      // cells * pair_blocks * pair_chunks
-  uint64_t input_floats = 0;     // ranges, intensities, row angles
-  uint64_t stats_bytes = 0, partials_bytes = 0, results_bytes = 0;
+  uint64_t pair_groups = 0;      // workgroups of the pair pass
+  uint64_t input_floats = 0;     // ranges, intensities, row angles of every frame
+  uint64_t stats_bytes = 0, partials_bytes = 0, results_bytes = 0, frames_bytes = 0;
   shader::FrameConstants constants{};
 };
 
-/// The plan for one frame of `geometry` scored with `config` (already validated).
+/// The plan for `frames` frames of `geometry` scored with `config` (already validated), stacked
+/// as one image of frames x rows rows. `preferred` is taken where the cell allows it (the tiled
+/// kernel needs at most kTiledMaxSegments segments a cell).
 FramePlan plan_frame(const ImageGeometry& geometry, const MetricConfig& config,
-                     const DeviceInfo& device);
+                     const DeviceInfo& device, uint32_t frames = 1,
+                     PairKernel preferred = PairKernel::tiled);
 
 }  // namespace lidarq::vk

@@ -8,8 +8,10 @@
 namespace lidarq::vk {
 
 /// The passes of the Vulkan scorer, in the order they run (shaders/README.md).
-enum class Kernel { cell_stats, cell_pairs, cell_finish, frame_score };
-inline constexpr int kKernelCount = 4;
+/// cell_pairs and cell_pairs_tiled are alternatives for pass 2 (FramePlan::pair_kernel);
+/// `empty` does nothing and measures the fixed cost of a dispatch (bench/).
+enum class Kernel { cell_stats, cell_pairs, cell_pairs_tiled, cell_finish, frame_score, empty };
+inline constexpr int kKernelCount = 6;
 
 /// How a kernel reduces across its workgroup.
 enum class Reduction {
@@ -19,7 +21,7 @@ enum class Reduction {
 
 const char* to_string(Kernel k);
 const char* to_string(Reduction r);
-/// The SPIR-V of one kernel variant.
+/// The SPIR-V of one kernel variant (kernels that do not reduce have one, whatever `reduction`).
 std::span<const uint32_t> spirv(Kernel kernel, Reduction reduction);
 
 }  // namespace lidarq::vk

@@ -1,10 +1,12 @@
-// The Vulkan scorer: four compute passes per frame in one command buffer (shaders/README.md),
-// buffers kept across frames and grown only when a larger frame arrives.
+// The Vulkan scorer: four compute passes in one command buffer per submission of one frame or a
+// batch of frames (shaders/README.md), buffers kept across submissions and grown only when a
+// larger one arrives.
 
 #include "vulkan/vulkan_scorer.hpp"
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cstring>
 #include <limits>
 #include <map>
@@ -28,6 +30,17 @@ constexpr VkDeviceSize kGrowthStep = 64 * 1024;
 // The float counters of the shaders are exact below 2^24.
 constexpr uint64_t kMaxPixels = uint64_t{1} << 24;
 
+double ms_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+
+// Frames that one submission can score together: one stacked image needs the same grid and
+// the same column spacing (a push constant); row angles travel per frame.
+bool stackable(const ImageGeometry& x, const ImageGeometry& y) {
+  return x.rows == y.rows && x.cols == y.cols &&
+         static_cast<float>(x.delta_az()) == static_cast<float>(y.delta_az());
+}
+
 void barrier(VkCommandBuffer cmd, VkPipelineStageFlags src_stage, VkAccessFlags src_access,
              VkPipelineStageFlags dst_stage, VkAccessFlags dst_access) {
   VkMemoryBarrier b{VK_STRUCTURE_TYPE_MEMORY_BARRIER, nullptr, src_access, dst_access};
@@ -48,6 +61,7 @@ class VulkanScorerImpl final : public VulkanScorer {
 
   Status init(const ScorerOptions& options, const VulkanTuning& tuning) {
     tuning_ = tuning;
+    preferred_ = tuning.force_pixel_pairs ? vk::PairKernel::pixels : vk::PairKernel::tiled;
     auto instance = vk::Instance::create(options.validation);
     if (!instance) return instance.error();
     instance_ = std::move(instance).value();
@@ -64,6 +78,7 @@ class VulkanScorerImpl final : public VulkanScorer {
     if (!device) return device.error();
     device_ = std::move(device).value();
     const VkDevice dev = device_.get();
+    max_workgroup_size_ = vk::max_workgroup_size(device_.info());
     reduction_ = device_.info().subgroup_arithmetic() && !tuning.force_shared_reduction
                      ? vk::Reduction::subgroup
                      : vk::Reduction::shared;
@@ -106,13 +121,48 @@ class VulkanScorerImpl final : public VulkanScorer {
   }
 
   Result<FrameScore> score(const RangeImage& image, const MetricConfig& config) override {
+    auto one = score_batch(std::span<const RangeImage>(&image, 1), config);
+    if (!one) return one.error();
+    return std::move(one->front());
+  }
+
+  // Runs of stackable frames go out as one submission each (at most kMaxBatchFrames frames and
+  // what the buffers allow), so a batch of one sensor's frames costs one submit and one wait.
+  Result<std::vector<FrameScore>> score_batch(std::span<const RangeImage> images,
+                                              const MetricConfig& config) override {
     if (lost_) return fail(Errc::device_lost, "the Vulkan device was lost; create a new scorer");
-    LIDARQ_TRY(check_image(image, config));
-    const vk::FramePlan plan = vk::plan_frame(image.geometry, config, device_.info());
-    LIDARQ_TRY(check_limits(image.geometry, plan));
-    Result<FrameScore> result = run(image, plan);
-    if (!result && result.error().code == Errc::device_lost) lost_ = true;
-    return result;
+    for (const RangeImage& image : images) LIDARQ_TRY(check_image(image, config));
+    std::vector<FrameScore> out;
+    out.reserve(images.size());
+    std::size_t begin = 0;
+    while (begin < images.size()) {
+      const ImageGeometry& g = images[begin].geometry;
+      const std::size_t room = frames_per_submission(g, config);
+      std::size_t end = begin + 1;
+      while (end < images.size() && end - begin < room && stackable(images[end].geometry, g)) ++end;
+      const vk::FramePlan plan = vk::plan_frame(g, config, device_.info(),
+                                                static_cast<uint32_t>(end - begin), preferred_);
+      LIDARQ_TRY(check_limits(g, plan));
+      Status status = run(images.subspan(begin, end - begin), plan, out);
+      if (!status && status.error().code == Errc::device_lost) lost_ = true;
+      LIDARQ_TRY(status);
+      begin = end;
+    }
+    return out;
+  }
+
+  Result<double> empty_submission_ms() override {
+    const auto start = std::chrono::steady_clock::now();
+    LIDARQ_TRY(begin_commands());
+    auto p = pipeline(vk::Kernel::empty, max_workgroup_size_);
+    if (!p) return p.error();
+    vkCmdBindPipeline(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, *p);
+    vkCmdDispatch(cmd_, 1, 1, 1);
+    barrier(cmd_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
+            VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
+    LIDARQ_TRY(end_commands());
+    LIDARQ_TRY(submit_and_wait());
+    return ms_since(start);
   }
 
   std::string backend() const override { return "vulkan"; }
@@ -122,16 +172,31 @@ class VulkanScorerImpl final : public VulkanScorer {
   std::optional<double> last_device_time_ms() const override { return last_time_ms_; }
   bool uses_subgroups() const override { return reduction_ == vk::Reduction::subgroup; }
   int buffer_allocations() const override { return allocations_; }
+  TransferBytes last_transfer_bytes() const override { return last_transfer_; }
+  double pipeline_creation_ms() const override { return pipeline_ms_; }
 
  private:
+  // The most frames of `g` one submission takes: kMaxBatchFrames, within the pixel count the
+  // shaders count exactly and the device's largest storage buffer (at least one frame, whose
+  // own limits check_limits reports).
+  std::size_t frames_per_submission(const ImageGeometry& g, const MetricConfig& config) const {
+    const vk::FramePlan one = vk::plan_frame(g, config, device_.info(), 1, preferred_);
+    const uint64_t largest = std::max<uint64_t>({one.input_floats * sizeof(float), one.stats_bytes,
+                                                 one.partials_bytes, one.results_bytes, 1});
+    const uint64_t pixels = std::max<uint64_t>(static_cast<uint64_t>(g.pixels()), 1);
+    const uint64_t room = std::min<uint64_t>({shader::kMaxBatchFrames, kMaxPixels / pixels,
+                                              device_.info().max_storage_buffer_range / largest});
+    return static_cast<std::size_t>(std::max<uint64_t>(room, 1));
+  }
+
   Status check_limits(const ImageGeometry& g, const vk::FramePlan& plan) const {
     const DeviceInfo& d = device_.info();
-    if (static_cast<uint64_t>(g.pixels()) > kMaxPixels)
+    if (static_cast<uint64_t>(g.pixels()) * plan.frames > kMaxPixels)
       return fail(Errc::unsupported, fmt::format("a {}x{} image is beyond the {} pixels the "
                                                  "Vulkan scorer counts exactly",
                                                  g.rows, g.cols, kMaxPixels));
     const uint64_t largest = std::max<uint64_t>({plan.input_floats * sizeof(float), plan.stats_bytes,
-                                       plan.partials_bytes, plan.results_bytes});
+                                       plan.partials_bytes, plan.results_bytes, plan.frames_bytes});
     if (largest > d.max_storage_buffer_range)
       return fail(Errc::unsupported,
                   fmt::format("the frame needs a {}-byte storage buffer; {} allows {}", largest,
@@ -181,9 +246,12 @@ class VulkanScorerImpl final : public VulkanScorer {
     LIDARQ_TRY(reserve(partials_.size(), plan.partials_bytes, device_buffer(partials_)));
     LIDARQ_TRY(reserve(results_.size(), plan.results_bytes,
                        host_buffer(results_, vk::HostAccess::read)));
+    LIDARQ_TRY(reserve(frames_.size(), plan.frames_bytes,
+                       host_buffer(frames_, vk::HostAccess::read)));
     if (descriptors_stale_) {
       const std::array<VkBuffer, shader::kBindingCount> buffers = {
-          inputs_.device_buffer(), stats_.get(), partials_.get(), results_.device_buffer()};
+          inputs_.device_buffer(), stats_.get(), partials_.get(), results_.device_buffer(),
+          frames_.device_buffer()};
       std::array<VkDescriptorBufferInfo, shader::kBindingCount> infos{};
       std::array<VkWriteDescriptorSet, shader::kBindingCount> writes{};
       for (uint32_t i = 0; i < shader::kBindingCount; ++i) {
@@ -206,28 +274,35 @@ class VulkanScorerImpl final : public VulkanScorer {
     const auto key = std::make_pair(kernel, workgroup);
     auto it = pipelines_.find(key);
     if (it != pipelines_.end()) return it->second.get();
+    const auto start = std::chrono::steady_clock::now();
     auto p = vk::Pipeline::create(device_.get(), pipeline_layout_.get(),
                                   modules_[static_cast<int>(kernel)].get(),
                                   shader::kSpecWorkgroupSize, workgroup);
     if (!p) return p.error().with_context(to_string(kernel));
+    pipeline_ms_ += ms_since(start);
     const VkPipeline handle = p->get();
     pipelines_.emplace(key, std::move(p).value());
     return handle;
   }
 
-  // Ranges, intensities and the elevation of every row, as the shaders read them. Only
-  // differences of elevations within a cell matter, so each row's is stored relative to its
-  // cell's top row, subtracted in double: small values whose float differences keep their
-  // digits (absolute elevations near 25 degrees lose ~1e-5 of a 0.4-degree step).
-  Status upload(const RangeImage& image, int cell_rows) {
+  // Every frame's ranges, then every frame's intensities, then the elevation of every row of
+  // every frame, as the shaders read the stacked image. Only differences of elevations within
+  // a cell matter, so each row's is stored relative to its cell's top row, subtracted in
+  // double: small values whose float differences keep their digits (absolute elevations near
+  // 25 degrees lose ~1e-5 of a 0.4-degree step).
+  Status upload(std::span<const RangeImage> images, int cell_rows) {
     auto* out = static_cast<float*>(inputs_.host());
-    const std::size_t pixels = image.range.size();
-    std::memcpy(out, image.range.data(), pixels * sizeof(float));
-    std::memcpy(out + pixels, image.intensity.data(), pixels * sizeof(float));
-    const ImageGeometry& g = image.geometry;
-    for (int u = 0; u < g.rows; ++u)
-      out[2 * pixels + u] =
-          static_cast<float>(g.row_angle(u) - g.row_angle(u - u % cell_rows));
+    const std::size_t pixels = images[0].range.size(), rows = images[0].geometry.rows;
+    const std::size_t frames = images.size();
+    for (std::size_t f = 0; f < frames; ++f) {
+      const RangeImage& image = images[f];
+      std::memcpy(out + f * pixels, image.range.data(), pixels * sizeof(float));
+      std::memcpy(out + (frames + f) * pixels, image.intensity.data(), pixels * sizeof(float));
+      const ImageGeometry& g = image.geometry;
+      float* angles = out + 2 * frames * pixels + f * rows;
+      for (int u = 0; u < g.rows; ++u)
+        angles[u] = static_cast<float>(g.row_angle(u) - g.row_angle(u - u % cell_rows));
+    }
     return inputs_.flush();
   }
 
@@ -240,7 +315,8 @@ class VulkanScorerImpl final : public VulkanScorer {
     return {};
   }
 
-  Status record(const vk::FramePlan& plan) {
+  // Starts the command buffer with the first timestamp.
+  Status begin_commands() {
     LIDARQ_TRY(check(vkResetCommandBuffer(cmd_, 0), "vkResetCommandBuffer"));
     VkCommandBufferBeginInfo begin{};
     begin.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
@@ -250,6 +326,18 @@ class VulkanScorerImpl final : public VulkanScorer {
       vkCmdResetQueryPool(cmd_, timestamps_.get(), 0, 2);
       vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, timestamps_.get(), 0);
     }
+    return {};
+  }
+
+  // Ends it with the second timestamp.
+  Status end_commands() {
+    if (timestamps_.get() != VK_NULL_HANDLE)
+      vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, timestamps_.get(), 1);
+    return check(vkEndCommandBuffer(cmd_), "vkEndCommandBuffer");
+  }
+
+  Status record(const vk::FramePlan& plan) {
+    LIDARQ_TRY(begin_commands());
     if (inputs_.staged()) {
       const VkBufferCopy region{0, 0, plan.input_floats * sizeof(float)};
       vkCmdCopyBuffer(cmd_, inputs_.staging()->get(), inputs_.device_buffer(), 1, &region);
@@ -263,25 +351,28 @@ class VulkanScorerImpl final : public VulkanScorer {
     const uint32_t cells = plan.constants.cells;
     LIDARQ_TRY(dispatch(vk::Kernel::cell_stats, plan.cell_workgroup, cells));
     compute_to_compute(cmd_);
-    LIDARQ_TRY(dispatch(vk::Kernel::cell_pairs, plan.cell_workgroup, plan.pair_groups));
+    if (plan.pair_kernel == vk::PairKernel::tiled)
+      LIDARQ_TRY(dispatch(vk::Kernel::cell_pairs_tiled, plan.tiled_workgroup, plan.pair_groups));
+    else
+      LIDARQ_TRY(dispatch(vk::Kernel::cell_pairs, plan.cell_workgroup, plan.pair_groups));
     compute_to_compute(cmd_);
     LIDARQ_TRY(dispatch(vk::Kernel::cell_finish, plan.cell_workgroup, cells));
     compute_to_compute(cmd_);
-    LIDARQ_TRY(dispatch(vk::Kernel::frame_score, plan.frame_workgroup, 1));
+    LIDARQ_TRY(dispatch(vk::Kernel::frame_score, plan.frame_workgroup, plan.frames));
     if (results_.staged()) {
       barrier(cmd_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
               VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_READ_BIT);
       const VkBufferCopy region{0, 0, plan.results_bytes};
       vkCmdCopyBuffer(cmd_, results_.device_buffer(), results_.staging()->get(), 1, &region);
+      const VkBufferCopy frames{0, 0, plan.frames_bytes};
+      vkCmdCopyBuffer(cmd_, frames_.device_buffer(), frames_.staging()->get(), 1, &frames);
       barrier(cmd_, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
               VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
     } else {
       barrier(cmd_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
               VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
     }
-    if (timestamps_.get() != VK_NULL_HANDLE)
-      vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, timestamps_.get(), 1);
-    return check(vkEndCommandBuffer(cmd_), "vkEndCommandBuffer");
+    return end_commands();
   }
 
   Status submit_and_wait() {
@@ -309,16 +400,16 @@ class VulkanScorerImpl final : public VulkanScorer {
     return {};
   }
 
-  Result<FrameScore> read_back(const vk::FramePlan& plan, const GridShape& grid) {
-    LIDARQ_TRY(results_.invalidate());
-    const auto* bytes = static_cast<const unsigned char*>(results_.host());
+  // Frame f of the submission, from its cells' and its frame's results.
+  FrameScore read_back(const vk::FramePlan& plan, const GridShape& grid, uint32_t f) const {
     shader::FrameResult frame;
-    std::memcpy(&frame, bytes, sizeof(frame));
-    const auto* cells = reinterpret_cast<const shader::CellResult*>(bytes + sizeof(frame));
+    std::memcpy(&frame, static_cast<const unsigned char*>(frames_.host()) + f * sizeof(frame),
+                sizeof(frame));
+    const std::size_t count = plan.constants.frame_cells;
+    const auto* cells = static_cast<const shader::CellResult*>(results_.host()) + f * count;
 
     FrameScore out;
     out.grid = grid;
-    const std::size_t count = plan.constants.cells;
     out.n.resize(count);
     out.moran.resize(count);
     out.multiplier.resize(count);
@@ -342,12 +433,19 @@ class VulkanScorerImpl final : public VulkanScorer {
     return out;
   }
 
-  Result<FrameScore> run(const RangeImage& image, const vk::FramePlan& plan) {
+  // Scores `images` (plan.frames of them, stackable) and appends their scores to `out`.
+  Status run(std::span<const RangeImage> images, const vk::FramePlan& plan,
+             std::vector<FrameScore>& out) {
     LIDARQ_TRY(reserve_buffers(plan));
-    LIDARQ_TRY(upload(image, static_cast<int>(plan.constants.cell_rows)));
+    LIDARQ_TRY(upload(images, static_cast<int>(plan.constants.cell_rows)));
     LIDARQ_TRY(record(plan));
     LIDARQ_TRY(submit_and_wait());
-    return read_back(plan, grid_shape_of(image, plan));
+    last_transfer_ = {plan.input_floats * sizeof(float), plan.results_bytes + plan.frames_bytes};
+    LIDARQ_TRY(results_.invalidate());
+    LIDARQ_TRY(frames_.invalidate());
+    for (uint32_t f = 0; f < plan.frames; ++f)
+      out.push_back(read_back(plan, grid_shape_of(images[f], plan), f));
+    return {};
   }
 
   static GridShape grid_shape_of(const RangeImage& image, const vk::FramePlan& plan) {
@@ -377,6 +475,11 @@ class VulkanScorerImpl final : public VulkanScorer {
   vk::Buffer stats_;
   vk::Buffer partials_;
   vk::HostBuffer results_;
+  vk::HostBuffer frames_;
+  vk::PairKernel preferred_ = vk::PairKernel::tiled;
+  uint32_t max_workgroup_size_ = 1;
+  double pipeline_ms_ = 0.0;
+  TransferBytes last_transfer_;
   bool descriptors_stale_ = true;
   bool lost_ = false;
   int allocations_ = 0;

@@ -17,6 +17,15 @@ struct VulkanTuning {
   bool force_shared_reduction = false;
   /// Stage host buffers through transfers even where device memory is host-visible.
   bool force_staging = false;
+  /// Compute the pair sums with the per-pixel kernel (cell_pairs) even where the tiled matrix
+  /// form (cell_pairs_tiled) applies: the fallback for huge cells, kept tested and measurable.
+  bool force_pixel_pairs = false;
+};
+
+/// Bytes one submission moved between host and device memory.
+struct TransferBytes {
+  uint64_t upload = 0;    // ranges, intensities and row angles
+  uint64_t readback = 0;  // per-cell and per-frame results
 };
 
 /// A Scorer on one Vulkan device, with what a benchmark wants to read after a frame.
@@ -26,8 +35,16 @@ class VulkanScorer : public Scorer {
   virtual const DeviceInfo& device_info() const = 0;
   /// Why each device was or was not chosen (select_device's reasons).
   virtual const std::vector<std::string>& selection_reasons() const = 0;
-  /// GPU time of the last score() submission from timestamp queries; nullopt without them.
+  /// GPU time of the last submission (score(), or one chunk of score_batch()) from timestamp
+  /// queries; nullopt without them.
   virtual std::optional<double> last_device_time_ms() const = 0;
+  /// What the last submission uploaded and read back.
+  virtual TransferBytes last_transfer_bytes() const = 0;
+  /// Milliseconds spent creating compute pipelines so far (they are made on first use).
+  virtual double pipeline_creation_ms() const = 0;
+  /// Records, submits and waits for one dispatch of a kernel that does nothing: the wall-clock
+  /// milliseconds of that round trip (the fixed cost every submission pays).
+  virtual Result<double> empty_submission_ms() = 0;
   /// True when the kernels reduce with subgroup arithmetic (else shared memory only).
   virtual bool uses_subgroups() const = 0;
   /// Device buffers allocated so far: constant once frames stop growing.

@@ -1,0 +1,98 @@
+#version 450
+// Pass 2, matrix form (shaders/README.md): the O(n^2) sums of cells up to kTiledMaxSegments
+// segments. Lanes are the cells of one row band, which share every weight, so a weight is
+// computed once per lane for kPairTile^2 pairs and nothing in the inner loop divides, branches
+// or loads. A cell's pixels are cut into segments of kPairTile consecutive columns of one row;
+// each invocation takes segment pair (s, S-1-s) against every segment t <= s (the strictly
+// lower triangle of the cell's weight matrix, plus its diagonal tile), so all invocations do
+// S + 1 tiles and no loop runs more than S + 1 times. No workgroup reduction: each invocation
+// writes its own partial.
+#extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
+#define LIDARQ_SUBGROUP_REDUCE 0
+#include "common.glsl"
+
+const uint T = kPairTile;
+
+// One segment of the lane's cell: centred ranges (0 without a return), masks, its row's angle.
+struct Segment {
+  float z[T];
+  float m[T];
+  float elevation;
+  uint row;  // du
+  uint col;  // dv of its first pixel
+};
+
+Segment load_segment(uint s, uint row0, uint col0, CellStats st) {
+  Segment g;
+  g.row = s / pc.segments_per_row;
+  g.col = (s % pc.segments_per_row) * T;
+  const uint u = row0 + g.row;
+  const uint line = u * pc.image_cols + col0;
+  [[unroll]] for (uint k = 0u; k < T; ++k) {
+    const uint dv = g.col + k;
+    // Columns past the cell's width (b not a multiple of T) read its last column, masked off.
+    const float r = inputs[line + min(dv, pc.cell_cols - 1u)];
+    const bool valid = dv < pc.cell_cols && r > 0.0;
+    g.z[k] = valid ? (r - st.mean_range) - st.mean_correction : 0.0;
+    g.m[k] = valid ? 1.0 : 0.0;
+  }
+  g.elevation = inputs[pc.angle_offset + u];
+  return g;
+}
+
+// (sum_{i in a, j in b} w_ij z_i z_j, sum w_ij m_i m_j). w depends on the column offset only
+// within a pair of rows: 2T - 1 values for the T^2 pairs.
+vec2 tile(Segment a, Segment b) {
+  const float del = a.elevation - b.elevation;
+  const float del2 = del * del;
+  const bool same_row = a.row == b.row;
+  const bool uniform_weights = pc.weights == kWeightsUniform;
+  const float base = float(int(b.col) - int(a.col)) - float(T - 1u);
+  float w[2u * T - 1u];
+  [[unroll]] for (uint k = 0u; k < 2u * T - 1u; ++k) {
+    const float dk = base + float(k);
+    const float daz = dk * pc.delta_az;
+    const bool self = same_row && dk == 0.0;
+    w[k] = self ? 0.0 : (uniform_weights ? 1.0 : 1.0 / (daz * daz + del2));
+  }
+  vec2 sum = vec2(0.0);
+  [[unroll]] for (uint i = 0u; i < T; ++i) {
+    float num = 0.0, den = 0.0;
+    [[unroll]] for (uint j = 0u; j < T; ++j) {
+      const float wij = w[j + (T - 1u) - i];
+      num += wij * b.z[j];
+      den += wij * b.m[j];
+    }
+    sum += vec2(a.z[i] * num, a.m[i] * den);
+  }
+  return sum;
+}
+
+void main() {
+  const uint group = group_index();
+  const uint items = pc.pair_blocks;  // segment pairs per cell
+  const uint bands = pc.cells / pc.grid_cols;
+  if (group >= bands * pc.band_groups * items) return;
+  const uint item = group % items;
+  const uint rest = group / items;
+  const uint band = rest / pc.band_groups;
+  const uint column = (rest % pc.band_groups) * WG_SIZE + gl_LocalInvocationID.x;
+  // Lanes past the band's last cell compute on that cell and write nothing.
+  const uint cell = band * pc.grid_cols + min(column, pc.grid_cols - 1u);
+  const CellStats st = stats[cell];
+  const uint row0 = (cell / pc.grid_cols) * pc.cell_rows;
+  const uint col0 = (cell % pc.grid_cols) * pc.cell_cols;
+
+  vec2 total = vec2(0.0);
+  [[unroll]] for (uint h = 0u; h < 2u; ++h) {
+    const uint s = h == 0u ? item : pc.segments - 1u - item;
+    if (h == 1u && s <= item) break;
+    const Segment a = load_segment(s, row0, col0, st);
+    vec2 lower = vec2(0.0);
+    for (uint t = 0u; t < s; ++t) lower += tile(a, load_segment(t, row0, col0, st));
+    // Pairs (i, j) and (j, i) of different segments both stand in the lower triangle.
+    total += 2.0 * lower + tile(a, a);
+  }
+  if (column < pc.grid_cols) partials[cell * items + item] = total;
+}
