@@ -73,6 +73,16 @@ struct Monitor::Impl {
 
   bool idle() const { return !mailbox && !staged && !staging_busy && !scoring_busy; }
 
+  // Takes the frame out of a slot for a stage, under the lock. The slot is free now: a blocked
+  // submit (or a staging thread waiting for the staged slot) may go on.
+  Job take(std::optional<Job>& slot, bool& busy) {
+    Job job = std::move(*slot);
+    slot.reset();
+    busy = true;
+    idle_cv.notify_all();
+    return job;
+  }
+
   Status accept(std::variant<PointCloud, RangeImage> frame, double timestamp) {
     Job job;
     job.timestamp = timestamp;
@@ -112,10 +122,7 @@ struct Monitor::Impl {
     for (;;) {
       staging_cv.wait(lk, [&] { return stopping || mailbox; });
       if (stopping) return;
-      Job job = std::move(*mailbox);
-      mailbox.reset();
-      staging_busy = true;
-      idle_cv.notify_all();
+      Job job = take(mailbox, staging_busy);
       lk.unlock();
       stage(job);
       lk.lock();
@@ -170,10 +177,7 @@ struct Monitor::Impl {
     for (;;) {
       scoring_cv.wait(lk, [&] { return stopping || staged; });
       if (stopping) return;
-      Job job = std::move(*staged);
-      staged.reset();
-      scoring_busy = true;
-      idle_cv.notify_all();
+      Job job = take(staged, scoring_busy);
       lk.unlock();
       MonitorReport r = score(job);
       lk.lock();
