@@ -501,6 +501,7 @@ class Evidence : public ::testing::Test {
   static double score(const PointCloud& cloud, std::optional<double> gamma_ref = std::nullopt) {
     MetricConfig c = small_cells();
     c.gamma_ref = gamma_ref;
+    c.intensity = IntensityMode::paper;  // these checks pin down the paper's K * I
     const RangeImage image = project(cloud, *geometry_).value();
     auto s = make_reference_scorer()->score(image, c);
     EXPECT_TRUE(s.ok()) << s.error().message;

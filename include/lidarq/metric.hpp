@@ -23,7 +23,8 @@ enum class EmptyCells {
 };
 
 enum class IntensityMode {
-  paper,  // K * I, exactly as the paper writes it
+  paper,        // K * I, exactly as the paper writes it: for I > 0 a dim cell looks *cleaner*
+  directional,  // K * I for I < 0, I / K for I >= 0: a dim cell always moves toward anomalous
 };
 
 /// Everything that defines a score besides the image itself.
@@ -34,7 +35,7 @@ struct MetricConfig {
   std::optional<double> gamma_ref;  // reference intensity; unset: multiplier off (K = 1)
   double k = 1.0;                   // multiplier scale, >= 0
   EmptyCells empty_cells = EmptyCells::skip;
-  IntensityMode intensity = IntensityMode::paper;
+  IntensityMode intensity = IntensityMode::directional;  // docs/EVALUATION.md section 6
 };
 
 const char* to_string(Weights w);
@@ -69,7 +70,7 @@ double moran_from_sums(int64_t n, double numerator, double weight_sum, double de
 /// configuration has no gamma_ref).
 double intensity_multiplier(double mean_intensity, const MetricConfig& config);
 
-/// How a cell's I and K combine into its contribution to the score.
+/// How a cell's I and K (>= 1) combine into its contribution to the score (docs/METRIC.md 4).
 double combine(double moran, double multiplier, IntensityMode mode);
 
 enum class FrameStatus {

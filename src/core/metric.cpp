@@ -12,7 +12,9 @@ const char* to_string(Weights w) {
   return w == Weights::uniform ? "uniform" : "inverse-square";
 }
 const char* to_string(EmptyCells e) { return e == EmptyCells::zero ? "zero" : "skip"; }
-const char* to_string(IntensityMode) { return "paper"; }
+const char* to_string(IntensityMode m) {
+  return m == IntensityMode::directional ? "directional" : "paper";
+}
 const char* to_string(FrameStatus s) {
   switch (s) {
     case FrameStatus::ok: return "ok";
@@ -34,6 +36,7 @@ std::optional<EmptyCells> parse_empty_cells(const std::string& s) {
 }
 std::optional<IntensityMode> parse_intensity_mode(const std::string& s) {
   if (s == "paper") return IntensityMode::paper;
+  if (s == "directional") return IntensityMode::directional;
   return std::nullopt;
 }
 
@@ -83,7 +86,13 @@ double intensity_multiplier(double mean_intensity, const MetricConfig& c) {
   return std::exp(c.k * deficit);
 }
 
-double combine(double moran, double multiplier, IntensityMode) { return multiplier * moran; }
+double combine(double moran, double multiplier, IntensityMode mode) {
+  // The paper's K * I rewards a dim cell whose ranges are clustered (I > 0): low-intensity snow,
+  // fog or 1550 nm rain clusters would raise the score. Dividing there instead makes a deficit
+  // of intensity always push toward "anomalous"; both branches give 0 at I = 0 (continuous).
+  if (mode == IntensityMode::directional && moran >= 0) return moran / multiplier;
+  return multiplier * moran;
+}
 
 void finish_frame(FrameScore& f, const MetricConfig& c) {
   f.cells_occupied = 0;

@@ -63,7 +63,8 @@ FramePlan plan_frame(const ImageGeometry& g, const MetricConfig& config, const D
   c.weights = config.weights == Weights::uniform ? shader::kWeightsUniform
                                                  : shader::kWeightsInverseSquare;
   c.empty_cells = config.empty_cells == EmptyCells::zero ? shader::kEmptyZero : shader::kEmptySkip;
-  c.intensity_mode = shader::kIntensityPaper;
+  c.intensity_mode = config.intensity == IntensityMode::directional ? shader::kIntensityDirectional
+                                                                    : shader::kIntensityPaper;
   c.use_gamma = config.gamma_ref ? 1u : 0u;
   c.gamma_ref = config.gamma_ref ? static_cast<float>(*config.gamma_ref) : 1.0f;
   c.k = static_cast<float>(config.k);
