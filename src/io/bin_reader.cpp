@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "io/file_bytes.hpp"
+#include "io/scalar.hpp"
 #include "lidarq/io.hpp"
 
 namespace lidarq {
@@ -43,8 +44,12 @@ Result<PointCloud> read_bin(const std::string& path, BinFields fields) {
                 fmt::format("{}: size {} bytes is not a multiple of the {}-byte record ({})", path,
                             bytes->size(), record, record_layout(fields)));
   const std::size_t n = bytes->size() / record;
-  std::vector<float> values(n * per);
-  if (n > 0) std::memcpy(values.data(), bytes->data(), bytes->size());  // data() may be null
+  // Values are loaded from the file's bytes in place, not from a float copy of them: peak
+  // memory is the file plus the cloud (2x the file), not 3x.
+  const char* data = bytes->data();
+  auto value = [&](std::size_t i, std::size_t k) {
+    return io::detail::load_raw<float>(data + (i * per + k) * sizeof(float), false);
+  };
 
   PointCloud cloud;
   cloud.x.resize(n);
@@ -54,13 +59,12 @@ Result<PointCloud> read_bin(const std::string& path, BinFields fields) {
   if (fields == BinFields::xyzir) cloud.ring.resize(n);
   // NaN or infinite coordinates are kept: projection drops and counts them as invalid.
   for (std::size_t i = 0; i < n; ++i) {
-    const float* r = &values[i * per];
-    cloud.x[i] = r[0];
-    cloud.y[i] = r[1];
-    cloud.z[i] = r[2];
-    cloud.intensity[i] = r[3];
+    cloud.x[i] = value(i, 0);
+    cloud.y[i] = value(i, 1);
+    cloud.z[i] = value(i, 2);
+    cloud.intensity[i] = value(i, 3);
     if (fields == BinFields::xyzir) {
-      auto ring = io::ring_from_number(r[4]);
+      auto ring = io::ring_from_number(value(i, 4));
       if (!ring) return ring.error().with_context(fmt::format("{}: point {}", path, i));
       cloud.ring[i] = *ring;
     }

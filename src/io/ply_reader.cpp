@@ -279,8 +279,11 @@ Result<PointCloud> read_ascii(const Header& h, std::string_view bytes, const std
     return {};
   };
   auto ignore = [](std::size_t, std::string_view, double) { return Status{}; };
-  for (std::size_t k = 0; k < h.vertex; ++k)
+  for (std::size_t k = 0; k < h.vertex; ++k) {
+    // Rows without properties hold no text: walking 2^64 of them would only spin.
+    if (h.elements[k].properties.empty()) continue;
     for (uint64_t i = 0; i < h.elements[k].count; ++i) LIDARQ_TRY(row(h.elements[k], i, ignore));
+  }
 
   const Element& v = h.elements[h.vertex];
   // Every value takes at least one character and one separator.
