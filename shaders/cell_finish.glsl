@@ -2,20 +2,7 @@
 // per-cell rules (lidarq::moran_from_sums and intensity_multiplier, src/core/metric.cpp).
 #include "common.glsl"
 
-float moran_from_sums(uint n, float numerator, float weight_sum, float denominator,
-                      bool all_equal) {
-  if (n == 0u) return quiet_nan();
-  if (n <= 2u) return -1.0;
-  if (all_equal || !(denominator > 0.0)) return 1.0;
-  return (float(n) / weight_sum) * (numerator / denominator);
-}
-
-float intensity_multiplier(float mean_intensity) {
-  if (pc.use_gamma == 0u) return 1.0;
-  // Clamped to [0, 1] like the host rule: a negative mean intensity counts as zero.
-  float deficit = clamp((pc.gamma_ref - mean_intensity) / pc.gamma_ref, 0.0, 1.0);
-  return exp(pc.k * deficit);
-}
+#include "cell_rules.glsl"
 
 void main() {
   uint cell = group_index();
@@ -27,13 +14,5 @@ void main() {
   for (uint p = lid; p < per_cell; p += WG_SIZE) sums.xy += partials[cell * per_cell + p];
   sums = wg_sum(sums);
 
-  if (lid == 0u) {
-    CellStats s = stats[cell];
-    CellResult r;
-    r.n = s.n;
-    r.moran = moran_from_sums(s.n, sums.x, sums.y, s.sum_z2, s.all_equal != 0u);
-    r.mean_intensity = s.n > 0u ? s.mean_intensity : quiet_nan();
-    r.multiplier = s.n > 0u ? intensity_multiplier(s.mean_intensity) : 1.0;
-    cells[cell] = r;
-  }
+  if (lid == 0u) cells[cell] = finish_cell(stats[cell], sums.xy);
 }

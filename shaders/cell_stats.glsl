@@ -3,6 +3,7 @@
 // finds the mean's rounding error (sum(r - mean) / n), kept beside it so float32 keeps the
 // digits the pair sums need. Each invocation visits cell_pixels / WG_SIZE pixels per loop.
 #include "common.glsl"
+#include "cell_rules.glsl"
 
 void main() {
   uint cell = group_index();
@@ -34,14 +35,5 @@ void main() {
   }
   centred = wg_sum(centred);
 
-  if (lid == 0u) {
-    CellStats s;
-    s.n = uint(n);
-    s.mean_range = mean0;
-    s.mean_correction = n > 0.0 ? centred.x / n : 0.0;
-    s.sum_z2 = n > 0.0 ? max(centred.y - centred.x * centred.x / n, 0.0) : 0.0;
-    s.mean_intensity = n > 0.0 ? sums.z / n : 0.0;
-    s.all_equal = (n > 0.0 && -extremes.x == extremes.y) ? 1u : 0u;
-    stats[cell] = s;
-  }
+  if (lid == 0u) stats[cell] = make_stats(n, sums.y, sums.z, -extremes.x, extremes.y, centred.xy);
 }

@@ -27,6 +27,9 @@ LIDARQ_CONST(uint, kPairTile, 8u);
 // Cells of more segments than this take cell_pairs: an invocation of cell_pairs_tiled loops
 // segments + 1 times, which must stay below lavapipe's 65,535 (128 x 1024 pixels at most).
 LIDARQ_CONST(uint, kTiledMaxSegments, 16384u);
+// Cells of at most this many pixels take the one-invocation-per-cell stats and finish passes
+// (cell_stats_lanes, cell_finish_lanes); their loops run 2 x this many times, below 65,535.
+LIDARQ_CONST(uint, kLaneMaxPixels, 16384u);
 // Frames one submission scores at most (score_batch splits longer batches).
 LIDARQ_CONST(uint, kMaxBatchFrames, 64u);
 

@@ -249,7 +249,7 @@ void with_scorer(Path path, Body body) {
     VulkanTuning tuning;
     tuning.force_shared_reduction = path == Path::shared_reduction;
     tuning.force_staging = path == Path::staged_buffers;
-    tuning.force_pixel_pairs = path == Path::pixel_pairs;
+    tuning.force_workgroup_kernels = path == Path::pixel_pairs;
     auto scorer = make_vulkan_scorer(options, tuning);
     ASSERT_TRUE(scorer.ok()) << "make_vulkan_scorer: " << scorer.error().message;
     body(**scorer);

@@ -45,6 +45,8 @@ FramePlan plan_frame(const ImageGeometry& g, const MetricConfig& config, const D
                       ? PairKernel::tiled
                       : PairKernel::pixels;
   const uint32_t bands = c.cells / c.grid_cols;
+  p.lanes = preferred == PairKernel::tiled && cell_pixels <= shader::kLaneMaxPixels;
+  p.lane_workgroup = std::max(floor, std::min(cap, 64u));
   if (p.pair_kernel == PairKernel::tiled) {
     // Lanes are cells of one band: as many as the band has, in whole subgroups.
     p.tiled_workgroup = std::max(floor, std::min({std::bit_ceil(c.grid_cols), cap, 64u}));

@@ -32,6 +32,8 @@ enum class PairKernel {
 struct FramePlan {
   uint32_t frames = 1;           // frames of one geometry in the submission
   PairKernel pair_kernel = PairKernel::tiled;
+  bool lanes = true;             // passes 1 and 3 one invocation per cell (else per workgroup)
+  uint32_t lane_workgroup = 0;   // cell_stats_lanes, cell_finish_lanes
   uint32_t cell_workgroup = 0;   // cell_stats, cell_finish and cell_pairs
   uint32_t tiled_workgroup = 0;  // cell_pairs_tiled: cells of a band per workgroup
   uint32_t frame_workgroup = 0;  // frame_score
@@ -43,7 +45,8 @@ struct FramePlan {
 
 /// The plan for `frames` frames of `geometry` scored with `config` (already validated), stacked
 /// as one image of frames x rows rows. `preferred` is taken where the cell allows it (the tiled
-/// kernel needs at most kTiledMaxSegments segments a cell).
+/// kernel needs at most kTiledMaxSegments segments a cell, the lane kernels at most
+/// kLaneMaxPixels pixels); PairKernel::pixels also takes the workgroup kernels of passes 1, 3.
 FramePlan plan_frame(const ImageGeometry& geometry, const MetricConfig& config,
                      const DeviceInfo& device, uint32_t frames = 1,
                      PairKernel preferred = PairKernel::tiled);

@@ -2,11 +2,13 @@
 
 #include <cstdint>
 
+#include "lidarq_shaders/cell_finish_lanes_spv.h"
 #include "lidarq_shaders/cell_finish_shared_spv.h"
 #include "lidarq_shaders/cell_finish_subgroup_spv.h"
 #include "lidarq_shaders/cell_pairs_shared_spv.h"
 #include "lidarq_shaders/cell_pairs_subgroup_spv.h"
 #include "lidarq_shaders/cell_pairs_tiled_spv.h"
+#include "lidarq_shaders/cell_stats_lanes_spv.h"
 #include "lidarq_shaders/cell_stats_shared_spv.h"
 #include "lidarq_shaders/cell_stats_subgroup_spv.h"
 #include "lidarq_shaders/empty_spv.h"
@@ -20,6 +22,8 @@ const char* to_string(Kernel k) {
     case Kernel::cell_stats: return "cell_stats";
     case Kernel::cell_pairs: return "cell_pairs";
     case Kernel::cell_pairs_tiled: return "cell_pairs_tiled";
+    case Kernel::cell_stats_lanes: return "cell_stats_lanes";
+    case Kernel::cell_finish_lanes: return "cell_finish_lanes";
     case Kernel::empty: return "empty";
     case Kernel::cell_finish: return "cell_finish";
     case Kernel::frame_score: return "frame_score";
@@ -42,6 +46,8 @@ std::span<const uint32_t> spirv(Kernel kernel, Reduction reduction) {
     case Kernel::cell_stats: return sg ? words(cell_stats_subgroup_spv) : words(cell_stats_shared_spv);
     case Kernel::cell_pairs: return sg ? words(cell_pairs_subgroup_spv) : words(cell_pairs_shared_spv);
     case Kernel::cell_pairs_tiled: return words(cell_pairs_tiled_spv);
+    case Kernel::cell_stats_lanes: return words(cell_stats_lanes_spv);
+    case Kernel::cell_finish_lanes: return words(cell_finish_lanes_spv);
     case Kernel::empty: return words(empty_spv);
     case Kernel::cell_finish: return sg ? words(cell_finish_subgroup_spv) : words(cell_finish_shared_spv);
     case Kernel::frame_score: return sg ? words(frame_score_subgroup_spv) : words(frame_score_shared_spv);

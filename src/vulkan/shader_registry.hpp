@@ -10,8 +10,12 @@ namespace lidarq::vk {
 /// The passes of the Vulkan scorer, in the order they run (shaders/README.md).
 /// cell_pairs and cell_pairs_tiled are alternatives for pass 2 (FramePlan::pair_kernel);
 /// `empty` does nothing and measures the fixed cost of a dispatch (bench/).
-enum class Kernel { cell_stats, cell_pairs, cell_pairs_tiled, cell_finish, frame_score, empty };
-inline constexpr int kKernelCount = 6;
+/// cell_stats_lanes / cell_finish_lanes likewise for passes 1 and 3 (FramePlan::lanes).
+enum class Kernel {
+  cell_stats, cell_stats_lanes, cell_pairs, cell_pairs_tiled, cell_finish, cell_finish_lanes,
+  frame_score, empty
+};
+inline constexpr int kKernelCount = 8;
 
 /// How a kernel reduces across its workgroup.
 enum class Reduction {

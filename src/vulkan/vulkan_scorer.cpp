@@ -61,7 +61,7 @@ class VulkanScorerImpl final : public VulkanScorer {
 
   Status init(const ScorerOptions& options, const VulkanTuning& tuning) {
     tuning_ = tuning;
-    preferred_ = tuning.force_pixel_pairs ? vk::PairKernel::pixels : vk::PairKernel::tiled;
+    preferred_ = tuning.force_workgroup_kernels ? vk::PairKernel::pixels : vk::PairKernel::tiled;
     auto instance = vk::Instance::create(options.validation);
     if (!instance) return instance.error();
     instance_ = std::move(instance).value();
@@ -349,14 +349,21 @@ class VulkanScorerImpl final : public VulkanScorer {
     vkCmdPushConstants(cmd_, pipeline_layout_.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0,
                        sizeof(plan.constants), &plan.constants);
     const uint32_t cells = plan.constants.cells;
-    LIDARQ_TRY(dispatch(vk::Kernel::cell_stats, plan.cell_workgroup, cells));
+    const uint64_t lane_groups = vk::ceil_div(cells, plan.lane_workgroup);
+    if (plan.lanes)
+      LIDARQ_TRY(dispatch(vk::Kernel::cell_stats_lanes, plan.lane_workgroup, lane_groups));
+    else
+      LIDARQ_TRY(dispatch(vk::Kernel::cell_stats, plan.cell_workgroup, cells));
     compute_to_compute(cmd_);
     if (plan.pair_kernel == vk::PairKernel::tiled)
       LIDARQ_TRY(dispatch(vk::Kernel::cell_pairs_tiled, plan.tiled_workgroup, plan.pair_groups));
     else
       LIDARQ_TRY(dispatch(vk::Kernel::cell_pairs, plan.cell_workgroup, plan.pair_groups));
     compute_to_compute(cmd_);
-    LIDARQ_TRY(dispatch(vk::Kernel::cell_finish, plan.cell_workgroup, cells));
+    if (plan.lanes)
+      LIDARQ_TRY(dispatch(vk::Kernel::cell_finish_lanes, plan.lane_workgroup, lane_groups));
+    else
+      LIDARQ_TRY(dispatch(vk::Kernel::cell_finish, plan.cell_workgroup, cells));
     compute_to_compute(cmd_);
     LIDARQ_TRY(dispatch(vk::Kernel::frame_score, plan.frame_workgroup, plan.frames));
     if (results_.staged()) {

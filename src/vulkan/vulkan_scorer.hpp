@@ -17,9 +17,10 @@ struct VulkanTuning {
   bool force_shared_reduction = false;
   /// Stage host buffers through transfers even where device memory is host-visible.
   bool force_staging = false;
-  /// Compute the pair sums with the per-pixel kernel (cell_pairs) even where the tiled matrix
-  /// form (cell_pairs_tiled) applies: the fallback for huge cells, kept tested and measurable.
-  bool force_pixel_pairs = false;
+  /// Use the workgroup-per-cell kernels (cell_stats, cell_pairs, cell_finish) even where the
+  /// lane-per-cell ones and the tiled matrix form (cell_pairs_tiled) apply: the fallback for
+  /// huge cells, kept tested and measurable.
+  bool force_workgroup_kernels = false;
 };
 
 /// Bytes one submission moved between host and device memory.
