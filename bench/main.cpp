@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <cstring>
+#include <ctime>
 #include <functional>
 #include <map>
 #include <memory>
@@ -20,6 +21,8 @@
 #include "naive_scorer.hpp"
 #include "sgemm_probe.hpp"
 #include "verify.hpp"
+#include "vulkan/vulkan_scorer.hpp"
+#include "vulkan_probes.hpp"
 
 namespace lidarq::bench {
 namespace {
@@ -31,6 +34,10 @@ struct CellSize {
   int rows, cols;
 };
 constexpr CellSize kCells[] = {{4, 32}, {8, 64}, {16, 128}};
+// The cost-growth sweep, on os128 at batch 1 only (32x256: 2e9 pairs a frame): the cells
+// above plus these.
+constexpr CellSize kSweepCells[] = {{8, 128}, {16, 64}, {32, 256}};
+constexpr const char* kSweepSensor = "os128";
 
 // Per-iteration time above which a slow path is not registered for a case: the naive loop
 // (about 1 ns a pair on one core) and the reference (a few ns a pair, in double).
@@ -203,8 +210,12 @@ void run_case(benchmark::State& state, const Path& path, const Case& k) {
   const SensorFrames& sf = frames()[k.sensor->name];
   const auto& costs = sf.costs.at({k.cell.rows, k.cell.cols});
   const MetricConfig config = k.config();
-  double pairs = 0, squares = 0;
-  int first = 0;
+  double pairs = 0, squares = 0, device_ms = 0;
+  int first = 0, submissions_timed = 0;
+  // dynamic_cast: the Vulkan path's extra accessors (device time, bytes moved).
+  auto* vulkan = dynamic_cast<VulkanScorer*>(*scorer);
+  timespec cpu0{}, cpu1{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &cpu0);
   const auto start = std::chrono::steady_clock::now();
   for (auto _ : state) {
     const std::span<const RangeImage> images(sf.pool.ring.data() + first, static_cast<std::size_t>(k.batch));
@@ -214,6 +225,10 @@ void run_case(benchmark::State& state, const Path& path, const Case& k) {
       break;
     }
     benchmark::DoNotOptimize(out->data());
+    if (vulkan && vulkan->last_device_time_ms()) {
+      device_ms += *vulkan->last_device_time_ms();  // one submission holds the whole batch
+      ++submissions_timed;
+    }
     for (int f = 0; f < k.batch; ++f) {
       const FrameCost& c = costs[static_cast<std::size_t>((first + f) % sf.pool.distinct)];
       pairs += c.pairs;
@@ -222,7 +237,19 @@ void run_case(benchmark::State& state, const Path& path, const Case& k) {
     first = (first + k.batch) % sf.pool.distinct;
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &cpu1);
   using benchmark::Counter;
+  // CPU time of every thread of the process (lavapipe's workers included) per frame: on a
+  // machine shared with other jobs, a steadier measure of the work than the wall clock.
+  const double cpu_ms = (cpu1.tv_sec - cpu0.tv_sec) * 1e3 + (cpu1.tv_nsec - cpu0.tv_nsec) * 1e-6;
+  state.counters["cpu_ms/frame"] = Counter(cpu_ms / k.batch, Counter::kAvgIterations);
+  if (vulkan) {
+    if (submissions_timed > 0)
+      state.counters["device_ms/frame"] = device_ms / submissions_timed / k.batch;
+    const TransferBytes bytes = vulkan->last_transfer_bytes();
+    state.counters["upload_B/frame"] = static_cast<double>(bytes.upload) / k.batch;
+    state.counters["readback_B/frame"] = static_cast<double>(bytes.readback) / k.batch;
+  }
   const double pixels = static_cast<double>(k.sensor->rows) * k.sensor->cols * k.batch;
   state.counters["frames/s"] = Counter(k.batch, Counter::kIsIterationInvariantRate);
   state.counters["pixels/s"] = Counter(pixels, Counter::kIsIterationInvariantRate);
@@ -264,24 +291,30 @@ std::vector<Path> paths() {
   return out;
 }
 
+// The cells a sensor is scored with, and whether a cell is only there for the sweep.
+std::vector<std::pair<CellSize, bool>> cells_of(const Sensor& s) {
+  std::vector<std::pair<CellSize, bool>> out;
+  for (CellSize nominal : kCells)
+    if (const CellSize c = fit_cell(nominal, s); c.rows != 0) out.push_back({c, false});
+  if (s.name == kSweepSensor)
+    for (CellSize nominal : kSweepCells)
+      if (const CellSize c = fit_cell(nominal, s); c.rows != 0) out.push_back({c, true});
+  return out;
+}
+
 void register_all() {
   for (const Sensor& s : sensors()) {
     SensorFrames& sf = frames()[s.name];
     sf.pool = load_frames(s, kMaxBatch);
-    for (CellSize nominal : kCells) {
-      const CellSize cell = fit_cell(nominal, s);
-      if (cell.rows == 0) continue;
-      sf.costs[{cell.rows, cell.cols}] = frame_costs(sf.pool, cell);
-    }
+    for (auto [cell, sweep] : cells_of(s)) sf.costs[{cell.rows, cell.cols}] = frame_costs(sf.pool, cell);
   }
   benchmark::RegisterBenchmark("limit/sgemm", run_sgemm)->UseRealTime()->Unit(benchmark::kMillisecond);
   const std::vector<Path> all_paths = paths();
   for (const Sensor& s : sensors())
-    for (CellSize nominal : kCells) {
-      const CellSize cell = fit_cell(nominal, s);
-      if (cell.rows == 0) continue;
+    for (auto [cell, sweep] : cells_of(s)) {
       for (Weights w : {Weights::inverse_square, Weights::uniform})
         for (int batch : kBatches) {
+          if (sweep && (batch != 1 || w != Weights::inverse_square)) continue;
           const Case k{&s, cell, w, batch};
           const double squares = batch_squares(frames()[s.name].costs.at({cell.rows, cell.cols}), batch);
           for (const Path& path : all_paths) {
@@ -295,6 +328,12 @@ void register_all() {
           }
         }
     }
+  // The fixed costs of each Vulkan device, the cold start on an hdl64 8x64 frame.
+  if (auto devices = list_devices()) {
+    const MetricConfig config = Case{nullptr, {8, 64}, Weights::inverse_square, 1}.config();
+    for (const DeviceInfo& d : *devices)
+      register_vulkan_probes(d, frames()["hdl64"].pool.ring[0], config, "hdl64/8x64");
+  }
 }
 
 }  // namespace

@@ -20,3 +20,11 @@ function(lidarq_monitor_replay_test_dependency)
   endif()
 endfunction()
 cmake_language(DEFER DIRECTORY "${CMAKE_SOURCE_DIR}" CALL lidarq_monitor_replay_test_dependency)
+
+# `lidarq-bench-plot`: bench/RESULTS.md's tables and docs/images/bench_*.png from lidarq_bench
+# JSON (tools/bench_plot/); tools/compare-devices calls it.
+file(GLOB LIDARQ_BENCH_PLOT_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/bench_plot/*.cpp")
+add_executable(lidarq_bench_plot ${LIDARQ_BENCH_PLOT_SOURCES})
+set_target_properties(lidarq_bench_plot PROPERTIES OUTPUT_NAME lidarq-bench-plot RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}")
+target_link_libraries(lidarq_bench_plot PRIVATE lidarq CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
+target_compile_options(lidarq_bench_plot PRIVATE -Wall -Wextra)

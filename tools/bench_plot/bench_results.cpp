@@ -1,0 +1,83 @@
+#include "bench_results.hpp"
+
+#include <fstream>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+namespace lidarq::bench_plot {
+namespace {
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  for (std::string part; std::getline(in, part, sep);) out.push_back(part);
+  return out;
+}
+
+double to_ms(double t, const std::string& unit) {
+  if (unit == "ns") return t * 1e-6;
+  if (unit == "us") return t * 1e-3;
+  if (unit == "s") return t * 1e3;
+  return t;
+}
+
+// Keys of a benchmark entry that are Google Benchmark's own, not counters.
+bool is_builtin(const std::string& key) {
+  static const char* const keys[] = {"name", "family_index", "per_family_instance_index",
+                                     "run_name", "run_type", "repetitions", "repetition_index",
+                                     "threads", "iterations", "real_time", "cpu_time",
+                                     "time_unit", "label", "error_occurred", "error_message",
+                                     "aggregate_name", "aggregate_unit", "skipped"};
+  for (const char* k : keys)
+    if (key == k) return true;
+  return false;
+}
+
+}  // namespace
+
+Result<Run> read_run(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return fail(Errc::io, fmt::format("{}: cannot open", path));
+  nlohmann::json j;
+  try {
+    in >> j;
+  } catch (const std::exception& e) {
+    return fail(Errc::parse, fmt::format("{}: not JSON: {}", path, e.what()));
+  }
+  if (!j.contains("benchmarks") || !j["benchmarks"].is_array())
+    return fail(Errc::parse, fmt::format("{}: no \"benchmarks\" array (not --benchmark_out JSON?)", path));
+  Run run;
+  if (j.contains("context") && j["context"].is_object())
+    for (auto& [k, v] : j["context"].items())
+      run.context[k] = v.is_string() ? v.get<std::string>() : v.dump();
+  for (const auto& b : j["benchmarks"]) {
+    if (b.value("run_type", "iteration") != "iteration") continue;
+    const std::string name = b.value("name", "");
+    std::map<std::string, double> counters;
+    for (auto& [k, v] : b.items())
+      if (!is_builtin(k) && v.is_number()) counters[k] = v.get<double>();
+    const double ms = to_ms(b.value("real_time", 0.0), b.value("time_unit", "ns"));
+    const auto parts = split(name, '/');
+    if (parts.size() >= 6 && parts[0] == "score" && parts[5].rfind("batch:", 0) == 0) {
+      ScoreCase c;
+      c.path = parts[1];
+      c.sensor = parts[2];
+      c.cell = parts[3];
+      c.weights = parts[4];
+      c.batch = std::stoi(parts[5].substr(6));
+      const auto dims = split(c.cell, 'x');
+      if (dims.size() == 2) c.cell_pixels = std::stoi(dims[0]) * std::stoi(dims[1]);
+      c.counters = counters;
+      if (b.value("error_occurred", false)) c.error = b.value("error_message", "error");
+      else if (counters.count("frames/s") && counters["frames/s"] > 0) c.frame_ms = 1e3 / counters["frames/s"];
+      run.cases.push_back(c);
+    } else {
+      run.others.push_back({name, ms, counters});
+    }
+  }
+  return run;
+}
+
+}  // namespace lidarq::bench_plot

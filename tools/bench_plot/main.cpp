@@ -1,0 +1,165 @@
+// lidarq-bench-plot: turns lidarq_bench's JSON output (--benchmark_out=x.json) into the tables
+// and pictures of bench/RESULTS.md: a markdown table of every case with one column per path,
+// the cost of a frame against the cell size (os128, batch 1) and against the frame size (8x64).
+// Several JSON files (one per machine) merge into one comparison table.
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "bench_results.hpp"
+#include "lidarq/plot.hpp"
+
+namespace lidarq::bench_plot {
+namespace {
+
+const plot::Rgb kColors[] = {{31, 119, 180}, {255, 127, 14}, {44, 160, 44},
+                             {214, 39, 40},  {148, 103, 189}, {140, 86, 75}};
+
+// Frame pixels of the suite's sensors (bench/bench_frames.cpp).
+int sensor_pixels(const std::string& s) {
+  if (s == "vlp16") return 16 * 1800;
+  if (s == "hdl32") return 32 * 2048;
+  if (s == "hdl64") return 64 * 2048;
+  if (s == "os128") return 128 * 2048;
+  return 0;
+}
+
+struct Labelled {
+  std::string tag;  // "" for a single run, else the file's label
+  Run run;
+};
+
+std::string cell_text(const ScoreCase& c) {
+  if (!c.error.empty()) return "skipped";
+  std::string s = fmt::format("{:.3g}", c.frame_ms);
+  if (auto it = c.counters.find("cpu_ms/frame"); it != c.counters.end())
+    s += fmt::format(" ({:.3g})", it->second);
+  return s;
+}
+
+// Rows: sensor/cell/weights/batch; columns: every path of every run.
+std::string table(const std::vector<Labelled>& runs) {
+  std::vector<std::string> columns;
+  std::map<std::string, std::map<std::string, std::string>> rows;  // row -> column -> text
+  for (const Labelled& r : runs)
+    for (const ScoreCase& c : r.run.cases) {
+      const std::string column = r.tag.empty() ? c.path : r.tag + " " + c.path;
+      if (std::find(columns.begin(), columns.end(), column) == columns.end()) columns.push_back(column);
+      rows[fmt::format("{}/{}/{}/batch:{}", c.sensor, c.cell, c.weights, c.batch)][column] = cell_text(c);
+    }
+  std::string out = "| case | " + fmt::format("{}", fmt::join(columns, " | ")) + " |\n|---|";
+  for (std::size_t i = 0; i < columns.size(); ++i) out += "---:|";
+  out += "\n";
+  for (const auto& [row, values] : rows) {
+    out += "| " + row + " |";
+    for (const std::string& c : columns) {
+      auto it = values.find(c);
+      out += " " + (it == values.end() ? std::string("—") : it->second) + " |";
+    }
+    out += "\n";
+  }
+  out += "\nms per frame, wall clock (in brackets: CPU ms per frame over every thread of the process).\n";
+  for (const Labelled& r : runs)
+    for (const OtherCase& o : r.run.others) {
+      std::string counters;
+      for (const auto& [k, v] : o.counters) counters += fmt::format(", {} {:.4g}", k, v);
+      out += fmt::format("\n- {}{}: {:.4g} ms{}", r.tag.empty() ? "" : r.tag + " ", o.name, o.ms, counters);
+    }
+  return out + "\n";
+}
+
+// One series per path: x from `x_of`, for the cases `keep` selects.
+template <class Keep, class X>
+std::vector<plot::Series> series(const Run& run, Keep keep, X x_of) {
+  std::map<std::string, std::vector<std::pair<double, double>>> points;
+  for (const ScoreCase& c : run.cases)
+    if (c.error.empty() && c.frame_ms > 0 && keep(c)) points[c.path].push_back({x_of(c), c.frame_ms});
+  std::vector<plot::Series> out;
+  for (auto& [path, p] : points) {
+    std::sort(p.begin(), p.end());
+    plot::Series s;
+    s.label = path;
+    for (auto [x, y] : p) {
+      s.x.push_back(x);
+      s.y.push_back(y);
+    }
+    s.color = kColors[out.size() % std::size(kColors)];
+    out.push_back(s);
+  }
+  return out;
+}
+
+Status plots(const Run& run, const std::string& dir) {
+  plot::LinePlot cells;
+  cells.title = "os128 (128x2048), inverse-square, batch 1: cost of a frame vs cell size";
+  cells.x_label = "pixels per cell (a x b)";
+  cells.y_label = "ms per frame (wall clock)";
+  cells.log_x = cells.log_y = true;
+  cells.series = series(
+      run, [](const ScoreCase& c) { return c.sensor == "os128" && c.batch == 1 && c.weights == "inverse-square"; },
+      [](const ScoreCase& c) { return static_cast<double>(c.cell_pixels); });
+  LIDARQ_TRY(plot::write_plot(dir + "/bench_cell_cost.png", cells));
+
+  plot::LinePlot frames;
+  frames.title = "8x64 cells, inverse-square, batch 1: cost of a frame vs frame size";
+  frames.x_label = "pixels per frame";
+  frames.y_label = "ms per frame (wall clock)";
+  frames.log_x = frames.log_y = true;
+  frames.series = series(
+      run,
+      [](const ScoreCase& c) { return c.cell == "8x64" && c.batch == 1 && c.weights == "inverse-square"; },
+      [](const ScoreCase& c) { return static_cast<double>(sensor_pixels(c.sensor)); });
+  return plot::write_plot(dir + "/bench_frame_cost.png", frames);
+}
+
+}  // namespace
+}  // namespace lidarq::bench_plot
+
+int main(int argc, char** argv) {
+  using namespace lidarq::bench_plot;
+  CLI::App app{"Tables and plots from lidarq_bench --benchmark_out JSON files"};
+  std::vector<std::string> inputs;
+  std::string images, table_path;
+  app.add_option("json", inputs, "benchmark JSON files; several: one comparison table, labelled by file name")
+      ->required()
+      ->check(CLI::ExistingFile);
+  app.add_option("--images", images, "write bench_cell_cost.png and bench_frame_cost.png here (first file)");
+  app.add_option("--table", table_path, "write the markdown table here (default: stdout)");
+  CLI11_PARSE(app, argc, argv);
+
+  std::vector<Labelled> runs;
+  for (const std::string& in : inputs) {
+    auto run = read_run(in);
+    if (!run) {
+      std::fprintf(stderr, "lidarq-bench-plot: %s\n", run.error().message.c_str());
+      return 1;
+    }
+    const std::string tag = inputs.size() > 1 ? std::filesystem::path(in).stem().string() : "";
+    runs.push_back({tag, std::move(run).value()});
+  }
+  const std::string md = table(runs);
+  if (table_path.empty()) {
+    std::fputs(md.c_str(), stdout);
+  } else {
+    std::ofstream out(table_path);
+    out << md;
+    if (!out) {
+      std::fprintf(stderr, "lidarq-bench-plot: %s: cannot write\n", table_path.c_str());
+      return 1;
+    }
+  }
+  if (!images.empty()) {
+    if (auto s = plots(runs.front().run, images); !s) {
+      std::fprintf(stderr, "lidarq-bench-plot: %s\n", s.error().message.c_str());
+      return 1;
+    }
+  }
+  return 0;
+}
