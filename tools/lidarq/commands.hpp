@@ -11,5 +11,7 @@ Command add_score_command(CLI::App& parent);
 Command add_scan_command(CLI::App& parent);
 /// `lidarq demo`: the real frames of the data folder (or synthetic ones) in a table (demo.cpp).
 Command add_demo_command(CLI::App& parent);
+/// `lidarq simulate`: a labelled synthetic frame with noise models applied (simulate.cpp).
+Command add_simulate_command(CLI::App& parent);
 
 }  // namespace lidarq::cli

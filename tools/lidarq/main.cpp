@@ -19,7 +19,8 @@ int main(int argc, char** argv) {
   // Not require_subcommand(): CLI11 would then answer "a subcommand is required" to a
   // misspelt one instead of naming it.
   const std::vector<Command> commands = {add_score_command(app), add_scan_command(app),
-                                         add_demo_command(app)};
+                                         add_demo_command(app),
+                                         add_simulate_command(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -32,5 +33,5 @@ int main(int argc, char** argv) {
   }
   for (const auto& c : commands)
     if (c.app->parsed()) return c.run();
-  return usage_error("a subcommand is required: score, scan or demo (see lidarq --help)");
+  return usage_error("a subcommand is required: score, scan, demo or simulate (see lidarq --help)");
 }
