@@ -28,3 +28,10 @@ add_executable(lidarq_bench_plot ${LIDARQ_BENCH_PLOT_SOURCES})
 set_target_properties(lidarq_bench_plot PROPERTIES OUTPUT_NAME lidarq-bench-plot RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}")
 target_link_libraries(lidarq_bench_plot PRIVATE lidarq CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_options(lidarq_bench_plot PRIVATE -Wall -Wextra)
+
+# `lidarq-evaluate`: regenerates docs/EVALUATION.md and docs/images/eval_*.png (tools/evaluate/).
+file(GLOB LIDARQ_EVALUATE_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/evaluate/*.cpp")
+add_executable(lidarq_evaluate ${LIDARQ_EVALUATE_SOURCES})
+set_target_properties(lidarq_evaluate PROPERTIES OUTPUT_NAME lidarq-evaluate RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}")
+target_link_libraries(lidarq_evaluate PRIVATE lidarq CLI11::CLI11 fmt::fmt)
+target_compile_options(lidarq_evaluate PRIVATE -Wall -Wextra)

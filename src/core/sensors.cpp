@@ -133,6 +133,9 @@ std::vector<SensorPreset> all_presets() {
                      "RADIATE)",
                      uniform(32, 32.0 / 3.0, -92.0 / 3.0, 1024), 255.0,
                      RingMapping::bottom_up(32)));
+  // docs/EVALUATION.md section 6: 4 x 128 cells separate clean from noisy HDL-32E frames
+  // better than 4 x 64 (mean AUROC over the noise models 0.953 against 0.935).
+  out.back().cell_cols = 128;
   {
     ImageGeometry g = from_table(kKittiHdl64, 2048);
     // The near-range spread of KITTI's elevations (see kKittiHdl64) reaches past half a beam
@@ -143,6 +146,9 @@ std::vector<SensorPreset> all_presets() {
                        "Velodyne HDL-64E as recorded in KITTI: 64 beams, elevations measured from "
                        "KITTI frames (-23.73..+2.62 deg), reflectance 0..1",
                        std::move(g), 1.0, RingMapping::bottom_up(64)));
+    // docs/EVALUATION.md section 6: 4 x 64 cells (4 beams) beat 8 x 64 on HDL-64E frames
+    // (mean AUROC over the noise models 0.984 against 0.952).
+    out.back().cell_rows = 4;
   }
   // WADS frames carry no ring, and the sensor's ring convention is not documented.
   out.push_back(make("wads",
