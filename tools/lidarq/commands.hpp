@@ -13,5 +13,13 @@ Command add_scan_command(CLI::App& parent);
 Command add_demo_command(CLI::App& parent);
 /// `lidarq simulate`: a labelled synthetic frame with noise models applied (simulate.cpp).
 Command add_simulate_command(CLI::App& parent);
+/// `lidarq render`: a frame's range image with its cell grid, low-I cells outlined (render.cpp).
+Command add_render_command(CLI::App& parent);
+/// `lidarq calibrate`: gamma-ref from nominal frames, as a config file (calibrate.cpp).
+Command add_calibrate_command(CLI::App& parent);
+/// `lidarq devices`: the Vulkan devices, their limits and which is picked (devices.cpp).
+Command add_devices_command(CLI::App& parent);
+/// `lidarq validate`: Vulkan scores against the reference, with a verdict (validate.cpp).
+Command add_validate_command(CLI::App& parent);
 
 }  // namespace lidarq::cli

@@ -20,7 +20,9 @@ int main(int argc, char** argv) {
   // misspelt one instead of naming it.
   const std::vector<Command> commands = {add_score_command(app), add_scan_command(app),
                                          add_demo_command(app),
-                                         add_simulate_command(app)};
+                                         add_simulate_command(app),
+                                         add_render_command(app), add_calibrate_command(app),
+                                         add_devices_command(app), add_validate_command(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

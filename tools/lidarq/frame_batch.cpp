@@ -1,0 +1,36 @@
+// Shared setup of render, calibrate and validate (see frame_batch.hpp).
+
+#include "frame_batch.hpp"
+
+#include <iostream>
+
+namespace lidarq::cli {
+
+Result<FrameBatch> prepare_batch(CLI::App& app, const std::string& config_path,
+                                 FrameOptions& frame, MetricOptions& metric) {
+  FrameBatch batch;
+  auto frames = resolve_frame_options(app, config_path, frame, metric);
+  if (!frames) return frames.error();
+  batch.frames = std::move(frames).value();
+  auto config = to_config(metric);
+  if (!config) return config.error();
+  batch.config = *config;
+  // .npy images bring their own size: checked per file, against the angles alone here.
+  LIDARQ_TRY(validate_alone(batch.config, batch.frames.geometry));
+  return batch;
+}
+
+Result<LoadedFrame> load_checked(const std::string& path, const FrameBatch& batch) {
+  auto frame = load_frame(path, batch.frames);
+  if (!frame) return frame.error();
+  if (auto ok = validate(batch.config, frame->image.geometry); !ok)
+    return ok.error().with_context(path);
+  return frame;
+}
+
+int failed(const std::string& message) {
+  std::cerr << "lidarq: " << message << '\n';
+  return kExitFailed;
+}
+
+}  // namespace lidarq::cli

@@ -1,0 +1,29 @@
+#pragma once
+// The setup the picture and check commands (render, calibrate, validate) share: frame and
+// metric options resolved and checked once per run, then frames loaded and checked per file.
+
+#include <string>
+
+#include "frame_loader.hpp"
+
+namespace lidarq::cli {
+
+/// What every file of a run is loaded and scored with.
+struct FrameBatch {
+  FrameSettings frames;
+  MetricConfig config;
+};
+
+/// Resolves --config, the frame options and the metric options, and checks the configuration
+/// against the grid. The error is a usage error (bad options, reported before any file).
+Result<FrameBatch> prepare_batch(CLI::App& app, const std::string& config_path,
+                                 FrameOptions& frame, MetricOptions& metric);
+
+/// Loads a frame; a .npy image, whose size comes from the array, is checked against the
+/// cells here. Errors name the file.
+Result<LoadedFrame> load_checked(const std::string& path, const FrameBatch& batch);
+
+/// Prints "lidarq: <message>" on stderr and returns kExitFailed.
+int failed(const std::string& message);
+
+}  // namespace lidarq::cli

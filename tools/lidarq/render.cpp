@@ -1,0 +1,161 @@
+// `lidarq render`: one frame's range image as a picture — pixels coloured by range or
+// intensity, the cell grid drawn, and the cells whose Moran's I is below a threshold outlined
+// in red (the paper's figure of grids with and without interference).
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <memory>
+
+#include "commands.hpp"
+#include "frame_batch.hpp"
+#include "lidarq/plot.hpp"
+
+namespace lidarq::cli {
+
+namespace {
+
+// The header band above the image: two lines of text at font scale 2.
+constexpr int kTextScale = 2;
+constexpr int kHeader = 52;
+constexpr plot::Rgb kOutline{255, 0, 0};  // viridis has no red, so this is only ever an outline
+constexpr plot::Rgb kGridLine{110, 110, 110};
+constexpr plot::Rgb kHeaderBg{24, 24, 24};
+constexpr plot::Rgb kHeaderText{235, 235, 235};
+
+struct RenderOptions {
+  CLI::App* app = nullptr;
+  std::string config;
+  FrameOptions frame;
+  MetricOptions metric;
+  BackendOptions backend;
+  std::string out;
+  std::string color = "range";
+  std::string colormap = "viridis";
+  double threshold = 0.2;
+  int scale = 4;
+  std::string file;
+};
+
+// The value at fraction q of the sorted values (nearest rank); 0 for none.
+double quantile(std::vector<float> v, double q) {
+  if (v.empty()) return 0;
+  const auto k = static_cast<std::size_t>(std::clamp(q, 0.0, 1.0) * static_cast<double>(v.size() - 1));
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+  return v[k];
+}
+
+// Maps a pixel to [0, 1]: log range between the 1st and 99th percentile (near returns, snow
+// and spray, stay distinguishable), or intensity up to its 99th percentile (one retroreflector
+// must not darken the rest).
+struct Shade {
+  bool by_range = true;
+  double lo = 0, hi = 1;
+  double operator()(float range, float intensity) const {
+    if (by_range) return std::log(std::max(range, 1e-3f) / lo) / std::log(hi / lo);
+    return intensity / hi;
+  }
+};
+
+Shade make_shade(const RangeImage& im, bool by_range) {
+  std::vector<float> v;
+  for (std::size_t i = 0; i < im.range.size(); ++i)
+    if (im.range[i] > 0) v.push_back(by_range ? im.range[i] : im.intensity[i]);
+  Shade s;
+  s.by_range = by_range;
+  if (by_range) {
+    s.lo = std::max(quantile(v, 0.01), 1e-3);
+    s.hi = std::max(quantile(v, 0.99), s.lo * 1.01);
+  } else {
+    s.hi = quantile(v, 0.99);
+    if (!(s.hi > 0)) s.hi = 1;
+  }
+  return s;
+}
+
+int run_render(RenderOptions& o) {
+  auto batch = prepare_batch(*o.app, o.config, o.frame, o.metric);
+  if (!batch) return usage_error(batch.error().message);
+  if (auto ok = check_backend(o.backend); !ok) return usage_error(ok.error().message);
+  if (o.scale < 1 || o.scale > 64) return usage_error("--scale must be 1..64");
+  if (!std::isfinite(o.threshold)) return usage_error("--threshold must be a number");
+  return run_with_scorer(o.backend, [&](Scorer& scorer) {
+    auto frame = load_checked(o.file, *batch);
+    if (!frame) return failed(frame.error().message);
+    auto scored = scorer.score(frame->image, batch->config);
+    if (!scored) return failed(scored.error().with_context(o.file).message);
+    const RangeImage& im = frame->image;
+    const GridShape& g = scored->grid;
+    const int s = o.scale;
+    plot::Image pic = plot::Image::filled(im.cols(), kHeader + im.rows() * s, {0, 0, 0});
+    const Shade shade = make_shade(im, o.color == "range");
+    const auto map = o.colormap == "turbo" ? plot::Colormap::turbo : plot::Colormap::viridis;
+    for (int u = 0; u < im.rows(); ++u)
+      for (int v = 0; v < im.cols(); ++v)
+        if (im.range_at(u, v) > 0)
+          plot::fill_rect(pic, v, kHeader + u * s, 1, s,
+                          plot::colormap(map, shade(im.range_at(u, v), im.intensity_at(u, v))));
+    const int cell_h = g.cell_rows * s;
+    for (int r = 1; r < g.rows; ++r)
+      plot::draw_line(pic, 0, kHeader + r * cell_h, pic.width - 1, kHeader + r * cell_h, kGridLine);
+    for (int c = 1; c < g.cols; ++c)
+      plot::draw_line(pic, c * g.cell_cols, kHeader, c * g.cell_cols, pic.height - 1, kGridLine);
+    int outlined = 0;
+    for (int r = 0; r < g.rows; ++r)
+      for (int c = 0; c < g.cols; ++c) {
+        const double moran = scored->moran[static_cast<std::size_t>(r * g.cols + c)];
+        if (std::isnan(moran) || !(moran < o.threshold)) continue;  // empty cells: not judged
+        ++outlined;
+        plot::draw_rect(pic, c * g.cell_cols, kHeader + r * cell_h, g.cell_cols, cell_h, kOutline, 2);
+      }
+    const std::string score = scored->score ? fmt::format("{:.4f}", *scored->score)
+                                            : std::string("null (") + to_string(scored->status) + ")";
+    plot::fill_rect(pic, 0, 0, pic.width, kHeader, kHeaderBg);
+    plot::draw_text(pic, 6, 6, fmt::format("{}   score {}   {} {}", std::filesystem::path(o.file).filename().string(),
+                                            score, o.color, o.colormap), kHeaderText, kTextScale);
+    plot::draw_text(pic, 6, 6 + 22,
+                    fmt::format("I < {:g} outlined: {} of {} occupied cells ({}x{} grid of {}x{})",
+                                o.threshold, outlined, scored->cells_occupied, g.rows, g.cols,
+                                g.cell_rows, g.cell_cols),
+                    kHeaderText, kTextScale);
+    if (auto ok = plot::write_png(o.out, pic); !ok) return failed(ok.error().message);
+    fmt::print("wrote {} ({}x{}): score {}, {} of {} occupied cells with I < {:g} outlined\n", o.out,
+               pic.width, pic.height, score, outlined, scored->cells_occupied, o.threshold);
+    return static_cast<int>(kExitOk);
+  });
+}
+
+}  // namespace
+
+Command add_render_command(CLI::App& parent) {
+  auto o = std::make_shared<RenderOptions>();
+  CLI::App* app = parent.add_subcommand(
+      "render", "Draw a frame's range image with its cell grid, low-I cells outlined in red");
+  o->app = app;
+  add_config_option(*app, o->config);
+  add_frame_options(*app, o->frame);
+  add_metric_options(*app, o->metric);
+  add_backend_options(*app, o->backend);
+  app->add_option("--out", o->out, "The PNG to write")->required()->group("Output");
+  app->add_option("--color", o->color, "Colour pixels by range (log scale) or intensity")
+      ->check(CLI::IsMember({"range", "intensity"}))
+      ->group("Output");
+  app->add_option("--colormap", o->colormap, "viridis (default) or turbo")
+      ->check(CLI::IsMember({"viridis", "turbo"}))
+      ->group("Output");
+  app->add_option("--threshold", o->threshold,
+                  "Outline the occupied cells whose Moran's I is below this (default 0.2)")
+      ->group("Output");
+  app->add_option("--scale", o->scale, "Pixels per image row (default 4)")->group("Output");
+  app->add_option("FRAME", o->file, "The frame to draw")->required();
+  app->footer(fmt::format(
+      "The picture is COLS pixels wide and {} + ROWS*SCALE tall: a {}-pixel header (file, "
+      "score, counts), then one pixel per column and SCALE per row. No-return pixels are "
+      "black, cell borders grey, outlined cells red (2 px inside the cell).",
+      kHeader, kHeader));
+  return {app, [o] { return run_render(*o); }};
+}
+
+}  // namespace lidarq::cli
