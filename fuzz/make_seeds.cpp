@@ -1,0 +1,94 @@
+// Writes the seed corpus of every fuzz target under DIR/<target>/: small valid files made by
+// the project's own writers, so each fuzzer starts from inputs that get past the header and
+// into the data. Generated at fuzzing time, never committed.
+//
+//   fuzz_make_seeds DIR
+
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "io/file_bytes.hpp"
+#include "lidarq/io.hpp"
+#include "lidarq/pcd.hpp"
+#include "lidarq/ply.hpp"
+
+namespace {
+
+using namespace lidarq;
+
+PointCloud small_cloud(bool rings) {
+  PointCloud c;
+  for (int i = 0; i < 12; ++i) {
+    c.push_back(1.0f + i, -0.5f * i, 0.25f * (i % 3), 0.1f * i);
+    if (rings) c.ring.push_back(static_cast<uint16_t>(i % 4));
+  }
+  return c;
+}
+
+int check(const Status& s) {
+  if (s) return 0;
+  std::fprintf(stderr, "fuzz_make_seeds: %s\n", s.error().message.c_str());
+  return 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::fprintf(stderr, "usage: fuzz_make_seeds DIR\n");
+    return 2;
+  }
+  namespace fs = std::filesystem;
+  const fs::path root = argv[1];
+  for (const char* t : {"pcd", "ply", "bin", "csv", "npy", "label", "elevations", "metric"})
+    fs::create_directories(root / t);
+  auto at = [&](const char* target, const std::string& name) { return (root / target / name).string(); };
+  int bad = 0;
+  for (bool rings : {false, true}) {
+    const PointCloud c = small_cloud(rings);
+    const std::string tag = rings ? "_ring" : "";
+    for (auto e : {PcdEncoding::ascii, PcdEncoding::binary, PcdEncoding::binary_compressed})
+      bad += check(write_pcd(at("pcd", std::string(to_string(e)) + tag + ".pcd"), c, e));
+    for (auto e : {PlyEncoding::ascii, PlyEncoding::binary_little_endian, PlyEncoding::binary_big_endian})
+      bad += check(write_ply(at("ply", std::string(to_string(e)) + tag + ".ply"), c, e));
+    bad += check(write_csv(at("csv", "cloud" + tag + ".csv"), c));
+    bad += check(write_bin(at("bin", std::string(rings ? "xyzir" : "xyzi") + ".bin"), c,
+                           rings ? BinFields::xyzir : BinFields::xyzi));
+  }
+  ImageGeometry g;
+  g.rows = 4;
+  g.cols = 8;
+  RangeImage im = RangeImage::empty(g);
+  for (int i = 0; i < g.pixels(); ++i) {
+    im.range[i] = i % 5 == 0 ? 0.0f : 5.0f + 0.1f * i;
+    im.intensity[i] = 0.01f * i;
+  }
+  bad += check(write_npy(at("npy", "f32.npy"), im, NpyDtype::float32));
+  bad += check(write_npy(at("npy", "f64.npy"), im, NpyDtype::float64));
+
+  std::string labels;
+  for (uint32_t l : {0u, 1u, 40u, 0x00050030u, 252u, 0xFFFFFFFFu}) labels.append(reinterpret_cast<const char*>(&l), 4);
+  bad += check(io::write_file(at("label", "six.label"), labels));
+  bad += check(io::write_file(at("elevations", "hdl32.txt"),
+                              "# beam angles\n10.67\n9.33\n-30.67\n-1.33 # a comment\n\n0.0\n"));
+
+  // The metric's input is a few shape and flag bytes, then (range, intensity) float pairs.
+  for (uint8_t flags : {0, 1, 2, 4, 16}) {
+    std::string m = {char(7), char(1), char(15), char(1), char(flags)};
+    if (flags & 4) {
+      const float gamma = 0.5f, k = 1.0f;
+      m.append(reinterpret_cast<const char*>(&gamma), 4).append(reinterpret_cast<const char*>(&k), 4);
+    }
+    if (flags & 16) m.append(8, char(3));
+    for (int i = 0; i < 8 * 16; ++i) {
+      const float r = i % 7 == 0 ? 0.0f : 10.0f + (i % 16) * 0.3f + (i / 16) * 0.05f;
+      const float s = 0.2f + 0.001f * i;
+      m.append(reinterpret_cast<const char*>(&r), 4).append(reinterpret_cast<const char*>(&s), 4);
+    }
+    bad += check(io::write_file(at("metric", "flags" + std::to_string(flags)), m));
+  }
+  return bad == 0 ? 0 : 1;
+}
