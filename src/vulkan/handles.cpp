@@ -36,6 +36,9 @@ const char* result_name(VkResult r) {
 Error vk_error(VkResult r, const char* call) {
   Errc code = Errc::vulkan;
   if (r == VK_ERROR_DEVICE_LOST) code = Errc::device_lost;
+  // What vkCreateInstance / vkCreateDevice answer when there is no driver or it cannot start a
+  // device: for a caller that falls back to the cpu, the same as having no device.
+  if (r == VK_ERROR_INCOMPATIBLE_DRIVER || r == VK_ERROR_INITIALIZATION_FAILED) code = Errc::no_device;
   if (r == VK_ERROR_OUT_OF_HOST_MEMORY || r == VK_ERROR_OUT_OF_DEVICE_MEMORY ||
       r == VK_ERROR_OUT_OF_POOL_MEMORY)
     code = Errc::out_of_memory;

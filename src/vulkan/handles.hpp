@@ -13,6 +13,7 @@
 
 #include "lidarq/devices.hpp"
 #include "lidarq/result.hpp"
+#include "vulkan/fault_injection.hpp"
 
 namespace lidarq {
 class ValidationLog;
@@ -22,10 +23,13 @@ namespace lidarq::vk {
 
 /// The VkResult's name ("VK_ERROR_DEVICE_LOST").
 const char* result_name(VkResult r);
-/// An Error for a failed call: Errc::device_lost, ::out_of_memory or ::vulkan, with the VkResult.
+/// An Error for a failed call: Errc::device_lost, ::out_of_memory, ::no_device or ::vulkan, with
+/// the VkResult.
 Error vk_error(VkResult r, const char* call);
-/// Success, or the error of a failed call.
+/// Success, or the error of a failed call. Every result passes through the fault injector
+/// (fault_injection.hpp), so tests can make any checked call fail the way a device would.
 inline Status check(VkResult r, const char* call) {
+  r = injected_result(r, call);
   if (r == VK_SUCCESS) return {};
   return vk_error(r, call);
 }
