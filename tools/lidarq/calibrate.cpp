@@ -21,9 +21,7 @@ namespace {
 
 struct CalibrateOptions {
   CLI::App* app = nullptr;
-  std::string config;
-  FrameOptions frame;
-  MetricOptions metric;
+  FrameBatchOptions inputs;
   std::string out;
   bool json = false;
   std::vector<std::string> files;
@@ -130,7 +128,7 @@ Status write_config(const std::string& path, const std::vector<std::pair<std::st
 }
 
 int run_calibrate(CalibrateOptions& o) {
-  auto batch = prepare_batch(*o.app, o.config, o.frame, o.metric);
+  auto batch = prepare_batch(*o.app, o.inputs);
   if (!batch) return usage_error(batch.error().message);
   // The reference scorer's per-cell mean intensities are exactly what K compares with γ_ref.
   auto scorer = make_reference_scorer();
@@ -204,9 +202,7 @@ Command add_calibrate_command(CLI::App& parent) {
   CLI::App* app = parent.add_subcommand(
       "calibrate", "Reference intensity (gamma-ref) from nominal frames, as a config file");
   o->app = app;
-  add_config_option(*app, o->config);
-  add_frame_options(*app, o->frame);
-  add_metric_options(*app, o->metric);
+  add_frame_batch_options(*app, o->inputs);
   app->add_option("--out", o->out,
                   "Write a config (.toml or .json) for score/scan --config: gamma-ref, cell and "
                   "the frame options given here")

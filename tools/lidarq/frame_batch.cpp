@@ -6,13 +6,18 @@
 
 namespace lidarq::cli {
 
-Result<FrameBatch> prepare_batch(CLI::App& app, const std::string& config_path,
-                                 FrameOptions& frame, MetricOptions& metric) {
+void add_frame_batch_options(CLI::App& app, FrameBatchOptions& options) {
+  add_config_option(app, options.config);
+  add_frame_options(app, options.frame);
+  add_metric_options(app, options.metric);
+}
+
+Result<FrameBatch> prepare_batch(CLI::App& app, FrameBatchOptions& options) {
   FrameBatch batch;
-  auto frames = resolve_frame_options(app, config_path, frame, metric);
+  auto frames = resolve_frame_options(app, options.config, options.frame, options.metric);
   if (!frames) return frames.error();
   batch.frames = std::move(frames).value();
-  auto config = to_config(metric);
+  auto config = to_config(options.metric);
   if (!config) return config.error();
   batch.config = *config;
   // .npy images bring their own size: checked per file, against the angles alone here.

@@ -14,10 +14,17 @@ struct FrameBatch {
   MetricConfig config;
 };
 
-/// Resolves --config, the frame options and the metric options, and checks the configuration
-/// against the grid. The error is a usage error (bad options, reported before any file).
-Result<FrameBatch> prepare_batch(CLI::App& app, const std::string& config_path,
-                                 FrameOptions& frame, MetricOptions& metric);
+/// --config, the frame options and the metric options, as these commands all take them.
+struct FrameBatchOptions {
+  std::string config;
+  FrameOptions frame;
+  MetricOptions metric;
+};
+void add_frame_batch_options(CLI::App& app, FrameBatchOptions& options);
+
+/// Resolves the options and checks the configuration against the grid. The error is a usage
+/// error (bad options, reported before any file).
+Result<FrameBatch> prepare_batch(CLI::App& app, FrameBatchOptions& options);
 
 /// Loads a frame; a .npy image, whose size comes from the array, is checked against the
 /// cells here. Errors name the file.

@@ -27,9 +27,7 @@ constexpr plot::Rgb kHeaderText{235, 235, 235};
 
 struct RenderOptions {
   CLI::App* app = nullptr;
-  std::string config;
-  FrameOptions frame;
-  MetricOptions metric;
+  FrameBatchOptions inputs;
   BackendOptions backend;
   std::string out;
   std::string color = "range";
@@ -76,7 +74,7 @@ Shade make_shade(const RangeImage& im, bool by_range) {
 }
 
 int run_render(RenderOptions& o) {
-  auto batch = prepare_batch(*o.app, o.config, o.frame, o.metric);
+  auto batch = prepare_batch(*o.app, o.inputs);
   if (!batch) return usage_error(batch.error().message);
   if (auto ok = check_backend(o.backend); !ok) return usage_error(ok.error().message);
   if (o.scale < 1 || o.scale > 64) return usage_error("--scale must be 1..64");
@@ -134,9 +132,7 @@ Command add_render_command(CLI::App& parent) {
   CLI::App* app = parent.add_subcommand(
       "render", "Draw a frame's range image with its cell grid, low-I cells outlined in red");
   o->app = app;
-  add_config_option(*app, o->config);
-  add_frame_options(*app, o->frame);
-  add_metric_options(*app, o->metric);
+  add_frame_batch_options(*app, o->inputs);
   add_backend_options(*app, o->backend);
   app->add_option("--out", o->out, "The PNG to write")->required()->group("Output");
   app->add_option("--color", o->color, "Colour pixels by range (log scale) or intensity")

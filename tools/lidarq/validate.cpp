@@ -18,9 +18,7 @@ namespace {
 
 struct ValidateOptions {
   CLI::App* app = nullptr;
-  std::string config;
-  FrameOptions frame;
-  MetricOptions metric;
+  FrameBatchOptions inputs;
   std::string device;
   std::string against = "reference";
   double tolerance_moran = 1e-4;
@@ -80,7 +78,7 @@ Json comparison_json(const std::string& path, const Comparison& c, const FrameSc
 }
 
 int run_validate(ValidateOptions& o) {
-  auto batch = prepare_batch(*o.app, o.config, o.frame, o.metric);
+  auto batch = prepare_batch(*o.app, o.inputs);
   if (!batch) return usage_error(batch.error().message);
   if (o.tolerance_moran < 0 || o.tolerance_score < 0)
     return usage_error("--tolerance-moran and --tolerance-score must be >= 0");
@@ -140,9 +138,7 @@ Command add_validate_command(CLI::App& parent) {
   CLI::App* app = parent.add_subcommand(
       "validate", "Check the Vulkan scores against the reference on your frames and device");
   o->app = app;
-  add_config_option(*app, o->config);
-  add_frame_options(*app, o->frame);
-  add_metric_options(*app, o->metric);
+  add_frame_batch_options(*app, o->inputs);
   app->add_option("--device", o->device, "Vulkan device: index or name substring")->group("Backend");
   app->add_option("--against", o->against, "Host scorer to compare with: reference or cpu")
       ->check(CLI::IsMember({"reference", "cpu"}))
