@@ -22,6 +22,7 @@
 #include <thread>
 #include <vector>
 
+#include "lidarq/sensors.hpp"
 #include "support/test_env.hpp"
 
 namespace lidarq {
@@ -38,6 +39,16 @@ std::string quoted(const std::string& s) { return "'" + s + "'"; }
 std::string fmt_frame(int n) {
   std::string digits = std::to_string(n);
   return std::string(6 - digits.size(), '0') + digits + ".csv";
+}
+
+// The record's "grid" of a frame projected with a sensor preset's geometry and default cell.
+json preset_grid(const std::string& sensor, int cols = 0) {
+  auto p = sensor_preset(sensor, cols);
+  EXPECT_TRUE(p.ok());
+  return json({{"rows", p->geometry.rows / p->cell_rows},
+               {"cols", p->geometry.cols / p->cell_cols},
+               {"cell_rows", p->cell_rows},
+               {"cell_cols", p->cell_cols}});
 }
 
 std::string fog_dir() { return test::data_path("radiate_fog_hdl32/velo_lidar"); }
@@ -145,8 +156,8 @@ TEST(CliScan, FogSequenceRecordsAndTimeline) {
     EXPECT_EQ(rec["status"], "ok") << rec.dump();
     EXPECT_EQ(fs::path(rec["source"].get<std::string>()).filename().string(),
               fmt_frame(18 + i));
-    // --sensor hdl32: 32 x 1024 pixels in cells of 4 x 64.
-    EXPECT_EQ(rec["grid"], json({{"rows", 8}, {"cols", 16}, {"cell_rows", 4}, {"cell_cols", 64}}));
+    // --sensor hdl32: 32 x 1024 pixels in the preset's default cells.
+    EXPECT_EQ(rec["grid"], preset_grid("hdl32"));
     EXPECT_EQ(rec["backend"], "cpu");
     EXPECT_GT(rec["score"].get<double>(), 0.0);
   }
@@ -372,7 +383,7 @@ TEST(CliScan, ConfigFilePrecedence) {
   const fs::path dir = scratch("config");
   const std::string frame = quoted(fog_dir() + "/000018.csv");
   const fs::path toml = dir / "scan.toml";
-  // The file overrides the sensor preset's cell (4x64) and columns (1024).
+  // The file overrides the sensor preset's cell and columns (1024).
   std::ofstream(toml) << "sensor = \"hdl32\"\ncell = \"8x64\"\ncols = 2048\nbackend = \"cpu\"\n"
                          "gamma-ref = 10\n";
   auto r = run_cli("scan " + frame + " --config " + quoted(toml.string()));
@@ -394,6 +405,14 @@ TEST(CliScan, ConfigFilePrecedence) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(parse_lines(r.out).at(0)["grid"],
             json({{"rows", 16}, {"cols", 16}, {"cell_rows", 2}, {"cell_cols", 64}}));
+  // Sequence options come from the file too.
+  const fs::path seq = dir / "seq.toml";
+  std::ofstream(seq) << "sensor = \"hdl32\"\nbackend = \"cpu\"\nevery = 10\n";
+  r = run_cli("scan " + quoted(fog_dir()) + " --config " + quoted(seq.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto every = parse_lines(r.out);
+  ASSERT_EQ(every.size(), 3u);
+  EXPECT_EQ(every[2]["index"], 20);
   // An unknown key names the file and the key.
   std::ofstream(toml) << "sensor = \"hdl32\"\ncel = \"8x64\"\n";
   r = run_cli("scan " + frame + " --config " + quoted(toml.string()));
@@ -415,13 +434,14 @@ TEST(CliScan, SensorPresetAndRowsFromRing) {
   r = run_cli("scan " + frame + " --backend cpu --sensor hdl32 --rows-from ring");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   auto ring = parse_lines(r.out).at(0);
-  EXPECT_EQ(ring["grid"], json({{"rows", 8}, {"cols", 16}, {"cell_rows", 4}, {"cell_cols", 64}}));
+  EXPECT_EQ(ring["grid"], preset_grid("hdl32"));
   EXPECT_EQ(ring["points_dropped"]["out_of_fov"], 0);
   EXPECT_GT(plain["points_dropped"]["out_of_fov"].get<int>(), 0);
   // An explicit --cols overrides the preset.
   r = run_cli("scan " + frame + " --backend cpu --sensor hdl32 --cols 512");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_EQ(parse_lines(r.out).at(0)["grid"]["cols"], 8);
+  EXPECT_EQ(parse_lines(r.out).at(0)["grid"], preset_grid("hdl32", 512));
+  EXPECT_EQ(preset_grid("hdl32", 512)["cols"].get<int>() * 2, preset_grid("hdl32")["cols"].get<int>());
   r = run_cli("scan " + frame + " --backend cpu --sensor hdl99");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("unknown sensor 'hdl99'"), std::string::npos) << r.err;

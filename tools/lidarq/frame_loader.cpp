@@ -111,6 +111,35 @@ Result<FrameSettings> resolve_frame_options(CLI::App& app, const std::string& co
   return s;
 }
 
+Result<ScoringSettings> resolve_scoring_options(ScoringOptions& o,
+                                                const std::vector<std::string>& paths) {
+  ScoringSettings s;
+  auto frames = resolve_frame_options(*o.app, o.config, o.frame, o.metric);
+  if (!frames) return frames.error();
+  s.frames = std::move(frames).value();
+  auto config = to_config(o.metric);
+  if (!config) return config.error();
+  s.config = *config;
+  const bool all_images = std::all_of(paths.begin(), paths.end(), is_range_image_file);
+  LIDARQ_TRY(all_images ? validate_alone(s.config, s.frames.geometry)
+                        : validate(s.config, s.frames.geometry));
+  LIDARQ_TRY(check_backend(o.backend));
+  return s;
+}
+
+bool is_range_image_file(const std::string& path) {
+  std::string ext = fs::path(path).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext == ".npy";
+}
+
+Status check_image_size(const LoadedFrame& frame, const MetricConfig& config,
+                        const std::string& path) {
+  if (frame.projected) return {};
+  if (auto ok = validate(config, frame.image.geometry); !ok) return ok.error().with_context(path);
+  return {};
+}
+
 std::string label_path_for(const std::string& path) {
   const fs::path p(path);
   fs::path stem = p.filename();

@@ -35,6 +35,22 @@ struct FrameSettings {
 Result<FrameSettings> resolve_frame_options(CLI::App& app, const std::string& config_path,
                                             FrameOptions& frame, MetricOptions& metric);
 
+/// Everything fixed for a run that scores frames.
+struct ScoringSettings {
+  FrameSettings frames;
+  MetricConfig config;
+};
+
+/// Resolves the options of a command that scores `paths`: the frame options as above, the
+/// metric configuration, and the backend's name. The cells must divide the grid, unless every
+/// path is a .npy image (whose size is known only once read: check each with
+/// check_image_size).
+Result<ScoringSettings> resolve_scoring_options(ScoringOptions& options,
+                                                const std::vector<std::string>& paths);
+
+/// True for .npy range images (case-insensitive).
+bool is_range_image_file(const std::string& path);
+
 /// A frame ready to score.
 struct LoadedFrame {
   RangeImage image;
@@ -45,6 +61,10 @@ struct LoadedFrame {
 
 /// Reads `path`, attaches its labels when asked, and projects it. Errors name the file.
 Result<LoadedFrame> load_frame(const std::string& path, const FrameSettings& settings);
+
+/// Checks that the cells divide a frame not projected onto the run's grid (.npy).
+Status check_image_size(const LoadedFrame& frame, const MetricConfig& config,
+                        const std::string& path);
 
 /// Where --labels looks for the labels of `path`: NAME.label beside it, else
 /// ../labels/NAME.label (SemanticKITTI's velodyne/ + labels/ layout); the first that exists,

@@ -281,6 +281,14 @@ Status check_backend(const BackendOptions& o) {
               fmt::format("--backend '{}' is not one of: {}", o.backend, fmt::join(names, ", ")));
 }
 
+void add_scoring_options(CLI::App& app, ScoringOptions& o) {
+  o.app = &app;
+  add_config_option(app, o.config);
+  add_frame_options(app, o.frame);
+  add_metric_options(app, o.metric);
+  add_backend_options(app, o.backend);
+}
+
 int usage_error(const std::string& message) {
   std::cerr << "lidarq: " << message << '\n';
   return kExitUsage;

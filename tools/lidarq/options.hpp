@@ -62,6 +62,7 @@ void add_frame_options(CLI::App& app, FrameOptions& options);
 CLI::Option* add_config_option(CLI::App& app, std::string& path);
 /// Gives every option of `app` that the command line left unset its value from the config
 /// file. An unknown key, or a value the option rejects, is an error naming the file and key.
+/// Applying a file twice changes nothing more: the second time every key has its value.
 Status apply_config_file(CLI::App& app, const std::string& path);
 /// True when the option `name` ("--rows") received a value from the command line or the
 /// config file (so a sensor preset must not replace it).
@@ -91,6 +92,18 @@ struct BackendOptions {
 void add_backend_options(CLI::App& app, BackendOptions& options);
 /// Checks that --backend names a backend this build has.
 Status check_backend(const BackendOptions& options);
+
+/// The options of every command that scores frames: --config, the frame, metric and backend
+/// options. frame_loader.hpp's resolve_scoring_options turns them into settings.
+struct ScoringOptions {
+  CLI::App* app = nullptr;  // the subcommand, to tell given options from defaults
+  std::string config;
+  FrameOptions frame;
+  MetricOptions metric;
+  BackendOptions backend;
+};
+/// Adds --config and the frame, metric and backend options, and remembers `app`.
+void add_scoring_options(CLI::App& app, ScoringOptions& options);
 
 /// Prints "lidarq: <message>" on stderr and returns kExitUsage.
 int usage_error(const std::string& message);

@@ -3,7 +3,10 @@
 // run resumes (--resume) with nothing lost and nothing scored twice. Reading and projecting
 // run one thread ahead of scoring; a failing device falls back to the cpu backend.
 
+#include <algorithm>
+#include <chrono>
 #include <csignal>
+#include <malloc.h>
 #include <iostream>
 #include <memory>
 #include <set>
@@ -24,11 +27,7 @@ namespace lidarq::cli {
 namespace {
 
 struct ScanOptions {
-  CLI::App* app = nullptr;
-  std::string config;
-  FrameOptions frame;
-  MetricOptions metric;
-  BackendOptions backend;
+  ScoringOptions scoring;
   std::vector<std::string> inputs;
   std::string files_from;
   bool recursive = false;
@@ -92,10 +91,18 @@ class SignalGuard {
   struct sigaction old_int_ {}, old_term_ {};
 };
 
+// Frames cross threads (read on one, freed on the other) in buffers of megabytes, which glibc
+// gives by mmap and returns by munmap each time: every frame then pays its page faults again
+// (KITTI on the cpu backend, 2 busy cores: 38 frames/s without the reader thread, 24 with it;
+// 33-35 with it once such buffers stay in the heap). The bounded queue bounds the memory.
+void keep_frame_buffers_in_heap() {
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  mallopt(M_TRIM_THRESHOLD, 128 << 20);
+}
+
 // Everything fixed for the run.
 struct Plan {
-  FrameSettings frames;
-  MetricConfig config;
+  ScoringSettings settings;
   std::vector<ScanInput> sequence;
   std::optional<double> threshold;
 };
@@ -113,16 +120,15 @@ Json sequence_record(const ScanInput& input, const Json& body) {
 
 Result<Json> score_frame(Prefetched& p, const Plan& plan, FallbackScorer& scorer, bool cells) {
   if (!p.frame) return p.frame.error();
+  const MetricConfig& config = plan.settings.config;
   LoadedFrame& frame = *p.frame;
-  if (!frame.projected)
-    if (auto ok = validate(plan.config, frame.image.geometry); !ok)
-      return ok.error().with_context(p.input->path);
-  auto scored = scorer.score(frame.image, plan.config);
+  LIDARQ_TRY(check_image_size(frame, config, p.input->path));
+  auto scored = scorer.score(frame.image, config);
   if (!scored) return scored.error().with_context(p.input->path);
   const ProjectionStats& st = frame.stats;
   Json body = frame_record(p.input->path, *scored,
                            {st.points_in, st.points_used, st.out_of_fov, st.invalid},
-                           {&plan.config, scorer.current().backend(), scorer.current().device(),
+                           {&config, scorer.current().backend(), scorer.current().device(),
                             cells});
   if (frame.cloud) add_label_counts(body, *frame.cloud);
   return body;
@@ -130,13 +136,9 @@ Result<Json> score_frame(Prefetched& p, const Plan& plan, FallbackScorer& scorer
 
 Result<Plan> make_plan(ScanOptions& o) {
   Plan plan;
-  auto frames = resolve_frame_options(*o.app, o.config, o.frame, o.metric);
-  if (!frames) return frames.error();
-  plan.frames = std::move(frames).value();
-  auto config = to_config(o.metric);
-  if (!config) return config.error();
-  plan.config = *config;
-  LIDARQ_TRY(check_backend(o.backend));
+  // The file's values for the sequence options are needed before the frame options are
+  // resolved (which applies it again, harmlessly: options with a value are left alone).
+  if (!o.scoring.config.empty()) LIDARQ_TRY(apply_config_file(*o.scoring.app, o.scoring.config));
   if (o.every < 1) return fail(Errc::invalid_argument, fmt::format("--every {} is not >= 1", o.every));
   if (o.queue < 0 || o.queue > 64)
     return fail(Errc::invalid_argument, fmt::format("--queue {} is not in 0..64", o.queue));
@@ -154,12 +156,10 @@ Result<Plan> make_plan(ScanOptions& o) {
   auto sequence = make_sequence(*paths, times, o.every);
   if (!sequence) return sequence.error();
   plan.sequence = std::move(sequence).value();
-  const bool all_npy = std::all_of(plan.sequence.begin(), plan.sequence.end(), [](const ScanInput& s) {
-    return s.path.size() >= 4 && s.path.compare(s.path.size() - 4, 4, ".npy") == 0;
-  });
-  LIDARQ_TRY(all_npy ? validate_alone(plan.config, plan.frames.geometry)
-                     : validate(plan.config, plan.frames.geometry));
-  if (given(*o.app, "--threshold")) plan.threshold = o.threshold;
+  auto settings = resolve_scoring_options(o.scoring, *paths);
+  if (!settings) return settings.error();
+  plan.settings = std::move(settings).value();
+  if (given(*o.scoring.app, "--threshold")) plan.threshold = o.threshold;
   return plan;
 }
 
@@ -205,20 +205,29 @@ int run_scan(ScanOptions& o) {
     std::cerr << fmt::format("lidarq: scan: resuming {}: {} frames done, {} to go\n", o.output,
                              plan.sequence.size() - todo.size(), todo.size());
 
-  const ScorerOptions so = scorer_options(o.backend);
+  const ScorerOptions so = scorer_options(o.scoring.backend);
   int code = kExitOk;
   {
-    auto made = FallbackScorer::make(o.backend.backend, so);
+    auto made = FallbackScorer::make(o.scoring.backend.backend, so);
     if (!made) return fail_run(made.error());
     FallbackScorer scorer = std::move(made).value();
     SignalGuard signals;
     g_signal = 0;
     Progress progress(todo.size());
-    FramePrefetcher frames(todo, plan.frames, o.queue);
+    if (o.queue > 0) keep_frame_buffers_in_heap();
+    FramePrefetcher frames(todo, plan.settings.frames, o.queue);
+    using Clock = std::chrono::steady_clock;
+    Clock::duration waited{}, scoring{};  // where the time went, for the final line
+    std::size_t scored = 0;
     while (g_signal == 0) {
+      const auto t0 = Clock::now();
       auto next = frames.next();
+      const auto t1 = Clock::now();
+      waited += t1 - t0;
       if (!next) break;
       auto body = score_frame(*next, plan, scorer, o.cells);
+      scoring += Clock::now() - t1;
+      ++scored;
       if (!body) std::cerr << "lidarq: " << body.error().message << '\n';
       Json record = sequence_record(
           *next->input, body ? *body : error_record(next->input->path, body.error()));
@@ -226,7 +235,11 @@ int run_scan(ScanOptions& o) {
       records.push_back(std::move(record));
       progress.frame_done();
     }
-    progress.finish();
+    const double n = std::max<double>(1.0, static_cast<double>(scored));
+    progress.finish(fmt::format(
+        "per frame: {:.1f} ms waiting for the reader (--queue {}), {:.1f} ms scoring",
+        std::chrono::duration<double, std::milli>(waited).count() / n, o.queue,
+        std::chrono::duration<double, std::milli>(scoring).count() / n));
   }  // the scorer is gone: its teardown's validation messages are in the log
   if (auto ok = journal.close(); !ok) return fail_run(ok.error());
   if (g_signal != 0) {
@@ -252,11 +265,7 @@ Command add_scan_command(CLI::App& parent) {
   CLI::App* app = parent.add_subcommand(
       "scan", "Score a recorded sequence (directories, files, a list), resumably, into JSON Lines");
   app->footer(kFooter);
-  o->app = app;
-  add_config_option(*app, o->config);
-  add_frame_options(*app, o->frame);
-  add_metric_options(*app, o->metric);
-  add_backend_options(*app, o->backend);
+  add_scoring_options(*app, o->scoring);
   const char* in = "Sequence";
   app->add_option("--files-from", o->files_from, "Also the frames listed in FILE, one per line ('-': stdin)")
       ->group(in);

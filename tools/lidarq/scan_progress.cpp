@@ -42,11 +42,12 @@ void Progress::frame_done() {
   last_draw_ = now;
 }
 
-void Progress::finish() {
+void Progress::finish(const std::string& detail) {
   const double elapsed = std::chrono::duration<double>(Clock::now() - start_).count();
   if (terminal_) std::fputs("\r\x1b[K", stderr);
-  std::fprintf(stderr, "lidarq: scan: %zu frames in %s (%.1f frames/s)\n", done_,
-               format_duration(elapsed).c_str(), elapsed > 0 ? done_ / elapsed : 0.0);
+  std::fprintf(stderr, "lidarq: scan: %zu frames in %s (%.1f frames/s)%s%s\n", done_,
+               format_duration(elapsed).c_str(), elapsed > 0 ? done_ / elapsed : 0.0,
+               detail.empty() ? "" : "; ", detail.c_str());
 }
 
 }  // namespace lidarq::cli

@@ -14,8 +14,8 @@ class Progress {
   explicit Progress(std::size_t total, int terminal = -1);
   /// Counts one more frame done and redraws when it is time.
   void frame_done();
-  /// Ends the display with a final line.
-  void finish();
+  /// Ends the display with a final line, `detail` appended.
+  void finish(const std::string& detail = "");
 
  private:
   std::string status_text() const;

@@ -15,11 +15,7 @@ namespace lidarq::cli {
 namespace {
 
 struct ScoreOptions {
-  CLI::App* app = nullptr;
-  std::string config;
-  FrameOptions frame;
-  MetricOptions metric;
-  BackendOptions backend;
+  ScoringOptions scoring;
   bool cells = false;
   std::string output;
   std::vector<std::string> files;
@@ -43,34 +39,26 @@ cols come from the array, the angles from the geometry options).
 Exit status: 0 every file scored (no_returns and non_finite included), 1 a file failed or
 no scorer could be made, 2 bad options, 3 Vulkan validation messages (LIDARQ_VALIDATION=1).)";
 
-bool is_npy(const std::string& path) {
-  return path.size() >= 4 && std::equal(path.end() - 4, path.end(), ".npy",
-                                        [](char a, char b) { return std::tolower(a) == b; });
-}
-
 // Everything fixed for the batch.
 struct Batch {
-  FrameSettings frames;
-  MetricConfig config;
+  ScoringSettings settings;
   bool cells = false;
 };
 
 Result<Json> score_file(const std::string& path, const Batch& batch, Scorer& scorer) {
-  auto frame = load_frame(path, batch.frames);
+  const MetricConfig& config = batch.settings.config;
+  auto frame = load_frame(path, batch.settings.frames);
   if (!frame) return frame.error();
-  // A .npy array's size is known only now: the cells must divide it.
-  if (!frame->projected)
-    if (auto ok = validate(batch.config, frame->image.geometry); !ok)
-      return ok.error().with_context(path);
+  LIDARQ_TRY(check_image_size(*frame, config, path));
   const ProjectionStats& stats = frame->stats;
   const PointCounts counts{stats.points_in, stats.points_used, stats.out_of_fov, stats.invalid};
-  auto scored = scorer.score(frame->image, batch.config);
+  auto scored = scorer.score(frame->image, config);
   if (!scored) return scored.error().with_context(path);
   if (scored->status == FrameStatus::non_finite)
     std::cerr << "lidarq: " << path << ": warning: a cell's value is not finite (corrupt "
                                        "intensity or range?); score null\n";
   Json record = frame_record(path, *scored, counts,
-                             {&batch.config, scorer.backend(), scorer.device(), batch.cells});
+                             {&config, scorer.backend(), scorer.device(), batch.cells});
   if (frame->cloud) add_label_counts(record, *frame->cloud);
   return record;
 }
@@ -82,19 +70,9 @@ std::string dump(const Json& record) {
 
 int run_score(ScoreOptions& o) {
   Batch batch;
-  auto frames = resolve_frame_options(*o.app, o.config, o.frame, o.metric);
-  if (!frames) return usage_error(frames.error().message);
-  batch.frames = std::move(frames).value();
-  auto config = to_config(o.metric);
-  if (!config) return usage_error(config.error().message);
-  batch.config = *config;
-  // Point clouds are projected onto the options' grid, so the cells must divide it; .npy
-  // images bring their own size, checked per file.
-  const bool all_npy = std::all_of(o.files.begin(), o.files.end(), is_npy);
-  auto valid = all_npy ? validate_alone(batch.config, batch.frames.geometry)
-                       : validate(batch.config, batch.frames.geometry);
-  if (!valid) return usage_error(valid.error().message);
-  if (auto ok = check_backend(o.backend); !ok) return usage_error(ok.error().message);
+  auto settings = resolve_scoring_options(o.scoring, o.files);
+  if (!settings) return usage_error(settings.error().message);
+  batch.settings = std::move(settings).value();
   batch.cells = o.cells;
 
   JsonlSink sink;
@@ -102,7 +80,7 @@ int run_score(ScoreOptions& o) {
     std::cerr << "lidarq: " << ok.error().message << '\n';
     return kExitFailed;
   }
-  return run_with_scorer(o.backend, [&](Scorer& scorer) {
+  return run_with_scorer(o.scoring.backend, [&](Scorer& scorer) {
     int failed = 0;
     for (const auto& path : o.files) {
       auto record = score_file(path, batch, scorer);
@@ -130,11 +108,7 @@ Command add_score_command(CLI::App& parent) {
   auto o = std::make_shared<ScoreOptions>();
   CLI::App* app = parent.add_subcommand("score", "Score LiDAR frames, one JSON line per file");
   app->footer(kFooter);
-  o->app = app;
-  add_config_option(*app, o->config);
-  add_frame_options(*app, o->frame);
-  add_metric_options(*app, o->metric);
-  add_backend_options(*app, o->backend);
+  add_scoring_options(*app, o->scoring);
   app->add_flag("--cells", o->cells, "Include the per-cell arrays in each record")
       ->group("Output");
   app->add_option("--output", o->output, "Write the JSON Lines to FILE instead of stdout")
