@@ -96,22 +96,26 @@ std::vector<plot::Series> series(const Run& run, Keep keep, X x_of) {
   return out;
 }
 
+// A log-log plot of ms per frame against `x_label`.
+plot::LinePlot cost_plot(const std::string& title, const std::string& x_label) {
+  plot::LinePlot p;
+  p.title = title;
+  p.x_label = x_label;
+  p.y_label = "ms per frame (wall clock)";
+  p.log_x = p.log_y = true;
+  return p;
+}
+
 Status plots(const Run& run, const std::string& dir) {
-  plot::LinePlot cells;
-  cells.title = "os128 (128x2048), inverse-square, batch 1: cost of a frame vs cell size";
-  cells.x_label = "pixels per cell (a x b)";
-  cells.y_label = "ms per frame (wall clock)";
-  cells.log_x = cells.log_y = true;
+  plot::LinePlot cells = cost_plot("os128 (128x2048), inverse-square, batch 1: cost of a frame vs cell size",
+                                   "pixels per cell (a x b)");
   cells.series = series(
       run, [](const ScoreCase& c) { return c.sensor == "os128" && c.batch == 1 && c.weights == "inverse-square"; },
       [](const ScoreCase& c) { return static_cast<double>(c.cell_pixels); });
   LIDARQ_TRY(plot::write_plot(dir + "/bench_cell_cost.png", cells));
 
-  plot::LinePlot frames;
-  frames.title = "8x64 cells, inverse-square, batch 1: cost of a frame vs frame size";
-  frames.x_label = "pixels per frame";
-  frames.y_label = "ms per frame (wall clock)";
-  frames.log_x = frames.log_y = true;
+  plot::LinePlot frames = cost_plot("8x64 cells, inverse-square, batch 1: cost of a frame vs frame size",
+                                    "pixels per frame");
   frames.series = series(
       run,
       [](const ScoreCase& c) { return c.cell == "8x64" && c.batch == 1 && c.weights == "inverse-square"; },
