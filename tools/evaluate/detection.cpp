@@ -30,7 +30,7 @@ std::vector<Method> methods(const Study& study, const std::string& sensor) {
   std::vector<Method> out{
       {"lidarq " + chosen.name(), [chosen](const Eval& e) { return -e.score(chosen); }},
       {"lidarq I only", [off](const Eval& e) { return -e.score(off); }},
-      {"lidarq K·I paper k=1", [paper](const Eval& e) { return -e.score(paper); }}};
+      {"lidarq K*I paper k=1", [paper](const Eval& e) { return -e.score(paper); }}};
   for (Baseline b : baselines()) {
     if (b == Baseline::ror_removed) continue;  // DROR is its better-known refinement
     out.push_back({to_string(b), [b](const Eval& e) { return e.baselines.anomaly_score(b); }});
