@@ -75,17 +75,28 @@ std::string table(const std::vector<Labelled>& runs) {
   return out + "\n";
 }
 
+// What the plots put on y: the wall clock, or the CPU time of every thread (steadier on a
+// shared machine).
+enum class YAxis { wall, cpu };
+
+double y_of(const ScoreCase& c, YAxis y) {
+  if (y == YAxis::wall) return c.frame_ms;
+  auto it = c.counters.find("cpu_ms/frame");
+  return it == c.counters.end() ? 0.0 : it->second;
+}
+
 // One series per path: x from `x_of`, for the cases `keep` selects.
 template <class Keep, class X>
-std::vector<plot::Series> series(const Run& run, Keep keep, X x_of) {
+std::vector<plot::Series> series(const Run& run, YAxis y, Keep keep, X x_of) {
   std::map<std::string, std::vector<std::pair<double, double>>> points;
   for (const ScoreCase& c : run.cases)
-    if (c.error.empty() && c.frame_ms > 0 && keep(c)) points[c.path].push_back({x_of(c), c.frame_ms});
+    if (c.error.empty() && y_of(c, y) > 0 && keep(c)) points[c.path].push_back({x_of(c), y_of(c, y)});
   std::vector<plot::Series> out;
   for (auto& [path, p] : points) {
     std::sort(p.begin(), p.end());
     plot::Series s;
     s.label = path;
+    s.markers = p.size() < 3;  // a line through two points says little
     for (auto [x, y] : p) {
       s.x.push_back(x);
       s.y.push_back(y);
@@ -97,30 +108,32 @@ std::vector<plot::Series> series(const Run& run, Keep keep, X x_of) {
 }
 
 // A log-log plot of ms per frame against `x_label`.
-plot::LinePlot cost_plot(const std::string& title, const std::string& x_label) {
+plot::LinePlot cost_plot(const std::string& title, const std::string& x_label, YAxis y) {
   plot::LinePlot p;
   p.title = title;
   p.x_label = x_label;
-  p.y_label = "ms per frame (wall clock)";
+  p.y_label = y == YAxis::wall ? "ms per frame (wall clock)" : "CPU ms per frame (all threads)";
   p.log_x = p.log_y = true;
   return p;
 }
 
-Status plots(const Run& run, const std::string& dir) {
+// Writes the plots whose names `which` holds ("cells", "frames").
+Status plots(const Run& run, const std::string& dir, YAxis y, const std::set<std::string>& which) {
   plot::LinePlot cells = cost_plot("os128 (128x2048), inverse-square, batch 1: cost of a frame vs cell size",
-                                   "pixels per cell (a x b)");
+                                   "pixels per cell (a x b)", y);
   cells.series = series(
-      run, [](const ScoreCase& c) { return c.sensor == "os128" && c.batch == 1 && c.weights == "inverse-square"; },
+      run, y, [](const ScoreCase& c) { return c.sensor == "os128" && c.batch == 1 && c.weights == "inverse-square"; },
       [](const ScoreCase& c) { return static_cast<double>(c.cell_pixels); });
-  LIDARQ_TRY(plot::write_plot(dir + "/bench_cell_cost.png", cells));
+  if (which.count("cells")) LIDARQ_TRY(plot::write_plot(dir + "/bench_cell_cost.png", cells));
 
   plot::LinePlot frames = cost_plot("8x64 cells, inverse-square, batch 1: cost of a frame vs frame size",
-                                    "pixels per frame");
+                                    "pixels per frame", y);
   frames.series = series(
-      run,
+      run, y,
       [](const ScoreCase& c) { return c.cell == "8x64" && c.batch == 1 && c.weights == "inverse-square"; },
       [](const ScoreCase& c) { return static_cast<double>(sensor_pixels(c.sensor)); });
-  return plot::write_plot(dir + "/bench_frame_cost.png", frames);
+  if (which.count("frames")) return plot::write_plot(dir + "/bench_frame_cost.png", frames);
+  return {};
 }
 
 }  // namespace
@@ -131,10 +144,15 @@ int main(int argc, char** argv) {
   CLI::App app{"Tables and plots from lidarq_bench --benchmark_out JSON files"};
   std::vector<std::string> inputs;
   std::string images, table_path;
+  std::vector<std::string> which = {"cells", "frames"};
+  bool cpu_time = false;
   app.add_option("json", inputs, "benchmark JSON files; several: one comparison table, labelled by file name")
       ->required()
       ->check(CLI::ExistingFile);
   app.add_option("--images", images, "write bench_cell_cost.png and bench_frame_cost.png here (first file)");
+  app.add_option("--plots", which, "which plots --images writes: cells, frames")
+      ->check(CLI::IsMember({"cells", "frames"}));
+  app.add_flag("--cpu-time", cpu_time, "plot CPU ms per frame (all threads) instead of the wall clock");
   app.add_option("--table", table_path, "write the markdown table here (default: stdout)");
   CLI11_PARSE(app, argc, argv);
 
@@ -160,7 +178,8 @@ int main(int argc, char** argv) {
     }
   }
   if (!images.empty()) {
-    if (auto s = plots(runs.front().run, images); !s) {
+    const std::set<std::string> wanted(which.begin(), which.end());
+    if (auto s = plots(runs.front().run, images, cpu_time ? YAxis::cpu : YAxis::wall, wanted); !s) {
       std::fprintf(stderr, "lidarq-bench-plot: %s\n", s.error().message.c_str());
       return 1;
     }

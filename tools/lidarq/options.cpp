@@ -230,6 +230,10 @@ void add_metric_options(CLI::App& app, MetricOptions& o) {
   app.add_option("--empty-cells", o.empty_cells,
                  "skip: mean over occupied cells; zero: empty cells count 0")
       ->capture_default_str()->group(group);
+  app.add_option("--intensity", o.intensity,
+                 "directional: K*I for I < 0, I/K for I >= 0 (a dim cell always looks more "
+                 "anomalous); paper: K*I as the paper writes it")
+      ->capture_default_str()->group(group);
 }
 
 Result<MetricConfig> to_config(const MetricOptions& o) {
@@ -250,6 +254,11 @@ Result<MetricConfig> to_config(const MetricOptions& o) {
     return fail(Errc::invalid_argument,
                 fmt::format("--empty-cells '{}' is not skip or zero", o.empty_cells));
   c.empty_cells = *empty;
+  auto intensity = parse_intensity_mode(o.intensity);
+  if (!intensity)
+    return fail(Errc::invalid_argument,
+                fmt::format("--intensity '{}' is not directional or paper", o.intensity));
+  c.intensity = *intensity;
   if (o.gamma_ref_option && o.gamma_ref_option->count() > 0) c.gamma_ref = o.gamma_ref;
   c.k = o.k;
   return c;

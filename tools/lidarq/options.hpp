@@ -76,6 +76,7 @@ struct MetricOptions {
   CLI::Option* gamma_ref_option = nullptr;  // counts whether --gamma-ref was given
   double k = 1.0;
   std::string empty_cells = "skip";
+  std::string intensity = "directional";  // how I and K combine (docs/METRIC.md section 4)
 };
 void add_metric_options(CLI::App& app, MetricOptions& options);
 /// The configuration the options describe; names parsed, values not yet validated.
