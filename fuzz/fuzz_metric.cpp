@@ -2,10 +2,11 @@
 // scorers. Whatever the pixels hold (NaN, +-inf, denormals, huge or negative values), both
 // must return a value or an Error, never crash; a returned score is finite exactly when its
 // status is ok, and null otherwise. Where the image is physically plausible (ranges in
-// (0, 1000] m or no return, intensities in [0, 65535]) the two must agree: same status, same
+// [1 mm, 1000 m] or no return, intensities in [0, 65535]) the two must agree: same status, same
 // occupied cells, Moran's I and score within float rounding of the GEMM (1e-3, relative above
 // 1). Outside that domain the cpu backend's float products may overflow where the double
-// reference does not, so only the invariants are checked there.
+// reference does not, or lose precision: ranges near 1e-33 m that differ by one ulp centre to
+// float denormals (found by this target), so only the invariants are checked there.
 
 #include <cmath>
 #include <cstring>
@@ -116,7 +117,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const float r = in.take<float>(), s = in.take<float>();
     image.range[i] = r;
     image.intensity[i] = s;
-    plausible = plausible && (!(r > 0) || r <= 1000) && !std::isnan(r) &&
+    plausible = plausible && (!(r > 0) || (r >= 1e-3f && r <= 1000)) && !std::isnan(r) &&
                 std::isfinite(s) && s >= 0 && s <= 65535;
   }
   plausible = plausible && (!config.gamma_ref || *config.gamma_ref <= 1e6);
@@ -136,6 +137,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (!plausible) return 0;
   LIDARQ_FUZZ_REQUIRE(want->status == got->status);
   for (std::size_t c = 0; c < want->moran.size(); ++c) {
+    if (!close(got->moran[c], want->moran[c]))
+      std::fprintf(stderr, "cell %zu (n %d): cpu I %.17g, reference I %.17g\n", c, want->n[c],
+                   got->moran[c], want->moran[c]);
     LIDARQ_FUZZ_REQUIRE(close(got->moran[c], want->moran[c]));
     LIDARQ_FUZZ_REQUIRE(close(got->multiplier[c], want->multiplier[c]));
   }

@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <cstddef>
+#include <cstdio>
 #include <cstdint>
 #include <string>
 
@@ -18,10 +19,14 @@
 
 namespace lidarq::fuzz {
 
-/// Stops the fuzzer with a crash it reports: an invariant of a returned value did not hold.
-#define LIDARQ_FUZZ_REQUIRE(cond) \
-  do {                            \
-    if (!(cond)) __builtin_trap(); \
+/// Stops the fuzzer with a crash it reports, saying which invariant of a returned value did not
+/// hold (the trap alone would not: the checks are inlined).
+#define LIDARQ_FUZZ_REQUIRE(cond)                                                        \
+  do {                                                                                   \
+    if (!(cond)) {                                                                       \
+      std::fprintf(stderr, "invariant failed: %s at %s:%d\n", #cond, __FILE__, __LINE__); \
+      __builtin_trap();                                                                  \
+    }                                                                                    \
   } while (0)
 
 /// Writes `data` to one memfd (made once per process) and returns a path that opens it.

@@ -94,6 +94,10 @@ class HeaderParser {
     std::size_t end = s_.find(quote, pos_);
     if (end == std::string_view::npos) return false;
     out = std::string(s_.substr(pos_, end - pos_));
+    // Python writes control characters escaped; raw ones are corruption, and quoted in an
+    // error they would break its one line (found by fuzz_npy).
+    for (char c : out)
+      if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) return false;
     pos_ = end + 1;
     return true;
   }
