@@ -9,7 +9,8 @@ packages=(
   libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers vulkan-tools
   glslang-tools spirv-tools
   libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev
-  libcli11-dev nlohmann-json3-dev libfmt-dev liblzf-dev libpng-dev
+  libcli11-dev nlohmann-json3-dev libfmt-dev liblzf-dev libpng-dev libtomlplusplus-dev
+  clang libclang-rt-14-dev   # libFuzzer targets (tools/fuzz.sh)
 )
 missing=()
 for p in "${packages[@]}"; do
