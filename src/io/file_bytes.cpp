@@ -36,7 +36,9 @@ Result<std::string> read_file(const std::string& path) {
   if (S_ISDIR(st.st_mode)) return system_error(path, "cannot read", EISDIR);
   std::string bytes;
   // The size is a hint only (pipes and /proc files report 0): read until end of file.
-  bytes.resize(S_ISREG(st.st_mode) ? static_cast<std::size_t>(st.st_size) : 0);
+  // One byte more than the size, so that the read which finds end of file has room and the
+  // buffer is not doubled (and the file copied) just to learn that: peak memory 1x, not 3x.
+  bytes.resize(S_ISREG(st.st_mode) ? static_cast<std::size_t>(st.st_size) + 1 : 0);
   std::size_t have = 0;
   for (;;) {
     if (have == bytes.size()) bytes.resize(bytes.size() < 4096 ? 4096 : bytes.size() * 2);
