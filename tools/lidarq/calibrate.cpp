@@ -13,15 +13,14 @@
 #include <memory>
 
 #include "commands.hpp"
-#include "frame_batch.hpp"
+#include "frame_loader.hpp"
 
 namespace lidarq::cli {
 
 namespace {
 
 struct CalibrateOptions {
-  CLI::App* app = nullptr;
-  FrameBatchOptions inputs;
+  FrameInputOptions inputs;
   std::string out;
   bool json = false;
   std::vector<std::string> files;
@@ -128,7 +127,7 @@ Status write_config(const std::string& path, const std::vector<std::pair<std::st
 }
 
 int run_calibrate(CalibrateOptions& o) {
-  auto batch = prepare_batch(*o.app, o.inputs);
+  auto batch = resolve_frame_inputs(o.inputs, o.files, GridCheck::per_frame);
   if (!batch) return usage_error(batch.error().message);
   // The reference scorer's per-cell mean intensities are exactly what K compares with γ_ref.
   auto scorer = make_reference_scorer();
@@ -136,7 +135,7 @@ int run_calibrate(CalibrateOptions& o) {
   Json frames = Json::array();
   int errors = 0;
   for (const auto& path : o.files) {
-    auto frame = load_checked(path, *batch);
+    auto frame = load_scorable_frame(path, *batch);
     Result<FrameScore> scored = frame ? scorer->score(frame->image, batch->config) : frame.error();
     if (!scored) {
       ++errors;
@@ -188,7 +187,7 @@ int run_calibrate(CalibrateOptions& o) {
                summary_text(fs), summary_text(cs), gamma_ref);
   }
   if (!o.out.empty()) {
-    if (auto ok = write_config(o.out, carried(*o.app, batch->config, gamma_ref), comment); !ok)
+    if (auto ok = write_config(o.out, carried(*o.inputs.app, batch->config, gamma_ref), comment); !ok)
       return failed(ok.error().message);
     if (!o.json) fmt::print("wrote {}\n", o.out);
   }
@@ -201,8 +200,7 @@ Command add_calibrate_command(CLI::App& parent) {
   auto o = std::make_shared<CalibrateOptions>();
   CLI::App* app = parent.add_subcommand(
       "calibrate", "Reference intensity (gamma-ref) from nominal frames, as a config file");
-  o->app = app;
-  add_frame_batch_options(*app, o->inputs);
+  add_frame_input_options(*app, o->inputs);
   app->add_option("--out", o->out,
                   "Write a config (.toml or .json) for score/scan --config: gamma-ref, cell and "
                   "the frame options given here")

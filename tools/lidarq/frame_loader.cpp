@@ -111,8 +111,9 @@ Result<FrameSettings> resolve_frame_options(CLI::App& app, const std::string& co
   return s;
 }
 
-Result<ScoringSettings> resolve_scoring_options(ScoringOptions& o,
-                                                const std::vector<std::string>& paths) {
+Result<ScoringSettings> resolve_frame_inputs(FrameInputOptions& o,
+                                             const std::vector<std::string>& paths,
+                                             GridCheck grid) {
   ScoringSettings s;
   auto frames = resolve_frame_options(*o.app, o.config, o.frame, o.metric);
   if (!frames) return frames.error();
@@ -120,9 +121,18 @@ Result<ScoringSettings> resolve_scoring_options(ScoringOptions& o,
   auto config = to_config(o.metric);
   if (!config) return config.error();
   s.config = *config;
-  const bool all_images = std::all_of(paths.begin(), paths.end(), is_range_image_file);
-  LIDARQ_TRY(all_images ? validate_alone(s.config, s.frames.geometry)
-                        : validate(s.config, s.frames.geometry));
+  const bool grid_now = grid == GridCheck::up_front &&
+                        !std::all_of(paths.begin(), paths.end(), is_range_image_file);
+  LIDARQ_TRY(grid_now ? validate(s.config, s.frames.geometry)
+                      : validate_alone(s.config, s.frames.geometry));
+  return s;
+}
+
+Result<ScoringSettings> resolve_scoring_options(ScoringOptions& o,
+                                                const std::vector<std::string>& paths,
+                                                GridCheck grid) {
+  auto s = resolve_frame_inputs(o, paths, grid);
+  if (!s) return s;
   LIDARQ_TRY(check_backend(o.backend));
   return s;
 }
@@ -135,7 +145,6 @@ bool is_range_image_file(const std::string& path) {
 
 Status check_image_size(const LoadedFrame& frame, const MetricConfig& config,
                         const std::string& path) {
-  if (frame.projected) return {};
   if (auto ok = validate(config, frame.image.geometry); !ok) return ok.error().with_context(path);
   return {};
 }
@@ -187,6 +196,13 @@ Result<LoadedFrame> load_frame(const std::string& path, const FrameSettings& set
   out.image = std::move(projected).value();
   if (settings.labels || settings.keep_cloud) out.cloud = std::move(cloud);
   return out;
+}
+
+Result<LoadedFrame> load_scorable_frame(const std::string& path, const ScoringSettings& settings) {
+  auto frame = load_frame(path, settings.frames);
+  if (!frame) return frame;
+  LIDARQ_TRY(check_image_size(*frame, settings.config, path));
+  return frame;
 }
 
 }  // namespace lidarq::cli

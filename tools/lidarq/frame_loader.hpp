@@ -9,6 +9,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "lidarq/io.hpp"
 #include "lidarq/projection.hpp"
@@ -41,12 +42,24 @@ struct ScoringSettings {
   MetricConfig config;
 };
 
-/// Resolves the options of a command that scores `paths`: the frame options as above, the
-/// metric configuration, and the backend's name. The cells must divide the grid, unless every
-/// path is a .npy image (whose size is known only once read: check each with
-/// check_image_size).
+/// When a run checks that the cells divide the grid of the frame options. Either way the
+/// configuration is checked up front, and every frame by check_image_size once loaded.
+enum class GridCheck {
+  up_front,   // before the run (a usage error), unless every path is a .npy image, whose size
+              // is known only once read
+  per_frame,  // only by check_image_size: every file whose image they do not divide fails
+};
+
+/// Resolves the inputs of a command that scores `paths`: the frame options as above and the
+/// metric configuration, checked (see GridCheck). Errors are usage errors.
+Result<ScoringSettings> resolve_frame_inputs(FrameInputOptions& options,
+                                             const std::vector<std::string>& paths,
+                                             GridCheck grid = GridCheck::up_front);
+
+/// resolve_frame_inputs, then checks that --backend names a backend this build has.
 Result<ScoringSettings> resolve_scoring_options(ScoringOptions& options,
-                                                const std::vector<std::string>& paths);
+                                                const std::vector<std::string>& paths,
+                                                GridCheck grid = GridCheck::up_front);
 
 /// True for .npy range images (case-insensitive).
 bool is_range_image_file(const std::string& path);
@@ -62,9 +75,13 @@ struct LoadedFrame {
 /// Reads `path`, attaches its labels when asked, and projects it. Errors name the file.
 Result<LoadedFrame> load_frame(const std::string& path, const FrameSettings& settings);
 
-/// Checks that the cells divide a frame not projected onto the run's grid (.npy).
+/// Checks that the cells divide the frame's image (a .npy image brings its own size). The
+/// error names the file.
 Status check_image_size(const LoadedFrame& frame, const MetricConfig& config,
                         const std::string& path);
+
+/// load_frame, then check_image_size: a frame the run's configuration can score, or why not.
+Result<LoadedFrame> load_scorable_frame(const std::string& path, const ScoringSettings& settings);
 
 /// Where --labels looks for the labels of `path`: NAME.label beside it, else
 /// ../labels/NAME.label (SemanticKITTI's velodyne/ + labels/ layout); the first that exists,

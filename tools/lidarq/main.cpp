@@ -35,5 +35,9 @@ int main(int argc, char** argv) {
   }
   for (const auto& c : commands)
     if (c.app->parsed()) return c.run();
-  return usage_error("a subcommand is required: score, scan, demo or simulate (see lidarq --help)");
+  // Named from the registrations, so a new subcommand is listed without touching this line.
+  std::string names;
+  for (std::size_t i = 0; i < commands.size(); ++i)
+    names += (i == 0 ? "" : i + 1 == commands.size() ? " or " : ", ") + commands[i].app->get_name();
+  return usage_error("a subcommand is required: " + names + " (see lidarq --help)");
 }

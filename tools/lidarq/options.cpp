@@ -290,18 +290,30 @@ Status check_backend(const BackendOptions& o) {
               fmt::format("--backend '{}' is not one of: {}", o.backend, fmt::join(names, ", ")));
 }
 
-void add_scoring_options(CLI::App& app, ScoringOptions& o) {
+void add_frame_input_options(CLI::App& app, FrameInputOptions& o) {
   o.app = &app;
   add_config_option(app, o.config);
   add_frame_options(app, o.frame);
   add_metric_options(app, o.metric);
+}
+
+void add_scoring_options(CLI::App& app, ScoringOptions& o) {
+  add_frame_input_options(app, o);
   add_backend_options(app, o.backend);
 }
 
-int usage_error(const std::string& message) {
+namespace {
+
+int print_error(const std::string& message, ExitCode code) {
   std::cerr << "lidarq: " << message << '\n';
-  return kExitUsage;
+  return code;
 }
+
+}  // namespace
+
+int usage_error(const std::string& message) { return print_error(message, kExitUsage); }
+
+int failed(const std::string& message) { return print_error(message, kExitFailed); }
 
 ScorerOptions scorer_options(const BackendOptions& options) {
   ScorerOptions so;

@@ -94,20 +94,30 @@ void add_backend_options(CLI::App& app, BackendOptions& options);
 /// Checks that --backend names a backend this build has.
 Status check_backend(const BackendOptions& options);
 
-/// The options of every command that scores frames: --config, the frame, metric and backend
-/// options. frame_loader.hpp's resolve_scoring_options turns them into settings.
-struct ScoringOptions {
+/// The inputs of every command that reads and scores frames: --config, the frame and metric
+/// options. frame_loader.hpp's resolve_frame_inputs turns them into settings. Commands that
+/// choose their own backends (calibrate, validate) take these alone.
+struct FrameInputOptions {
   CLI::App* app = nullptr;  // the subcommand, to tell given options from defaults
   std::string config;
   FrameOptions frame;
   MetricOptions metric;
+};
+/// Adds --config and the frame and metric options, and remembers `app`.
+void add_frame_input_options(CLI::App& app, FrameInputOptions& options);
+
+/// The frame inputs plus --backend --device: the options of a command that scores with the
+/// backend the user picks. frame_loader.hpp's resolve_scoring_options turns them into settings.
+struct ScoringOptions : FrameInputOptions {
   BackendOptions backend;
 };
-/// Adds --config and the frame, metric and backend options, and remembers `app`.
+/// Adds the frame input options, then the backend options.
 void add_scoring_options(CLI::App& app, ScoringOptions& options);
 
 /// Prints "lidarq: <message>" on stderr and returns kExitUsage.
 int usage_error(const std::string& message);
+/// Prints "lidarq: <message>" on stderr and returns kExitFailed.
+int failed(const std::string& message);
 
 /// The ScorerOptions of the backend options (validation layers when LIDARQ_VALIDATION=1).
 ScorerOptions scorer_options(const BackendOptions& options);

@@ -10,7 +10,7 @@
 #include <memory>
 
 #include "commands.hpp"
-#include "frame_batch.hpp"
+#include "frame_loader.hpp"
 #include "lidarq/plot.hpp"
 
 namespace lidarq::cli {
@@ -26,9 +26,7 @@ constexpr plot::Rgb kHeaderBg{24, 24, 24};
 constexpr plot::Rgb kHeaderText{235, 235, 235};
 
 struct RenderOptions {
-  CLI::App* app = nullptr;
-  FrameBatchOptions inputs;
-  BackendOptions backend;
+  ScoringOptions scoring;
   std::string out;
   std::string color = "range";
   std::string colormap = "viridis";
@@ -74,13 +72,12 @@ Shade make_shade(const RangeImage& im, bool by_range) {
 }
 
 int run_render(RenderOptions& o) {
-  auto batch = prepare_batch(*o.app, o.inputs);
+  auto batch = resolve_scoring_options(o.scoring, {o.file}, GridCheck::per_frame);
   if (!batch) return usage_error(batch.error().message);
-  if (auto ok = check_backend(o.backend); !ok) return usage_error(ok.error().message);
   if (o.scale < 1 || o.scale > 64) return usage_error("--scale must be 1..64");
   if (!std::isfinite(o.threshold)) return usage_error("--threshold must be a number");
-  return run_with_scorer(o.backend, [&](Scorer& scorer) {
-    auto frame = load_checked(o.file, *batch);
+  return run_with_scorer(o.scoring.backend, [&](Scorer& scorer) {
+    auto frame = load_scorable_frame(o.file, *batch);
     if (!frame) return failed(frame.error().message);
     auto scored = scorer.score(frame->image, batch->config);
     if (!scored) return failed(scored.error().with_context(o.file).message);
@@ -131,9 +128,7 @@ Command add_render_command(CLI::App& parent) {
   auto o = std::make_shared<RenderOptions>();
   CLI::App* app = parent.add_subcommand(
       "render", "Draw a frame's range image with its cell grid, low-I cells outlined in red");
-  o->app = app;
-  add_frame_batch_options(*app, o->inputs);
-  add_backend_options(*app, o->backend);
+  add_scoring_options(*app, o->scoring);
   app->add_option("--out", o->out, "The PNG to write")->required()->group("Output");
   app->add_option("--color", o->color, "Colour pixels by range (log scale) or intensity")
       ->check(CLI::IsMember({"range", "intensity"}))

@@ -10,15 +10,14 @@
 #include <memory>
 
 #include "commands.hpp"
-#include "frame_batch.hpp"
+#include "frame_loader.hpp"
 
 namespace lidarq::cli {
 
 namespace {
 
 struct ValidateOptions {
-  CLI::App* app = nullptr;
-  FrameBatchOptions inputs;
+  FrameInputOptions inputs;
   std::string device;
   std::string against = "reference";
   double tolerance_moran = 1e-4;
@@ -78,7 +77,7 @@ Json comparison_json(const std::string& path, const Comparison& c, const FrameSc
 }
 
 int run_validate(ValidateOptions& o) {
-  auto batch = prepare_batch(*o.app, o.inputs);
+  auto batch = resolve_frame_inputs(o.inputs, o.files, GridCheck::per_frame);
   if (!batch) return usage_error(batch.error().message);
   if (o.tolerance_moran < 0 || o.tolerance_score < 0)
     return usage_error("--tolerance-moran and --tolerance-score must be >= 0");
@@ -93,7 +92,7 @@ int run_validate(ValidateOptions& o) {
         fmt::print("device: {} ({})  against: {}\ntolerances: |dI|, |d(K*I)| <= {:g}, |dscore| <= {:g}\n",
                    gpu.device(), gpu.backend(), cpu.backend(), o.tolerance_moran, o.tolerance_score);
       for (const auto& path : o.files) {
-        auto frame = load_checked(path, *batch);
+        auto frame = load_scorable_frame(path, *batch);
         Result<FrameScore> dev = frame ? gpu.score(frame->image, batch->config) : frame.error();
         Result<FrameScore> ref = dev ? cpu.score(frame->image, batch->config) : dev.error();
         if (!ref) {
@@ -137,8 +136,7 @@ Command add_validate_command(CLI::App& parent) {
   auto o = std::make_shared<ValidateOptions>();
   CLI::App* app = parent.add_subcommand(
       "validate", "Check the Vulkan scores against the reference on your frames and device");
-  o->app = app;
-  add_frame_batch_options(*app, o->inputs);
+  add_frame_input_options(*app, o->inputs);
   app->add_option("--device", o->device, "Vulkan device: index or name substring")->group("Backend");
   app->add_option("--against", o->against, "Host scorer to compare with: reference or cpu")
       ->check(CLI::IsMember({"reference", "cpu"}))
