@@ -41,6 +41,14 @@ RangeImage test_image() {
 
 class DeviceFaults : public ::testing::Test {
  protected:
+  // The scorer's next frame succeeds and matches the reference: a fault left nothing behind.
+  void expect_scores_like_reference(Scorer& sc) {
+    auto got = sc.score(image_, config_);
+    ASSERT_TRUE(got.ok()) << got.error().message;
+    auto want = make_reference_scorer()->score(image_, config_);
+    ASSERT_TRUE(want.ok() && got->score && want->score);
+    EXPECT_NEAR(*got->score, *want->score, 1e-4);
+  }
   void SetUp() override { vk::clear_faults(); }
   void TearDown() override {
     vk::clear_faults();
@@ -135,12 +143,7 @@ TEST_F(DeviceFaults, AFreshScorerAfterALossScoresLikeTheReference) {
     vk::clear_faults();
     scorer_.reset();
   }
-  auto fresh = scorer().score(image_, config_);
-  ASSERT_TRUE(fresh.ok()) << fresh.error().message;
-  auto want = make_reference_scorer()->score(image_, config_);
-  ASSERT_TRUE(want.ok());
-  ASSERT_TRUE(fresh->score && want->score);
-  EXPECT_NEAR(*fresh->score, *want->score, 1e-4);
+  expect_scores_like_reference(scorer());
 }
 
 TEST_F(DeviceFaults, OutOfDeviceMemoryIsOutOfMemoryAndRecoverable) {
@@ -156,11 +159,7 @@ TEST_F(DeviceFaults, OutOfDeviceMemoryIsOutOfMemoryAndRecoverable) {
 
   // Memory is not the device: once it is available again, the same scorer gives right scores.
   vk::clear_faults();
-  auto got = sc.score(image_, config_);
-  ASSERT_TRUE(got.ok()) << got.error().message;
-  auto want = make_reference_scorer()->score(image_, config_);
-  ASSERT_TRUE(want.ok() && got->score && want->score);
-  EXPECT_NEAR(*got->score, *want->score, 1e-4);
+  expect_scores_like_reference(sc);
 }
 
 TEST_F(DeviceFaults, AllocationFailingPartWayThroughLeavesAUsableScorer) {
@@ -174,11 +173,7 @@ TEST_F(DeviceFaults, AllocationFailingPartWayThroughLeavesAUsableScorer) {
     EXPECT_EQ(r.error().code, Errc::out_of_memory) << "pass " << pass << ": " << r.error().message;
   }
   vk::clear_faults();
-  auto got = sc.score(image_, config_);
-  ASSERT_TRUE(got.ok()) << got.error().message;
-  auto want = make_reference_scorer()->score(image_, config_);
-  ASSERT_TRUE(want.ok() && got->score && want->score);
-  EXPECT_NEAR(*got->score, *want->score, 1e-4);
+  expect_scores_like_reference(sc);
 }
 
 TEST(FaultSpec, ReadsTheEnvironmentFormatAndRefusesWhatItCannotRead) {
