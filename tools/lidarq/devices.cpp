@@ -7,7 +7,6 @@
 #include <memory>
 
 #include "commands.hpp"
-#include "frame_batch.hpp"
 #include "lidarq/devices.hpp"
 #include "record.hpp"
 
