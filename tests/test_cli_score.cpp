@@ -146,7 +146,7 @@ TEST(CliScore, SyntheticFrameRecordAndOptions) {
   EXPECT_TRUE(j["score"].is_number());
   EXPECT_EQ(j["grid"], json({{"rows", 4}, {"cols", 16}, {"cell_rows", 16}, {"cell_cols", 128}}));
   EXPECT_EQ(j["points_in"], sphere_cloud().size());
-  EXPECT_EQ(j["intensity_multiplier"], json({{"gamma_ref", 20.0}, {"k", 0.5}}));
+  EXPECT_EQ(j["intensity_multiplier"], json({{"gamma_ref", 20.0}, {"k", 0.5}, {"mode", "directional"}}));
   EXPECT_EQ(j["weights"], "uniform");
   EXPECT_EQ(j["empty_cells"], "zero");
   EXPECT_EQ(j["backend"], "reference");

@@ -21,7 +21,7 @@ struct SensorPreset {
   /// centres of a field of view extended half a beam spacing past the outer beams.
   ImageGeometry geometry;
   int cell_rows = 8;   // the default cell: divides geometry.rows, and cols when it is a
-  int cell_cols = 64;  // multiple of 64 (every default and allowed column count is)
+  int cell_cols = 64;  // divides every column count the preset allows
   /// The top of the sensor's intensity scale (1 for KITTI reflectance, 255 for 8-bit), for
   /// choosing a reference intensity.
   double intensity_max = 255.0;

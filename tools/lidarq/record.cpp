@@ -34,7 +34,8 @@ Json frame_record(const std::string& source, const FrameScore& frame, const Poin
   r["backend"] = context.backend;
   r["device"] = context.device;
   if (config.gamma_ref)
-    r["intensity_multiplier"] = {{"gamma_ref", *config.gamma_ref}, {"k", config.k}};
+    r["intensity_multiplier"] = {
+        {"gamma_ref", *config.gamma_ref}, {"k", config.k}, {"mode", to_string(config.intensity)}};
   else
     r["intensity_multiplier"] = "off";
   r["weights"] = to_string(config.weights);
