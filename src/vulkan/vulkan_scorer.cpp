@@ -390,9 +390,16 @@ class VulkanScorerImpl final : public VulkanScorer {
     submit.commandBufferCount = 1;
     submit.pCommandBuffers = &cmd_;
     LIDARQ_TRY(check(vkQueueSubmit(device_.queue(), 1, &submit, fence), "vkQueueSubmit"));
-    LIDARQ_TRY(check(vkWaitForFences(device_.get(), 1, &fence, VK_TRUE,
-                                     std::numeric_limits<uint64_t>::max()),
-                     "vkWaitForFences"));
+    // Bounded: a device that never signals must not hang a safety monitor. Far longer than any
+    // frame takes even on lavapipe, so reaching it means the device is gone.
+    constexpr uint64_t kFenceTimeoutNs = 120'000'000'000ull;
+    const VkResult waited = vkWaitForFences(device_.get(), 1, &fence, VK_TRUE, kFenceTimeoutNs);
+    if (waited == VK_TIMEOUT)
+      return fail(Errc::device_lost,
+                  "vkWaitForFences: the device did not finish a frame within 120 s; treating it "
+                  "as lost",
+                  VK_TIMEOUT);
+    LIDARQ_TRY(check(waited, "vkWaitForFences"));
     last_time_ms_.reset();
     if (timestamps_.get() == VK_NULL_HANDLE) return {};
     std::array<uint64_t, 2> ticks{};
