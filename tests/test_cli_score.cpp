@@ -14,6 +14,8 @@
 #include <vector>
 
 #include "lidarq/io.hpp"
+#include "lidarq/pcd.hpp"
+#include "lidarq/ply.hpp"
 #include "support/test_env.hpp"
 
 namespace lidarq {
@@ -327,6 +329,38 @@ TEST(CliDemo, RealFrames) {
   for (const char* s : {"kitti_hdl64/000000.bin", "wads_snow_sample/sample.bin", "heavy snow",
                         "fog", "lower is more anomalous"})
     EXPECT_NE(r.out.find(s), std::string::npos) << s << " missing in\n" << r.out;
+}
+
+TEST(CliScore, KittiFrameScoresTheSameInEveryFormat) {
+  // The same points written by the project's own writers score exactly like the .bin.
+  LIDARQ_REQUIRE_DATA();
+  const std::string bin = test::data_path("kitti_hdl64/000000.bin");
+  auto cloud = read_bin(bin, BinFields::xyzi);
+  ASSERT_TRUE(cloud.ok()) << cloud.error().message;
+  std::vector<std::string> files = {bin};
+  for (auto [name, enc] : {std::pair{"ascii", PcdEncoding::ascii}, {"binary", PcdEncoding::binary},
+                           {"compressed", PcdEncoding::binary_compressed}}) {
+    files.push_back(fixture(std::string("kitti_") + name + ".pcd"));
+    ASSERT_TRUE(write_pcd(files.back(), *cloud, enc).ok()) << files.back();
+  }
+  for (auto [name, enc] : {std::pair{"ascii", PlyEncoding::ascii},
+                           {"le", PlyEncoding::binary_little_endian},
+                           {"be", PlyEncoding::binary_big_endian}}) {
+    files.push_back(fixture(std::string("kitti_") + name + ".ply"));
+    ASSERT_TRUE(write_ply(files.back(), *cloud, enc).ok()) << files.back();
+  }
+  std::string args = "score --backend cpu --gamma-ref 0.29";
+  for (const auto& f : files) args += " " + quoted(f);
+  auto r = run_cli(args);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto recs = records(r.out);
+  ASSERT_EQ(recs.size(), files.size());
+  for (std::size_t i = 1; i < recs.size(); ++i) {
+    SCOPED_TRACE(files[i]);
+    EXPECT_EQ(recs[i]["status"], "ok");
+    EXPECT_EQ(recs[i]["points_in"], recs[0]["points_in"]);
+    EXPECT_EQ(recs[i]["score"].get<double>(), recs[0]["score"].get<double>());
+  }
 }
 
 }  // namespace
