@@ -25,7 +25,7 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 using test::run_cli;
 
-std::string fixture(const std::string& name) { return (fs::path(test::temp_dir()) / name).string(); }
+using test::fixture;
 
 ImageGeometry grid(int rows, int cols) {
   ImageGeometry g;

@@ -22,7 +22,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string fixture(const std::string& name) { return (fs::path(test::temp_dir()) / name).string(); }
+using test::fixture;
 
 ImageGeometry grid(int rows, int cols) {
   ImageGeometry g;

@@ -27,7 +27,7 @@ namespace fs = std::filesystem;
 
 constexpr double kDeg = 180.0 / std::numbers::pi;
 
-std::string fixture(const std::string& name) { return (fs::path(test::temp_dir()) / name).string(); }
+using test::fixture;
 
 SensorPreset preset(const std::string& name, int cols = 0) {
   auto p = sensor_preset(name, cols);

@@ -73,4 +73,6 @@ std::string temp_dir() {
   return dir.string();
 }
 
+std::string fixture(const std::string& name) { return (fs::path(temp_dir()) / name).string(); }
+
 }  // namespace lidarq::test

@@ -35,6 +35,8 @@ CommandResult run_cli(const std::string& args);
 
 /// This process's own scratch directory under the system temp dir, removed at exit.
 std::string temp_dir();
+/// The path of a fixture file named `name` in temp_dir().
+std::string fixture(const std::string& name);
 
 }  // namespace lidarq::test
 
