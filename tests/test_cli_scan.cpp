@@ -169,17 +169,18 @@ TEST(CliScan, FogSequenceRecordsAndTimeline) {
 
 TEST(CliScan, KilledAtRandomMomentsAndResumedLosesNothing) {
   LIDARQ_REQUIRE_DATA();
-  const fs::path seq = long_sequence("kill_seq", 4);  // 84 frames
+  // 252 frames: long enough on an idle machine that short kills land while it runs.
+  const fs::path seq = long_sequence("kill_seq", 12);
   const std::string common = quoted(seq.string()) + " --sensor hdl32 --backend cpu --queue 2";
   const fs::path dir = scratch("kill");
   const fs::path whole = dir / "whole.jsonl", out = dir / "out.jsonl";
   auto r = run_cli("scan " + common + " --output " + quoted(whole.string()));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto expected = scores_by_source(read_records(whole));
-  ASSERT_EQ(expected.size(), 84u);
+  ASSERT_EQ(expected.size(), 252u);
 
   std::mt19937 rng(20261213);
-  std::uniform_int_distribution<int> delay_ms(30, 900);
+  std::uniform_int_distribution<int> delay_ms(5, 150);
   int killed_mid_run = 0;
   for (int i = 0; i < 5; ++i) {
     const pid_t pid = spawn("scan " + common + " --resume --output " + quoted(out.string()),
@@ -196,7 +197,7 @@ TEST(CliScan, KilledAtRandomMomentsAndResumedLosesNothing) {
   }
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto records = read_records(out);
-  EXPECT_EQ(records.size(), 84u) << "one record per frame, none lost and none twice";
+  EXPECT_EQ(records.size(), 252u) << "one record per frame, none lost and none twice";
   const auto got = scores_by_source(records);
   ASSERT_EQ(got.size(), expected.size());
   for (const auto& [src, score] : expected) {
