@@ -3,6 +3,8 @@
 // definition and the oracle for every other path; `vulkan` runs it on any Vulkan device;
 // `cpu` is the multithreaded matrix form for machines without one.
 
+#include <cstdint>
+#include <deque>
 #include <memory>
 #include <span>
 #include <string>
@@ -16,6 +18,11 @@ namespace lidarq {
 
 class ValidationLog;
 
+/// A frame handed to Scorer::start and not yet collected.
+struct Ticket {
+  uint64_t id = 0;
+};
+
 /// Scores range images. One scorer keeps its device, pipelines and buffers across frames.
 /// Not thread-safe: use one scorer per thread.
 class Scorer {
@@ -26,10 +33,29 @@ class Scorer {
   /// Scores several frames; backends that can batch override it (the default loops).
   virtual Result<std::vector<FrameScore>> score_batch(std::span<const RangeImage> images,
                                                       const MetricConfig& config);
+  /// Starts scoring a frame and, where the backend can, returns before the score exists: the
+  /// Vulkan scorer uploads and submits here and the device computes while the caller goes on,
+  /// so a second frame can be uploaded while the first computes (double buffering). Host
+  /// backends score inside start(). The image is copied; it may die once start() returns.
+  /// At most max_in_flight() frames may be started and not yet collected.
+  virtual Result<Ticket> start(const RangeImage& image, const MetricConfig& config);
+  /// Waits for a started frame and returns its score. Frames are collected in start order.
+  virtual Result<FrameScore> collect(Ticket ticket);
+  /// How many frames start() takes before one must be collected (1 for host backends).
+  virtual int max_in_flight() const { return 1; }
   /// The backend's name as --backend spells it.
   virtual std::string backend() const = 0;
   /// The device the scores come from ("cpu" for host backends).
   virtual std::string device() const = 0;
+
+ private:
+  // The default start/collect: scores finished in start(), waiting to be collected.
+  struct Finished {
+    uint64_t id;
+    Result<FrameScore> score;
+  };
+  std::deque<Finished> finished_;
+  uint64_t next_ticket_ = 1;
 };
 
 /// How to build a scorer.

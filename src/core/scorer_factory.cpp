@@ -18,6 +18,25 @@ Result<std::vector<FrameScore>> Scorer::score_batch(std::span<const RangeImage> 
   return out;
 }
 
+Result<Ticket> Scorer::start(const RangeImage& image, const MetricConfig& config) {
+  if (static_cast<int>(finished_.size()) >= max_in_flight())
+    return fail(Errc::invalid_argument,
+                fmt::format("{} frame(s) started and not collected; collect one first",
+                            finished_.size()));
+  const Ticket ticket{next_ticket_++};
+  finished_.push_back({ticket.id, score(image, config)});
+  return ticket;
+}
+
+Result<FrameScore> Scorer::collect(Ticket ticket) {
+  if (finished_.empty() || finished_.front().id != ticket.id)
+    return fail(Errc::invalid_argument,
+                "collect: not the oldest frame in flight (frames are collected in start order)");
+  Result<FrameScore> out = std::move(finished_.front().score);
+  finished_.pop_front();
+  return out;
+}
+
 std::vector<std::string> scorer_backends() { return {"reference", "cpu", "vulkan"}; }
 
 Result<std::unique_ptr<Scorer>> make_scorer(const std::string& backend,

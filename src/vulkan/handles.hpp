@@ -34,6 +34,15 @@ inline Status check(VkResult r, const char* call) {
   return vk_error(r, call);
 }
 
+/// Records a global memory barrier: `src_access` writes of `src_stage` become visible to
+/// `dst_access` of `dst_stage`.
+inline void memory_barrier(VkCommandBuffer cmd, VkPipelineStageFlags src_stage,
+                           VkAccessFlags src_access, VkPipelineStageFlags dst_stage,
+                           VkAccessFlags dst_access) {
+  VkMemoryBarrier b{VK_STRUCTURE_TYPE_MEMORY_BARRIER, nullptr, src_access, dst_access};
+  vkCmdPipelineBarrier(cmd, src_stage, dst_stage, 0, 1, &b, 0, nullptr, 0, nullptr);
+}
+
 /// Owns one handle of a device-level object and destroys it with `Destroy`.
 template <class T, auto Destroy>
 class DeviceHandle {

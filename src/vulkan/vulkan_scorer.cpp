@@ -7,25 +7,26 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
-#include <cstring>
+#include <deque>
 #include <limits>
 #include <map>
 
 #include <fmt/format.h>
 
 #include "core/image_checks.hpp"
-#include "vulkan/buffer.hpp"
 #include "vulkan/frame_plan.hpp"
 #include "vulkan/handles.hpp"
 #include "vulkan/shader_registry.hpp"
+#include "vulkan/submission_slot.hpp"
 
 namespace lidarq {
 namespace {
 
 using vk::check;
+using vk::memory_barrier;
 
-// Buffers grow in steps of this, so frames of nearly the same size share an allocation.
-constexpr VkDeviceSize kGrowthStep = 64 * 1024;
+// Submissions that can be in flight at once (Scorer::start): one computing, one uploading.
+constexpr int kSlots = 2;
 
 // The float counters of the shaders are exact below 2^24.
 constexpr uint64_t kMaxPixels = uint64_t{1} << 24;
@@ -41,14 +42,8 @@ bool stackable(const ImageGeometry& x, const ImageGeometry& y) {
          static_cast<float>(x.delta_az()) == static_cast<float>(y.delta_az());
 }
 
-void barrier(VkCommandBuffer cmd, VkPipelineStageFlags src_stage, VkAccessFlags src_access,
-             VkPipelineStageFlags dst_stage, VkAccessFlags dst_access) {
-  VkMemoryBarrier b{VK_STRUCTURE_TYPE_MEMORY_BARRIER, nullptr, src_access, dst_access};
-  vkCmdPipelineBarrier(cmd, src_stage, dst_stage, 0, 1, &b, 0, nullptr, 0, nullptr);
-}
-
 void compute_to_compute(VkCommandBuffer cmd) {
-  barrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
+  memory_barrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
           VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
           VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT);
 }
@@ -96,26 +91,25 @@ class VulkanScorerImpl final : public VulkanScorer {
       modules_[k] = std::move(module).value();
     }
 
-    auto pool = vk::DescriptorPool::create(dev, 1, shader::kBindingCount);
+    auto pool = vk::DescriptorPool::create(dev, kSlots, kSlots * shader::kBindingCount);
     if (!pool) return pool.error();
     descriptor_pool_ = std::move(pool).value();
-    auto set = descriptor_pool_.allocate(set_layout_.get());
-    if (!set) return set.error();
-    set_ = *set;
-
     auto commands = vk::CommandPool::create(dev, device_.queue_family());
     if (!commands) return commands.error();
     command_pool_ = std::move(commands).value();
-    auto cmd = command_pool_.allocate();
-    if (!cmd) return cmd.error();
-    cmd_ = *cmd;
-    auto fence = vk::Fence::create(dev);
-    if (!fence) return fence.error();
-    fence_ = std::move(fence).value();
     if (device_.info().timestamps) {
-      auto queries = vk::QueryPool::create_timestamps(dev, 2);
+      auto queries = vk::QueryPool::create_timestamps(dev, 2 * kSlots);
       if (!queries) return queries.error();
       timestamps_ = std::move(queries).value();
+    }
+    // Slots own no buffers until a frame needs them, so the second costs nothing to a caller
+    // that never has two frames in flight.
+    for (int i = 0; i < kSlots; ++i) {
+      auto slot = vk::SubmissionSlot::create(device_, command_pool_, descriptor_pool_,
+                                             set_layout_.get(), timestamps_.get(),
+                                             static_cast<uint32_t>(2 * i), tuning.force_staging);
+      if (!slot) return slot.error();
+      slots_.push_back(std::move(slot).value());
     }
     return {};
   }
@@ -130,8 +124,10 @@ class VulkanScorerImpl final : public VulkanScorer {
   // what the buffers allow), so a batch of one sensor's frames costs one submit and one wait.
   Result<std::vector<FrameScore>> score_batch(std::span<const RangeImage> images,
                                               const MetricConfig& config) override {
-    if (lost_) return fail(Errc::device_lost, "the Vulkan device was lost; create a new scorer");
+    if (lost_) return lost_error();
     for (const RangeImage& image : images) LIDARQ_TRY(check_image(image, config));
+    vk::SubmissionSlot* slot = free_slot();
+    if (!slot) return too_many_in_flight();
     std::vector<FrameScore> out;
     out.reserve(images.size());
     std::size_t begin = 0;
@@ -143,25 +139,58 @@ class VulkanScorerImpl final : public VulkanScorer {
       const vk::FramePlan plan = vk::plan_frame(g, config, device_.info(),
                                                 static_cast<uint32_t>(end - begin), preferred_);
       LIDARQ_TRY(check_limits(g, plan));
-      Status status = run(images.subspan(begin, end - begin), plan, out);
-      if (!status && status.error().code == Errc::device_lost) lost_ = true;
-      LIDARQ_TRY(status);
+      LIDARQ_TRY(noting_loss(submit_frames(*slot, images.subspan(begin, end - begin), plan)));
+      LIDARQ_TRY(noting_loss(finish(*slot)));
+      for (uint32_t f = 0; f < plan.frames; ++f) out.push_back(slot->read_back(f));
       begin = end;
     }
     return out;
   }
 
+  // Uploads and submits one frame in a free slot and returns without waiting: while the device
+  // computes it, the caller can prepare, upload and submit the next frame in the other slot.
+  Result<Ticket> start(const RangeImage& image, const MetricConfig& config) override {
+    if (lost_) return lost_error();
+    LIDARQ_TRY(check_image(image, config));
+    vk::SubmissionSlot* slot = free_slot();
+    if (!slot) return too_many_in_flight();
+    const vk::FramePlan plan = vk::plan_frame(image.geometry, config, device_.info(), 1,
+                                              preferred_);
+    LIDARQ_TRY(check_limits(image.geometry, plan));
+    LIDARQ_TRY(noting_loss(submit_frames(*slot, std::span<const RangeImage>(&image, 1), plan)));
+    slot->ticket = next_ticket_++;
+    in_flight_.push_back(slot);
+    return Ticket{slot->ticket};
+  }
+
+  Result<FrameScore> collect(Ticket ticket) override {
+    if (in_flight_.empty() || in_flight_.front()->ticket != ticket.id)
+      return fail(Errc::invalid_argument,
+                  "collect: not the oldest frame in flight (frames are collected in start order)");
+    vk::SubmissionSlot* slot = in_flight_.front();
+    in_flight_.pop_front();
+    LIDARQ_TRY(noting_loss(finish(*slot)));
+    return slot->read_back(0);
+  }
+
+  int max_in_flight() const override { return kSlots; }
+
   Result<double> empty_submission_ms() override {
+    vk::SubmissionSlot* slot = free_slot();
+    if (!slot) return too_many_in_flight();
     const auto start = std::chrono::steady_clock::now();
-    LIDARQ_TRY(begin_commands());
+    const VkCommandBuffer cmd = slot->commands();
+    LIDARQ_TRY(begin_commands(*slot));
     auto p = pipeline(vk::Kernel::empty, max_workgroup_size_);
     if (!p) return p.error();
-    vkCmdBindPipeline(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, *p);
-    vkCmdDispatch(cmd_, 1, 1, 1);
-    barrier(cmd_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, *p);
+    vkCmdDispatch(cmd, 1, 1, 1);
+    memory_barrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
             VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
-    LIDARQ_TRY(end_commands());
-    LIDARQ_TRY(submit_and_wait());
+    LIDARQ_TRY(end_commands(*slot));
+    LIDARQ_TRY(slot->submit());
+    LIDARQ_TRY(slot->wait());
+    last_time_ms_ = slot->device_time_ms();
     return ms_since(start);
   }
 
@@ -176,6 +205,27 @@ class VulkanScorerImpl final : public VulkanScorer {
   double pipeline_creation_ms() const override { return pipeline_ms_; }
 
  private:
+  static Error lost_error() {
+    return fail(Errc::device_lost, "the Vulkan device was lost; create a new scorer");
+  }
+
+  static Error too_many_in_flight() {
+    return fail(Errc::invalid_argument,
+                fmt::format("{} frames started and not collected; collect one first", kSlots));
+  }
+
+  // Remembers a lost device, after which the scorer refuses every frame.
+  Status noting_loss(Status status) {
+    if (!status && status.error().code == Errc::device_lost) lost_ = true;
+    return status;
+  }
+
+  vk::SubmissionSlot* free_slot() {
+    for (vk::SubmissionSlot& slot : slots_)
+      if (!slot.busy()) return &slot;
+    return nullptr;
+  }
+
   // The most frames of `g` one submission takes: kMaxBatchFrames, within the pixel count the
   // shaders count exactly and the device's largest storage buffer (at least one frame, whose
   // own limits check_limits reports).
@@ -208,68 +258,6 @@ class VulkanScorerImpl final : public VulkanScorer {
     return {};
   }
 
-  // Makes sure a buffer holds `bytes`, replacing it (and the descriptor set) when it does not.
-  template <class Make>
-  Status reserve(VkDeviceSize current, VkDeviceSize bytes, Make make) {
-    if (bytes <= current) return {};
-    const VkDeviceSize limit = device_.info().max_storage_buffer_range;
-    const VkDeviceSize size = std::min(((bytes + kGrowthStep - 1) / kGrowthStep) * kGrowthStep,
-                                       std::max(limit, bytes));
-    LIDARQ_TRY(make(size));
-    ++allocations_;
-    descriptors_stale_ = true;
-    return {};
-  }
-
-  Status reserve_buffers(const vk::FramePlan& plan) {
-    auto host_buffer = [this](vk::HostBuffer& target, vk::HostAccess access) {
-      return [this, &target, access](VkDeviceSize size) -> Status {
-        target = vk::HostBuffer();  // free the old one before allocating its successor
-        auto b = vk::HostBuffer::create(device_, size, access, tuning_.force_staging);
-        if (!b) return b.error();
-        target = std::move(b).value();
-        return {};
-      };
-    };
-    auto device_buffer = [this](vk::Buffer& target) {
-      return [this, &target](VkDeviceSize size) -> Status {
-        target = vk::Buffer();
-        auto b = vk::make_device_buffer(device_, size);
-        if (!b) return b.error();
-        target = std::move(b).value();
-        return {};
-      };
-    };
-    LIDARQ_TRY(reserve(inputs_.size(), plan.input_floats * sizeof(float),
-                       host_buffer(inputs_, vk::HostAccess::write)));
-    LIDARQ_TRY(reserve(stats_.size(), plan.stats_bytes, device_buffer(stats_)));
-    LIDARQ_TRY(reserve(partials_.size(), plan.partials_bytes, device_buffer(partials_)));
-    LIDARQ_TRY(reserve(results_.size(), plan.results_bytes,
-                       host_buffer(results_, vk::HostAccess::read)));
-    LIDARQ_TRY(reserve(frames_.size(), plan.frames_bytes,
-                       host_buffer(frames_, vk::HostAccess::read)));
-    if (descriptors_stale_) {
-      const std::array<VkBuffer, shader::kBindingCount> buffers = {
-          inputs_.device_buffer(), stats_.get(), partials_.get(), results_.device_buffer(),
-          frames_.device_buffer()};
-      std::array<VkDescriptorBufferInfo, shader::kBindingCount> infos{};
-      std::array<VkWriteDescriptorSet, shader::kBindingCount> writes{};
-      for (uint32_t i = 0; i < shader::kBindingCount; ++i) {
-        infos[i] = {buffers[i], 0, VK_WHOLE_SIZE};
-        writes[i] = {};
-        writes[i].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
-        writes[i].dstSet = set_;
-        writes[i].dstBinding = i;
-        writes[i].descriptorCount = 1;
-        writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-        writes[i].pBufferInfo = &infos[i];
-      }
-      vkUpdateDescriptorSets(device_.get(), shader::kBindingCount, writes.data(), 0, nullptr);
-      descriptors_stale_ = false;
-    }
-    return {};
-  }
-
   Result<VkPipeline> pipeline(vk::Kernel kernel, uint32_t workgroup) {
     const auto key = std::make_pair(kernel, workgroup);
     auto it = pipelines_.find(key);
@@ -285,180 +273,91 @@ class VulkanScorerImpl final : public VulkanScorer {
     return handle;
   }
 
-  // Every frame's ranges, then every frame's intensities, then the elevation of every row of
-  // every frame, as the shaders read the stacked image. Only differences of elevations within
-  // a cell matter, so each row's is stored relative to its cell's top row, subtracted in
-  // double: small values whose float differences keep their digits (absolute elevations near
-  // 25 degrees lose ~1e-5 of a 0.4-degree step).
-  Status upload(std::span<const RangeImage> images, int cell_rows) {
-    auto* out = static_cast<float*>(inputs_.host());
-    const std::size_t pixels = images[0].range.size(), rows = images[0].geometry.rows;
-    const std::size_t frames = images.size();
-    for (std::size_t f = 0; f < frames; ++f) {
-      const RangeImage& image = images[f];
-      std::memcpy(out + f * pixels, image.range.data(), pixels * sizeof(float));
-      std::memcpy(out + (frames + f) * pixels, image.intensity.data(), pixels * sizeof(float));
-      const ImageGeometry& g = image.geometry;
-      float* angles = out + 2 * frames * pixels + f * rows;
-      for (int u = 0; u < g.rows; ++u)
-        angles[u] = static_cast<float>(g.row_angle(u) - g.row_angle(u - u % cell_rows));
-    }
-    return inputs_.flush();
-  }
-
-  Status dispatch(vk::Kernel kernel, uint32_t workgroup, uint64_t groups) {
+  Status dispatch(VkCommandBuffer cmd, vk::Kernel kernel, uint32_t workgroup, uint64_t groups) {
     auto p = pipeline(kernel, workgroup);
     if (!p) return p.error();
-    vkCmdBindPipeline(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, *p);
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, *p);
     const vk::GroupCount count = vk::fold_groups(groups, device_.info());
-    vkCmdDispatch(cmd_, count.x, count.y, 1);
+    vkCmdDispatch(cmd, count.x, count.y, 1);
     return {};
   }
 
-  // Starts the command buffer with the first timestamp.
-  Status begin_commands() {
-    LIDARQ_TRY(check(vkResetCommandBuffer(cmd_, 0), "vkResetCommandBuffer"));
+  // Starts the slot's command buffer with its first timestamp.
+  Status begin_commands(const vk::SubmissionSlot& slot) {
+    const VkCommandBuffer cmd = slot.commands();
+    LIDARQ_TRY(check(vkResetCommandBuffer(cmd, 0), "vkResetCommandBuffer"));
     VkCommandBufferBeginInfo begin{};
     begin.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
     begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
-    LIDARQ_TRY(check(vkBeginCommandBuffer(cmd_, &begin), "vkBeginCommandBuffer"));
-    if (timestamps_.get() != VK_NULL_HANDLE) {
-      vkCmdResetQueryPool(cmd_, timestamps_.get(), 0, 2);
-      vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, timestamps_.get(), 0);
+    LIDARQ_TRY(check(vkBeginCommandBuffer(cmd, &begin), "vkBeginCommandBuffer"));
+    if (slot.timestamps() != VK_NULL_HANDLE) {
+      vkCmdResetQueryPool(cmd, slot.timestamps(), slot.first_query(), 2);
+      vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, slot.timestamps(),
+                          slot.first_query());
     }
     return {};
   }
 
   // Ends it with the second timestamp.
-  Status end_commands() {
-    if (timestamps_.get() != VK_NULL_HANDLE)
-      vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, timestamps_.get(), 1);
-    return check(vkEndCommandBuffer(cmd_), "vkEndCommandBuffer");
+  Status end_commands(const vk::SubmissionSlot& slot) {
+    const VkCommandBuffer cmd = slot.commands();
+    if (slot.timestamps() != VK_NULL_HANDLE)
+      vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, slot.timestamps(),
+                          slot.first_query() + 1);
+    return check(vkEndCommandBuffer(cmd), "vkEndCommandBuffer");
   }
 
-  Status record(const vk::FramePlan& plan) {
-    LIDARQ_TRY(begin_commands());
-    if (inputs_.staged()) {
-      const VkBufferCopy region{0, 0, plan.input_floats * sizeof(float)};
-      vkCmdCopyBuffer(cmd_, inputs_.staging()->get(), inputs_.device_buffer(), 1, &region);
-      barrier(cmd_, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
-              VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_READ_BIT);
-    }
-    vkCmdBindDescriptorSets(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_layout_.get(), 0, 1,
-                            &set_, 0, nullptr);
-    vkCmdPushConstants(cmd_, pipeline_layout_.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0,
+  Status record(const vk::SubmissionSlot& slot, const vk::FramePlan& plan) {
+    const VkCommandBuffer cmd = slot.commands();
+    LIDARQ_TRY(begin_commands(slot));
+    slot.record_upload(plan);
+    const VkDescriptorSet set = slot.descriptors();
+    vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_layout_.get(), 0, 1,
+                            &set, 0, nullptr);
+    vkCmdPushConstants(cmd, pipeline_layout_.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0,
                        sizeof(plan.constants), &plan.constants);
     const uint32_t cells = plan.constants.cells;
     const uint64_t lane_groups = vk::ceil_div(cells, plan.lane_workgroup);
     if (plan.lanes)
-      LIDARQ_TRY(dispatch(vk::Kernel::cell_stats_lanes, plan.lane_workgroup, lane_groups));
+      LIDARQ_TRY(dispatch(cmd, vk::Kernel::cell_stats_lanes, plan.lane_workgroup, lane_groups));
     else
-      LIDARQ_TRY(dispatch(vk::Kernel::cell_stats, plan.cell_workgroup, cells));
-    compute_to_compute(cmd_);
+      LIDARQ_TRY(dispatch(cmd, vk::Kernel::cell_stats, plan.cell_workgroup, cells));
+    compute_to_compute(cmd);
     if (plan.pair_kernel == vk::PairKernel::tiled)
-      LIDARQ_TRY(dispatch(vk::Kernel::cell_pairs_tiled, plan.tiled_workgroup, plan.pair_groups));
+      LIDARQ_TRY(dispatch(cmd, vk::Kernel::cell_pairs_tiled, plan.tiled_workgroup,
+                          plan.pair_groups));
     else
-      LIDARQ_TRY(dispatch(vk::Kernel::cell_pairs, plan.cell_workgroup, plan.pair_groups));
-    compute_to_compute(cmd_);
+      LIDARQ_TRY(dispatch(cmd, vk::Kernel::cell_pairs, plan.cell_workgroup, plan.pair_groups));
+    compute_to_compute(cmd);
     if (plan.lanes)
-      LIDARQ_TRY(dispatch(vk::Kernel::cell_finish_lanes, plan.lane_workgroup, lane_groups));
+      LIDARQ_TRY(dispatch(cmd, vk::Kernel::cell_finish_lanes, plan.lane_workgroup, lane_groups));
     else
-      LIDARQ_TRY(dispatch(vk::Kernel::cell_finish, plan.cell_workgroup, cells));
-    compute_to_compute(cmd_);
-    LIDARQ_TRY(dispatch(vk::Kernel::frame_score, plan.frame_workgroup, plan.frames));
-    if (results_.staged()) {
-      barrier(cmd_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
-              VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_READ_BIT);
-      const VkBufferCopy region{0, 0, plan.results_bytes};
-      vkCmdCopyBuffer(cmd_, results_.device_buffer(), results_.staging()->get(), 1, &region);
-      const VkBufferCopy frames{0, 0, plan.frames_bytes};
-      vkCmdCopyBuffer(cmd_, frames_.device_buffer(), frames_.staging()->get(), 1, &frames);
-      barrier(cmd_, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
-              VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
-    } else {
-      barrier(cmd_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
-              VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
-    }
-    return end_commands();
+      LIDARQ_TRY(dispatch(cmd, vk::Kernel::cell_finish, plan.cell_workgroup, cells));
+    compute_to_compute(cmd);
+    LIDARQ_TRY(dispatch(cmd, vk::Kernel::frame_score, plan.frame_workgroup, plan.frames));
+    slot.record_readback(plan);
+    return end_commands(slot);
   }
 
-  Status submit_and_wait() {
-    const VkFence fence = fence_.get();
-    LIDARQ_TRY(check(vkResetFences(device_.get(), 1, &fence), "vkResetFences"));
-    VkSubmitInfo submit{};
-    submit.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
-    submit.commandBufferCount = 1;
-    submit.pCommandBuffers = &cmd_;
-    LIDARQ_TRY(check(vkQueueSubmit(device_.queue(), 1, &submit, fence), "vkQueueSubmit"));
-    // Bounded: a device that never signals must not hang a safety monitor. Far longer than any
-    // frame takes even on lavapipe, so reaching it means the device is gone.
-    constexpr uint64_t kFenceTimeoutNs = 120'000'000'000ull;
-    const VkResult waited = vkWaitForFences(device_.get(), 1, &fence, VK_TRUE, kFenceTimeoutNs);
-    if (waited == VK_TIMEOUT)
-      return fail(Errc::device_lost,
-                  "vkWaitForFences: the device did not finish a frame within 120 s; treating it "
-                  "as lost",
-                  VK_TIMEOUT);
-    LIDARQ_TRY(check(waited, "vkWaitForFences"));
-    last_time_ms_.reset();
-    if (timestamps_.get() == VK_NULL_HANDLE) return {};
-    std::array<uint64_t, 2> ticks{};
-    LIDARQ_TRY(check(vkGetQueryPoolResults(device_.get(), timestamps_.get(), 0, 2, sizeof(ticks),
-                                           ticks.data(), sizeof(uint64_t),
-                                           VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT),
-                     "vkGetQueryPoolResults"));
-    const uint32_t bits = device_.timestamp_valid_bits();
-    const uint64_t mask = bits >= 64 ? ~uint64_t{0} : (uint64_t{1} << bits) - 1;
-    const uint64_t elapsed = (ticks[1] - ticks[0]) & mask;
-    last_time_ms_ = static_cast<double>(elapsed) * device_.info().timestamp_period * 1e-6;
-    return {};
+  // Fills the slot with `images` (plan.frames of them, stackable), records and submits.
+  Status submit_frames(vk::SubmissionSlot& slot, std::span<const RangeImage> images,
+                       const vk::FramePlan& plan) {
+    LIDARQ_TRY(slot.reserve(plan, allocations_));
+    LIDARQ_TRY(slot.upload(images, static_cast<int>(plan.constants.cell_rows)));
+    LIDARQ_TRY(record(slot, plan));
+    std::vector<GridShape> grids;
+    for (const RangeImage& image : images) grids.push_back(grid_shape_of(image, plan));
+    slot.set_frames(plan, std::move(grids));
+    return slot.submit();
   }
 
-  // Frame f of the submission, from its cells' and its frame's results.
-  FrameScore read_back(const vk::FramePlan& plan, const GridShape& grid, uint32_t f) const {
-    shader::FrameResult frame;
-    std::memcpy(&frame, static_cast<const unsigned char*>(frames_.host()) + f * sizeof(frame),
-                sizeof(frame));
-    const std::size_t count = plan.constants.frame_cells;
-    const auto* cells = static_cast<const shader::CellResult*>(results_.host()) + f * count;
-
-    FrameScore out;
-    out.grid = grid;
-    out.n.resize(count);
-    out.moran.resize(count);
-    out.multiplier.resize(count);
-    out.mean_intensity.resize(count);
-    for (std::size_t c = 0; c < count; ++c) {
-      out.n[c] = static_cast<int32_t>(cells[c].n);
-      out.moran[c] = cells[c].moran;
-      out.multiplier[c] = cells[c].multiplier;
-      out.mean_intensity[c] = cells[c].mean_intensity;
-    }
-    // finish_frame's rules, with the sum and the division done on the device.
-    out.cells_occupied = static_cast<int>(frame.cells_occupied);
-    if (frame.cells_occupied == 0) {
-      out.status = FrameStatus::no_returns;
-    } else if (frame.non_finite != 0) {
-      out.status = FrameStatus::non_finite;
-    } else {
-      out.status = FrameStatus::ok;
-      out.score = frame.score;
-    }
-    return out;
-  }
-
-  // Scores `images` (plan.frames of them, stackable) and appends their scores to `out`.
-  Status run(std::span<const RangeImage> images, const vk::FramePlan& plan,
-             std::vector<FrameScore>& out) {
-    LIDARQ_TRY(reserve_buffers(plan));
-    LIDARQ_TRY(upload(images, static_cast<int>(plan.constants.cell_rows)));
-    LIDARQ_TRY(record(plan));
-    LIDARQ_TRY(submit_and_wait());
+  // Waits for the slot's submission; what it moved and how long the device took become the
+  // scorer's "last" figures.
+  Status finish(vk::SubmissionSlot& slot) {
+    LIDARQ_TRY(slot.wait());
+    const vk::FramePlan& plan = slot.plan();
     last_transfer_ = {plan.input_floats * sizeof(float), plan.results_bytes + plan.frames_bytes};
-    LIDARQ_TRY(results_.invalidate());
-    LIDARQ_TRY(frames_.invalidate());
-    for (uint32_t f = 0; f < plan.frames; ++f)
-      out.push_back(read_back(plan, grid_shape_of(images[f], plan), f));
+    last_time_ms_ = slot.device_time_ms();
     return {};
   }
 
@@ -480,21 +379,15 @@ class VulkanScorerImpl final : public VulkanScorer {
   std::array<vk::ShaderModule, vk::kKernelCount> modules_;
   std::map<std::pair<vk::Kernel, uint32_t>, vk::Pipeline> pipelines_;
   vk::DescriptorPool descriptor_pool_;
-  VkDescriptorSet set_ = VK_NULL_HANDLE;  // freed with the pool
   vk::CommandPool command_pool_;
-  VkCommandBuffer cmd_ = VK_NULL_HANDLE;  // freed with the pool
-  vk::Fence fence_;
   vk::QueryPool timestamps_;
-  vk::HostBuffer inputs_;
-  vk::Buffer stats_;
-  vk::Buffer partials_;
-  vk::HostBuffer results_;
-  vk::HostBuffer frames_;
+  std::vector<vk::SubmissionSlot> slots_;        // kSlots, made in init; never reallocated
+  std::deque<vk::SubmissionSlot*> in_flight_;  // started with start(), in start order
+  uint64_t next_ticket_ = 1;
   vk::PairKernel preferred_ = vk::PairKernel::tiled;
   uint32_t max_workgroup_size_ = 1;
   double pipeline_ms_ = 0.0;
   TransferBytes last_transfer_;
-  bool descriptors_stale_ = true;
   bool lost_ = false;
   int allocations_ = 0;
   std::optional<double> last_time_ms_;

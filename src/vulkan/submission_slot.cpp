@@ -1,0 +1,237 @@
+// One submission's buffers, descriptor set, command buffer and fence (submission_slot.hpp).
+
+#include "vulkan/submission_slot.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cstring>
+
+#include "shader_config.h"
+
+namespace lidarq::vk {
+namespace {
+
+// Buffers grow in steps of this, so frames of nearly the same size share an allocation.
+constexpr VkDeviceSize kGrowthStep = 64 * 1024;
+
+// Bounded: a device that never signals must not hang a safety monitor. Far longer than any
+// frame takes even on lavapipe, so reaching it means the device is gone.
+constexpr uint64_t kFenceTimeoutNs = 120'000'000'000ull;
+
+// Makes sure a buffer holds `bytes`, calling `make` with the new size when it does not.
+template <class Make>
+Status grow(VkDeviceSize current, VkDeviceSize bytes, VkDeviceSize limit, bool& replaced,
+            int& allocations, Make make) {
+  if (bytes <= current) return {};
+  const VkDeviceSize size = std::min(((bytes + kGrowthStep - 1) / kGrowthStep) * kGrowthStep,
+                                     std::max(limit, bytes));
+  LIDARQ_TRY(make(size));
+  ++allocations;
+  replaced = true;
+  return {};
+}
+
+}  // namespace
+
+Result<SubmissionSlot> SubmissionSlot::create(const Device& device, const CommandPool& commands,
+                                              const DescriptorPool& descriptors,
+                                              VkDescriptorSetLayout layout,
+                                              VkQueryPool timestamps, uint32_t query,
+                                              bool force_staging) {
+  SubmissionSlot slot;
+  slot.device_ = device.get();
+  slot.owner_ = &device;
+  slot.force_staging_ = force_staging;
+  auto set = descriptors.allocate(layout);
+  if (!set) return set.error();
+  slot.set_ = *set;
+  auto cmd = commands.allocate();
+  if (!cmd) return cmd.error();
+  slot.cmd_ = *cmd;
+  auto fence = Fence::create(device.get());
+  if (!fence) return fence.error();
+  slot.fence_ = std::move(fence).value();
+  slot.timestamps_ = timestamps;
+  slot.query_ = query;
+  return slot;
+}
+
+Status SubmissionSlot::reserve(const vk::FramePlan& plan, int& allocations) {
+  const Device& device = *owner_;
+  const VkDeviceSize limit = device.info().max_storage_buffer_range;
+  auto host_buffer = [&](HostBuffer& target, HostAccess access) {
+    return [&, access](VkDeviceSize size) -> Status {
+      target = HostBuffer();  // free the old one before allocating its successor
+      auto b = HostBuffer::create(device, size, access, force_staging_);
+      if (!b) return b.error();
+      target = std::move(b).value();
+      return {};
+    };
+  };
+  auto device_buffer = [&](Buffer& target) {
+    return [&](VkDeviceSize size) -> Status {
+      target = Buffer();
+      auto b = make_device_buffer(device, size);
+      if (!b) return b.error();
+      target = std::move(b).value();
+      return {};
+    };
+  };
+  bool& stale = descriptors_stale_;
+  LIDARQ_TRY(grow(inputs_.size(), plan.input_floats * sizeof(float), limit, stale, allocations,
+                  host_buffer(inputs_, HostAccess::write)));
+  LIDARQ_TRY(grow(stats_.size(), plan.stats_bytes, limit, stale, allocations,
+                  device_buffer(stats_)));
+  LIDARQ_TRY(grow(partials_.size(), plan.partials_bytes, limit, stale, allocations,
+                  device_buffer(partials_)));
+  LIDARQ_TRY(grow(results_.size(), plan.results_bytes, limit, stale, allocations,
+                  host_buffer(results_, HostAccess::read)));
+  LIDARQ_TRY(grow(frames_.size(), plan.frames_bytes, limit, stale, allocations,
+                  host_buffer(frames_, HostAccess::read)));
+  if (!stale) return {};
+  const std::array<VkBuffer, shader::kBindingCount> buffers = {
+      inputs_.device_buffer(), stats_.get(), partials_.get(), results_.device_buffer(),
+      frames_.device_buffer()};
+  std::array<VkDescriptorBufferInfo, shader::kBindingCount> infos{};
+  std::array<VkWriteDescriptorSet, shader::kBindingCount> writes{};
+  for (uint32_t i = 0; i < shader::kBindingCount; ++i) {
+    infos[i] = {buffers[i], 0, VK_WHOLE_SIZE};
+    writes[i] = {};
+    writes[i].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
+    writes[i].dstSet = set_;
+    writes[i].dstBinding = i;
+    writes[i].descriptorCount = 1;
+    writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+    writes[i].pBufferInfo = &infos[i];
+  }
+  vkUpdateDescriptorSets(device_, shader::kBindingCount, writes.data(), 0, nullptr);
+  stale = false;
+  return {};
+}
+
+// Every frame's ranges, then every frame's intensities, then the elevation of every row of
+// every frame, as the shaders read the stacked image. Only differences of elevations within
+// a cell matter, so each row's is stored relative to its cell's top row, subtracted in
+// double: small values whose float differences keep their digits (absolute elevations near
+// 25 degrees lose ~1e-5 of a 0.4-degree step).
+Status SubmissionSlot::upload(std::span<const RangeImage> images, int cell_rows) {
+  auto* out = static_cast<float*>(inputs_.host());
+  const std::size_t pixels = images[0].range.size(), rows = images[0].geometry.rows;
+  const std::size_t frames = images.size();
+  for (std::size_t f = 0; f < frames; ++f) {
+    const RangeImage& image = images[f];
+    std::memcpy(out + f * pixels, image.range.data(), pixels * sizeof(float));
+    std::memcpy(out + (frames + f) * pixels, image.intensity.data(), pixels * sizeof(float));
+    const ImageGeometry& g = image.geometry;
+    float* angles = out + 2 * frames * pixels + f * rows;
+    for (int u = 0; u < g.rows; ++u)
+      angles[u] = static_cast<float>(g.row_angle(u) - g.row_angle(u - u % cell_rows));
+  }
+  return inputs_.flush();
+}
+
+void SubmissionSlot::record_upload(const vk::FramePlan& plan) const {
+  if (!inputs_.staged()) return;
+  const VkBufferCopy region{0, 0, plan.input_floats * sizeof(float)};
+  vkCmdCopyBuffer(cmd_, inputs_.staging()->get(), inputs_.device_buffer(), 1, &region);
+  memory_barrier(cmd_, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
+          VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_READ_BIT);
+}
+
+void SubmissionSlot::record_readback(const vk::FramePlan& plan) const {
+  if (!results_.staged()) {
+    memory_barrier(cmd_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
+            VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
+    return;
+  }
+  memory_barrier(cmd_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
+          VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_READ_BIT);
+  const VkBufferCopy region{0, 0, plan.results_bytes};
+  vkCmdCopyBuffer(cmd_, results_.device_buffer(), results_.staging()->get(), 1, &region);
+  const VkBufferCopy frames{0, 0, plan.frames_bytes};
+  vkCmdCopyBuffer(cmd_, frames_.device_buffer(), frames_.staging()->get(), 1, &frames);
+  memory_barrier(cmd_, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
+          VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
+}
+
+Status SubmissionSlot::submit() {
+  const Device& device = *owner_;
+  const VkFence fence = fence_.get();
+  LIDARQ_TRY(check(vkResetFences(device_, 1, &fence), "vkResetFences"));
+  VkSubmitInfo submit{};
+  submit.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
+  submit.commandBufferCount = 1;
+  submit.pCommandBuffers = &cmd_;
+  LIDARQ_TRY(check(vkQueueSubmit(device.queue(), 1, &submit, fence), "vkQueueSubmit"));
+  busy_ = true;
+  return {};
+}
+
+Status SubmissionSlot::wait() {
+  const Device& device = *owner_;
+  // Not busy once this returns, whatever happened: a lost device never signals, and the
+  // scorer refuses further frames then anyway.
+  busy_ = false;
+  ticket = 0;
+  const VkFence fence = fence_.get();
+  const VkResult waited = vkWaitForFences(device_, 1, &fence, VK_TRUE, kFenceTimeoutNs);
+  if (waited == VK_TIMEOUT)
+    return fail(Errc::device_lost,
+                "vkWaitForFences: the device did not finish a frame within 120 s; treating it "
+                "as lost",
+                VK_TIMEOUT);
+  LIDARQ_TRY(check(waited, "vkWaitForFences"));
+  LIDARQ_TRY(results_.invalidate());
+  LIDARQ_TRY(frames_.invalidate());
+  device_time_ms_.reset();
+  if (timestamps_ == VK_NULL_HANDLE) return {};
+  std::array<uint64_t, 2> ticks{};
+  LIDARQ_TRY(check(vkGetQueryPoolResults(device_, timestamps_, query_, 2, sizeof(ticks),
+                                         ticks.data(), sizeof(uint64_t),
+                                         VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT),
+                   "vkGetQueryPoolResults"));
+  const uint32_t bits = device.timestamp_valid_bits();
+  const uint64_t mask = bits >= 64 ? ~uint64_t{0} : (uint64_t{1} << bits) - 1;
+  const uint64_t elapsed = (ticks[1] - ticks[0]) & mask;
+  device_time_ms_ = static_cast<double>(elapsed) * device.info().timestamp_period * 1e-6;
+  return {};
+}
+
+void SubmissionSlot::set_frames(const vk::FramePlan& plan, std::vector<GridShape> grids) {
+  plan_ = plan;
+  grids_ = std::move(grids);
+}
+
+FrameScore SubmissionSlot::read_back(uint32_t f) const {
+  shader::FrameResult frame;
+  std::memcpy(&frame, static_cast<const unsigned char*>(frames_.host()) + f * sizeof(frame),
+              sizeof(frame));
+  const std::size_t count = plan_.constants.frame_cells;
+  const auto* cells = static_cast<const shader::CellResult*>(results_.host()) + f * count;
+
+  FrameScore out;
+  out.grid = grids_[f];
+  out.n.resize(count);
+  out.moran.resize(count);
+  out.multiplier.resize(count);
+  out.mean_intensity.resize(count);
+  for (std::size_t c = 0; c < count; ++c) {
+    out.n[c] = static_cast<int32_t>(cells[c].n);
+    out.moran[c] = cells[c].moran;
+    out.multiplier[c] = cells[c].multiplier;
+    out.mean_intensity[c] = cells[c].mean_intensity;
+  }
+  // finish_frame's rules, with the sum and the division done on the device.
+  out.cells_occupied = static_cast<int>(frame.cells_occupied);
+  if (frame.cells_occupied == 0) {
+    out.status = FrameStatus::no_returns;
+  } else if (frame.non_finite != 0) {
+    out.status = FrameStatus::non_finite;
+  } else {
+    out.status = FrameStatus::ok;
+    out.score = frame.score;
+  }
+  return out;
+}
+
+}  // namespace lidarq::vk

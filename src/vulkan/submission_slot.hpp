@@ -1,0 +1,83 @@
+#pragma once
+// What one submission in flight owns: its input, intermediate and result buffers, the
+// descriptor set that binds them, a command buffer, a fence and two timestamp queries. The
+// Vulkan scorer keeps two, so one frame can be uploaded and submitted while the other computes
+// (Scorer::start / collect); a synchronous score uses whichever is free.
+
+#include <vulkan/vulkan.h>
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "lidarq/metric.hpp"
+#include "lidarq/range_image.hpp"
+#include "lidarq/result.hpp"
+#include "vulkan/buffer.hpp"
+#include "vulkan/frame_plan.hpp"
+#include "vulkan/handles.hpp"
+
+namespace lidarq::vk {
+
+class SubmissionSlot {
+ public:
+  /// A slot with its command buffer, fence and descriptor set; buffers come with reserve().
+  /// `query` is the first of its two timestamp queries in `timestamps` (none when null).
+  static Result<SubmissionSlot> create(const Device& device, const CommandPool& commands,
+                                       const DescriptorPool& descriptors,
+                                       VkDescriptorSetLayout layout, VkQueryPool timestamps,
+                                       uint32_t query, bool force_staging);
+
+  /// Makes the buffers hold `plan` (growing, never shrinking) and rebinds them if any was
+  /// replaced; counts each new buffer in `allocations`.
+  Status reserve(const vk::FramePlan& plan, int& allocations);
+  /// Writes the stacked image of `images` into the input buffer (layout: upload() in the .cpp).
+  Status upload(std::span<const RangeImage> images, int cell_rows);
+  /// Records the copy from staging into the input buffer, if staged, and the barrier after it.
+  void record_upload(const vk::FramePlan& plan) const;
+  /// Records the copies of the results into their staging buffers, if staged, and the barrier
+  /// that makes them visible to the host.
+  void record_readback(const vk::FramePlan& plan) const;
+  /// Submits the recorded command buffer; the slot is busy until wait() returns.
+  Status submit();
+  /// Waits (bounded) for the submission; reads the timestamps into device_time_ms().
+  Status wait();
+  /// Frame f of the finished submission, from its cells' and its frame's results.
+  FrameScore read_back(uint32_t f) const;
+
+  VkCommandBuffer commands() const { return cmd_; }
+  VkDescriptorSet descriptors() const { return set_; }
+  VkQueryPool timestamps() const { return timestamps_; }
+  uint32_t first_query() const { return query_; }
+  bool busy() const { return busy_; }
+  /// The submission's plan and each frame's grid (what read_back needs).
+  void set_frames(const vk::FramePlan& plan, std::vector<GridShape> grids);
+  const vk::FramePlan& plan() const { return plan_; }
+  std::optional<double> device_time_ms() const { return device_time_ms_; }
+  uint64_t ticket = 0;  // the Scorer::start ticket while in flight, else 0
+
+ private:
+  SubmissionSlot() = default;
+
+  VkDevice device_ = VK_NULL_HANDLE;
+  const Device* owner_ = nullptr;  // the scorer's device, which outlives its slots
+  bool force_staging_ = false;
+  HostBuffer inputs_;
+  Buffer stats_;
+  Buffer partials_;
+  HostBuffer results_;
+  HostBuffer frames_;
+  VkDescriptorSet set_ = VK_NULL_HANDLE;  // freed with the pool
+  VkCommandBuffer cmd_ = VK_NULL_HANDLE;  // freed with the pool
+  Fence fence_;
+  VkQueryPool timestamps_ = VK_NULL_HANDLE;
+  uint32_t query_ = 0;
+  bool descriptors_stale_ = true;
+  bool busy_ = false;
+  vk::FramePlan plan_;
+  std::vector<GridShape> grids_;
+  std::optional<double> device_time_ms_;
+};
+
+}  // namespace lidarq::vk
