@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstring>
 #include <ctime>
+#include <deque>
 #include <functional>
 #include <map>
 #include <memory>
@@ -65,6 +66,7 @@ struct Case {
   CellSize cell;
   Weights weights;
   int batch;
+  int in_flight = 1;  // frames started before the oldest is collected (Scorer::start)
 
   MetricConfig config() const {
     MetricConfig c;
@@ -75,8 +77,9 @@ struct Case {
     return c;
   }
   std::string key() const {
-    return fmt::format("{}/{}x{}/{}/batch:{}", sensor->name, cell.rows, cell.cols,
-                       to_string(weights), batch);
+    return fmt::format("{}/{}x{}/{}/batch:{}{}", sensor->name, cell.rows, cell.cols,
+                       to_string(weights), batch,
+                       in_flight > 1 ? fmt::format("/in-flight:{}", in_flight) : "");
   }
 };
 
@@ -141,6 +144,29 @@ Result<Scorer*> scorer_for(const Path& path) {
   return it->second.get();
 }
 
+// The frames scored one at a time through start/collect, up to `depth` in flight: frame k+1
+// is uploaded and submitted before frame k is collected.
+Result<std::vector<FrameScore>> run_pipelined(Scorer& scorer, std::span<const RangeImage> images,
+                                              const MetricConfig& config, int depth) {
+  std::vector<FrameScore> out;
+  std::deque<Ticket> pending;
+  auto collect_oldest = [&]() -> Status {
+    auto s = scorer.collect(pending.front());
+    pending.pop_front();
+    if (!s) return s.error();
+    out.push_back(std::move(s).value());
+    return {};
+  };
+  for (const RangeImage& image : images) {
+    if (static_cast<int>(pending.size()) == depth) LIDARQ_TRY(collect_oldest());
+    auto t = scorer.start(image, config);
+    if (!t) return t.error();
+    pending.push_back(*t);
+  }
+  while (!pending.empty()) LIDARQ_TRY(collect_oldest());
+  return out;
+}
+
 Result<std::vector<FrameScore>> run_path(Scorer& scorer, std::span<const RangeImage> images,
                                          const MetricConfig& config) {
   if (images.size() == 1) {
@@ -169,13 +195,15 @@ std::string verify(const Path& path, Scorer& scorer, const Case& k) {
   if (path.name == "reference") return {};  // the oracle itself
   const SensorFrames& sf = frames()[k.sensor->name];
   const MetricConfig config = k.config();
-  const std::span<const RangeImage> images(sf.pool.ring.data(), static_cast<std::size_t>(k.batch));
-  auto got = run_path(scorer, images, config);
+  const std::span<const RangeImage> images(sf.pool.ring.data(),
+                                           static_cast<std::size_t>(std::max(k.batch, k.in_flight)));
+  auto got = k.in_flight > 1 ? run_pipelined(scorer, images, config, k.in_flight)
+                             : run_path(scorer, images, config);
   if (!got) return "scoring failed: " + got.error().message;
   const auto& costs = sf.costs.at({k.cell.rows, k.cell.cols});
   // The first frame, and in a batch also the last distinct one (WADS when the data is there).
   std::vector<int> checked = {0};
-  if (k.batch > 1) checked.push_back(std::min(k.batch, sf.pool.distinct) - 1);
+  if (images.size() > 1) checked.push_back(std::min<int>(static_cast<int>(images.size()), sf.pool.distinct) - 1);
   for (int f : checked) {
     const FrameScore& mine = (*got)[static_cast<std::size_t>(f)];
     std::string m;
@@ -217,14 +245,36 @@ void run_case(benchmark::State& state, const Path& path, const Case& k) {
   timespec cpu0{}, cpu1{};
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &cpu0);
   const auto start = std::chrono::steady_clock::now();
+  // In-flight cases keep frames in flight across iterations: each iteration starts one frame
+  // and collects the oldest once `in_flight` are out; the last are collected after the loop.
+  std::deque<Ticket> pending;
+  auto failed = [&](const Error& e) { state.SkipWithError(e.message.c_str()); };
   for (auto _ : state) {
-    const std::span<const RangeImage> images(sf.pool.ring.data() + first, static_cast<std::size_t>(k.batch));
-    auto out = run_path(**scorer, images, config);
-    if (!out) {
-      state.SkipWithError(out.error().message.c_str());
-      break;
+    if (k.in_flight > 1) {
+      if (static_cast<int>(pending.size()) == k.in_flight) {
+        auto got = (*scorer)->collect(pending.front());
+        pending.pop_front();
+        if (!got) {
+          failed(got.error());
+          break;
+        }
+        benchmark::DoNotOptimize(got->moran.data());
+      }
+      auto t = (*scorer)->start(sf.pool.ring[static_cast<std::size_t>(first)], config);
+      if (!t) {
+        failed(t.error());
+        break;
+      }
+      pending.push_back(*t);
+    } else {
+      const std::span<const RangeImage> images(sf.pool.ring.data() + first, static_cast<std::size_t>(k.batch));
+      auto out = run_path(**scorer, images, config);
+      if (!out) {
+        failed(out.error());
+        break;
+      }
+      benchmark::DoNotOptimize(out->data());
     }
-    benchmark::DoNotOptimize(out->data());
     if (vulkan && vulkan->last_device_time_ms()) {
       device_ms += *vulkan->last_device_time_ms();  // one submission holds the whole batch
       ++submissions_timed;
@@ -236,6 +286,7 @@ void run_case(benchmark::State& state, const Path& path, const Case& k) {
     }
     first = (first + k.batch) % sf.pool.distinct;
   }
+  for (; !pending.empty(); pending.pop_front()) (void)(*scorer)->collect(pending.front());
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &cpu1);
   using benchmark::Counter;
@@ -302,6 +353,13 @@ std::vector<std::pair<CellSize, bool>> cells_of(const Sensor& s) {
   return out;
 }
 
+void register_case(const Path& path, const Case& k) {
+  benchmark::RegisterBenchmark(("score/" + path.name + "/" + k.key()).c_str(),
+                               [path, k](benchmark::State& st) { run_case(st, path, k); })
+      ->UseRealTime()
+      ->Unit(benchmark::kMillisecond);
+}
+
 void register_all() {
   for (const Sensor& s : sensors()) {
     SensorFrames& sf = frames()[s.name];
@@ -321,10 +379,11 @@ void register_all() {
             if (path.name == "naive" && squares * kNaiveSecondsPerPair > kNaiveMaxSeconds) continue;
             if (path.name == "reference" && squares * kReferenceSecondsPerPair > kReferenceMaxSeconds)
               continue;
-            benchmark::RegisterBenchmark(("score/" + path.name + "/" + k.key()).c_str(),
-                                         [path, k](benchmark::State& st) { run_case(st, path, k); })
-                ->UseRealTime()
-                ->Unit(benchmark::kMillisecond);
+            register_case(path, k);
+            // Double buffering: one frame at a time, the next uploaded while this computes.
+            if (path.name.starts_with("vulkan") && batch == 1 && !sweep &&
+                w == Weights::inverse_square)
+              register_case(path, Case{&s, cell, w, 1, 2});
           }
         }
     }

@@ -1,7 +1,7 @@
 // The Vulkan scorer against lidarq's double-precision reference scorer on random range images
 // of awkward sizes, on edge cases and on real frames, with the subgroup reductions, the
 // shared-memory fallback, the staged-buffer path, the per-pixel pair kernel (the tiled one is
-// the default) and batches of frames in one submission. Every scorer runs under the validation
+// the default), batches of frames in one submission and two frames in flight (start/collect). Every scorer runs under the validation
 // layer, and each test fails on any message, checked after the scorer (device, instance) is
 // gone.
 
@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <deque>
 #include <random>
 #include <sstream>
 
@@ -512,6 +513,117 @@ TEST(VulkanScorer, RecordsDeviceTime) {
   });
 }
 
+// Double buffering: two frames in flight through start/collect, each in its own slot, of
+// different grids and cell sizes so both slots grow their buffers, interleaved with
+// synchronous score() calls that take whichever slot is free. Every result must equal the
+// reference, on every buffer and reduction path.
+TEST(VulkanScorer, TwoFramesInFlightMatchTheReference) {
+  for (Path path : {Path::default_path, Path::shared_reduction, Path::staged_buffers}) {
+    with_scorer(path, [path](VulkanScorer& scorer) {
+      ASSERT_EQ(scorer.max_in_flight(), 2);
+      std::vector<Case> cases;
+      for (uint32_t seed = 1; seed <= 7; ++seed) {
+        const bool big = seed % 3 == 0;
+        Case c = make_case(big ? 8 : 4, big ? 32 : 16, big ? 4 : 3, big ? 9 : 7,
+                           seed == 5 ? 0.0 : 0.8,
+                           seed % 2 ? Structure::smooth : Structure::scattered, seed);
+        c.elevation_table = seed == 4;
+        if (seed % 2) c.config.gamma_ref = 0.4;
+        cases.push_back(c);
+      }
+      std::vector<RangeImage> images;
+      for (const Case& c : cases) images.push_back(make_image(c));
+      auto reference = [&](std::size_t f) {
+        auto r = make_reference_scorer()->score(images[f], cases[f].config);
+        EXPECT_TRUE(r.ok());
+        return std::move(r).value();
+      };
+      const std::string where = to_string(path);
+
+      // Depth 2 over every frame: frame f+1 is submitted before frame f is collected.
+      std::deque<std::pair<Ticket, std::size_t>> pending;
+      int allocations_after_first_round = -1;
+      for (int round = 0; round < 2; ++round) {
+        for (std::size_t f = 0; f < images.size(); ++f) {
+          if (pending.size() == 2) {
+            auto [ticket, g] = pending.front();
+            pending.pop_front();
+            auto got = scorer.collect(ticket);
+            ASSERT_TRUE(got.ok()) << where << ": " << got.error().message;
+            expect_match(reference(g), *got, where + ": in flight, frame " + std::to_string(g));
+          }
+          // Each image is a temporary copy that dies at once: start() must have copied it.
+          auto t = scorer.start(RangeImage(images[f]), cases[f].config);
+          ASSERT_TRUE(t.ok()) << where << ": " << t.error().message;
+          pending.push_back({*t, f});
+        }
+        for (; !pending.empty(); pending.pop_front()) {
+          auto got = scorer.collect(pending.front().first);
+          ASSERT_TRUE(got.ok()) << where << ": " << got.error().message;
+          expect_match(reference(pending.front().second), *got, where + ": last in flight");
+        }
+        if (round == 0) allocations_after_first_round = scorer.buffer_allocations();
+      }
+      EXPECT_EQ(scorer.buffer_allocations(), allocations_after_first_round)
+          << "the second round of the same frames allocated";
+
+      // One in flight: a synchronous frame takes the other slot.
+      auto first = scorer.start(images[0], cases[0].config);
+      ASSERT_TRUE(first.ok());
+      auto sync = scorer.score(images[2], cases[2].config);
+      ASSERT_TRUE(sync.ok()) << sync.error().message;
+      expect_match(reference(2), *sync, where + ": score() beside a frame in flight");
+      // Two in flight: a third start and a synchronous score are refused, not queued.
+      auto second = scorer.start(images[1], cases[1].config);
+      ASSERT_TRUE(second.ok());
+      auto third = scorer.start(images[3], cases[3].config);
+      ASSERT_FALSE(third.ok());
+      EXPECT_EQ(third.error().code, Errc::invalid_argument);
+      auto refused = scorer.score(images[3], cases[3].config);
+      ASSERT_FALSE(refused.ok());
+      EXPECT_EQ(refused.error().code, Errc::invalid_argument);
+      // Out of order is refused and changes nothing.
+      auto wrong = scorer.collect(*second);
+      ASSERT_FALSE(wrong.ok());
+      EXPECT_EQ(wrong.error().code, Errc::invalid_argument);
+      auto a = scorer.collect(*first);
+      auto b = scorer.collect(*second);
+      ASSERT_TRUE(a.ok() && b.ok());
+      expect_match(reference(0), *a, where + ": first after the refusals");
+      expect_match(reference(1), *b, where + ": second after the refusals");
+      EXPECT_FALSE(scorer.collect(*second).ok()) << "collected twice";
+      // A bad frame is refused at start and takes no slot.
+      RangeImage bad = images[0];
+      bad.range.pop_back();
+      EXPECT_FALSE(scorer.start(bad, cases[0].config).ok());
+      EXPECT_TRUE(scorer.start(images[0], cases[0].config).ok());
+      EXPECT_TRUE(scorer.start(images[1], cases[1].config).ok());
+      // Destroyed with both frames still in flight: the validation layer checks the teardown.
+    });
+  }
+}
+
+// Host backends score inside start(): one frame in flight at most, the same scores.
+TEST(Scorer, HostBackendsStartAndCollectInOrder) {
+  const Case c = make_case(4, 16, 3, 5, 0.8, Structure::scattered, 9);
+  const RangeImage image = make_image(c);
+  for (const char* backend : {"cpu", "reference"}) {
+    auto scorer = make_scorer(backend);
+    ASSERT_TRUE(scorer.ok());
+    Scorer& s = **scorer;
+    EXPECT_EQ(s.max_in_flight(), 1);
+    auto t = s.start(image, c.config);
+    ASSERT_TRUE(t.ok());
+    EXPECT_FALSE(s.start(image, c.config).ok()) << backend << ": a second frame in flight";
+    auto got = s.collect(*t);
+    ASSERT_TRUE(got.ok());
+    auto direct = s.score(image, c.config);
+    ASSERT_TRUE(direct.ok());
+    expect_match(*direct, *got, std::string(backend) + ": start/collect vs score");
+    EXPECT_FALSE(s.collect(*t).ok()) << backend << ": collected twice";
+  }
+}
+
 // Real frames projected to 64 x 2048: KITTI (clear) and WADS (snow), at the default 8 x 64
 // cells and at 64 x 64.
 struct RealFrame {
@@ -543,6 +655,20 @@ TEST_P(RealFrames, MatchReference) {
                         std::string(GetParam().file) + ", cells " + std::to_string(a) + "x" +
                             std::to_string(b));
     }
+    // Both cell sizes in flight at once, one per slot.
+    MetricConfig fine, coarse;
+    fine.cell_rows = 8;
+    fine.cell_cols = 64;
+    coarse.cell_rows = coarse.cell_cols = 64;
+    fine.gamma_ref = coarse.gamma_ref = GetParam().gamma_ref;
+    auto t1 = scorer.start(*image, fine);
+    auto t2 = scorer.start(*image, coarse);
+    ASSERT_TRUE(t1.ok() && t2.ok());
+    auto s1 = scorer.collect(*t1);
+    auto s2 = scorer.collect(*t2);
+    ASSERT_TRUE(s1.ok() && s2.ok());
+    expect_match(*make_reference_scorer()->score(*image, fine), *s1, "in flight, 8x64");
+    expect_match(*make_reference_scorer()->score(*image, coarse), *s2, "in flight, 64x64");
   });
 }
 

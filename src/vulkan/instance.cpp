@@ -25,6 +25,16 @@ VKAPI_ATTR VkBool32 VKAPI_CALL record_message(VkDebugUtilsMessageSeverityFlagBit
   return VK_FALSE;
 }
 
+bool layer_has_extension(const char* layer, const char* extension) {
+  uint32_t count = 0;
+  if (vkEnumerateInstanceExtensionProperties(layer, &count, nullptr) != VK_SUCCESS) return false;
+  std::vector<VkExtensionProperties> all(count);
+  if (vkEnumerateInstanceExtensionProperties(layer, &count, all.data()) != VK_SUCCESS) return false;
+  for (const auto& e : all)
+    if (std::strcmp(e.extensionName, extension) == 0) return true;
+  return false;
+}
+
 bool has_layer(const char* name) {
   uint32_t count = 0;
   if (vkEnumerateInstanceLayerProperties(&count, nullptr) != VK_SUCCESS) return false;
@@ -61,6 +71,13 @@ Result<Instance> Instance::create(std::shared_ptr<ValidationLog> log) {
   messenger_info.pfnUserCallback = record_message;
   messenger_info.pUserData = log.get();
 
+  const VkValidationFeatureEnableEXT enables[] = {
+      VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT};
+  VkValidationFeaturesEXT validation_features{};
+  validation_features.sType = VK_STRUCTURE_TYPE_VALIDATION_FEATURES_EXT;
+  validation_features.enabledValidationFeatureCount = 1;
+  validation_features.pEnabledValidationFeatures = enables;
+
   VkInstanceCreateInfo info{};
   info.sType = VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO;
   info.pApplicationInfo = &app;
@@ -72,6 +89,13 @@ Result<Instance> Instance::create(std::shared_ptr<ValidationLog> log) {
     extensions.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
     // Chained so vkCreateInstance and vkDestroyInstance report into the log too.
     info.pNext = &messenger_info;
+    // Synchronization validation as well: a missing barrier between passes, or between the
+    // two submissions in flight, is a message like any other.
+    if (layer_has_extension(kValidationLayer, VK_EXT_VALIDATION_FEATURES_EXTENSION_NAME)) {
+      extensions.push_back(VK_EXT_VALIDATION_FEATURES_EXTENSION_NAME);
+      validation_features.pNext = info.pNext;
+      info.pNext = &validation_features;
+    }
   }
   info.enabledLayerCount = static_cast<uint32_t>(layers.size());
   info.ppEnabledLayerNames = layers.data();
