@@ -134,6 +134,28 @@ TEST_F(DeviceFaults, DeviceLostAtFenceWaitIsDeviceLost) {
   EXPECT_FALSE(sc.score(image_, config_).ok());
 }
 
+// Lost at the first fence wait with two frames in flight: both collects report the loss (the
+// second frame's fence may well signal, but nothing from that device is trusted), later
+// starts are refused, and the teardown with nothing in flight is clean.
+TEST_F(DeviceFaults, DeviceLostWithTwoFramesInFlightLosesBoth) {
+  Scorer& sc = scorer();
+  ASSERT_NE(scorer_, nullptr);
+  ASSERT_EQ(sc.max_in_flight(), 2);
+  vk::inject_fault(FaultPoint::wait, VK_ERROR_DEVICE_LOST, 0);
+  auto first = sc.start(image_, config_);
+  auto second = sc.start(image_, config_);
+  ASSERT_TRUE(first.ok() && second.ok());
+  for (Ticket t : {*first, *second}) {
+    auto lost = sc.collect(t);
+    ASSERT_FALSE(lost.ok());
+    EXPECT_EQ(lost.error().code, Errc::device_lost) << lost.error().message;
+  }
+  vk::clear_faults();
+  auto later = sc.start(image_, config_);
+  ASSERT_FALSE(later.ok());
+  EXPECT_EQ(later.error().code, Errc::device_lost);
+}
+
 TEST_F(DeviceFaults, AFreshScorerAfterALossScoresLikeTheReference) {
   {
     Scorer& sc = scorer();

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <condition_variable>
@@ -14,7 +15,9 @@
 #include <thread>
 #include <vector>
 
+#include "lidarq/io.hpp"
 #include "lidarq/monitor.hpp"
+#include "lidarq/projection.hpp"
 #include "support/test_env.hpp"
 
 namespace lidarq {
@@ -570,6 +573,244 @@ TEST(Monitor, DestroyingWithFramesInFlightDoesNotHang) {
   for (int i = 0; i < 20; ++i) ASSERT_TRUE(mon->submit(scripted_frame(0.5), i).ok());
   mon.reset();  // joins both threads; the test would time out otherwise
   SUCCEED();
+}
+
+// ---- Double buffering: two frames in flight ----
+
+// What a pipelined scorer saw, in order ("start 3", "collect 3"), shared with the test.
+struct EventLog {
+  std::mutex m;
+  std::vector<std::string> events;
+  int most_in_flight = 0;
+  void add(std::string e) {
+    std::lock_guard lk(m);
+    events.push_back(std::move(e));
+  }
+  std::size_t index_of(const std::string& e) {
+    std::lock_guard lk(m);
+    return static_cast<std::size_t>(std::find(events.begin(), events.end(), e) - events.begin());
+  }
+};
+
+// Forwards to `inner` and takes up to two frames in flight through start/collect, logging each
+// call with the frame's scripted id (intensity[1]); its first start waits at `gate`, so a test
+// can stage the next frames before the first one is out.
+class PipelinedScorer : public Scorer {
+ public:
+  PipelinedScorer(std::unique_ptr<Scorer> inner, std::shared_ptr<EventLog> log,
+                  std::shared_ptr<ScriptedScorer::Gate> gate, int fail_collect = -1)
+      : inner_(std::move(inner)), log_(std::move(log)), gate_(std::move(gate)),
+        fail_collect_(fail_collect) {}
+
+  Result<FrameScore> score(const RangeImage& image, const MetricConfig& config) override {
+    return inner_->score(image, config);
+  }
+  Result<Ticket> start(const RangeImage& image, const MetricConfig& config) override {
+    if (gate_ && starts_ == 0) {
+      std::unique_lock lk(gate_->m);
+      gate_->entered = true;
+      gate_->cv.notify_all();
+      gate_->cv.wait(lk, [&] { return gate_->open; });
+    }
+    ++starts_;
+    log_->add("start " + id_of(image));
+    ids_.push_back(id_of(image));
+    Result<Ticket> t = Ticket{next_++};
+    if (inner_->max_in_flight() >= 2)
+      t = inner_->start(image, config);
+    else
+      held_.push_back({image, config});  // a host fake: scored at collect
+    if (t) {
+      std::lock_guard lk(log_->m);
+      log_->most_in_flight = std::max(log_->most_in_flight, static_cast<int>(ids_.size()));
+    }
+    return t;
+  }
+  Result<FrameScore> collect(Ticket ticket) override {
+    const std::string id = ids_.front();
+    ids_.erase(ids_.begin());
+    log_->add("collect " + id);
+    Result<FrameScore> r = fail(Errc::internal, "unset");
+    if (held_.empty()) {
+      r = inner_->collect(ticket);
+    } else {
+      r = inner_->score(held_.front().first, held_.front().second);
+      held_.erase(held_.begin());
+    }
+    if (collects_++ == fail_collect_) return fail(Errc::device_lost, "scripted loss at collect");
+    return r;
+  }
+  int max_in_flight() const override { return 2; }
+  std::string backend() const override { return inner_->backend(); }
+  std::string device() const override { return inner_->device(); }
+
+  static std::string id_of(const RangeImage& im) {
+    return std::to_string(static_cast<int>(im.intensity.size() > 1 ? im.intensity[1] : -1));
+  }
+
+ private:
+  std::unique_ptr<Scorer> inner_;
+  std::shared_ptr<EventLog> log_;
+  std::shared_ptr<ScriptedScorer::Gate> gate_;
+  std::vector<std::string> ids_;
+  std::vector<std::pair<RangeImage, MetricConfig>> held_;
+  uint64_t next_ = 1;
+  int fail_collect_;
+  int starts_ = 0, collects_ = 0;
+};
+
+// Submits frame 0, waits until its start() is held at the gate, then submits 1..3 (under
+// Backpressure::block, frame 3's submit returns only once frame 1 is staged) and opens the
+// gate: frame 1 is then waiting when frame 0 has been started.
+void submit_with_frame_one_staged(Monitor& mon, const std::vector<RangeImage>& frames,
+                                  ScriptedScorer::Gate& gate) {
+  ASSERT_GE(frames.size(), 4u);
+  ASSERT_TRUE(mon.submit(frames[0], 0.0).ok());
+  {
+    std::unique_lock lk(gate.m);
+    gate.cv.wait(lk, [&] { return gate.entered; });
+  }
+  for (std::size_t i = 1; i < 4; ++i) ASSERT_TRUE(mon.submit(frames[i], 0.1 * i).ok());
+  {
+    std::lock_guard lk(gate.m);
+    gate.open = true;
+  }
+  gate.cv.notify_all();
+  for (std::size_t i = 4; i < frames.size(); ++i) ASSERT_TRUE(mon.submit(frames[i], 0.1 * i).ok());
+}
+
+RangeImage numbered(RangeImage im, int id) {
+  im.intensity[1] = static_cast<float>(id);
+  return im;
+}
+
+TEST(Monitor, StartsTheNextFrameBeforeCollectingThisOne) {
+  auto log = std::make_shared<EventLog>();
+  auto gate = std::make_shared<ScriptedScorer::Gate>();
+  auto o = fake_options([log, gate](const std::string& name) -> Result<std::unique_ptr<Scorer>> {
+    return std::unique_ptr<Scorer>(
+        std::make_unique<PipelinedScorer>(std::make_unique<ScriptedScorer>(name), log, gate));
+  });
+  o.backpressure = Backpressure::block;
+  auto mon = make_monitor(std::move(o));
+  ASSERT_TRUE(mon);
+  std::vector<RangeImage> frames;
+  for (int i = 0; i < 8; ++i) frames.push_back(numbered(scripted_frame(0.1 + 0.1 * (i % 5)), i));
+  submit_with_frame_one_staged(*mon, frames, *gate);
+  mon->close();
+  const auto reports = drain(*mon);
+  ASSERT_EQ(reports.size(), frames.size());
+  for (std::size_t i = 0; i < reports.size(); ++i) {
+    SCOPED_TRACE(i);
+    EXPECT_EQ(reports[i].sequence, i);
+    EXPECT_NEAR(reports[i].score.value_or(-9), 0.1 + 0.1 * (i % 5), 1e-6);
+    EXPECT_TRUE(reports[i].warning.empty()) << reports[i].warning;
+  }
+  // Frame 1 went to the device while frame 0 was still on it, and never more than two.
+  EXPECT_LT(log->index_of("start 1"), log->index_of("collect 0"));
+  EXPECT_EQ(log->most_in_flight, 2);
+  for (int i = 0; i < 8; ++i)
+    EXPECT_LT(log->index_of("start " + std::to_string(i)),
+              log->index_of("collect " + std::to_string(i)));
+}
+
+// The device fails while two frames are in flight: both are rescored on the fallback, in
+// order, with one switch; nothing is a fault.
+TEST(Monitor, ADeviceLossWithTwoFramesInFlightRescoresBoth) {
+  auto log = std::make_shared<EventLog>();
+  auto gate = std::make_shared<ScriptedScorer::Gate>();
+  auto o = fake_options([log, gate](const std::string& name) -> Result<std::unique_ptr<Scorer>> {
+    if (name == "cpu") return make_scorer("cpu");
+    return std::unique_ptr<Scorer>(std::make_unique<PipelinedScorer>(
+        std::make_unique<ScriptedScorer>(name), log, gate, /*fail_collect=*/0));
+  });
+  o.fallback_backend = "cpu";
+  o.backpressure = Backpressure::block;
+  auto mon = make_monitor(std::move(o));
+  ASSERT_TRUE(mon);
+  std::vector<RangeImage> frames;
+  for (int i = 0; i < 5; ++i) frames.push_back(numbered(scripted_frame(0.5), i));
+  submit_with_frame_one_staged(*mon, frames, *gate);
+  mon->close();
+  const auto reports = drain(*mon);
+  ASSERT_EQ(reports.size(), frames.size());
+  auto cpu = make_scorer("cpu");
+  ASSERT_TRUE(cpu.ok());
+  for (std::size_t i = 0; i < reports.size(); ++i) {
+    SCOPED_TRACE(i);
+    EXPECT_EQ(reports[i].sequence, i);
+    EXPECT_EQ(reports[i].backend, "cpu");
+    EXPECT_NE(reports[i].state, S::fault);
+    auto want = (*cpu)->score(frames[i], one_cell());
+    ASSERT_TRUE(want.ok() && want->score);
+    EXPECT_NEAR(reports[i].score.value_or(-9), *want->score, 1e-9);
+  }
+  EXPECT_LT(log->index_of("start 1"), log->index_of("collect 0"));
+  EXPECT_NE(reports[0].warning.find("device_lost"), std::string::npos) << reports[0].warning;
+  EXPECT_NE(reports[1].warning.find("rescored on cpu"), std::string::npos) << reports[1].warning;
+  EXPECT_EQ(mon->counters().fallbacks, 1u);
+  EXPECT_EQ(mon->backend(), "cpu");
+}
+
+// The same on the real Vulkan scorer (lavapipe in CI) under the validation layer: KITTI
+// frames, two in flight, every report equal to the reference score.
+TEST(Monitor, VulkanWithTwoFramesInFlightMatchesTheReference) {
+  LIDARQ_REQUIRE_DATA();
+  auto validation = std::make_shared<ValidationLog>();
+  {
+    auto log = std::make_shared<EventLog>();
+    auto gate = std::make_shared<ScriptedScorer::Gate>();
+    MonitorOptions o;
+    o.thresholds = thresholds(2, 2);
+    o.geometry.rows = 64;
+    o.geometry.cols = 2048;
+    o.metric.cell_rows = 8;
+    o.metric.cell_cols = 64;
+    o.backend = "vulkan";
+    o.fallback_backend.clear();  // a failure must show, not be hidden by the cpu
+    o.backpressure = Backpressure::block;
+    o.scorer_factory = [log, gate, validation](const std::string& name)
+        -> Result<std::unique_ptr<Scorer>> {
+      ScorerOptions so;
+      so.validation = validation;
+      auto inner = make_scorer(name, so);
+      if (!inner) return inner.error();
+      return std::unique_ptr<Scorer>(
+          std::make_unique<PipelinedScorer>(std::move(inner).value(), log, gate));
+    };
+    std::vector<RangeImage> frames;
+    for (const char* f : {"000000", "000001", "000002", "000003", "000004", "000005"}) {
+      auto cloud = read_bin(test::data_path(std::string("kitti_hdl64/") + f + ".bin"),
+                            BinFields::xyzi);
+      ASSERT_TRUE(cloud.ok()) << cloud.error().message;
+      auto image = project(*cloud, o.geometry);
+      ASSERT_TRUE(image.ok());
+      // The id rides in pixel 1's intensity only if pixel 1 has no return; else keep order.
+      frames.push_back(std::move(image).value());
+    }
+    for (int i = 0; i < 6; ++i) {
+      frames[static_cast<std::size_t>(i)].range[1] = 0.0f;  // a no-return pixel carries the id
+      frames[static_cast<std::size_t>(i)] = numbered(frames[static_cast<std::size_t>(i)], i);
+    }
+    const MetricConfig metric = o.metric;
+    auto mon = make_monitor(std::move(o));
+    ASSERT_TRUE(mon);
+    submit_with_frame_one_staged(*mon, frames, *gate);
+    mon->close();
+    const auto reports = drain(*mon);
+    ASSERT_EQ(reports.size(), frames.size());
+    for (std::size_t i = 0; i < reports.size(); ++i) {
+      SCOPED_TRACE(i);
+      ASSERT_FALSE(reports[i].error.has_value()) << reports[i].error->message;
+      EXPECT_EQ(reports[i].backend, "vulkan");
+      auto want = make_reference_scorer()->score(frames[i], metric);
+      ASSERT_TRUE(want.ok() && want->score);
+      EXPECT_NEAR(reports[i].score.value_or(-9), *want->score, 1e-5);
+    }
+    EXPECT_LT(log->index_of("start 1"), log->index_of("collect 0"));
+    EXPECT_EQ(log->most_in_flight, 2);
+  }
+  test::expect_no_validation_messages(*validation);
 }
 
 // ---- The replay tool ----

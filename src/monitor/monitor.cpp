@@ -1,5 +1,6 @@
 // The online monitor: a one-frame mailbox, a staging thread (projection), a one-frame staged
-// slot and a scoring thread (README.md says what overlaps and what is dropped when).
+// slot and a scoring thread with up to two frames in flight on the device (README.md says
+// what overlaps and what is dropped when).
 
 #include "lidarq/monitor.hpp"
 
@@ -17,6 +18,10 @@ namespace lidarq {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// Frames the scoring thread has started and not reported (frames that failed projection
+// included, which take no device slot).
+constexpr std::size_t kMaxInFlight = 2;
 
 // A frame on its way through the pipeline.
 struct Job {
@@ -139,7 +144,15 @@ struct Monitor::Impl {
     }
   }
 
-  MonitorReport score(Job& job) {
+  // Hands a staged frame to the scorer (on Vulkan: uploads and submits it, and returns while
+  // the device computes). A frame that could not be projected has nothing to start.
+  void start(Job& job) {
+    if (job.error) return;
+    chain.start(std::move(std::get<RangeImage>(job.frame)), options.metric);
+  }
+
+  // The report of the oldest started frame, waiting for its score.
+  MonitorReport finish(Job& job) {
     MonitorReport r;
     r.sequence = job.sequence;
     r.timestamp = job.timestamp;
@@ -149,7 +162,7 @@ struct Monitor::Impl {
       r.error = job.error;
       r.warning = "frame could not be projected: " + job.error->message;
     } else {
-      auto c = chain.score(std::get<RangeImage>(job.frame), options.metric);
+      auto c = chain.collect();
       r.scoring = c.elapsed;
       r.backend = c.backend;
       r.warning = c.warning;
@@ -172,15 +185,30 @@ struct Monitor::Impl {
     return r;
   }
 
+  // Double buffering: after starting frame k, a frame already staged is started too (its
+  // upload overlaps k's compute on the device) before k is collected. A frame is never held
+  // back waiting for a successor, so at 10-20 Hz, when k is done long before k+1 arrives,
+  // nothing overlaps and latency is one frame's; when frames queue up, two are in flight.
   void scoring_loop() {
+    std::deque<Job> in_flight;  // started, in order; the chain holds their images
     std::unique_lock lk(m);
     for (;;) {
-      scoring_cv.wait(lk, [&] { return stopping || staged; });
-      if (stopping) return;
-      Job job = take(staged, scoring_busy);
+      if (in_flight.empty()) {
+        scoring_cv.wait(lk, [&] { return stopping || staged; });
+        if (stopping) return;
+      }
+      while (staged && !stopping && in_flight.size() < kMaxInFlight &&
+             (in_flight.empty() || chain.can_start())) {
+        in_flight.push_back(take(staged, scoring_busy));
+        lk.unlock();
+        start(in_flight.back());
+        lk.lock();
+      }
       lk.unlock();
-      MonitorReport r = score(job);
+      MonitorReport r = finish(in_flight.front());
       lk.lock();
+      const Job job = std::move(in_flight.front());
+      in_flight.pop_front();
       ++counters.scored;
       if (r.state == HealthState::fault) ++counters.failed;
       state = r.state;
@@ -199,7 +227,7 @@ struct Monitor::Impl {
         reports.push_back(std::move(r));
         reports_cv.notify_one();
       }
-      scoring_busy = false;
+      scoring_busy = !in_flight.empty();
       idle_cv.notify_all();
     }
   }

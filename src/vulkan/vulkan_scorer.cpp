@@ -170,6 +170,9 @@ class VulkanScorerImpl final : public VulkanScorer {
     vk::SubmissionSlot* slot = in_flight_.front();
     in_flight_.pop_front();
     LIDARQ_TRY(noting_loss(finish(*slot)));
+    // Lost while this frame was in flight (collecting the other one): its results are not
+    // to be trusted even if its fence signalled.
+    if (lost_) return lost_error();
     return slot->read_back(0);
   }
 
