@@ -22,7 +22,8 @@ LIDARQ_CONST(uint, kMaxWorkgroupSize, 256u);
 LIDARQ_CONST(uint, kPairChunk, 4096u);
 // Pixels per segment in cell_pairs_tiled: a tile is kPairTile x kPairTile pairs whose weights
 // take 2 kPairTile - 1 divisions and kPairTile loads per lane. 16 took 30% less CPU than 8 on
-// lavapipe for hdl64 8x64 despite register spills (bench/RESULTS.md).
+// lavapipe for hdl64 8x64 despite register spills, and 32 took 18% more than 16
+// (bench/RESULTS.md).
 LIDARQ_CONST(uint, kPairTile, 16u);
 // Cells of more segments than this take cell_pairs: an invocation of cell_pairs_tiled loops
 // segments + 1 times, which must stay below lavapipe's 65,535 (128 x 1024 pixels at most).

@@ -22,7 +22,8 @@ foreach(src IN LISTS LIDARQ_TESTS)
   get_filename_component(name "${src}" NAME_WE)
   add_executable(${name} "${src}")
   target_link_libraries(${name} PRIVATE lidarq_test_support GTest::gtest_main)
-  add_dependencies(${name} lidarq_cli)
+  # Tests run the tools, which are built beside lidarq (test::run_tool).
+  add_dependencies(${name} lidarq_cli lidarq_monitor_replay lidarq_bench_plot)
   gtest_discover_tests(${name}
     PROPERTIES ENVIRONMENT "${LIDARQ_TEST_ENV}"
     DISCOVERY_TIMEOUT 60)

@@ -1,7 +1,7 @@
 // The users' tools as a user runs them: `lidarq render` on the real snow frame (picture size,
 // red outlines exactly on the low-I cells of `score --cells`, and those cells are the snowy
 // ones by the per-point labels), `calibrate` on the KITTI frames, `devices` and `validate` on
-// lavapipe.
+// lavapipe; lidarq-bench-plot on a hand-written benchmark JSON.
 
 #include <gtest/gtest.h>
 
@@ -257,6 +257,40 @@ TEST(Validate, RealFramePassesOnLavapipeAndAZeroToleranceFails) {
   EXPECT_EQ(missing.exit_code, 1);
   EXPECT_NE(missing.err.find("nope.bin"), std::string::npos);
   EXPECT_NE(missing.out.find("1 could not be scored"), std::string::npos) << missing.out;
+}
+
+}  // namespace
+}  // namespace lidarq
+
+namespace lidarq {
+namespace {
+
+// lidarq-bench-plot reads --benchmark_out JSON: in-flight cases get rows of their own (not
+// merged into batch 1), and a name it cannot parse is listed as another entry, not a crash.
+TEST(BenchPlot, InFlightRowsAndMalformedNames) {
+  const std::string in = test::fixture("bench.json");
+  {
+    std::ofstream f(in);
+    f << R"({"context": {}, "benchmarks": [
+      {"name": "score/vulkan:0/hdl64/8x64/inverse-square/batch:1/real_time", "run_type": "iteration",
+       "real_time": 4.0, "time_unit": "ms", "frames/s": 250.0},
+      {"name": "score/vulkan:0/hdl64/8x64/inverse-square/batch:1/in-flight:2/real_time",
+       "run_type": "iteration", "real_time": 2.0, "time_unit": "ms", "frames/s": 500.0},
+      {"name": "score/vulkan:0/hdl64/8x64/inverse-square/batch:zz/real_time", "run_type": "iteration",
+       "real_time": 1.0, "time_unit": "ms"}]})";
+  }
+  const std::string table = test::fixture("bench.md");
+  auto r = test::run_tool("lidarq-bench-plot", "'" + in + "' --table '" + table + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream t(table);
+  const std::string md((std::istreambuf_iterator<char>(t)), {});
+  EXPECT_NE(md.find("| hdl64/8x64/inverse-square/batch:1 | 4"), std::string::npos) << md;
+  EXPECT_NE(md.find("| hdl64/8x64/inverse-square/batch:1/in-flight:2 | 2"), std::string::npos) << md;
+  EXPECT_NE(md.find("batch:zz"), std::string::npos) << md;
+
+  auto bad = test::run_tool("lidarq-bench-plot", "'" + test::fixture("missing.json") + "'");
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.err.find("missing.json"), std::string::npos) << bad.err;
 }
 
 }  // namespace

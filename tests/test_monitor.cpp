@@ -815,26 +815,8 @@ TEST(Monitor, VulkanWithTwoFramesInFlightMatchesTheReference) {
 
 // ---- The replay tool ----
 
-// The replay tool beside the `lidarq` binary (both are built into the build directory's root).
 test::CommandResult run_replay(const std::string& args) {
-  const std::string cli = LIDARQ_CLI;
-  const std::string replay = cli.substr(0, cli.find_last_of('/') + 1) + "lidarq-monitor-replay";
-  const std::string dir = test::temp_dir();
-  static int counter = 0;
-  const std::string out = dir + "/replay" + std::to_string(counter) + ".out";
-  const std::string err = dir + "/replay" + std::to_string(counter++) + ".err";
-  const std::string cmd =
-      "'" + replay + "' " + args + " >'" + out + "' 2>'" + err + "' </dev/null";
-  const int status = std::system(cmd.c_str());
-  test::CommandResult r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  auto slurp = [](const std::string& p) {
-    std::ifstream in(p);
-    return std::string(std::istreambuf_iterator<char>(in), {});
-  };
-  r.out = slurp(out);
-  r.err = slurp(err);
-  return r;
+  return test::run_tool("lidarq-monitor-replay", args);
 }
 
 TEST(MonitorReplay, ReplaysTheRadiateFogDrive) {

@@ -44,19 +44,25 @@ static std::string slurp(const fs::path& p) {
   return s.str();
 }
 
-CommandResult run_cli(const std::string& args) {
+CommandResult run_tool(const std::string& tool, const std::string& args) {
   static int counter = 0;
   fs::path dir = temp_dir();
   fs::path out = dir / ("cli" + std::to_string(counter) + ".out");
   fs::path err = dir / ("cli" + std::to_string(counter++) + ".err");
-  std::string cmd = std::string("'") + LIDARQ_CLI + "' " + args + " >'" + out.string() +
-                    "' 2>'" + err.string() + "' </dev/null";
+  // Every tool is built into the build directory's root, beside lidarq.
+  const fs::path binary = fs::path(LIDARQ_CLI).parent_path() / tool;
+  std::string cmd = "'" + binary.string() + "' " + args + " >'" + out.string() + "' 2>'" +
+                    err.string() + "' </dev/null";
   int status = std::system(cmd.c_str());
   CommandResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   r.out = slurp(out);
   r.err = slurp(err);
   return r;
+}
+
+CommandResult run_cli(const std::string& args) {
+  return run_tool(fs::path(LIDARQ_CLI).filename().string(), args);
 }
 
 std::string temp_dir() {

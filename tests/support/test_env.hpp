@@ -32,6 +32,8 @@ struct CommandResult {
 };
 /// Runs `lidarq <args>` (args already shell-quoted as needed), capturing stdout and stderr.
 CommandResult run_cli(const std::string& args);
+/// The same for another tool built beside `lidarq` ("lidarq-monitor-replay").
+CommandResult run_tool(const std::string& tool, const std::string& args);
 
 /// This process's own scratch directory under the system temp dir, removed at exit.
 std::string temp_dir();

@@ -1,6 +1,8 @@
 #include "bench_results.hpp"
 
+#include <charconv>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -8,6 +10,14 @@
 
 namespace lidarq::bench_plot {
 namespace {
+
+// A whole-string decimal integer, else nullopt (a malformed name must not throw).
+std::optional<int> to_int(const std::string& s) {
+  int v = 0;
+  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (ec != std::errc() || end != s.data() + s.size()) return std::nullopt;
+  return v;
+}
 
 std::vector<std::string> split(const std::string& s, char sep) {
   std::vector<std::string> out;
@@ -60,15 +70,21 @@ Result<Run> read_run(const std::string& path) {
       if (!is_builtin(k) && v.is_number()) counters[k] = v.get<double>();
     const double ms = to_ms(b.value("real_time", 0.0), b.value("time_unit", "ns"));
     const auto parts = split(name, '/');
-    if (parts.size() >= 6 && parts[0] == "score" && parts[5].rfind("batch:", 0) == 0) {
+    const std::optional<int> batch = parts.size() >= 6 && parts[0] == "score" &&
+                                             parts[5].rfind("batch:", 0) == 0
+                                         ? to_int(parts[5].substr(6))
+                                         : std::nullopt;
+    if (batch) {
       ScoreCase c;
       c.path = parts[1];
       c.sensor = parts[2];
       c.cell = parts[3];
       c.weights = parts[4];
-      c.batch = std::stoi(parts[5].substr(6));
+      c.batch = *batch;
+      if (parts.size() >= 7 && parts[6].rfind("in-flight:", 0) == 0)
+        c.in_flight = to_int(parts[6].substr(10)).value_or(0);
       const auto dims = split(c.cell, 'x');
-      if (dims.size() == 2) c.cell_pixels = std::stoi(dims[0]) * std::stoi(dims[1]);
+      if (dims.size() == 2) c.cell_pixels = to_int(dims[0]).value_or(0) * to_int(dims[1]).value_or(0);
       c.counters = counters;
       if (b.value("error_occurred", false)) c.error = b.value("error_message", "error");
       else if (counters.count("frames/s") && counters["frames/s"] > 0) c.frame_ms = 1e3 / counters["frames/s"];

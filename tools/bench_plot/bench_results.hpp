@@ -14,6 +14,7 @@ namespace lidarq::bench_plot {
 struct ScoreCase {
   std::string path, sensor, cell, weights;
   int batch = 0;
+  int in_flight = 1;     // frames in flight through start/collect (".../in-flight:N")
   int cell_pixels = 0;   // a * b
   double frame_ms = 0;   // wall clock per frame (1 / frames/s)
   std::map<std::string, double> counters;

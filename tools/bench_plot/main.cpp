@@ -52,7 +52,9 @@ std::string table(const std::vector<Labelled>& runs) {
     for (const ScoreCase& c : r.run.cases) {
       const std::string column = r.tag.empty() ? c.path : r.tag + " " + c.path;
       if (std::find(columns.begin(), columns.end(), column) == columns.end()) columns.push_back(column);
-      rows[fmt::format("{}/{}/{}/batch:{}", c.sensor, c.cell, c.weights, c.batch)][column] = cell_text(c);
+      rows[fmt::format("{}/{}/{}/batch:{}{}", c.sensor, c.cell, c.weights, c.batch,
+                       c.in_flight > 1 ? fmt::format("/in-flight:{}", c.in_flight) : "")][column] =
+          cell_text(c);
     }
   std::string out = "| case | " + fmt::format("{}", fmt::join(columns, " | ")) + " |\n|---|";
   for (std::size_t i = 0; i < columns.size(); ++i) out += "---:|";
@@ -122,7 +124,7 @@ Status plots(const Run& run, const std::string& dir, YAxis y, const std::set<std
   plot::LinePlot cells = cost_plot("os128 (128x2048), inverse-square, batch 1: cost of a frame vs cell size",
                                    "pixels per cell (a x b)", y);
   cells.series = series(
-      run, y, [](const ScoreCase& c) { return c.sensor == "os128" && c.batch == 1 && c.weights == "inverse-square"; },
+      run, y, [](const ScoreCase& c) { return c.sensor == "os128" && c.batch == 1 && c.in_flight == 1 && c.weights == "inverse-square"; },
       [](const ScoreCase& c) { return static_cast<double>(c.cell_pixels); });
   if (which.count("cells")) LIDARQ_TRY(plot::write_plot(dir + "/bench_cell_cost.png", cells));
 
@@ -130,7 +132,7 @@ Status plots(const Run& run, const std::string& dir, YAxis y, const std::set<std
                                     "pixels per frame", y);
   frames.series = series(
       run, y,
-      [](const ScoreCase& c) { return c.cell == "8x64" && c.batch == 1 && c.weights == "inverse-square"; },
+      [](const ScoreCase& c) { return c.cell == "8x64" && c.batch == 1 && c.in_flight == 1 && c.weights == "inverse-square"; },
       [](const ScoreCase& c) { return static_cast<double>(sensor_pixels(c.sensor)); });
   if (which.count("frames")) return plot::write_plot(dir + "/bench_frame_cost.png", frames);
   return {};
