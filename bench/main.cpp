@@ -4,6 +4,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <ctime>
@@ -123,7 +124,8 @@ double batch_squares(const std::vector<FrameCost>& costs, int batch) {
   return s;
 }
 
-// Float flops per second of Eigen's GEMM on every core, measured once at start-up.
+// Float flops per second of Eigen's GEMM on every core: measured at start-up, raised by
+// limit/sgemm (which runs first) if it measures more.
 double g_sgemm_rate = 0;
 
 // A path: how to build its scorer. Scorers are built on first use and kept, so a Vulkan
@@ -314,7 +316,15 @@ void run_case(benchmark::State& state, const Path& path, const Case& k) {
 
 void run_sgemm(benchmark::State& state) {
   SgemmProbe probe;
+  const auto start = std::chrono::steady_clock::now();
   for (auto _ : state) probe.run();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  // The start-up probe can read low (measured ~1.8x low on a 2-core VM); the ceiling every
+  // later case's roofline divides by is the higher of the two, the conservative choice.
+  if (seconds > 0)
+    g_sgemm_rate = std::max(g_sgemm_rate, probe.flops() * static_cast<double>(state.iterations()) / seconds);
+  state.counters["ceiling_gflops"] = g_sgemm_rate / 1e9;
   state.counters["flops"] = benchmark::Counter(probe.flops(), benchmark::Counter::kIsIterationInvariantRate);
   state.counters["threads"] = probe.threads();
   state.SetLabel(fmt::format("{0}x{0}x{0} float per thread", probe.size()));

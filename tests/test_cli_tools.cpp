@@ -291,6 +291,27 @@ TEST(BenchPlot, InFlightRowsAndMalformedNames) {
   auto bad = test::run_tool("lidarq-bench-plot", "'" + test::fixture("missing.json") + "'");
   EXPECT_NE(bad.exit_code, 0);
   EXPECT_NE(bad.err.find("missing.json"), std::string::npos) << bad.err;
+  const std::string typed = test::fixture("typed.json");
+  std::ofstream(typed) << R"({"benchmarks": [{"name": 5}]})";
+  auto wrong = test::run_tool("lidarq-bench-plot", "'" + typed + "'");
+  EXPECT_EQ(wrong.exit_code, 1);
+  EXPECT_NE(wrong.err.find("typed.json"), std::string::npos) << wrong.err;
+}
+
+// With --benchmark_repetitions the table shows each case's median, not its last repetition.
+TEST(BenchPlot, RepetitionsReportTheMedian) {
+  const std::string in = test::fixture("reps.json");
+  const std::string run = "score/cpu/hdl64/8x64/inverse-square/batch:1/real_time";
+  std::ofstream(in) << R"({"benchmarks": [
+    {"name": ")" << run << R"(", "run_name": ")" << run << R"(", "run_type": "iteration",
+     "real_time": 1.0, "time_unit": "ms", "frames/s": 1000.0},
+    {"name": ")" << run << R"(", "run_name": ")" << run << R"(", "run_type": "iteration",
+     "real_time": 9.0, "time_unit": "ms", "frames/s": 111.0},
+    {"name": ")" << run << R"(_median", "run_name": ")" << run << R"(", "run_type": "aggregate",
+     "aggregate_name": "median", "real_time": 2.0, "time_unit": "ms", "frames/s": 500.0}]})";
+  auto r = test::run_tool("lidarq-bench-plot", "'" + in + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("| hdl64/8x64/inverse-square/batch:1 | 2 |"), std::string::npos) << r.out;
 }
 
 }  // namespace

@@ -47,6 +47,12 @@ bool is_builtin(const std::string& key) {
 
 }  // namespace
 
+namespace {
+// Every entry of a "benchmarks" array into `run`; throws nlohmann::json::exception on a field
+// of the wrong type.
+void read_entries(const nlohmann::json& benchmarks, Run& run);
+}  // namespace
+
 Result<Run> read_run(const std::string& path) {
   std::ifstream in(path);
   if (!in) return fail(Errc::io, fmt::format("{}: cannot open", path));
@@ -62,9 +68,30 @@ Result<Run> read_run(const std::string& path) {
   if (j.contains("context") && j["context"].is_object())
     for (auto& [k, v] : j["context"].items())
       run.context[k] = v.is_string() ? v.get<std::string>() : v.dump();
-  for (const auto& b : j["benchmarks"]) {
-    if (b.value("run_type", "iteration") != "iteration") continue;
-    const std::string name = b.value("name", "");
+  try {
+    read_entries(j["benchmarks"], run);
+  } catch (const nlohmann::json::exception& e) {
+    // A field of the wrong type ("name": 5): one line naming the file, not an abort.
+    return fail(Errc::parse, fmt::format("{}: unexpected benchmark entry: {}", path, e.what()));
+  }
+  return run;
+}
+
+namespace {
+
+void read_entries(const nlohmann::json& benchmarks, Run& run) {
+  // With --benchmark_repetitions the run has median aggregates: those are read (their
+  // counters are medians too) and the single repetitions skipped.
+  bool medians = false;
+  for (const auto& b : benchmarks)
+    medians |= b.is_object() && b.value("run_type", "") == "aggregate" &&
+               b.value("aggregate_name", "") == "median";
+  for (const auto& b : benchmarks) {
+    if (!b.is_object()) continue;
+    const bool median = b.value("run_type", "iteration") == "aggregate" &&
+                        b.value("aggregate_name", "") == "median";
+    if (medians ? !median : b.value("run_type", "iteration") != "iteration") continue;
+    const std::string name = medians ? b.value("run_name", "") : b.value("name", "");
     std::map<std::string, double> counters;
     for (auto& [k, v] : b.items())
       if (!is_builtin(k) && v.is_number()) counters[k] = v.get<double>();
@@ -93,7 +120,8 @@ Result<Run> read_run(const std::string& path) {
       run.others.push_back({name, ms, counters});
     }
   }
-  return run;
 }
+
+}  // namespace
 
 }  // namespace lidarq::bench_plot
