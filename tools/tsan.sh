@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The online monitor's tests (threads: producer, staging, scoring, consumer) under
-# ThreadSanitizer. They use the cpu backend and fake scorers, so no Vulkan driver code runs
-# under TSan. Builds build-tsan.
+# ThreadSanitizer. Most use the cpu backend and fake scorers; one runs two frames in flight on
+# lavapipe (uninstrumented driver code, no reports from it so far). Builds build-tsan.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${LIDARQ_TSAN_BUILD:-$root/build-tsan}
