@@ -679,6 +679,20 @@ void submit_with_frame_one_staged(Monitor& mon, const std::vector<RangeImage>& f
   for (std::size_t i = 4; i < frames.size(); ++i) ASSERT_TRUE(mon.submit(frames[i], 0.1 * i).ok());
 }
 
+// A monitor of `o` fed `frames` that way, closed, and every report it gave (none if it could
+// not be made).
+std::vector<MonitorReport> run_with_frame_one_staged(MonitorOptions o,
+                                                     const std::vector<RangeImage>& frames,
+                                                     ScriptedScorer::Gate& gate) {
+  auto mon = make_monitor(std::move(o));
+  if (!mon) return {};
+  submit_with_frame_one_staged(*mon, frames, gate);
+  mon->close();
+  auto reports = drain(*mon);
+  EXPECT_EQ(reports.size(), frames.size());
+  return reports;
+}
+
 RangeImage numbered(RangeImage im, int id) {
   im.intensity[1] = static_cast<float>(id);
   return im;
@@ -692,13 +706,9 @@ TEST(Monitor, StartsTheNextFrameBeforeCollectingThisOne) {
         std::make_unique<PipelinedScorer>(std::make_unique<ScriptedScorer>(name), log, gate));
   });
   o.backpressure = Backpressure::block;
-  auto mon = make_monitor(std::move(o));
-  ASSERT_TRUE(mon);
   std::vector<RangeImage> frames;
   for (int i = 0; i < 8; ++i) frames.push_back(numbered(scripted_frame(0.1 + 0.1 * (i % 5)), i));
-  submit_with_frame_one_staged(*mon, frames, *gate);
-  mon->close();
-  const auto reports = drain(*mon);
+  const auto reports = run_with_frame_one_staged(std::move(o), frames, *gate);
   ASSERT_EQ(reports.size(), frames.size());
   for (std::size_t i = 0; i < reports.size(); ++i) {
     SCOPED_TRACE(i);
@@ -726,10 +736,10 @@ TEST(Monitor, ADeviceLossWithTwoFramesInFlightRescoresBoth) {
   });
   o.fallback_backend = "cpu";
   o.backpressure = Backpressure::block;
-  auto mon = make_monitor(std::move(o));
-  ASSERT_TRUE(mon);
   std::vector<RangeImage> frames;
   for (int i = 0; i < 5; ++i) frames.push_back(numbered(scripted_frame(0.5), i));
+  auto mon = make_monitor(std::move(o));
+  ASSERT_TRUE(mon);
   submit_with_frame_one_staged(*mon, frames, *gate);
   mon->close();
   const auto reports = drain(*mon);
@@ -793,11 +803,7 @@ TEST(Monitor, VulkanWithTwoFramesInFlightMatchesTheReference) {
       frames[static_cast<std::size_t>(i)] = numbered(frames[static_cast<std::size_t>(i)], i);
     }
     const MetricConfig metric = o.metric;
-    auto mon = make_monitor(std::move(o));
-    ASSERT_TRUE(mon);
-    submit_with_frame_one_staged(*mon, frames, *gate);
-    mon->close();
-    const auto reports = drain(*mon);
+    const auto reports = run_with_frame_one_staged(std::move(o), frames, *gate);
     ASSERT_EQ(reports.size(), frames.size());
     for (std::size_t i = 0; i < reports.size(); ++i) {
       SCOPED_TRACE(i);
