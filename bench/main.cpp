@@ -252,8 +252,10 @@ void run_case(benchmark::State& state, const Path& path, const Case& k) {
   std::deque<Ticket> pending;
   auto failed = [&](const Error& e) { state.SkipWithError(e.message.c_str()); };
   for (auto _ : state) {
+    bool finished = true;  // a submission finished in this iteration (its device time is new)
     if (k.in_flight > 1) {
-      if (static_cast<int>(pending.size()) == k.in_flight) {
+      finished = static_cast<int>(pending.size()) == k.in_flight;
+      if (finished) {
         auto got = (*scorer)->collect(pending.front());
         pending.pop_front();
         if (!got) {
@@ -277,7 +279,7 @@ void run_case(benchmark::State& state, const Path& path, const Case& k) {
       }
       benchmark::DoNotOptimize(out->data());
     }
-    if (vulkan && vulkan->last_device_time_ms()) {
+    if (finished && vulkan && vulkan->last_device_time_ms()) {
       device_ms += *vulkan->last_device_time_ms();  // one submission holds the whole batch
       ++submissions_timed;
     }
