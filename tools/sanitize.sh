@@ -24,6 +24,10 @@ export ASAN_OPTIONS=halt_on_error=1:detect_leaks=1:abort_on_error=0:check_initia
 export LSAN_OPTIONS=suppressions=$supp/lsan.supp:print_suppressions=0
 export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1:suppressions=$supp/ubsan.supp
 export VK_DRIVER_FILES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json
+# The validation layer stays on, but without its synchronization validation, which leaks
+# (in the layer; LeakSanitizer sees it only after the layer is unloaded, unsymbolised). The
+# plain suite (tools/test.sh) runs with it.
+export LIDARQ_SYNC_VALIDATION=0
 
 start=$(date +%s)
 ctest --test-dir "$build" -j"${JOBS:-2}" --output-on-failure --timeout 900 "$@"

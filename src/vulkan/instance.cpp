@@ -1,6 +1,7 @@
 // The Vulkan instance (with the validation layer and its messenger when asked), the
 // description of physical devices, and list_devices().
 
+#include <cstdlib>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -90,8 +91,13 @@ Result<Instance> Instance::create(std::shared_ptr<ValidationLog> log) {
     // Chained so vkCreateInstance and vkDestroyInstance report into the log too.
     info.pNext = &messenger_info;
     // Synchronization validation as well: a missing barrier between passes, or between the
-    // two submissions in flight, is a message like any other.
-    if (layer_has_extension(kValidationLayer, VK_EXT_VALIDATION_FEATURES_EXTENSION_NAME)) {
+    // two submissions in flight, is a message like any other. LIDARQ_SYNC_VALIDATION=0 turns
+    // it off: the layer's syncval leaks memory that LeakSanitizer reports after the layer is
+    // unloaded (tools/sanitize.sh sets it; the plain suite keeps it on).
+    const char* sync = std::getenv("LIDARQ_SYNC_VALIDATION");
+    const bool want_sync = !(sync && std::strcmp(sync, "0") == 0);
+    if (want_sync &&
+        layer_has_extension(kValidationLayer, VK_EXT_VALIDATION_FEATURES_EXTENSION_NAME)) {
       extensions.push_back(VK_EXT_VALIDATION_FEATURES_EXTENSION_NAME);
       validation_features.pNext = info.pNext;
       info.pNext = &validation_features;
