@@ -145,15 +145,35 @@ TEST_F(DeviceFaults, DeviceLostWithTwoFramesInFlightLosesBoth) {
   auto first = sc.start(image_, config_);
   auto second = sc.start(image_, config_);
   ASSERT_TRUE(first.ok() && second.ok());
-  for (Ticket t : {*first, *second}) {
-    auto lost = sc.collect(t);
-    ASSERT_FALSE(lost.ok());
-    EXPECT_EQ(lost.error().code, Errc::device_lost) << lost.error().message;
-  }
+  auto lost = sc.collect(*first);
+  ASSERT_FALSE(lost.ok());
+  EXPECT_EQ(lost.error().code, Errc::device_lost) << lost.error().message;
+  // The device "recovers": the second fence really signals, and still the frame is lost.
   vk::clear_faults();
+  auto also_lost = sc.collect(*second);
+  ASSERT_FALSE(also_lost.ok());
+  EXPECT_EQ(also_lost.error().code, Errc::device_lost) << also_lost.error().message;
   auto later = sc.start(image_, config_);
   ASSERT_FALSE(later.ok());
   EXPECT_EQ(later.error().code, Errc::device_lost);
+  EXPECT_FALSE(sc.score(image_, config_).ok());
+}
+
+// Lost at the submit of a second frame while the first is in flight: the second start fails
+// with device_lost, and the first, already on the device, is reported lost at collect.
+TEST_F(DeviceFaults, DeviceLostAtTheSecondSubmitLosesTheFrameInFlight) {
+  Scorer& sc = scorer();
+  ASSERT_NE(scorer_, nullptr);
+  vk::inject_fault(FaultPoint::submit, VK_ERROR_DEVICE_LOST, 1);
+  auto first = sc.start(image_, config_);
+  ASSERT_TRUE(first.ok()) << first.error().message;
+  auto second = sc.start(image_, config_);
+  ASSERT_FALSE(second.ok());
+  EXPECT_EQ(second.error().code, Errc::device_lost) << second.error().message;
+  vk::clear_faults();
+  auto collected = sc.collect(*first);
+  ASSERT_FALSE(collected.ok());
+  EXPECT_EQ(collected.error().code, Errc::device_lost);
 }
 
 TEST_F(DeviceFaults, AFreshScorerAfterALossScoresLikeTheReference) {

@@ -598,9 +598,10 @@ struct EventLog {
 class PipelinedScorer : public Scorer {
  public:
   PipelinedScorer(std::unique_ptr<Scorer> inner, std::shared_ptr<EventLog> log,
-                  std::shared_ptr<ScriptedScorer::Gate> gate, int fail_collect = -1)
+                  std::shared_ptr<ScriptedScorer::Gate> gate, int fail_collect = -1,
+                  int fail_start = -1)
       : inner_(std::move(inner)), log_(std::move(log)), gate_(std::move(gate)),
-        fail_collect_(fail_collect) {}
+        fail_collect_(fail_collect), fail_start_(fail_start) {}
 
   Result<FrameScore> score(const RangeImage& image, const MetricConfig& config) override {
     return inner_->score(image, config);
@@ -612,14 +613,17 @@ class PipelinedScorer : public Scorer {
       gate_->cv.notify_all();
       gate_->cv.wait(lk, [&] { return gate_->open; });
     }
-    ++starts_;
+    if (starts_++ == fail_start_) {
+      log_->add("start " + id_of(image) + " failed");
+      return fail(Errc::device_lost, "scripted loss at start");
+    }
     log_->add("start " + id_of(image));
     ids_.push_back(id_of(image));
     Result<Ticket> t = Ticket{next_++};
     if (inner_->max_in_flight() >= 2)
       t = inner_->start(image, config);
     else
-      held_.push_back({image, config});  // a host fake: scored at collect
+      held_.push_back({t->id, {image, config}});  // a host fake: scored at collect
     if (t) {
       std::lock_guard lk(log_->m);
       log_->most_in_flight = std::max(log_->most_in_flight, static_cast<int>(ids_.size()));
@@ -631,10 +635,13 @@ class PipelinedScorer : public Scorer {
     ids_.erase(ids_.begin());
     log_->add("collect " + id);
     Result<FrameScore> r = fail(Errc::internal, "unset");
-    if (held_.empty()) {
+    if (inner_->max_in_flight() >= 2) {
       r = inner_->collect(ticket);
     } else {
-      r = inner_->score(held_.front().first, held_.front().second);
+      // Like a real scorer: only the oldest frame in flight can be collected.
+      if (held_.empty() || held_.front().first != ticket.id)
+        return fail(Errc::invalid_argument, "collect: not the oldest frame in flight");
+      r = inner_->score(held_.front().second.first, held_.front().second.second);
       held_.erase(held_.begin());
     }
     if (collects_++ == fail_collect_) return fail(Errc::device_lost, "scripted loss at collect");
@@ -653,9 +660,9 @@ class PipelinedScorer : public Scorer {
   std::shared_ptr<EventLog> log_;
   std::shared_ptr<ScriptedScorer::Gate> gate_;
   std::vector<std::string> ids_;
-  std::vector<std::pair<RangeImage, MetricConfig>> held_;
+  std::vector<std::pair<uint64_t, std::pair<RangeImage, MetricConfig>>> held_;
   uint64_t next_ = 1;
-  int fail_collect_;
+  int fail_collect_, fail_start_;
   int starts_ = 0, collects_ = 0;
 };
 
@@ -760,6 +767,37 @@ TEST(Monitor, ADeviceLossWithTwoFramesInFlightRescoresBoth) {
   EXPECT_NE(reports[1].warning.find("rescored on cpu"), std::string::npos) << reports[1].warning;
   EXPECT_EQ(mon->counters().fallbacks, 1u);
   EXPECT_EQ(mon->backend(), "cpu");
+}
+
+// The device fails at the start of frame 1 while frame 0 is in flight: frame 1 is scored on
+// the fallback at once, frame 0 (a ticket of the failed scorer) is rescored there too, and
+// the reports keep their order.
+TEST(Monitor, ADeviceLossAtStartWithAFrameInFlightRescoresIt) {
+  auto log = std::make_shared<EventLog>();
+  auto gate = std::make_shared<ScriptedScorer::Gate>();
+  auto o = fake_options([log, gate](const std::string& name) -> Result<std::unique_ptr<Scorer>> {
+    if (name == "cpu") return make_scorer("cpu");
+    return std::unique_ptr<Scorer>(std::make_unique<PipelinedScorer>(
+        std::make_unique<ScriptedScorer>(name), log, gate, /*fail_collect=*/-1,
+        /*fail_start=*/1));
+  });
+  o.fallback_backend = "cpu";
+  o.backpressure = Backpressure::block;
+  std::vector<RangeImage> frames;
+  for (int i = 0; i < 5; ++i) frames.push_back(numbered(scripted_frame(0.5), i));
+  const auto reports = run_with_frame_one_staged(std::move(o), frames, *gate);
+  ASSERT_EQ(reports.size(), frames.size());
+  for (std::size_t i = 0; i < reports.size(); ++i) {
+    SCOPED_TRACE(i);
+    EXPECT_EQ(reports[i].sequence, i);
+    EXPECT_EQ(reports[i].backend, "cpu");
+    EXPECT_NE(reports[i].state, S::fault);
+    EXPECT_FALSE(reports[i].error.has_value());
+  }
+  EXPECT_LT(log->index_of("start 1 failed"), log->events.size()) << "frame 1 never failed";
+  EXPECT_EQ(log->index_of("collect 0"), log->events.size()) << "collected on a failed scorer";
+  EXPECT_NE(reports[0].warning.find("rescored on cpu"), std::string::npos) << reports[0].warning;
+  EXPECT_NE(reports[1].warning.find("device_lost"), std::string::npos) << reports[1].warning;
 }
 
 // The same on the real Vulkan scorer (lavapipe in CI) under the validation layer: KITTI

@@ -37,9 +37,12 @@ class Scorer {
   /// Vulkan scorer uploads and submits here and the device computes while the caller goes on,
   /// so a second frame can be uploaded while the first computes (double buffering). Host
   /// backends score inside start(). The image is copied; it may die once start() returns.
-  /// At most max_in_flight() frames may be started and not yet collected.
+  /// At most max_in_flight() frames may be started and not yet collected. A frame's error can
+  /// come from either call: Vulkan refuses a bad image or a lost device at start(), host
+  /// backends return a ticket and report the error at collect().
   virtual Result<Ticket> start(const RangeImage& image, const MetricConfig& config);
   /// Waits for a started frame and returns its score. Frames are collected in start order.
+  /// After a device loss every frame still in flight is reported lost.
   virtual Result<FrameScore> collect(Ticket ticket);
   /// How many frames start() takes before one must be collected (1 for host backends).
   virtual int max_in_flight() const { return 1; }

@@ -197,8 +197,10 @@ struct Monitor::Impl {
         scoring_cv.wait(lk, [&] { return stopping || staged; });
         if (stopping) return;
       }
+      // Ahead only where the device computes meanwhile: on a host backend start() is the
+      // whole scoring, and would delay the report of the frame before it.
       while (staged && !stopping && in_flight.size() < kMaxInFlight &&
-             (in_flight.empty() || chain.can_start())) {
+             (in_flight.empty() || (chain.overlaps() && chain.can_start()))) {
         in_flight.push_back(take(staged, scoring_busy));
         lk.unlock();
         start(in_flight.back());

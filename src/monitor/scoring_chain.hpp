@@ -39,6 +39,9 @@ class ScoringChain {
   /// True when start() may take another frame before the oldest is collected: the active
   /// backend's max_in_flight() (2 on Vulkan, 1 on host backends, which score inside start).
   bool can_start() const;
+  /// True when the active backend can have a second frame in flight (it computes while the
+  /// caller goes on); host backends score inside start(), so starting ahead gains nothing.
+  bool overlaps() const { return active_->max_in_flight() > 1; }
   /// Starts a frame on the active backend. The chain keeps the image until the frame is
   /// collected, to rescore it on the fallback if the device fails meanwhile.
   void start(RangeImage image, const MetricConfig& config);

@@ -169,10 +169,6 @@ Status SubmissionSlot::submit() {
 
 Status SubmissionSlot::wait() {
   const Device& device = *owner_;
-  // Not busy once this returns, whatever happened: a lost device never signals, and the
-  // scorer refuses further frames then anyway.
-  busy_ = false;
-  ticket = 0;
   const VkFence fence = fence_.get();
   const VkResult waited = vkWaitForFences(device_, 1, &fence, VK_TRUE, kFenceTimeoutNs);
   if (waited == VK_TIMEOUT)
@@ -180,7 +176,13 @@ Status SubmissionSlot::wait() {
                 "vkWaitForFences: the device did not finish a frame within 120 s; treating it "
                 "as lost",
                 VK_TIMEOUT);
-  LIDARQ_TRY(check(waited, "vkWaitForFences"));
+  Status status = check(waited, "vkWaitForFences");
+  // A lost device may still hold the submission: the slot stays busy, never to be reset or
+  // re-recorded (the scorer refuses every frame then, and its teardown waits for the device).
+  if (!status && status.error().code == Errc::device_lost) return status;
+  busy_ = false;
+  ticket = 0;
+  LIDARQ_TRY(status);
   LIDARQ_TRY(results_.invalidate());
   LIDARQ_TRY(frames_.invalidate());
   device_time_ms_.reset();

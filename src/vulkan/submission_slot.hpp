@@ -41,7 +41,8 @@ class SubmissionSlot {
   void record_readback(const vk::FramePlan& plan) const;
   /// Submits the recorded command buffer; the slot is busy until wait() returns.
   Status submit();
-  /// Waits (bounded) for the submission; reads the timestamps into device_time_ms().
+  /// Waits (bounded) for the submission; reads the timestamps into device_time_ms(). The slot
+  /// is free again afterwards unless the device was lost or did not finish in time.
   Status wait();
   /// Frame f of the finished submission, from its cells' and its frame's results.
   FrameScore read_back(uint32_t f) const;

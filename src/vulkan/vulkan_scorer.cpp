@@ -169,16 +169,19 @@ class VulkanScorerImpl final : public VulkanScorer {
                   "collect: not the oldest frame in flight (frames are collected in start order)");
     vk::SubmissionSlot* slot = in_flight_.front();
     in_flight_.pop_front();
-    LIDARQ_TRY(noting_loss(finish(*slot)));
-    // Lost while this frame was in flight (collecting the other one): its results are not
-    // to be trusted even if its fence signalled.
+    // Lost while this frame was in flight (collecting the other one, or a start): its results
+    // are not to be trusted even if its fence signals, and a second bounded wait on a device
+    // that may never signal would stall the caller again (the slot stays busy; nothing
+    // reuses it).
     if (lost_) return lost_error();
+    LIDARQ_TRY(noting_loss(finish(*slot)));
     return slot->read_back(0);
   }
 
   int max_in_flight() const override { return kSlots; }
 
   Result<double> empty_submission_ms() override {
+    if (lost_) return lost_error();
     vk::SubmissionSlot* slot = free_slot();
     if (!slot) return too_many_in_flight();
     const auto start = std::chrono::steady_clock::now();
@@ -191,8 +194,8 @@ class VulkanScorerImpl final : public VulkanScorer {
     memory_barrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
             VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
     LIDARQ_TRY(end_commands(*slot));
-    LIDARQ_TRY(slot->submit());
-    LIDARQ_TRY(slot->wait());
+    LIDARQ_TRY(noting_loss(slot->submit()));
+    LIDARQ_TRY(noting_loss(slot->wait()));
     last_time_ms_ = slot->device_time_ms();
     return ms_since(start);
   }

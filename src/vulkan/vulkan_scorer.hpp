@@ -37,7 +37,8 @@ class VulkanScorer : public Scorer {
   /// Why each device was or was not chosen (select_device's reasons).
   virtual const std::vector<std::string>& selection_reasons() const = 0;
   /// GPU time of the last submission (score(), or one chunk of score_batch()) from timestamp
-  /// queries; nullopt without them.
+  /// queries; nullopt without them. With two frames in flight the second's span can include
+  /// time the device spent finishing the first.
   virtual std::optional<double> last_device_time_ms() const = 0;
   /// What the last submission uploaded and read back.
   virtual TransferBytes last_transfer_bytes() const = 0;
