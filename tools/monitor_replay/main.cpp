@@ -211,7 +211,8 @@ int main(int argc, char** argv) {
                  "velo_lidar.txt when present)");
   app.add_option("--rate", o.rate_hz, "Frame rate (Hz) when there is no timestamp file")
       ->check(CLI::PositiveNumber);
-  app.add_option("--sensor", o.sensor, "Sensor preset (lidarq sensors lists them)")
+  app.add_option("--sensor", o.sensor,
+                 fmt::format("Sensor preset: {}", fmt::join(sensor_names(), ", ")))
       ->capture_default_str();
   app.add_option("--cols", o.cols, "Image columns (0: the preset's)");
   app.add_option("--rows-from", o.rows_from, "Image rows from each point's 'ring' or its 'elevation'")
