@@ -181,7 +181,6 @@ Status SubmissionSlot::wait() {
   // re-recorded (the scorer refuses every frame then, and its teardown waits for the device).
   if (!status && status.error().code == Errc::device_lost) return status;
   busy_ = false;
-  ticket = 0;
   LIDARQ_TRY(status);
   LIDARQ_TRY(results_.invalidate());
   LIDARQ_TRY(frames_.invalidate());

@@ -56,7 +56,6 @@ class SubmissionSlot {
   void set_frames(const vk::FramePlan& plan, std::vector<GridShape> grids);
   const vk::FramePlan& plan() const { return plan_; }
   std::optional<double> device_time_ms() const { return device_time_ms_; }
-  uint64_t ticket = 0;  // the Scorer::start ticket while in flight, else 0
 
  private:
   SubmissionSlot() = default;

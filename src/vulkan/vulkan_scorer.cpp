@@ -158,16 +158,16 @@ class VulkanScorerImpl final : public VulkanScorer {
                                               preferred_);
     LIDARQ_TRY(check_limits(image.geometry, plan));
     LIDARQ_TRY(noting_loss(submit_frames(*slot, std::span<const RangeImage>(&image, 1), plan)));
-    slot->ticket = next_ticket_++;
-    in_flight_.push_back(slot);
-    return Ticket{slot->ticket};
+    const Ticket ticket{next_ticket_++};
+    in_flight_.push_back({slot, ticket.id});
+    return ticket;
   }
 
   Result<FrameScore> collect(Ticket ticket) override {
-    if (in_flight_.empty() || in_flight_.front()->ticket != ticket.id)
+    if (in_flight_.empty() || in_flight_.front().ticket != ticket.id)
       return fail(Errc::invalid_argument,
                   "collect: not the oldest frame in flight (frames are collected in start order)");
-    vk::SubmissionSlot* slot = in_flight_.front();
+    vk::SubmissionSlot* slot = in_flight_.front().slot;
     in_flight_.pop_front();
     // Lost while this frame was in flight (collecting the other one, or a start): its results
     // are not to be trusted even if its fence signals, and a second bounded wait on a device
@@ -388,7 +388,11 @@ class VulkanScorerImpl final : public VulkanScorer {
   vk::CommandPool command_pool_;
   vk::QueryPool timestamps_;
   std::vector<vk::SubmissionSlot> slots_;        // kSlots, made in init; never reallocated
-  std::deque<vk::SubmissionSlot*> in_flight_;  // started with start(), in start order
+  struct InFlight {
+    vk::SubmissionSlot* slot;
+    uint64_t ticket;
+  };
+  std::deque<InFlight> in_flight_;  // started with start(), in start order
   uint64_t next_ticket_ = 1;
   vk::PairKernel preferred_ = vk::PairKernel::tiled;
   uint32_t max_workgroup_size_ = 1;
