@@ -619,11 +619,10 @@ class PipelinedScorer : public Scorer {
     }
     log_->add("start " + id_of(image));
     ids_.push_back(id_of(image));
-    Result<Ticket> t = Ticket{next_++};
-    if (inner_->max_in_flight() >= 2)
-      t = inner_->start(image, config);
-    else
-      held_.push_back({t->id, {image, config}});  // a host fake: scored at collect
+    // A host fake takes the base class's start/collect (two in flight here, scored through
+    // score(), collected in order); a real device scorer is driven directly.
+    auto t = inner_->max_in_flight() >= 2 ? inner_->start(image, config)
+                                          : Scorer::start(image, config);
     if (t) {
       std::lock_guard lk(log_->m);
       log_->most_in_flight = std::max(log_->most_in_flight, static_cast<int>(ids_.size()));
@@ -634,16 +633,7 @@ class PipelinedScorer : public Scorer {
     const std::string id = ids_.front();
     ids_.erase(ids_.begin());
     log_->add("collect " + id);
-    Result<FrameScore> r = fail(Errc::internal, "unset");
-    if (inner_->max_in_flight() >= 2) {
-      r = inner_->collect(ticket);
-    } else {
-      // Like a real scorer: only the oldest frame in flight can be collected.
-      if (held_.empty() || held_.front().first != ticket.id)
-        return fail(Errc::invalid_argument, "collect: not the oldest frame in flight");
-      r = inner_->score(held_.front().second.first, held_.front().second.second);
-      held_.erase(held_.begin());
-    }
+    auto r = inner_->max_in_flight() >= 2 ? inner_->collect(ticket) : Scorer::collect(ticket);
     if (collects_++ == fail_collect_) return fail(Errc::device_lost, "scripted loss at collect");
     return r;
   }
@@ -660,8 +650,6 @@ class PipelinedScorer : public Scorer {
   std::shared_ptr<EventLog> log_;
   std::shared_ptr<ScriptedScorer::Gate> gate_;
   std::vector<std::string> ids_;
-  std::vector<std::pair<uint64_t, std::pair<RangeImage, MetricConfig>>> held_;
-  uint64_t next_ = 1;
   int fail_collect_, fail_start_;
   int starts_ = 0, collects_ = 0;
 };
