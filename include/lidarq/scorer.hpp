@@ -70,6 +70,10 @@ struct ScorerOptions {
   std::shared_ptr<ValidationLog> validation;
 };
 
+/// True for the errors of a device rather than of the frame (no_device, vulkan, device_lost,
+/// out_of_memory): the ones where scoring on a host backend instead helps.
+bool is_device_error(Errc code);
+
 /// The names make_scorer accepts.
 std::vector<std::string> scorer_backends();
 

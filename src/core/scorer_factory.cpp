@@ -37,6 +37,11 @@ Result<FrameScore> Scorer::collect(Ticket ticket) {
   return out;
 }
 
+bool is_device_error(Errc code) {
+  return code == Errc::no_device || code == Errc::vulkan || code == Errc::device_lost ||
+         code == Errc::out_of_memory;
+}
+
 std::vector<std::string> scorer_backends() { return {"reference", "cpu", "vulkan"}; }
 
 Result<std::unique_ptr<Scorer>> make_scorer(const std::string& backend,

@@ -6,10 +6,6 @@
 
 namespace lidarq::monitor {
 
-bool is_device_error(Errc code) {
-  return code == Errc::device_lost || code == Errc::vulkan || code == Errc::out_of_memory;
-}
-
 namespace {
 
 using Clock = std::chrono::steady_clock;

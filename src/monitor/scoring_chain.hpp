@@ -25,9 +25,6 @@ struct ChainResult {
   std::chrono::nanoseconds elapsed{0};  // time inside the scorer's calls, every attempt
 };
 
-/// True for the errors after which the device, not the frame, is suspect.
-bool is_device_error(Errc code);
-
 /// Not thread-safe: used by the scoring thread only.
 class ScoringChain {
  public:

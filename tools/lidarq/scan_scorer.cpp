@@ -4,11 +4,6 @@
 
 namespace lidarq::cli {
 
-bool is_device_fault(Errc code) {
-  return code == Errc::no_device || code == Errc::vulkan || code == Errc::device_lost ||
-         code == Errc::out_of_memory;
-}
-
 Status FallbackScorer::fall_back(const Error& why) {
   std::cerr << "lidarq: warning: " << why.message << " (" << errc_name(why.code)
             << "); scoring the rest of the run on the cpu backend\n";
@@ -27,14 +22,14 @@ Result<FallbackScorer> FallbackScorer::make(const std::string& backend,
     s.scorer_ = std::move(made).value();
     return s;
   }
-  if (backend == "cpu" || !is_device_fault(made.error().code)) return made.error();
+  if (backend == "cpu" || !is_device_error(made.error().code)) return made.error();
   LIDARQ_TRY(s.fall_back(made.error()));
   return s;
 }
 
 Result<FrameScore> FallbackScorer::score(const RangeImage& image, const MetricConfig& config) {
   auto scored = scorer_->score(image, config);
-  if (scored || fell_back_ || scorer_->backend() == "cpu" || !is_device_fault(scored.error().code))
+  if (scored || fell_back_ || scorer_->backend() == "cpu" || !is_device_error(scored.error().code))
     return scored;
   LIDARQ_TRY(fall_back(scored.error()));
   return scorer_->score(image, config);

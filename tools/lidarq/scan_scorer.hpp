@@ -12,10 +12,6 @@
 
 namespace lidarq::cli {
 
-/// True for the errors of a device rather than of the frame: no_device, vulkan, device_lost,
-/// out_of_memory.
-bool is_device_fault(Errc code);
-
 class FallbackScorer {
  public:
   /// The backend's scorer, or the cpu one (with a warning) when the backend's cannot be made
