@@ -15,6 +15,7 @@
 #include <string>
 
 #include "lidarq/point_cloud.hpp"
+#include "lidarq/quote_bytes.hpp"
 #include "lidarq/range_image.hpp"
 
 namespace lidarq::fuzz {
@@ -59,10 +60,13 @@ inline void require_consistent(const RangeImage& im) {
   LIDARQ_FUZZ_REQUIRE(im.range.size() == px && im.intensity.size() == px);
 }
 
-/// An error's message is one line that is not empty (the CLI prints it as is).
+/// An error's message is one line that is not empty, of printable UTF-8 (the CLI prints it as
+/// is, and writes it into JSON records): quote_bytes, which escapes anything else, leaves it
+/// unchanged.
 inline void require_one_line(const std::string& message) {
   LIDARQ_FUZZ_REQUIRE(!message.empty());
   LIDARQ_FUZZ_REQUIRE(message.find('\n') == std::string::npos);
+  LIDARQ_FUZZ_REQUIRE(quote_bytes(message) == message);
 }
 
 }  // namespace lidarq::fuzz

@@ -8,6 +8,8 @@
 #include <utility>
 #include <variant>
 
+#include "lidarq/quote_bytes.hpp"
+
 namespace lidarq {
 
 enum class Errc {
@@ -31,9 +33,10 @@ struct Error {
   std::string message;
   int32_t vk_result = 0;
 
-  /// A copy whose message is prefixed with `context: ` (a file name, a stage).
+  /// A copy whose message is prefixed with `context: ` (a file name, a stage). The context is
+  /// escaped (quote_bytes): a file name may be any bytes, and a message must stay UTF-8.
   Error with_context(const std::string& context) const {
-    return Error{code, context + ": " + message, vk_result};
+    return Error{code, quote_bytes(context) + ": " + message, vk_result};
   }
 };
 

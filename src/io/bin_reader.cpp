@@ -10,6 +10,7 @@
 #include "io/file_bytes.hpp"
 #include "io/scalar.hpp"
 #include "lidarq/io.hpp"
+#include "lidarq/quote_bytes.hpp"
 
 namespace lidarq {
 
@@ -34,9 +35,10 @@ std::optional<BinFields> parse_bin_fields(const std::string& s) {
   return std::nullopt;
 }
 
-Result<PointCloud> read_bin(const std::string& path, BinFields fields) {
-  auto bytes = io::read_file(path);
+Result<PointCloud> read_bin(const std::string& file_path, BinFields fields) {
+  auto bytes = io::read_file(file_path);
   if (!bytes) return bytes.error();
+  const std::string path = quote_bytes(file_path);  // as every message below shows it
   const std::size_t per = floats_per_record(fields);
   const std::size_t record = per * sizeof(float);
   if (bytes->size() % record != 0)

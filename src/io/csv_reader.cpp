@@ -15,6 +15,7 @@
 #include "io/file_bytes.hpp"
 #include "io/text_cursor.hpp"
 #include "lidarq/io.hpp"
+#include "lidarq/quote_bytes.hpp"
 
 namespace lidarq {
 
@@ -50,9 +51,10 @@ std::vector<std::string_view> split_fields(std::string_view line) {
 
 }  // namespace
 
-Result<PointCloud> read_csv(const std::string& path) {
-  auto bytes = io::read_file(path);
+Result<PointCloud> read_csv(const std::string& file_path) {
+  auto bytes = io::read_file(file_path);
   if (!bytes) return bytes.error();
+  const std::string path = quote_bytes(file_path);  // as every message below shows it
   io::TextCursor text(*bytes);
 
   PointCloud cloud;
@@ -87,7 +89,7 @@ Result<PointCloud> read_csv(const std::string& path) {
         if (tokens[k].empty())
           return fail(Errc::parse, fmt::format("{}: field {} is empty", where(), k + 1));
         return fail(Errc::parse, fmt::format("{}: field {} '{}' is not a number", where(), k + 1,
-                                             tokens[k]));
+                                             quote_bytes(tokens[k], kQuotedBytes)));
       }
     }
     if (fields == 0) {

@@ -7,13 +7,15 @@
 
 #include "io/file_bytes.hpp"
 #include "io/text_cursor.hpp"
+#include "lidarq/quote_bytes.hpp"
 #include "lidarq/sensors.hpp"
 
 namespace lidarq {
 
-Result<std::vector<double>> read_elevation_table(const std::string& path) {
-  auto bytes = io::read_file(path);
+Result<std::vector<double>> read_elevation_table(const std::string& file_path) {
+  auto bytes = io::read_file(file_path);
   if (!bytes) return bytes.error();
+  const std::string path = quote_bytes(file_path);  // as every message below shows it
   io::TextCursor text(*bytes);
   std::vector<double> angles;
   std::vector<std::size_t> lines;
@@ -28,7 +30,8 @@ Result<std::vector<double>> read_elevation_table(const std::string& path) {
                                            words.size()));
     auto v = io::parse_number(words[0]);
     if (!v || !std::isfinite(*v))
-      return fail(Errc::parse, fmt::format("{}:{}: '{}' is not a finite number", path, n, words[0]));
+      return fail(Errc::parse, fmt::format("{}:{}: '{}' is not a finite number", path, n,
+                                           quote_bytes(words[0], kQuotedBytes)));
     if (*v < -90.0 || *v > 90.0)
       return fail(Errc::parse, fmt::format("{}:{}: elevation {} is outside [-90, 90] degrees", path,
                                            n, *v));

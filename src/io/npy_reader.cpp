@@ -22,6 +22,7 @@
 
 #include "io/file_bytes.hpp"
 #include "lidarq/io.hpp"
+#include "lidarq/quote_bytes.hpp"
 
 namespace lidarq {
 
@@ -50,7 +51,7 @@ class HeaderParser {
     while (!eat('}')) {
       std::string key;
       if (!string(key)) return "expected a quoted key";
-      if (!eat(':')) return "expected ':' after '" + key + "'";
+      if (!eat(':')) return fmt::format("expected ':' after '{}'", quote_bytes(key, kQuotedBytes));
       if (key == "descr") {
         if (!string(h.descr)) return "'descr' is not a string";
         have_descr = true;
@@ -61,7 +62,7 @@ class HeaderParser {
         if (!tuple(h.shape)) return "'shape' is not a tuple of integers";
         have_shape = true;
       } else {
-        return "unexpected key '" + key + "'";
+        return fmt::format("unexpected key '{}'", quote_bytes(key, kQuotedBytes));
       }
       if (!eat(',')) {
         if (!eat('}')) return "expected ',' or '}'";
@@ -153,9 +154,10 @@ std::string shape_text(const std::vector<uint64_t>& shape) {
 
 }  // namespace
 
-Result<RangeImage> read_npy_range_image(const std::string& path, const ImageGeometry& angles) {
-  auto bytes = io::read_file(path);
+Result<RangeImage> read_npy_range_image(const std::string& file_path, const ImageGeometry& angles) {
+  auto bytes = io::read_file(file_path);
   if (!bytes) return bytes.error();
+  const std::string path = quote_bytes(file_path);  // as every message below shows it
   std::string_view file = *bytes;
   auto bad = [&](const std::string& what) { return fail(Errc::parse, path + ": " + what); };
 
@@ -184,7 +186,8 @@ Result<RangeImage> read_npy_range_image(const std::string& path, const ImageGeom
     item = h.descr[2] == '4' ? 4 : 8;
   if (item == 0)
     return fail(Errc::unsupported, fmt::format("{}: dtype '{}' not supported (float32 or float64 "
-                                               "expected, little-endian)", path, h.descr));
+                                               "expected, little-endian)", path,
+                                               quote_bytes(h.descr, kQuotedBytes)));
 
   // shape: (rows, cols, 2), each dimension small enough that rows * cols fits an int.
   if (h.shape.size() != 3 || h.shape[2] != 2 || h.shape[0] == 0 || h.shape[1] == 0)

@@ -24,12 +24,16 @@
 #include "io/scalar.hpp"
 #include "io/text_cursor.hpp"
 #include "lidarq/pcd.hpp"
+#include "lidarq/quote_bytes.hpp"
 
 namespace lidarq {
 
 namespace {
 
 using io::Channel;
+
+// A token or a field name from the header, as a message shows it.
+std::string shown(std::string_view token) { return quote_bytes(token, kQuotedBytes); }
 using io::Scalar;
 
 struct Field {
@@ -93,9 +97,12 @@ class HeaderParser {
 Result<uint64_t> HeaderParser::single_count(const std::vector<std::string_view>& words,
                                             std::size_t line) const {
   if (words.size() != 2)
-    return at_line(line, fmt::format("{} needs one value, has {}", words[0], words.size() - 1));
+    return at_line(line,
+                   fmt::format("{} needs one value, has {}", shown(words[0]), words.size() - 1));
   auto v = io::parse_count(words[1]);
-  if (!v) return at_line(line, fmt::format("{} '{}' is not a non-negative integer", words[0], words[1]));
+  if (!v)
+    return at_line(line, fmt::format("{} '{}' is not a non-negative integer", shown(words[0]),
+                                     shown(words[1])));
   return *v;
 }
 
@@ -115,14 +122,14 @@ Result<Header> HeaderParser::parse() {
     if (words.empty() || words[0].front() == '#') continue;
     const std::string_view key = words[0];
     for (auto s : seen)
-      if (s == key) return at_line(n, fmt::format("{} given twice", key));
+      if (s == key) return at_line(n, fmt::format("{} given twice", shown(key)));
     seen.push_back(key);
     std::vector<std::string_view> rest(words.begin() + 1, words.end());
     if (key == "VERSION") {
       static constexpr std::string_view known[] = {"0.7", ".7", "0.6", ".6", "0.5", ".5"};
       if (rest.size() != 1 || std::find(std::begin(known), std::end(known), rest[0]) == std::end(known))
         return at_line(n, fmt::format("unsupported VERSION '{}' (supported: 0.5, 0.6, 0.7)",
-                                      fmt::join(rest, " ")));
+                                      shown(fmt::format("{}", fmt::join(rest, " ")))));
     } else if (key == "FIELDS") {
       names = rest;
       fields_line = n;
@@ -156,12 +163,12 @@ Result<Header> HeaderParser::parse() {
       else if (rest[0] == "binary_compressed") h.encoding = PcdEncoding::binary_compressed;
       else
         return at_line(n, fmt::format("unknown DATA '{}' (expected ascii, binary or "
-                                      "binary_compressed)", rest[0]));
+                                      "binary_compressed)", shown(rest[0])));
       have_data = true;
       h.data_start = cursor.pos();
       h.data_line = cursor.next_line_number();
     } else {
-      return at_line(n, fmt::format("unknown keyword '{}'", key));
+      return at_line(n, fmt::format("unknown keyword '{}'", shown(key)));
     }
   }
   if (!have_data)
@@ -187,17 +194,20 @@ Result<Header> HeaderParser::parse() {
     Field f;
     f.name = std::string(names[k]);
     auto size = io::parse_count(sizes[k]);
-    if (!size) return at_line(sizes_line, fmt::format("SIZE '{}' of field '{}' is not a number", sizes[k], f.name));
+    if (!size)
+      return at_line(sizes_line, fmt::format("SIZE '{}' of field '{}' is not a number",
+                                             shown(sizes[k]), shown(f.name)));
     auto type = types[k].size() == 1 ? scalar_of(types[k][0], *size) : std::nullopt;
     if (!type)
       return at_line(types_line, fmt::format("field '{}' has TYPE {} and SIZE {} (supported: F 4/8, "
-                                             "I and U 1/2/4/8)", f.name, types[k], sizes[k]));
+                                             "I and U 1/2/4/8)", shown(f.name), shown(types[k]),
+                                             shown(sizes[k])));
     f.type = *type;
     if (counts_line != 0) {
       auto c = io::parse_count(counts[k]);
       if (!c || *c == 0 || *c > kMaxCount)
         return at_line(counts_line, fmt::format("COUNT '{}' of field '{}' is not in [1, {}]",
-                                                counts[k], f.name, kMaxCount));
+                                                shown(counts[k]), shown(f.name), kMaxCount));
       f.count = *c;
     }
     f.channel = f.name == "_" ? Channel::none : io::channel_of(f.name);
@@ -238,7 +248,7 @@ Result<PointCloud> read_records(const Header& h, const char* data, bool field_ma
       const std::size_t stride = field_major ? f.bytes() : h.point_bytes;
       for (std::size_t i = 0; i < n; ++i) {
         if (auto ok = filler.put(f.channel, i, base + i * stride, f.type, false); !ok)
-          return ok.error().with_context(fmt::format("{}: field '{}'", path, f.name));
+          return ok.error().with_context(fmt::format("{}: field '{}'", path, shown(f.name)));
       }
     }
     block += n * f.bytes();
@@ -267,7 +277,8 @@ Result<PointCloud> read_ascii(const Header& h, std::string_view bytes, const std
         auto v = io::parse_number(token);
         if (!v)
           return fail(Errc::parse, fmt::format("{}: line {}: '{}' (field '{}' of point {}) is not a "
-                                               "number", path, cursor.line(), token, f.name, i));
+                                               "number", path, cursor.line(), shown(token),
+                                               shown(f.name), i));
         if (e == 0 && f.channel != Channel::none)
           if (auto ok = filler.put_text(f.channel, i, token, *v); !ok)
             return ok.error().with_context(fmt::format("{}: line {}", path, cursor.line()));
@@ -291,10 +302,11 @@ const char* to_string(PcdEncoding encoding) {
   return "?";
 }
 
-Result<PointCloud> read_pcd(const std::string& path) {
-  auto file = io::read_file(path);
+Result<PointCloud> read_pcd(const std::string& file_path) {
+  auto file = io::read_file(file_path);
   if (!file) return file.error();
   const std::string_view bytes = *file;
+  const std::string path = quote_bytes(file_path);  // as every message below shows it
   auto header = HeaderParser(path, bytes).parse();
   if (!header) return header.error();
   const Header& h = *header;

@@ -19,6 +19,7 @@
 #include "io/scalar.hpp"
 #include "io/text_cursor.hpp"
 #include "lidarq/ply.hpp"
+#include "lidarq/quote_bytes.hpp"
 
 namespace lidarq {
 
@@ -26,6 +27,9 @@ namespace {
 
 using io::Channel;
 using io::Scalar;
+
+// A token, a header line or a name from the header, as a message shows it.
+std::string shown(std::string_view text) { return quote_bytes(text, kQuotedBytes); }
 
 struct Property {
   std::string name;
@@ -80,17 +84,20 @@ Result<Header> parse_header(const std::string& path, std::string_view bytes) {
     if (w[0] == "format") {
       if (have_format) return at_line(n, "format given twice");
       if (w.size() != 3 || w[2] != "1.0")
-        return at_line(n, fmt::format("bad format line '{}' (expected 'format <encoding> 1.0')", line));
+        return at_line(n, fmt::format("bad format line '{}' (expected 'format <encoding> 1.0')",
+                                      shown(line)));
       if (w[1] == "ascii") h.encoding = PlyEncoding::ascii;
       else if (w[1] == "binary_little_endian") h.encoding = PlyEncoding::binary_little_endian;
       else if (w[1] == "binary_big_endian") h.encoding = PlyEncoding::binary_big_endian;
       else
         return at_line(n, fmt::format("unknown format '{}' (expected ascii, binary_little_endian "
-                                      "or binary_big_endian)", w[1]));
+                                      "or binary_big_endian)", shown(w[1])));
       have_format = true;
     } else if (w[0] == "element") {
       auto count = w.size() == 3 ? io::parse_count(w[2]) : std::nullopt;
-      if (!count) return at_line(n, fmt::format("bad element line '{}' (expected 'element <name> <count>')", line));
+      if (!count)
+        return at_line(n, fmt::format("bad element line '{}' (expected 'element <name> <count>')",
+                                      shown(line)));
       h.elements.push_back(Element{std::string(w[1]), *count, n, {}});
     } else if (w[0] == "property") {
       if (h.elements.empty()) return at_line(n, "property before any element");
@@ -100,24 +107,24 @@ Result<Header> parse_header(const std::string& path, std::string_view bytes) {
         auto it = scalar_named(w[3]);
         if (!ct || io::is_float(*ct) || !it)
           return at_line(n, fmt::format("bad list property '{}' (expected 'property list <integer "
-                                        "type> <type> <name>')", line));
+                                        "type> <type> <name>')", shown(line)));
         p.list_count = *ct;
         p.type = *it;
         p.name = std::string(w[4]);
       } else if (w.size() == 3) {
         auto t = scalar_named(w[1]);
-        if (!t) return at_line(n, fmt::format("unknown property type '{}'", w[1]));
+        if (!t) return at_line(n, fmt::format("unknown property type '{}'", shown(w[1])));
         p.type = *t;
         p.name = std::string(w[2]);
       } else {
-        return at_line(n, fmt::format("bad property line '{}'", line));
+        return at_line(n, fmt::format("bad property line '{}'", shown(line)));
       }
       p.channel = p.list_count ? Channel::none : io::channel_of(p.name);
       h.elements.back().properties.push_back(std::move(p));
     } else if (w[0] == "end_header") {
       have_end = true;
     } else {
-      return at_line(n, fmt::format("unknown keyword '{}'", w[0]));
+      return at_line(n, fmt::format("unknown keyword '{}'", shown(w[0])));
     }
   }
   if (!have_end)
@@ -162,7 +169,7 @@ class BinaryRows {
         const double c = io::load_double(bytes_.data() + pos_, *p.list_count, swap_);
         if (c < 0)
           return fail(Errc::parse, fmt::format("{}: byte {}: {} {} has a list of {} items", path_,
-                                               pos_, e.name, index, c));
+                                               pos_, shown(e.name), index, c));
         pos_ += io::size_of(*p.list_count);
         items = static_cast<uint64_t>(c);
         if (items > (bytes_.size() - pos_) / io::size_of(p.type))
@@ -183,8 +190,8 @@ class BinaryRows {
 
   Error truncated(uint64_t bytes, const Element& e, uint64_t index) const {
     return fail(Errc::parse, fmt::format("{}: data truncated at byte {}: {} {} of {} needs {} more "
-                                         "bytes", path_, bytes_.size(), e.name, index, e.count,
-                                         bytes));
+                                         "bytes", path_, bytes_.size(), shown(e.name), index,
+                                         e.count, bytes));
   }
 
  private:
@@ -235,7 +242,7 @@ Result<PointCloud> read_binary(const Header& h, std::string_view bytes, const st
       const Property& prop = v.properties[k];
       if (prop.channel == Channel::none) return {};
       if (auto ok = filler.put(prop.channel, i, p, prop.type, rows.swap()); !ok)
-        return ok.error().with_context(fmt::format("{}: property '{}'", path, prop.name));
+        return ok.error().with_context(fmt::format("{}: property '{}'", path, shown(prop.name)));
       return {};
     };
     LIDARQ_TRY(rows.row(v, i, put));
@@ -252,12 +259,12 @@ Result<PointCloud> read_ascii(const Header& h, std::string_view bytes, const std
       token = text.next_token();
       if (token.empty())
         return fail(Errc::parse, fmt::format("{}: data ends at line {} in {} {} of {}", path,
-                                             text.line(), e.name, index, e.count));
+                                             text.line(), shown(e.name), index, e.count));
       auto v = io::parse_number(token);
       if (!v)
         return fail(Errc::parse, fmt::format("{}: line {}: '{}' ({} {}, property '{}') is not a "
-                                             "number", path, text.line(), token, e.name, index,
-                                             p.name));
+                                             "number", path, text.line(), shown(token),
+                                             shown(e.name), index, shown(p.name)));
       return *v;
     };
     for (std::size_t k = 0; k < e.properties.size(); ++k) {
@@ -270,7 +277,7 @@ Result<PointCloud> read_ascii(const Header& h, std::string_view bytes, const std
       }
       if (!(*v >= 0) || *v != static_cast<double>(static_cast<uint64_t>(*v)))
         return fail(Errc::parse, fmt::format("{}: line {}: list length {} of {} {} is not a count",
-                                             path, text.line(), *v, e.name, index));
+                                             path, text.line(), *v, shown(e.name), index));
       for (uint64_t j = 0; j < static_cast<uint64_t>(*v); ++j) {
         auto item = number(p);
         if (!item) return item.error();
@@ -316,10 +323,11 @@ const char* to_string(PlyEncoding encoding) {
   return "?";
 }
 
-Result<PointCloud> read_ply(const std::string& path) {
-  auto file = io::read_file(path);
+Result<PointCloud> read_ply(const std::string& file_path) {
+  auto file = io::read_file(file_path);
   if (!file) return file.error();
   const std::string_view bytes = *file;
+  const std::string path = quote_bytes(file_path);  // as every message below shows it
   auto header = parse_header(path, bytes);
   if (!header) return header.error();
   if (header->encoding == PlyEncoding::ascii) return read_ascii(*header, bytes, path);

@@ -6,6 +6,7 @@
 
 #include "io/file_bytes.hpp"
 #include "io/text_cursor.hpp"
+#include "lidarq/quote_bytes.hpp"
 
 namespace lidarq::io {
 
@@ -28,8 +29,9 @@ Status check_channels(const std::vector<Channel>& channels, const std::vector<st
     const auto c = static_cast<std::size_t>(channels[k]);
     if (channels[k] == Channel::none) continue;
     if (first[c] >= 0)
-      return fail(Errc::parse, fmt::format("fields '{}' and '{}' both give {}", names[first[c]],
-                                           names[k], kChannelNames[c]));
+      return fail(Errc::parse, fmt::format("fields '{}' and '{}' both give {}",
+                                           quote_bytes(names[first[c]], kQuotedBytes),
+                                           quote_bytes(names[k], kQuotedBytes), kChannelNames[c]));
     first[c] = static_cast<int>(k);
   }
   for (const char* axis : {"x", "y", "z"})
