@@ -219,6 +219,7 @@ TEST(CliScore, BadFilesAreOneLineNamingTheFileAndTheProblem) {
   expect_failure(ref + quoted(dtype), 1, dtype + ": dtype '<i4' not supported");
   expect_failure(ref + quoted(shape), 1, shape + ": shape (1, 2) is not (rows, cols, 2)");
   expect_failure(ref + quoted(small_npy), 1, small_npy + ": cell size 8x64");
+  std::ofstream(fixture("frame.las")) << "x";  // it exists: a missing one says so instead
   expect_failure(ref + quoted(fixture("frame.las")), 1, "unsupported file type '.las'");
 
   // The failed file still gets a record, so a batch never silently loses a frame.

@@ -10,12 +10,14 @@
 
 #include <fmt/format.h>
 
+#include "lidarq/quote_bytes.hpp"
+
 namespace lidarq::io {
 
 namespace {
 
 Error system_error(const std::string& path, const char* what, int err) {
-  return fail(Errc::io, path + ": " + what + ": " + std::strerror(err));
+  return fail(Errc::io, quote_bytes(path) + ": " + what + ": " + std::strerror(err));
 }
 
 // Closes the descriptor on every return path.
@@ -52,6 +54,13 @@ Result<std::string> read_file(const std::string& path) {
   }
   bytes.resize(have);
   return bytes;
+}
+
+Status check_file_path(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return system_error(path, "cannot open", errno);
+  if (S_ISDIR(st.st_mode)) return system_error(path, "cannot read", EISDIR);
+  return {};
 }
 
 Status write_file(const std::string& path, std::string_view bytes) {

@@ -10,8 +10,13 @@
 
 namespace lidarq::io {
 
-/// The whole file's bytes; "path: cannot open: <strerror>" and the like on failure.
+/// The whole file's bytes; "path: cannot open: No such file or directory", "path: cannot
+/// read: Is a directory" and the like on failure (the path escaped by quote_bytes).
 Result<std::string> read_file(const std::string& path);
+
+/// Whether `path` names something a reader can open, with read_file's messages when not: a
+/// missing path or a directory is said to be one before a reader is picked by extension.
+Status check_file_path(const std::string& path);
 
 /// Writes `bytes` to `path`, replacing it.
 Status write_file(const std::string& path, std::string_view bytes);

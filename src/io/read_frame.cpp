@@ -4,9 +4,13 @@
 #include <cctype>
 #include <filesystem>
 
+#include <fmt/format.h>
+
+#include "io/file_bytes.hpp"
 #include "lidarq/io.hpp"
 #include "lidarq/pcd.hpp"
 #include "lidarq/ply.hpp"
+#include "lidarq/quote_bytes.hpp"
 
 namespace lidarq {
 
@@ -28,6 +32,8 @@ Result<Frame> as_frame(Result<T> r) {
 }  // namespace
 
 Result<Frame> read_frame(const std::string& path, const ReadOptions& options) {
+  // A missing path or a directory is that, not a file of an unsupported type.
+  LIDARQ_TRY(io::check_file_path(path));
   if (ends_with(path, ".bin")) {
     const bool nuscenes = options.pcd_bin_is_xyzir && ends_with(path, ".pcd.bin");
     return as_frame(read_bin(path, nuscenes ? BinFields::xyzir : options.bin_fields));
@@ -38,8 +44,11 @@ Result<Frame> read_frame(const std::string& path, const ReadOptions& options) {
   if (ends_with(path, ".ply")) return as_frame(read_ply(path));
   const std::string ext = std::filesystem::path(path).extension().string();
   return fail(Errc::unsupported,
-              path + ": unsupported file type " + (ext.empty() ? "(no extension)" : "'" + ext + "'") +
-                  " (expected .bin, .pcd.bin, .csv, .txt, .npy, .pcd or .ply)");
+              fmt::format("{}: unsupported file type {} (expected .bin, .pcd.bin, .csv, .txt, "
+                          ".npy, .pcd or .ply)",
+                          quote_bytes(path),
+                          ext.empty() ? std::string("(no extension)")
+                                      : fmt::format("'{}'", quote_bytes(ext))));
 }
 
 }  // namespace lidarq
