@@ -150,7 +150,7 @@ int run_calibrate(CalibrateOptions& o) {
         ++n;
       }
     if (n == 0) {
-      std::cerr << "lidarq: " << path << ": no returns; not used for calibration\n";
+      std::cerr << "lidarq: " << quote_bytes(path) << ": no returns; not used for calibration\n";
       continue;
     }
     frame_means.push_back(sum / static_cast<double>(n));

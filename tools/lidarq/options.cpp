@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 #include <toml++/toml.h>
 
+#include "lidarq/quote_bytes.hpp"
 #include "lidarq/sensors.hpp"
 #include "lidarq/validation_log.hpp"
 
@@ -66,8 +67,8 @@ Result<ConfigEntries> read_toml_config(const std::string& path) {
   try {
     table = toml::parse_file(path);
   } catch (const toml::parse_error& e) {
-    return fail(Errc::parse, fmt::format("{}: line {}: {}", path, e.source().begin.line,
-                                         e.description()));
+    return fail(Errc::parse, fmt::format("{}: line {}: {}", quote_bytes(path),
+                                         e.source().begin.line, quote_bytes(e.description())));
   }
   ConfigEntries out;
   for (const auto& [key, node] : table) {
@@ -75,12 +76,17 @@ Result<ConfigEntries> read_toml_config(const std::string& path) {
     if (auto array = node.as_array()) {
       for (const auto& item : *array) {
         auto v = toml_scalar(item);
-        if (!v) return fail(Errc::parse, fmt::format("{}: {}: not a list of values", path, key.str()));
+        if (!v)
+          return fail(Errc::parse, fmt::format("{}: {}: not a list of values", quote_bytes(path),
+                                               quote_bytes(key.str(), kQuotedBytes)));
         values.push_back(*v);
       }
     } else {
       auto v = toml_scalar(node);
-      if (!v) return fail(Errc::parse, fmt::format("{}: {}: a table is not an option value", path, key.str()));
+      if (!v)
+        return fail(Errc::parse,
+                    fmt::format("{}: {}: a table is not an option value", quote_bytes(path),
+                                quote_bytes(key.str(), kQuotedBytes)));
       values.push_back(*v);
     }
     out.emplace_back(std::string(key.str()), std::move(values));
@@ -98,22 +104,27 @@ std::optional<std::string> json_scalar(const nlohmann::json& v) {
 
 Result<ConfigEntries> read_json_config(const std::string& path) {
   std::ifstream in(path);
-  if (!in) return fail(Errc::io, path + ": cannot open");
+  if (!in) return fail(Errc::io, quote_bytes(path) + ": cannot open");
   auto doc = nlohmann::json::parse(in, nullptr, false);
-  if (doc.is_discarded()) return fail(Errc::parse, path + ": not valid JSON");
-  if (!doc.is_object()) return fail(Errc::parse, path + ": not a JSON object of option values");
+  if (doc.is_discarded()) return fail(Errc::parse, quote_bytes(path) + ": not valid JSON");
+  if (!doc.is_object())
+    return fail(Errc::parse, quote_bytes(path) + ": not a JSON object of option values");
   ConfigEntries out;
   for (const auto& [key, value] : doc.items()) {
     std::vector<std::string> values;
     if (value.is_array()) {
       for (const auto& item : value) {
         auto v = json_scalar(item);
-        if (!v) return fail(Errc::parse, fmt::format("{}: {}: not a list of values", path, key));
+        if (!v)
+          return fail(Errc::parse, fmt::format("{}: {}: not a list of values", quote_bytes(path),
+                                               quote_bytes(key, kQuotedBytes)));
         values.push_back(*v);
       }
     } else {
       auto v = json_scalar(value);
-      if (!v) return fail(Errc::parse, fmt::format("{}: {}: not an option value", path, key));
+      if (!v)
+        return fail(Errc::parse, fmt::format("{}: {}: not an option value", quote_bytes(path),
+                                             quote_bytes(key, kQuotedBytes)));
       values.push_back(*v);
     }
     out.emplace_back(key, std::move(values));
@@ -168,7 +179,8 @@ Status apply_config_file(CLI::App& app, const std::string& path) {
       : ext == ".toml"
           ? read_toml_config(path)
           : Result<ConfigEntries>(fail(Errc::invalid_argument,
-                                       path + ": a config file must end .toml or .json"));
+                                       quote_bytes(path) +
+                                           ": a config file must end .toml or .json"));
   if (!entries) return entries.error();
   for (const auto& [key, values] : *entries) {
     CLI::Option* opt = key == "config" || key == "help" ? nullptr
@@ -176,13 +188,16 @@ Status apply_config_file(CLI::App& app, const std::string& path) {
     if (!opt)
       return fail(Errc::invalid_argument,
                   fmt::format("{}: unknown key '{}' (keys are the long options of lidarq {} "
-                              "without dashes)", path, key, app.get_name()));
+                              "without dashes)", quote_bytes(path),
+                              quote_bytes(key, kQuotedBytes), app.get_name()));
     if (opt->count() > 0) continue;  // the command line wins
     try {
       for (const auto& v : values) opt->add_result(v);
       opt->run_callback();
     } catch (const CLI::Error& e) {
-      return fail(Errc::invalid_argument, fmt::format("{}: {}: {}", path, key, e.what()));
+      return fail(Errc::invalid_argument, fmt::format("{}: {}: {}", quote_bytes(path),
+                                                      quote_bytes(key, kQuotedBytes),
+                                                      quote_bytes(e.what())));
     }
   }
   return {};
@@ -305,7 +320,7 @@ void add_scoring_options(CLI::App& app, ScoringOptions& o) {
 namespace {
 
 int print_error(const std::string& message, ExitCode code) {
-  std::cerr << "lidarq: " << message << '\n';
+  std::cerr << "lidarq: " << quote_bytes(message) << '\n';  // a path in it may be any bytes
   return code;
 }
 

@@ -53,7 +53,7 @@ Json error_record(const std::string& source, const Error& error) {
   Json r;
   r["source"] = source;
   r["status"] = "error";
-  r["error"] = error.message;
+  r["error"] = quote_bytes(error.message);  // UTF-8 for the JSON, whatever a path in it holds
   r["error_code"] = errc_name(error.code);
   return r;
 }

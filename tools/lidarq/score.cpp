@@ -55,8 +55,9 @@ Result<Json> score_file(const std::string& path, const Batch& batch, Scorer& sco
   auto scored = scorer.score(frame->image, config);
   if (!scored) return scored.error().with_context(path);
   if (scored->status == FrameStatus::non_finite)
-    std::cerr << "lidarq: " << path << ": warning: a cell's value is not finite (corrupt "
-                                       "intensity or range?); score null\n";
+    std::cerr << "lidarq: " << quote_bytes(path)
+              << ": warning: a cell's value is not finite (corrupt intensity or range?); score "
+                 "null\n";
   Json record = frame_record(path, *scored, counts,
                              {&config, scorer.backend(), scorer.device(), batch.cells});
   if (frame->cloud) add_label_counts(record, *frame->cloud);
