@@ -10,13 +10,26 @@ file(GLOB_RECURSE LIDARQ_SOURCES CONFIGURE_DEPENDS
   "${CMAKE_CURRENT_SOURCE_DIR}/monitor/*.cpp"
   "${CMAKE_CURRENT_SOURCE_DIR}/plot/*.cpp")
 add_library(lidarq STATIC ${LIDARQ_SOURCES})
+# The name a project using the installed package links (lidarqConfig.cmake), usable here too.
+add_library(lidarq::lidarq ALIAS lidarq)
 target_include_directories(lidarq
-  PUBLIC "${CMAKE_SOURCE_DIR}/include"
+  PUBLIC "$<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>"
+         "$<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>"
   PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+# The public headers need only the standard library; everything else is an implementation
+# detail. PRIVATE libraries of a static library still reach its users' link line (as
+# $<LINK_ONLY:...>), so the installed package finds Vulkan, fmt, PNG and LZF again; Eigen and
+# the shader headers are needed only to compile the library and stay in the build tree.
 target_link_libraries(lidarq
   PUBLIC Threads::Threads
-  PRIVATE Vulkan::Vulkan Eigen3::Eigen fmt::fmt lidarq_shaders)
-target_compile_options(lidarq PRIVATE -Wall -Wextra -Wpedantic)
+  PRIVATE Vulkan::Vulkan fmt::fmt "$<BUILD_INTERFACE:Eigen3::Eigen>"
+          "$<BUILD_INTERFACE:lidarq_shaders>")
+lidarq_warnings(lidarq -Wpedantic)
+# An instrumented library needs the sanitizer runtimes wherever it is linked (the installed
+# package included), not only in this build, where add_link_options gives them.
+if(LIDARQ_SANITIZE)
+  target_link_options(lidarq INTERFACE -fsanitize=address,undefined)
+endif()
 
 # The cpu backend's float GEMMs run about 2.7x faster with AVX2 and FMA than with x86-64's SSE2
 # baseline. Only where the build host runs them (tests and benchmarks run where they are
@@ -40,8 +53,9 @@ endif()
 find_package(PNG REQUIRED)
 target_link_libraries(lidarq PRIVATE PNG::PNG)
 
-# LZF, for PCD's binary_compressed data (Debian: liblzf-dev, which puts lzf.h in liblzf/).
-find_path(LZF_INCLUDE_DIR lzf.h PATH_SUFFIXES liblzf REQUIRED)
-find_library(LZF_LIB lzf REQUIRED)
-target_include_directories(lidarq PRIVATE "${LZF_INCLUDE_DIR}")
-target_link_libraries(lidarq PRIVATE "${LZF_LIB}")
+# LZF, for PCD's binary_compressed data (cmake/lidarqLzf.cmake).
+include("${PROJECT_SOURCE_DIR}/cmake/lidarqLzf.cmake")
+if(NOT TARGET lidarq::lzf)
+  message(FATAL_ERROR "liblzf not found (Debian: liblzf-dev)")
+endif()
+target_link_libraries(lidarq PRIVATE lidarq::lzf)

@@ -28,3 +28,17 @@ foreach(src IN LISTS LIDARQ_TESTS)
     PROPERTIES ENVIRONMENT "${LIDARQ_TEST_ENV}"
     DISCOVERY_TIMEOUT 60)
 endforeach()
+
+# A project outside this build that finds the installed package (tests/consumer): install into
+# a prefix under the build tree, build the consumer against it with this build's compiler and
+# flags, run it. It installs what the whole build makes, so run it after a full build.
+add_test(NAME Consumer.find_package
+  COMMAND "${CMAKE_COMMAND}"
+    "-DBUILD_DIR=${CMAKE_BINARY_DIR}"
+    "-DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer"
+    "-DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer"
+    "-DCXX=${CMAKE_CXX_COMPILER}"
+    "-DCXX_FLAGS=${CMAKE_CXX_FLAGS}"
+    "-DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER}"
+    "-DBUILD_TYPE=${CMAKE_BUILD_TYPE}"
+    -P "${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake")

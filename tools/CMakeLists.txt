@@ -5,7 +5,7 @@ set_target_properties(lidarq_cli PROPERTIES OUTPUT_NAME lidarq RUNTIME_OUTPUT_DI
 target_include_directories(lidarq_cli PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/lidarq")
 target_compile_definitions(lidarq_cli PRIVATE LIDARQ_DATA_DIR="${LIDARQ_DATA_DIR}")
 target_link_libraries(lidarq_cli PRIVATE lidarq CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
-target_compile_options(lidarq_cli PRIVATE -Wall -Wextra)
+lidarq_warnings(lidarq_cli)
 
 # `lidarq-monitor-replay`: a recorded drive through lidarq::Monitor at its real rate
 # (tools/monitor_replay/). test_monitor runs it, so it is built before that test.
@@ -13,7 +13,7 @@ file(GLOB LIDARQ_MONITOR_REPLAY_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURC
 add_executable(lidarq_monitor_replay ${LIDARQ_MONITOR_REPLAY_SOURCES})
 set_target_properties(lidarq_monitor_replay PROPERTIES OUTPUT_NAME lidarq-monitor-replay RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}")
 target_link_libraries(lidarq_monitor_replay PRIVATE lidarq CLI11::CLI11 fmt::fmt)
-target_compile_options(lidarq_monitor_replay PRIVATE -Wall -Wextra)
+lidarq_warnings(lidarq_monitor_replay)
 function(lidarq_monitor_replay_test_dependency)
   if(TARGET test_monitor)
     add_dependencies(test_monitor lidarq_monitor_replay)
@@ -27,11 +27,11 @@ file(GLOB LIDARQ_BENCH_PLOT_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DI
 add_executable(lidarq_bench_plot ${LIDARQ_BENCH_PLOT_SOURCES})
 set_target_properties(lidarq_bench_plot PROPERTIES OUTPUT_NAME lidarq-bench-plot RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}")
 target_link_libraries(lidarq_bench_plot PRIVATE lidarq CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
-target_compile_options(lidarq_bench_plot PRIVATE -Wall -Wextra)
+lidarq_warnings(lidarq_bench_plot)
 
 # `lidarq-evaluate`: regenerates docs/EVALUATION.md and docs/images/eval_*.png (tools/evaluate/).
 file(GLOB LIDARQ_EVALUATE_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/evaluate/*.cpp")
 add_executable(lidarq_evaluate ${LIDARQ_EVALUATE_SOURCES})
 set_target_properties(lidarq_evaluate PROPERTIES OUTPUT_NAME lidarq-evaluate RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}")
 target_link_libraries(lidarq_evaluate PRIVATE lidarq CLI11::CLI11 fmt::fmt)
-target_compile_options(lidarq_evaluate PRIVATE -Wall -Wextra)
+lidarq_warnings(lidarq_evaluate)
