@@ -22,7 +22,7 @@ compiler=()
 [ -f "$build/CMakeCache.txt" ] || compiler=(-DCMAKE_CXX_COMPILER="${CXX:-clang++}")
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo "${compiler[@]}" \
   "${launcher[@]}" -DLIDARQ_FUZZ=ON -DLIDARQ_SANITIZE=ON -DLIDARQ_BUILD_TESTS=OFF \
-  -DLIDARQ_BUILD_BENCH=OFF >/dev/null
+  -DLIDARQ_BUILD_BENCH=OFF ${LIDARQ_CMAKE_ARGS:-} >/dev/null  # CI's -DLIDARQ_WERROR=ON
 cmake --build "$build" -j"${JOBS:-2}" --target fuzz_make_seeds "${targets[@]/#/fuzz_}"
 
 seeds=$build/fuzz-seeds

@@ -14,8 +14,9 @@ supp=$root/tools/sanitizers
 
 launcher=()
 command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+# LIDARQ_CMAKE_ARGS: extra configure arguments (CI's -DLIDARQ_WERROR=ON).
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo "${launcher[@]}" \
-  -DLIDARQ_SANITIZE=ON -DLIDARQ_BUILD_BENCH=OFF >/dev/null
+  -DLIDARQ_SANITIZE=ON -DLIDARQ_BUILD_BENCH=OFF ${LIDARQ_CMAKE_ARGS:-} >/dev/null
 cmake --build "$build" -j"${JOBS:-2}"
 
 # halt_on_error: the first report ends the process, so the test fails where it happened.

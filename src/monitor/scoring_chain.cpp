@@ -76,7 +76,11 @@ void ScoringChain::start(RangeImage image, const MetricConfig& config) {
 }
 
 ChainResult ScoringChain::collect() {
-  if (frames_.empty()) return {fail(Errc::internal, "collect: no frame in flight")};
+  if (frames_.empty()) {
+    ChainResult none;
+    none.score = fail(Errc::internal, "collect: no frame in flight");
+    return none;
+  }
   Frame f = std::move(frames_.front());
   frames_.pop_front();
   ChainResult out = std::move(f.result);
