@@ -4,8 +4,8 @@
 //     bulk; see docs/ROBUSTNESS.md);
 //   - a 4096 x 4096 range image (.npy, 128 MB) through `lidarq score --backend cpu`: scored;
 //   - 100,000 tiny files read one after another with read_frame under RLIMIT_NOFILE 32 in a
-//     child: no descriptor is kept, none fails (there is no `lidarq scan` yet to drive it;
-//     this is the loop such a command runs);
+//     child: no descriptor is kept, none fails (read_frame itself, the read `lidarq scan`
+//     does for each frame, rather than 100,000 runs of the command);
 //   - headers that claim 2^31 points (PCD ascii/binary/binary_compressed, PLY, NPY) in files
 //     of about 1 kB: refused with a message naming the size problem, by a child whose address
 //     space is capped at 256 MB above what it already maps, so an attempt to allocate for
