@@ -18,9 +18,13 @@ class ThreadPool;
 struct BandWeights {
   int cell_rows = 0;
   int cell_cols = 0;
-  std::vector<double> row_sq;   // a x a: (row_angle(u0 + i) - row_angle(u0 + j))^2
+  // a: row_angle(u0 + i), the band's row angles. Not an a x a table of squared differences: a
+  // 16384 x 1 cell would make that 2 GiB; one subtraction a weight is nothing beside its division.
+  std::vector<double> row_angle;
   std::vector<double> col_sq;   // b: (k * delta_az)^2 for a column offset k
-  Eigen::MatrixXf matrix;       // p x p float weights, zero diagonal; empty past kMaxMatrixPixels
+  // The GEMM's tables, only for cells of at most kMaxMatrixPixels pixels (the only ones that
+  // take the GEMM); larger cells visit their pairs directly and need neither.
+  Eigen::MatrixXf matrix;       // p x p float weights, zero diagonal
   std::vector<double> row_sum;  // p: sum_j w_ij of a full cell, in double
   double total = 0.0;           // sum over all i != j of a full cell
 
@@ -36,8 +40,9 @@ struct BandWeights {
   /// w_ij in double between pixels (du_i, dv_i) and (du_j, dv_j), which must differ.
   double weight(int du_i, int dv_i, int du_j, int dv_j) const {
     const int dv = dv_i > dv_j ? dv_i - dv_j : dv_j - dv_i;
-    return 1.0 / (col_sq[static_cast<std::size_t>(dv)] +
-                  row_sq[static_cast<std::size_t>(du_i * cell_rows + du_j)]);
+    // The same subtraction of row angles the reference makes.
+    const double del = row_angle[static_cast<std::size_t>(du_i)] - row_angle[static_cast<std::size_t>(du_j)];
+    return 1.0 / (col_sq[static_cast<std::size_t>(dv)] + del * del);
   }
 };
 

@@ -127,7 +127,7 @@ void CpuScorer::score_chunk(std::span<const RangeImage> images, const MetricConf
   const GridShape& grid = out[0].grid;
   const int p = grid.cell_pixels();
   const double direct_limit = kDirectShare * p * p;
-  if (weights) {
+  if (weights && weights->has_matrix()) {  // GEMM columns; cells without a matrix need none
     const std::size_t need = static_cast<std::size_t>(p) * 2 * static_cast<std::size_t>(last - first);
     if (s.z.size() < need) {
       s.z.resize(need);
