@@ -7,7 +7,23 @@
 
 namespace lidarq {
 
-/// Row-major M x N image; range 0 means "no return". The geometry says what angles the
+/// The band of ranges (metres) a return must lie in to count (docs/METRIC.md §1): any range a
+/// LiDAR measures with two orders of magnitude to spare, and narrow enough that the float32
+/// sums of every backend (squares of centred ranges, pair products of up to 2^24 pixels) can
+/// neither overflow nor underflow. A range outside it, NaN or infinite is no return.
+inline constexpr float kMinRange = 1e-3f;
+inline constexpr float kMaxRange = 1e5f;
+/// Intensities beyond this magnitude (or not finite) are corrupt: no sensor's scale comes near
+/// it, and 2^24 of them still sum to a finite float. A cell holding one has a NaN mean intensity.
+inline constexpr float kMaxIntensity = 1e30f;
+
+/// True when `r` is a return: finite and within [kMinRange, kMaxRange] (false for NaN).
+constexpr bool valid_range(float r) { return r >= kMinRange && r <= kMaxRange; }
+/// True when `g` is an intensity a cell's mean may use: |g| <= kMaxIntensity (false for NaN).
+constexpr bool valid_intensity(float g) { return g >= -kMaxIntensity && g <= kMaxIntensity; }
+
+/// Row-major M x N image; range 0 (or any range outside
+/// [kMinRange, kMaxRange]) means "no return". The geometry says what angles the
 /// pixels stand for (the inverse-square weights need them).
 struct RangeImage {
   ImageGeometry geometry;

@@ -43,6 +43,11 @@ std::optional<IntensityMode> parse_intensity_mode(const std::string& s) {
 // K <= e^50 stays far inside float range on the device (the deficit is at most 1), so every
 // backend agrees on a finite K * I; beyond it K is no longer a useful weight anyway.
 constexpr double kMaxK = 50.0;
+// gamma_ref travels to the device as a float: within these bounds it is a normal float and
+// (gamma_ref - mean) / gamma_ref is never 0/0 or inf/inf for a valid mean intensity
+// (|mean| <= kMaxIntensity), so every backend finds the same K. Any sensor's scale lies inside.
+constexpr double kMinGammaRef = 1e-30;
+constexpr double kMaxGammaRef = 1e30;
 
 Status validate(const MetricConfig& c, const ImageGeometry& g) {
   LIDARQ_TRY(validate(g));
@@ -53,9 +58,10 @@ Status validate(const MetricConfig& c, const ImageGeometry& g) {
     return fail(Errc::invalid_argument,
                 fmt::format("cell size {}x{} does not divide the {}x{} image", c.cell_rows,
                             c.cell_cols, g.rows, g.cols));
-  if (c.gamma_ref && !(std::isfinite(*c.gamma_ref) && *c.gamma_ref > 0))
+  if (c.gamma_ref && !(*c.gamma_ref >= kMinGammaRef && *c.gamma_ref <= kMaxGammaRef))
     return fail(Errc::invalid_argument,
-                fmt::format("gamma-ref must be a finite number > 0, got {}", *c.gamma_ref));
+                fmt::format("gamma-ref must be a number > 0 within [{:g}, {:g}], got {}",
+                            kMinGammaRef, kMaxGammaRef, *c.gamma_ref));
   if (!(std::isfinite(c.k) && c.k >= 0 && c.k <= kMaxK))
     return fail(Errc::invalid_argument,
                 fmt::format("k must be a number in [0, {}], got {}", kMaxK, c.k));

@@ -34,9 +34,10 @@ RangeImage project_points(const PointCloud& cloud, const ImageGeometry& geometry
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     const double x = cloud.x[i], y = cloud.y[i], z = cloud.z[i];
     const double r = std::sqrt(x * x + y * y + z * z);
-    // The image stores float ranges, so a range must also be a positive finite float.
+    // The image stores float ranges; one outside the band of returns (docs/METRIC.md §1) would
+    // count as no return in every backend anyway, so it is counted here as invalid.
     const float rf = static_cast<float>(r);
-    if (!std::isfinite(rf) || !(rf > 0.0f)) {
+    if (!valid_range(rf)) {
       ++s.invalid;
       continue;
     }

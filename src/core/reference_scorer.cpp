@@ -3,9 +3,11 @@
 // every other path is tested against it.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <limits>
 
 #include "core/image_checks.hpp"
+#include "lidarq/range_image.hpp"
 #include "lidarq/scorer.hpp"
 
 namespace lidarq {
@@ -31,7 +33,7 @@ class ReferenceScorer final : public Scorer {
         std::vector<double> el, az, r, gamma;
         for (int u = cu * config.cell_rows; u < (cu + 1) * config.cell_rows; ++u) {
           for (int v = cv * config.cell_cols; v < (cv + 1) * config.cell_cols; ++v) {
-            if (!(image.range_at(u, v) > 0.0f)) continue;
+            if (!valid_range(image.range_at(u, v))) continue;
             el.push_back(g.row_angle(u));
             az.push_back(g.col_angle(v));
             r.push_back(image.range_at(u, v));
@@ -62,7 +64,12 @@ class ReferenceScorer final : public Scorer {
         }
         const bool all_equal = rv.maxCoeff() == rv.minCoeff();
         frame.moran[c] = moran_from_sums(n, numerator, weight_sum, z.squaredNorm(), all_equal);
-        frame.mean_intensity[c] = Eigen::Map<const Eigen::VectorXd>(gamma.data(), n).mean();
+        // A corrupt intensity (NaN, infinite, beyond kMaxIntensity) has no mean to give.
+        const bool corrupt = std::any_of(gamma.begin(), gamma.end(), [](double x) {
+          return !valid_intensity(static_cast<float>(x));
+        });
+        frame.mean_intensity[c] = corrupt ? std::numeric_limits<double>::quiet_NaN()
+                                          : Eigen::Map<const Eigen::VectorXd>(gamma.data(), n).mean();
         frame.multiplier[c] = intensity_multiplier(frame.mean_intensity[c], config);
       }
     }

@@ -4,6 +4,8 @@
 #include <cstring>
 #include <limits>
 
+#include "lidarq/range_image.hpp"
+
 namespace lidarq::cpu {
 
 namespace {
@@ -31,14 +33,20 @@ F8 join(D4 a, D4 b) {
 double sum(D4 v) { return (v[0] + v[1]) + (v[2] + v[3]); }
 F8 splat(float x) { return F8{} + x; }
 
+// valid_range and valid_intensity lane by lane (false for NaN, as theirs).
+auto valid_ranges(F8 x) { return (x >= splat(kMinRange)) & (x <= splat(kMaxRange)); }
+auto valid_intensities(F8 y) {
+  return (y >= splat(-kMaxIntensity)) & (y <= splat(kMaxIntensity));
+}
+
 }  // namespace
 
 CellStats cell_stats(const CellView& c) {
   const F8 zero{}, one = splat(1.0f), inf = splat(std::numeric_limits<float>::infinity());
-  F8 count{}, lo = inf, hi = -inf;
+  F8 count{}, corrupt{}, lo = inf, hi = -inf;
   D4 range_sum[2] = {}, intensity_sum[2] = {};
   double range_tail = 0.0, intensity_tail = 0.0;
-  int n_tail = 0;
+  int n_tail = 0, corrupt_tail = 0;
   float lo_tail = inf[0], hi_tail = -inf[0];
   for (int du = 0; du < c.rows; ++du) {
     const float* r = c.range + static_cast<std::ptrdiff_t>(du) * c.stride;
@@ -46,9 +54,11 @@ CellStats cell_stats(const CellView& c) {
     int dv = 0;
     for (; dv + kLanes <= c.cols; dv += kLanes) {
       const F8 x = load(r + dv), y = load(g + dv);
-      const auto valid = x > zero;  // false for NaN
-      const F8 xv = valid ? x : zero, yv = valid ? y : zero;
+      const auto valid = valid_ranges(x);
+      const auto good = valid_intensities(y);
+      const F8 xv = valid ? x : zero, yv = (valid & good) ? y : zero;
       count += valid ? one : zero;
+      corrupt += (valid & ~good) ? one : zero;
       const F8 x_lo = valid ? x : inf, x_hi = valid ? x : -inf;
       lo = x_lo < lo ? x_lo : lo;
       hi = x_hi > hi ? x_hi : hi;
@@ -58,10 +68,13 @@ CellStats cell_stats(const CellView& c) {
       intensity_sum[1] += high(yv);
     }
     for (; dv < c.cols; ++dv) {
-      if (!(r[dv] > 0.0f)) continue;
+      if (!valid_range(r[dv])) continue;
       ++n_tail;
       range_tail += r[dv];
-      intensity_tail += g[dv];
+      if (valid_intensity(g[dv]))
+        intensity_tail += g[dv];
+      else
+        ++corrupt_tail;
       lo_tail = std::min(lo_tail, r[dv]);
       hi_tail = std::max(hi_tail, r[dv]);
     }
@@ -70,12 +83,15 @@ CellStats cell_stats(const CellView& c) {
   s.n = n_tail;
   for (int k = 0; k < kLanes; ++k) {
     s.n += static_cast<int>(count[k]);  // exact: a lane counts far fewer than 2^24 pixels
+    corrupt_tail += static_cast<int>(corrupt[k]);
     lo_tail = std::min(lo_tail, lo[k]);
     hi_tail = std::max(hi_tail, hi[k]);
   }
   if (s.n > 0) {
     s.mean_range = (sum(range_sum[0]) + sum(range_sum[1]) + range_tail) / s.n;
-    s.mean_intensity = (sum(intensity_sum[0]) + sum(intensity_sum[1]) + intensity_tail) / s.n;
+    s.mean_intensity = corrupt_tail > 0
+                           ? std::numeric_limits<double>::quiet_NaN()
+                           : (sum(intensity_sum[0]) + sum(intensity_sum[1]) + intensity_tail) / s.n;
     s.all_equal = lo_tail == hi_tail;
   }
   return s;
@@ -94,7 +110,7 @@ double centred_column(const CellView& c, double mean, float* z) {
     int dv = 0;
     for (; dv + kLanes <= c.cols; dv += kLanes) {
       const F8 x = load(r + dv);
-      const auto valid = x > zero;
+      const auto valid = valid_ranges(x);
       const F8 xv = valid ? x : zero, keep = valid ? one : zero;
       const D4 d0 = (low(xv) - m) * low(keep), d1 = (high(xv) - m) * high(keep);
       den[0] += d0 * d0;
@@ -102,7 +118,7 @@ double centred_column(const CellView& c, double mean, float* z) {
       store(out + dv, join(d0, d1));
     }
     for (; dv < c.cols; ++dv) {
-      const double d = r[dv] > 0.0f ? r[dv] - mean : 0.0;
+      const double d = valid_range(r[dv]) ? r[dv] - mean : 0.0;
       out[dv] = static_cast<float>(d);
       tail += d * d;
     }
@@ -115,7 +131,7 @@ double centred_sum_squares(const CellView& c, double mean) {
   for (int du = 0; du < c.rows; ++du)
     for (int dv = 0; dv < c.cols; ++dv) {
       const float r = c.range_at(du, dv);
-      const double d = r > 0.0f ? r - mean : 0.0;
+      const double d = valid_range(r) ? r - mean : 0.0;
       den += d * d;
     }
   return den;
@@ -124,7 +140,7 @@ double centred_sum_squares(const CellView& c, double mean) {
 void mask_column(const CellView& c, float* m) {
   for (int du = 0; du < c.rows; ++du) {
     const float* r = c.range + static_cast<std::ptrdiff_t>(du) * c.stride;
-    for (int dv = 0; dv < c.cols; ++dv) m[du * c.cols + dv] = r[dv] > 0.0f ? 1.0f : 0.0f;
+    for (int dv = 0; dv < c.cols; ++dv) m[du * c.cols + dv] = valid_range(r[dv]) ? 1.0f : 0.0f;
   }
 }
 
@@ -134,7 +150,7 @@ double valid_pixels(const CellView& c, double mean, PixelList& out) {
   for (int du = 0; du < c.rows; ++du)
     for (int dv = 0; dv < c.cols; ++dv) {
       const float r = c.range_at(du, dv);
-      if (!(r > 0.0f)) continue;
+      if (!valid_range(r)) continue;
       out.index.push_back(du * c.cols + dv);
       out.z.push_back(r - mean);
       den += out.z.back() * out.z.back();
@@ -146,7 +162,7 @@ void invalid_pixels(const CellView& c, PixelList& out) {
   out.clear();
   for (int du = 0; du < c.rows; ++du)
     for (int dv = 0; dv < c.cols; ++dv)
-      if (!(c.range_at(du, dv) > 0.0f)) out.index.push_back(du * c.cols + dv);
+      if (!valid_range(c.range_at(du, dv))) out.index.push_back(du * c.cols + dv);
 }
 
 PairSums direct_pairs(const BandWeights& w, const PixelList& v) {

@@ -20,7 +20,8 @@ struct CellView {
   float range_at(int du, int dv) const { return range[du * stride + dv]; }
 };
 
-/// What one pass over a cell's valid pixels (range > 0) gives.
+/// What one pass over a cell's valid pixels (valid_range) gives; the mean intensity is NaN when
+/// one of them has a corrupt intensity (!valid_intensity).
 struct CellStats {
   int n = 0;
   double mean_range = 0.0;
