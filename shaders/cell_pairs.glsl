@@ -11,7 +11,7 @@ shared vec4 tile[WG_SIZE];
 vec4 load_pixel(uint cell, uint p, CellStats s) {
   uint idx = pixel_index(cell, p);
   float r = inputs[idx];
-  if (!(r > 0.0)) return vec4(0.0);
+  if (!valid_range(r)) return vec4(0.0);
   float el = inputs[pc.angle_offset + idx / pc.image_cols];
   return vec4((r - s.mean_range) - s.mean_correction, el, float(p % pc.cell_cols), 1.0);
 }

@@ -12,13 +12,15 @@ float moran_from_sums(uint n, float numerator, float weight_sum, float denominat
 
 float intensity_multiplier(float mean_intensity) {
   if (pc.use_gamma == 0u) return 1.0;
+  // A corrupt intensity (NaN mean) makes K NaN as on the host; clamp would drop the NaN.
+  if (is_nan(mean_intensity)) return quiet_nan();
   // Clamped to [0, 1] like the host rule: a negative mean intensity counts as zero.
   float deficit = clamp((pc.gamma_ref - mean_intensity) / pc.gamma_ref, 0.0, 1.0);
   return exp(pc.k * deficit);
 }
 
-// From n, sum r, sum intensity, min and max r, and the centred sums (sum z, sum z^2) around
-// mean0 = sum r / n.
+// From n, sum r, sum intensity (NaN when a valid pixel's intensity is corrupt), min and max r,
+// and the centred sums (sum z, sum z^2) around mean0 = sum r / n.
 CellStats make_stats(float n, float sum_r, float sum_intensity, float lo, float hi,
                      vec2 centred) {
   CellStats s;

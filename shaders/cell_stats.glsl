@@ -10,13 +10,15 @@ void main() {
   if (cell >= pc.cells) return;  // the whole workgroup leaves together
   uint lid = gl_LocalInvocationID.x;
 
-  vec4 sums = vec4(0.0);                  // n, sum r, sum intensity
+  vec4 sums = vec4(0.0);  // n, sum r, sum intensity, corrupt intensities
   vec4 extremes = vec4(-kFloatMax);       // -min r, max r
   for (uint p = lid; p < pc.cell_pixels; p += WG_SIZE) {
     uint idx = pixel_index(cell, p);
     float r = inputs[idx];
-    if (r > 0.0) {
-      sums += vec4(1.0, r, inputs[pc.intensity_offset + idx], 0.0);
+    if (valid_range(r)) {
+      float g = inputs[pc.intensity_offset + idx];
+      bool good = valid_intensity(g);
+      sums += vec4(1.0, r, good ? g : 0.0, good ? 0.0 : 1.0);
       extremes = max(extremes, vec4(-r, r, 0.0, 0.0));
     }
   }
@@ -28,12 +30,12 @@ void main() {
   vec4 centred = vec4(0.0);  // sum z, sum z^2
   for (uint p = lid; p < pc.cell_pixels; p += WG_SIZE) {
     float r = inputs[pixel_index(cell, p)];
-    if (r > 0.0) {
+    if (valid_range(r)) {
       float z = r - mean0;
       centred += vec4(z, z * z, 0.0, 0.0);
     }
   }
   centred = wg_sum(centred);
 
-  if (lid == 0u) stats[cell] = make_stats(n, sums.y, sums.z, -extremes.x, extremes.y, centred.xy);
+  if (lid == 0u) stats[cell] = make_stats(n, sums.y, sums.w > 0.0 ? quiet_nan() : sums.z, -extremes.x, extremes.y, centred.xy);
 }

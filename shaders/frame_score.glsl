@@ -22,7 +22,7 @@ void main() {
     CellResult r = cells[f * pc.frame_cells + c];
     if (r.n == 0u) continue;
     float v = combine(r.moran, r.multiplier);
-    bool finite = !isnan(v) && !isinf(v);
+    bool finite = is_finite(v);
     sums += vec4(finite ? v : 0.0, 1.0, finite ? 0.0 : 1.0, 0.0);
   }
   sums = wg_sum(sums);

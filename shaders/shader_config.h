@@ -25,12 +25,24 @@ LIDARQ_CONST(uint, kPairChunk, 4096u);
 // lavapipe for hdl64 8x64 despite register spills, and 32 took 18% more than 16
 // (bench/RESULTS.md).
 LIDARQ_CONST(uint, kPairTile, 16u);
+// lavapipe ends a shader invocation's loops after this many iterations in all, every loop of
+// the invocation counted together (a nested loop's every trip, and each trip of the loop
+// around it). src/vulkan/frame_plan.cpp counts every kernel's iterations against it and
+// refuses a frame that needs more, rather than return a truncated sum.
+LIDARQ_CONST(uint, kLavapipeLoopBudget, 65535u);
 // Cells of more segments than this take cell_pairs: an invocation of cell_pairs_tiled loops
-// segments + 1 times, which must stay below lavapipe's 65,535 (128 x 1024 pixels at most).
+// at most segments + 2 times (128 x 1024 pixels at most), well inside kLavapipeLoopBudget.
 LIDARQ_CONST(uint, kTiledMaxSegments, 16384u);
 // Cells of at most this many pixels take the one-invocation-per-cell stats and finish passes
-// (cell_stats_lanes, cell_finish_lanes); their loops run 2 x this many times, below 65,535.
+// (cell_stats_lanes, cell_finish_lanes). cell_stats_lanes walks the cell's pixels in two flat
+// loops (not rows x columns, whose outer trips would count too): 2 x (this + 1) iterations,
+// inside kLavapipeLoopBudget whatever the cell's shape.
 LIDARQ_CONST(uint, kLaneMaxPixels, 16384u);
+// The band of valid ranges and intensities (include/lidarq/range_image.hpp, kMinRange,
+// kMaxRange, kMaxIntensity; frame_plan.cpp checks they agree).
+LIDARQ_CONST(float, kMinValidRange, 1e-3f);
+LIDARQ_CONST(float, kMaxValidRange, 1e5f);
+LIDARQ_CONST(float, kMaxValidIntensity, 1e30f);
 // Frames one submission scores at most (score_batch splits longer batches).
 LIDARQ_CONST(uint, kMaxBatchFrames, 64u);
 

@@ -2,8 +2,61 @@
 
 #include <algorithm>
 #include <bit>
+#include <limits>
+#include <string_view>
+
+#include <fmt/format.h>
+
+#include "lidarq/range_image.hpp"
 
 namespace lidarq::vk {
+
+// The shaders' band of valid ranges and intensities is the host's (shader_config.h).
+static_assert(shader::kMinValidRange == kMinRange && shader::kMaxValidRange == kMaxRange &&
+              shader::kMaxValidIntensity == kMaxIntensity);
+// cell_stats_lanes: two flat loops over the cell's pixels, each trip and the exit counted.
+static_assert(2 * (uint64_t{shader::kLaneMaxPixels} + 1) <= shader::kLavapipeLoopBudget);
+
+namespace {
+
+// Segments past which a narrow cell (b < kPairTile / 2) takes the pixel kernel (plan_frame).
+constexpr uint32_t kNarrowTiledMaxSegments = 256;
+
+// Loop trips of one invocation of each kernel (shaders/README.md, "Loop bounds"): a loop of k
+// trips counts k + 1 (its exit test), a nested loop's trips count for every outer trip.
+uint64_t loop_trips(uint64_t k) { return k + 1; }
+
+struct LoopCount {
+  uint64_t trips = 0;
+  const char* kernel = "";
+};
+void keep_max(LoopCount& m, uint64_t trips, const char* kernel) {
+  if (trips > m.trips) m = {trips, kernel};
+}
+
+}  // namespace
+
+uint64_t loop_budget(const DeviceInfo& d) {
+  const bool lavapipe = d.driver_name == "llvmpipe" ||
+                        std::string_view(d.name).find("llvmpipe") != std::string_view::npos;
+  return lavapipe ? shader::kLavapipeLoopBudget : std::numeric_limits<uint64_t>::max();
+}
+
+Status check_loop_budget(const FramePlan& p, const DeviceInfo& d) {
+  const uint64_t budget = loop_budget(d);
+  if (p.loop_iterations <= budget) return {};
+  const shader::FrameConstants& c = p.constants;
+  const std::string what =
+      std::string_view(p.loop_kernel) == "frame_score"
+          ? fmt::format("frame of {} cells", c.frame_cells)
+          : fmt::format("cell of {} rows ({}x{} pixels)", c.cell_rows, c.cell_rows, c.cell_cols);
+  return fail(Errc::unsupported,
+              fmt::format("{} exceeds this device's per-invocation loop budget: {} needs {} loop "
+                          "iterations, {} ends loops after {}; use --backend cpu or {}",
+                          what, p.loop_kernel, p.loop_iterations, d.name, budget,
+                          std::string_view(p.loop_kernel) == "frame_score" ? "larger cells"
+                                                                           : "a smaller cell"));
+}
 
 GroupCount fold_groups(uint64_t groups, const DeviceInfo& device) {
   const uint64_t max_x = std::max<uint32_t>(device.max_workgroup_count[0], 1);
@@ -41,7 +94,12 @@ FramePlan plan_frame(const ImageGeometry& g, const MetricConfig& config, const D
   c.cell_pixels = cell_pixels;
   c.segments_per_row = ceil_div(static_cast<uint64_t>(config.cell_cols), shader::kPairTile);
   c.segments = c.segments_per_row * static_cast<uint32_t>(config.cell_rows);
-  p.pair_kernel = preferred == PairKernel::tiled && c.segments <= shader::kTiledMaxSegments
+  // Tall narrow cells (b < kPairTile / 2 and many rows) leave the tiled kernel's tiles mostly
+  // masked ((b / kPairTile)^2 of each is real pairs) and its lanes few (a band's cells); the
+  // pixel kernel's lanes are the cell's own pixels. 8192 x 2 cells on a sparse 8192 x 4 image:
+  // 44 s tiled, see the commit for the pixel kernel's time.
+  const bool narrow = c.cell_cols < shader::kPairTile / 2 && c.segments > kNarrowTiledMaxSegments;
+  p.pair_kernel = preferred == PairKernel::tiled && c.segments <= shader::kTiledMaxSegments && !narrow
                       ? PairKernel::tiled
                       : PairKernel::pixels;
   const uint32_t bands = c.cells / c.grid_cols;
@@ -75,6 +133,27 @@ FramePlan plan_frame(const ImageGeometry& g, const MetricConfig& config, const D
   p.input_floats = 2 * pixels + static_cast<uint64_t>(g.rows) * frames;
   p.stats_bytes = uint64_t{c.cells} * sizeof(shader::CellStats);
   p.partials_bytes = uint64_t{c.cells} * c.pair_blocks * c.pair_chunks * 2 * sizeof(float);
+
+  // What each kernel of the plan loops, per invocation (the shaders' loops, kernel by kernel).
+  LoopCount most;
+  const uint64_t per_cell = uint64_t{c.pair_blocks} * c.pair_chunks;
+  if (p.lanes) {
+    keep_max(most, 2 * loop_trips(cell_pixels), "cell_stats_lanes");
+    keep_max(most, loop_trips(per_cell), "cell_finish_lanes");
+  } else {
+    keep_max(most, 2 * loop_trips(ceil_div(cell_pixels, p.cell_workgroup)), "cell_stats");
+    keep_max(most, loop_trips(ceil_div(per_cell, p.cell_workgroup)), "cell_finish");
+  }
+  if (p.pair_kernel == PairKernel::tiled) {
+    // Segment s against every t < s, for s and S - 1 - s: S - 1 trips, the pair loop's two.
+    keep_max(most, loop_trips(c.segments) + loop_trips(2), "cell_pairs_tiled");
+  } else {
+    const uint64_t tiles = ceil_div(shader::kPairChunk, p.cell_workgroup);
+    keep_max(most, tiles * loop_trips(p.cell_workgroup) + loop_trips(tiles), "cell_pairs");
+  }
+  keep_max(most, loop_trips(ceil_div(c.frame_cells, p.frame_workgroup)), "frame_score");
+  p.loop_iterations = most.trips;
+  p.loop_kernel = most.kernel;
   p.results_bytes = uint64_t{c.cells} * sizeof(shader::CellResult);
   p.frames_bytes = uint64_t{frames} * sizeof(shader::FrameResult);
   return p;

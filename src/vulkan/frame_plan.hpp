@@ -6,6 +6,7 @@
 
 #include "lidarq/devices.hpp"
 #include "lidarq/metric.hpp"
+#include "lidarq/result.hpp"
 #include "shader_config.h"
 
 namespace lidarq::vk {
@@ -38,6 +39,8 @@ struct FramePlan {
   uint32_t tiled_workgroup = 0;  // cell_pairs_tiled: cells of a band per workgroup
   uint32_t frame_workgroup = 0;  // frame_score
   uint64_t pair_groups = 0;      // workgroups of the pair pass
+  uint64_t loop_iterations = 0;  // the most loop trips one invocation of any kernel makes
+  const char* loop_kernel = "";  // the kernel that makes them
   uint64_t input_floats = 0;     // ranges, intensities, row angles of every frame
   uint64_t stats_bytes = 0, partials_bytes = 0, results_bytes = 0, frames_bytes = 0;
   shader::FrameConstants constants{};
@@ -50,5 +53,14 @@ struct FramePlan {
 FramePlan plan_frame(const ImageGeometry& geometry, const MetricConfig& config,
                      const DeviceInfo& device, uint32_t frames = 1,
                      PairKernel preferred = PairKernel::tiled);
+
+/// Loop trips one shader invocation may make on `device` in all (every loop counted together)
+/// before the driver silently ends its loops: shader::kLavapipeLoopBudget on lavapipe, no limit
+/// (UINT64_MAX) elsewhere.
+uint64_t loop_budget(const DeviceInfo& device);
+
+/// An error naming the cell when `plan` needs more loop trips in one invocation than `device`
+/// allows (its sums would come back truncated, with no error from the driver).
+Status check_loop_budget(const FramePlan& plan, const DeviceInfo& device);
 
 }  // namespace lidarq::vk

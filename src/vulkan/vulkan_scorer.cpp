@@ -247,6 +247,7 @@ class VulkanScorerImpl final : public VulkanScorer {
 
   Status check_limits(const ImageGeometry& g, const vk::FramePlan& plan) const {
     const DeviceInfo& d = device_.info();
+    LIDARQ_TRY(vk::check_loop_budget(plan, d));
     if (static_cast<uint64_t>(g.pixels()) * plan.frames > kMaxPixels)
       return fail(Errc::unsupported, fmt::format("a {}x{} image is beyond the {} pixels the "
                                                  "Vulkan scorer counts exactly",
