@@ -28,3 +28,7 @@ foreach(src IN LISTS LIDARQ_TESTS)
     PROPERTIES ENVIRONMENT "${LIDARQ_TEST_ENV}"
     DISCOVERY_TIMEOUT 60)
 endforeach()
+
+# test_backends_agree checks the cpu backend's band tables and the Vulkan frame plan directly:
+# their headers need Eigen and the shaders' shared constants (shader_config.h).
+target_link_libraries(test_backends_agree PRIVATE Eigen3::Eigen lidarq_shaders)
