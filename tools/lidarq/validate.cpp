@@ -8,6 +8,7 @@
 #include <cmath>
 #include <iostream>
 #include <memory>
+#include <string_view>
 
 #include "commands.hpp"
 #include "frame_loader.hpp"
@@ -32,9 +33,20 @@ struct Comparison {
   double max_weighted = 0;  // max |Δ(K·I)|
   double score = 0;         // |Δscore|; infinite when only one side has a score
   int mismatches = 0;       // cells over tolerance, or occupied/valid on one side only
+  int status_mismatches = 0;  // of those, cells whose state differs (empty, non-finite, finite)
+  std::string first_status_mismatch;  // "cell 12: empty on the device, finite on the host"
   bool status_differs = false;
   bool pass = false;
 };
+
+// A cell's state before its numbers: both sides must agree on it exactly, whatever the
+// tolerances (a cell empty on one side only, or NaN against a number, is never "close").
+const char* cell_state(const FrameScore& f, std::size_t i, const MetricConfig& config) {
+  if (f.n[i] <= 0) return "empty";
+  if (!std::isfinite(combine(f.moran[i], f.multiplier[i], config.intensity))) return "non-finite";
+  if (std::isnan(f.mean_intensity[i])) return "finite, mean intensity NaN";
+  return "finite";
+}
 
 double diff(double a, double b) {
   if (std::isnan(a) && std::isnan(b)) return 0;
@@ -49,15 +61,25 @@ Comparison compare(const FrameScore& dev, const FrameScore& host, const MetricCo
   const std::size_t cells = std::min(dev.moran.size(), host.moran.size());
   c.mismatches += static_cast<int>(std::max(dev.moran.size(), host.moran.size()) - cells);
   for (std::size_t i = 0; i < cells; ++i) {
+    const std::string_view sd = cell_state(dev, i, config), sh = cell_state(host, i, config);
+    if (sd != sh || dev.n[i] != host.n[i]) {
+      ++c.mismatches;
+      if (sd != sh && c.status_mismatches++ == 0)
+        c.first_status_mismatch =
+            fmt::format("cell {}: {} on the device, {} on the host", i, sd, sh);
+      continue;
+    }
+    if (sd != "finite" && sd != "finite, mean intensity NaN") continue;
     const double dm = diff(dev.moran[i], host.moran[i]);
     const double dw = diff(combine(dev.moran[i], dev.multiplier[i], config.intensity),
                            combine(host.moran[i], host.multiplier[i], config.intensity));
     c.max_moran = std::max(c.max_moran, dm);
     c.max_weighted = std::max(c.max_weighted, dw);
-    if (dev.n[i] != host.n[i] || dm > o.tolerance_moran || dw > o.tolerance_moran) ++c.mismatches;
+    if (!(dm <= o.tolerance_moran) || !(dw <= o.tolerance_moran)) ++c.mismatches;
   }
   c.score = diff(dev.score.value_or(NAN), host.score.value_or(NAN));
-  c.pass = !c.status_differs && c.mismatches == 0 && c.score <= o.tolerance_score;
+  c.pass = !c.status_differs && c.mismatches == 0 && c.status_mismatches == 0 &&
+           c.score <= o.tolerance_score;
   return c;
 }
 
@@ -69,6 +91,10 @@ Json comparison_json(const std::string& path, const Comparison& c, const FrameSc
               {"max_abs_weighted", number_or_null(c.max_weighted)},
               {"abs_score", number_or_null(c.score)},
               {"mismatches", c.mismatches},
+              {"status_mismatches", c.status_mismatches},
+              {"first_status_mismatch", c.first_status_mismatch.empty()
+                                            ? Json(nullptr)
+                                            : Json(c.first_status_mismatch)},
               {"cells", dev.grid.cells()},
               {"score_device", number_or_null(dev.score.value_or(NAN))},
               {"score_host", number_or_null(host.score.value_or(NAN))},
@@ -106,9 +132,16 @@ int run_validate(ValidateOptions& o) {
         if (o.json) {
           frames.push_back(comparison_json(path, c, *dev, *ref));
         } else {
-          fmt::print("{}  {}: max|dI| {:.3g}  max|d(K*I)| {:.3g}  |dscore| {:.3g}  mismatches {}/{}{}\n",
+          fmt::print("{}  {}: max|dI| {:.3g}  max|d(K*I)| {:.3g}  |dscore| {:.3g}  mismatches {}/{}{}{}\n",
                      c.pass ? "PASS" : "FAIL", path, c.max_moran, c.max_weighted, c.score,
-                     c.mismatches, dev->grid.cells(), c.status_differs ? "  status differs" : "");
+                     c.mismatches, dev->grid.cells(),
+                     c.status_differs ? fmt::format("  status {} vs {}", to_string(dev->status),
+                                                    to_string(ref->status))
+                                      : "",
+                     c.status_mismatches
+                         ? fmt::format("  {} cells differ in state ({})", c.status_mismatches,
+                                       c.first_status_mismatch)
+                         : "");
         }
       }
       const bool pass = failures == 0 && errors == 0;
@@ -147,8 +180,8 @@ Command add_validate_command(CLI::App& parent) {
                   "Largest allowed |dscore| per frame (default 1e-5)");
   app->add_flag("--json", o->json, "Print one JSON document instead of text");
   app->add_option("FILE", o->files, "Frames to check")->required();
-  app->footer("A frame passes when every cell's n matches and |dI|, |d(K*I)| and |dscore| are "
-              "within the tolerances.\nExit status: 0 every frame passes, 1 a frame fails or "
+  app->footer("A frame passes when its status and every cell's n and state (empty, non-finite, "
+              "finite) match and |dI|, |d(K*I)| and |dscore| are within the tolerances.\nExit status: 0 every frame passes, 1 a frame fails or "
               "cannot be scored, 2 bad options, 3 Vulkan validation messages.");
   return {app, [o] { return run_validate(*o); }};
 }
