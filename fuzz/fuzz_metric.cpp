@@ -1,19 +1,29 @@
-// The metric on arbitrary range images and configurations, through the reference and cpu
-// scorers. Whatever the pixels hold (NaN, +-inf, denormals, huge or negative values), both
-// must return a value or an Error, never crash; a returned score is finite exactly when its
-// status is ok, and null otherwise. Where the image is physically plausible (ranges in
-// [1 mm, 1000 m] or no return, intensities in [0, 65535]) the two must agree: same status, same
-// occupied cells, Moran's I and score within float rounding of the GEMM (1e-3, relative above
-// 1). Outside that domain the cpu backend's float products may overflow where the double
-// reference does not, or lose precision: ranges near 1e-33 m that differ by one ulp centre to
-// float denormals (found by this target), so only the invariants are checked there.
+// The metric on arbitrary range images and configurations, through the reference, cpu and
+// vulkan scorers (lavapipe under tools/fuzz.sh, validation layer on). Whatever the pixels hold
+// (NaN, +-inf, denormals, huge or negative values), every backend must return a value or the
+// same kind of Error, never crash, and a returned score is finite exactly when its status is
+// ok. On every input the three agree on the status, each cell's n and each cell's state (empty,
+// non-finite, finite: core/agreement.hpp): ranges outside [kMinRange, kMaxRange] and corrupt
+// intensities are defined the same way everywhere (docs/METRIC.md), so no input may part them.
+// Values (I, K, the mean intensity, the score) are compared within docs/METRIC.md §6's
+// tolerances for arbitrary images where the intensities are physical ([0, 65535]) and the
+// field of view is not an arbitrary pair of doubles: outside that, float32 sums of mixed-sign
+// intensities or angles a few ulps apart lose digits the double reference keeps.
+// Vulkan's own refusal (a plan beyond the device's limits) is allowed; a Vulkan validation
+// message is a finding. A flag bit takes each pixel from a palette of special values (band
+// edges, NaN, infinities, denormals, 2^24) rather than raw floats, which rarely hit them.
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
+#include <limits>
 
+#include "core/agreement.hpp"
 #include "cpu/cpu_scorer.hpp"
 #include "fuzz_support.hpp"
 #include "lidarq/scorer.hpp"
+#include "lidarq/validation_log.hpp"
+#include "vulkan/vulkan_scorer.hpp"
 
 namespace {
 
@@ -63,9 +73,29 @@ void require_well_formed(const FrameScore& f, const MetricConfig& config, const 
   if (occupied == 0) LIDARQ_FUZZ_REQUIRE(f.status == FrameStatus::no_returns);
 }
 
-bool close(double got, double want) {
-  if (std::isnan(got) || std::isnan(want)) return std::isnan(got) && std::isnan(want);
-  return std::abs(got - want) <= 1e-3 * std::max(1.0, std::abs(want));
+// docs/METRIC.md §6, "arbitrary images": looser than on real frames, where cells are smooth.
+constexpr Tolerances kFuzzTolerances{1e-3, 1e-3, 1e-4, 1e-5};
+
+// Special values a pixel may take in palette mode (flag 128): the band's edges and just past
+// them, the float extremes, NaN, and plain ranges and intensities.
+constexpr float kPalette[] = {0.0f, -0.0f, 1e-3f, 9.99e-4f, 1e5f, 100000.01f, 1e-40f, 1e-30f,
+                              1e20f, 3.4e38f, -1.0f, std::numeric_limits<float>::infinity(),
+                              -std::numeric_limits<float>::infinity(),
+                              std::numeric_limits<float>::quiet_NaN(), 16777216.0f, 1e31f,
+                              0.9f, 0.3f, 1.0f, 2.5f, 7.0f, 10.0f, 10.001f, 55.5f, 120.0f,
+                              0.05f, 0.01f, 1000.0f, 65535.0f, 12.0f, 3.0f, 0.5f};
+
+// Fails the input on a disagreement in kind (when `kinds`) or beyond the tolerances (when
+// `values`), printing it.
+void require_agree(const FrameScore& want, const FrameScore& got, const MetricConfig& config,
+                   const char* backend, bool kinds, bool values) {
+  bool failed = false;
+  for (const Disagreement& d : disagreements(want, got, config, kFuzzTolerances)) {
+    if (d.in_value ? !values : !kinds) continue;
+    std::fprintf(stderr, "%s vs reference: %s\n", backend, d.what.c_str());
+    failed = true;
+  }
+  LIDARQ_FUZZ_REQUIRE(!failed);
 }
 
 }  // namespace
@@ -73,6 +103,17 @@ bool close(double got, double want) {
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   static auto reference = make_reference_scorer();
   static auto cpu = make_cpu_scorer(2);
+  static auto log = std::make_shared<ValidationLog>();
+  static auto vulkan = [] {
+    ScorerOptions options;
+    options.validation = log;
+    auto v = make_vulkan_scorer(options, {});
+    if (!v) {
+      std::fprintf(stderr, "fuzz_metric: no Vulkan device: %s\n", v.error().message.c_str());
+      std::abort();
+    }
+    return std::move(v).value();
+  }();
 
   Bytes in(data, size);
   // Cells of 1..8 x 1..16 pixels, 1..4 of them each way: up to 32 x 64 pixels, all sizes
@@ -105,44 +146,60 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     g.el_max_deg = 10.5;
     g.el_min_deg = el;
   }
+  bool plausible = true, physical_angles = true;
   if (flags & 32) {  // arbitrary angles: validation must refuse what is not a field of view
     g.el_max_deg = in.take<double>();
     g.el_min_deg = in.take<double>();
+    physical_angles = false;  // rows 1e-300 degrees apart: float angles are not double angles
   }
   if (flags & 64) config.cell_cols = 1 + in.take<uint8_t>() % 70;  // may not divide
 
   RangeImage image = RangeImage::empty(g);
-  bool plausible = true;
+  const bool palette = flags & 128;
   for (std::size_t i = 0; i < image.range.size() && in.left() > 0; ++i) {
-    const float r = in.take<float>(), s = in.take<float>();
+    float r, s;
+    if (palette) {
+      const auto code = in.take<uint8_t>();
+      r = kPalette[code % 32];
+      s = kPalette[(code / 32 * 3 + 10) % 32];  // -1, NaN, 0.9, 2.5, 10.001, 0.05, 65535, 0.5
+    } else {
+      r = in.take<float>();
+      s = in.take<float>();
+    }
     image.range[i] = r;
     image.intensity[i] = s;
-    plausible = plausible && (!(r > 0) || (r >= 1e-3f && r <= 1000)) && !std::isnan(r) &&
-                std::isfinite(s) && s >= 0 && s <= 65535;
+    // Any range is defined (outside the band it is no return); intensities must be physical
+    // for values to be compared.
+    plausible = plausible && (!valid_range(r) || (s >= 0 && s <= 65535));
   }
-  plausible = plausible && (!config.gamma_ref || *config.gamma_ref <= 1e6);
+  plausible = plausible && physical_angles &&
+              (!config.gamma_ref || (*config.gamma_ref >= 1e-3 && *config.gamma_ref <= 1e6));
 
   auto want = reference->score(image, config);
   auto got = cpu->score(image, config);
+  auto dev = vulkan->score(image, config);
+  for (const auto& m : log->messages()) std::fprintf(stderr, "Vulkan validation: %s\n", m.c_str());
+  LIDARQ_FUZZ_REQUIRE(log->messages().empty());
   LIDARQ_FUZZ_REQUIRE(want.ok() == got.ok());
   if (!want.ok()) {
     fuzz::require_one_line(want.error().message);
     fuzz::require_one_line(got.error().message);
     LIDARQ_FUZZ_REQUIRE(want.error().code == got.error().code);
+    LIDARQ_FUZZ_REQUIRE(!dev.ok() && dev.error().code == want.error().code);
     return 0;
   }
   require_well_formed(*want, config, g);
   require_well_formed(*got, config, g);
   LIDARQ_FUZZ_REQUIRE(want->n == got->n);
-  if (!plausible) return 0;
-  LIDARQ_FUZZ_REQUIRE(want->status == got->status);
-  for (std::size_t c = 0; c < want->moran.size(); ++c) {
-    if (!close(got->moran[c], want->moran[c]))
-      std::fprintf(stderr, "cell %zu (n %d): cpu I %.17g, reference I %.17g\n", c, want->n[c],
-                   got->moran[c], want->moran[c]);
-    LIDARQ_FUZZ_REQUIRE(close(got->moran[c], want->moran[c]));
-    LIDARQ_FUZZ_REQUIRE(close(got->multiplier[c], want->multiplier[c]));
+  require_agree(*want, *got, config, "cpu", physical_angles, plausible);
+  if (!dev.ok()) {
+    // Only the device's own limits may refuse a frame the host scores.
+    fuzz::require_one_line(dev.error().message);
+    LIDARQ_FUZZ_REQUIRE(dev.error().code == Errc::unsupported);
+    return 0;
   }
-  if (want->score) LIDARQ_FUZZ_REQUIRE(close(*got->score, *want->score));
+  require_well_formed(*dev, config, g);
+  LIDARQ_FUZZ_REQUIRE(want->n == dev->n);
+  require_agree(*want, *dev, config, "vulkan", physical_angles, plausible);
   return 0;
 }

@@ -34,6 +34,12 @@ mkdir -p "$build/fuzz-findings"
 # a crash; leaks found at the end of an input are findings too.
 export ASAN_OPTIONS=${ASAN_OPTIONS:-halt_on_error=1:detect_leaks=1:allocator_may_return_null=0}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}
+# fuzz_metric scores every input on Vulkan too: lavapipe, with the validation layer on (the
+# target fails on any message) but without its synchronization validation, which leaks inside
+# the layer (as tools/sanitize.sh).
+export VK_DRIVER_FILES=${VK_DRIVER_FILES:-/usr/share/vulkan/icd.d/lvp_icd.x86_64.json}
+export MESA_SHADER_CACHE_DISABLE=true
+export LIDARQ_SYNC_VALIDATION=0
 
 failed=()
 for t in "${targets[@]}"; do
