@@ -40,6 +40,8 @@ export UBSAN_OPTIONS=${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}
 export VK_DRIVER_FILES=${VK_DRIVER_FILES:-/usr/share/vulkan/icd.d/lvp_icd.x86_64.json}
 export MESA_SHADER_CACHE_DISABLE=true
 export LIDARQ_SYNC_VALIDATION=0
+# lavapipe's pipeline state looks leaked to libFuzzer's per-input leak check (fuzz_lsan.supp).
+export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$root/tools/sanitizers/fuzz_lsan.supp:print_suppressions=0}
 
 failed=()
 for t in "${targets[@]}"; do
