@@ -42,3 +42,7 @@ add_test(NAME Consumer.find_package
     "-DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER}"
     "-DBUILD_TYPE=${CMAKE_BUILD_TYPE}"
     -P "${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake")
+
+# test_backends_agree checks the cpu backend's band tables and the Vulkan frame plan directly:
+# their headers need Eigen and the shaders' shared constants (shader_config.h).
+target_link_libraries(test_backends_agree PRIVATE Eigen3::Eigen lidarq_shaders)
