@@ -180,9 +180,9 @@ Result<std::vector<FrameScore>> run_path(Scorer& scorer, std::span<const RangeIm
 }
 
 // The reference and cpu scores of a case's frames, computed once and shared by its paths.
-const FrameScore* oracle(const std::string& backend, const Case& k, int frame) {
+const FrameScore* oracle(Backend backend, const Case& k, int frame) {
   static std::map<std::string, std::unique_ptr<FrameScore>> cache;
-  const std::string key = fmt::format("{}/{}/{}", backend, k.key(), frame);
+  const std::string key = fmt::format("{}/{}/{}", to_string(backend), k.key(), frame);
   auto it = cache.find(key);
   if (it != cache.end()) return it->second.get();
   auto scorer = make_scorer(backend);
@@ -210,12 +210,12 @@ std::string verify(const Path& path, Scorer& scorer, const Case& k) {
     const FrameScore& mine = (*got)[static_cast<std::size_t>(f)];
     std::string m;
     if (costs[static_cast<std::size_t>(f)].pairs <= kFullCheckPairs) {
-      const FrameScore* ref = oracle("reference", k, f);
+      const FrameScore* ref = oracle(Backend::reference, k, f);
       m = ref ? compare_frames(mine, *ref) : "reference failed";
     } else {
       m = compare_sampled_cells(sf.pool.ring[static_cast<std::size_t>(f)], config, mine, kSampledCells);
       if (m.empty() && path.name != "cpu") {
-        const FrameScore* cpu = oracle("cpu", k, f);
+        const FrameScore* cpu = oracle(Backend::cpu, k, f);
         m = cpu ? compare_frames(mine, *cpu) : "cpu failed";
       }
     }
@@ -335,8 +335,8 @@ void run_sgemm(benchmark::State& state) {
 std::vector<Path> paths() {
   std::vector<Path> out = {
       {"naive", [] { return Result<std::unique_ptr<Scorer>>(make_naive_scorer()); }},
-      {"reference", [] { return make_scorer("reference"); }},
-      {"cpu", [] { return make_scorer("cpu"); }},
+      {"reference", [] { return make_scorer(Backend::reference); }},
+      {"cpu", [] { return make_scorer(Backend::cpu); }},
   };
   auto devices = list_devices();
   if (!devices) {
@@ -348,7 +348,7 @@ std::vector<Path> paths() {
     out.push_back({"vulkan:" + index, [index] {
                      ScorerOptions options;
                      options.device = index;
-                     return make_scorer("vulkan", options);
+                     return make_scorer(Backend::vulkan, options);
                    }});
   }
   return out;

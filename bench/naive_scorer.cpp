@@ -3,10 +3,12 @@
 #include <limits>
 #include <vector>
 
+#include "lidarq/sync_scorer.hpp"
+
 namespace lidarq::bench {
 namespace {
 
-class NaiveScorer final : public Scorer {
+class NaiveScorer final : public SyncScorer {
  public:
   Result<FrameScore> score(const RangeImage& image, const MetricConfig& config) override {
     LIDARQ_TRY(validate(config, image.geometry));
@@ -69,7 +71,8 @@ class NaiveScorer final : public Scorer {
     return frame;
   }
 
-  std::string backend() const override { return "naive"; }
+  // The reference definition, only slower: no backend of its own.
+  Backend backend() const override { return Backend::reference; }
   std::string device() const override { return "cpu"; }
 
  private:

@@ -176,7 +176,7 @@ FrameScore reference_score(const RangeImage& im, const MetricConfig& c) {
 }
 
 std::unique_ptr<Scorer> cpu_scorer() {
-  auto s = make_scorer("cpu");
+  auto s = make_scorer(Backend::cpu);
   EXPECT_TRUE(s.ok()) << s.error().message;
   return s.ok() ? std::move(s).value() : nullptr;
 }
@@ -204,11 +204,12 @@ Case fit_budget(Case k) {
 }
 
 TEST(CpuScorer, IsRegistered) {
-  const auto backends = scorer_backends();
-  EXPECT_NE(std::find(backends.begin(), backends.end(), "cpu"), backends.end());
+  const auto names = backend_names();
+  EXPECT_NE(std::find(names.begin(), names.end(), "cpu"), names.end());
+  EXPECT_EQ(parse_backend("cpu").value(), Backend::cpu);
   auto s = cpu_scorer();
   ASSERT_TRUE(s);
-  EXPECT_EQ(s->backend(), "cpu");
+  EXPECT_EQ(s->backend(), Backend::cpu);
   EXPECT_EQ(s->device(), "cpu");
 }
 

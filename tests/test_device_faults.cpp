@@ -58,7 +58,7 @@ class DeviceFaults : public ::testing::Test {
   Result<std::unique_ptr<Scorer>> make() {
     ScorerOptions options;
     options.validation = log_;
-    return make_scorer("vulkan", options);
+    return make_scorer(Backend::vulkan, options);
   }
   // Builds the scorer, failing the test if that fails.
   Scorer& scorer() {

@@ -1,10 +1,11 @@
-// select_device() on fabricated device lists: no GPU needed.
+// select_device() and the `auto` backend choice on fabricated device lists: no GPU needed.
 
 #include <gtest/gtest.h>
 #include <vulkan/vulkan_core.h>
 
 #include <cstdlib>
 
+#include "lidarq/backend.hpp"
 #include "lidarq/devices.hpp"
 
 namespace lidarq {
@@ -144,6 +145,73 @@ TEST(DeviceSelection, OptionBeatsEnvironmentBeatsAutomatic) {
   EXPECT_EQ(device_selector(""), "llvmpipe");
   EXPECT_EQ(device_selector("1"), "1");
   ::unsetenv("LIDARQ_DEVICE");
+}
+
+// ---- --backend auto ----
+
+TEST(BackendChoice, AutoTakesTheHardwareGpu) {
+  auto h100 = fake(1, "NVIDIA H100 80GB HBM3", DeviceType::discrete_gpu);
+  const auto c = choose_backend(Backend::automatic, {fake(0, "llvmpipe", DeviceType::cpu), h100}, "");
+  EXPECT_EQ(c.requested, Backend::automatic);
+  EXPECT_EQ(c.backend, Backend::vulkan);
+  EXPECT_EQ(c.reason, "auto: NVIDIA H100 80GB HBM3 (discrete GPU)");
+  for (DeviceType t : {DeviceType::integrated_gpu, DeviceType::virtual_gpu}) {
+    const auto g = choose_backend(Backend::automatic, {fake(0, "gpu", t)}, "");
+    EXPECT_EQ(g.backend, Backend::vulkan) << to_string(t);
+    EXPECT_TRUE(contains(g.reason, to_string(t))) << g.reason;
+  }
+}
+
+TEST(BackendChoice, AutoTakesCpuOnLavapipeOrNothing) {
+  auto lvp = fake(0, "llvmpipe (LLVM 15.0.6, 256 bits)", DeviceType::cpu);
+  lvp.driver_name = "llvmpipe";
+  auto c = choose_backend(Backend::automatic, {lvp}, "");
+  EXPECT_EQ(c.backend, Backend::cpu);
+  EXPECT_EQ(c.reason, "auto: llvmpipe is a CPU device; cpu backend is faster there");
+  c = choose_backend(Backend::automatic, {fake(0, "odd", DeviceType::other)}, "");
+  EXPECT_EQ(c.backend, Backend::cpu) << c.reason;
+  c = choose_backend(Backend::automatic, {}, "");
+  EXPECT_EQ(c.backend, Backend::cpu);
+  EXPECT_TRUE(contains(c.reason, "no Vulkan device")) << c.reason;
+  auto old = fake(0, "old GPU", DeviceType::discrete_gpu);
+  old.api_version = VK_API_VERSION_1_0;  // unusable: no device auto could run on
+  c = choose_backend(Backend::automatic, {old}, "");
+  EXPECT_EQ(c.backend, Backend::cpu);
+  EXPECT_TRUE(contains(c.reason, "no usable Vulkan device")) << c.reason;
+}
+
+TEST(BackendChoice, ADeviceSelectorMeansVulkanEvenOnLavapipe) {
+  auto c = choose_backend(Backend::automatic, machine(), "llvmpipe");
+  EXPECT_EQ(c.backend, Backend::vulkan);
+  EXPECT_TRUE(contains(c.reason, "'llvmpipe'")) << c.reason;
+  c = choose_backend(Backend::automatic, machine(), "no such device");
+  EXPECT_EQ(c.backend, Backend::cpu);
+  EXPECT_TRUE(contains(c.reason, "no such device")) << c.reason;
+}
+
+TEST(BackendChoice, AnExplicitBackendIsTakenAsItIs) {
+  for (Backend b : {Backend::reference, Backend::cpu, Backend::vulkan}) {
+    const auto c = choose_backend(b, machine(), "");
+    EXPECT_EQ(c.backend, b);
+    EXPECT_EQ(c.requested, b);
+    EXPECT_EQ(c.reason, "requested");
+  }
+  // lavapipe stays a first-class device when asked for.
+  auto lvp = fake(0, "llvmpipe", DeviceType::cpu);
+  EXPECT_EQ(choose_backend(Backend::vulkan, {lvp}, "").backend, Backend::vulkan);
+}
+
+TEST(BackendNames, ParseAndPrintRoundTrip) {
+  for (const std::string& name : backend_names()) {
+    auto b = parse_backend(name);
+    ASSERT_TRUE(b.ok()) << name;
+    EXPECT_EQ(to_string(*b), name);
+  }
+  EXPECT_EQ(backend_names().front(), "auto");
+  auto bad = parse_backend("cuda");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.error().code, Errc::invalid_argument);
+  EXPECT_TRUE(contains(bad.error().message, "auto, reference, cpu, vulkan")) << bad.error().message;
 }
 
 TEST(DeviceInfoTest, SubgroupArithmeticNeedsTheOpsAndTheComputeStage) {

@@ -63,7 +63,7 @@ TEST(Evidence, DefaultsOrderTheWadsFrameBelowItselfWithoutSnow) {
 
   auto preset = sensor_preset("wads");
   ASSERT_TRUE(preset);
-  auto scorer = make_scorer("cpu");
+  auto scorer = make_scorer(Backend::cpu);
   ASSERT_TRUE(scorer);
   for (std::optional<double> g : {std::optional<double>{}, std::optional<double>{gamma_ref}}) {
     const MetricConfig c = defaults_for(*preset, g);
@@ -87,7 +87,7 @@ class Sweep : public ::testing::Test {
     ASSERT_TRUE(c);
     clean_ = std::move(c).value();
     gamma_ref_ = median_of(clean_.intensity);
-    auto s = make_scorer("cpu");
+    auto s = make_scorer(Backend::cpu);
     ASSERT_TRUE(s);
     scorer_ = std::move(s).value();
   }

@@ -89,13 +89,13 @@ RangeImage random_image(uint32_t seed) {
   return im;
 }
 
-class ModeVsReference : public ::testing::TestWithParam<std::string> {};
+class ModeVsReference : public ::testing::TestWithParam<Backend> {};
 
 TEST_P(ModeVsReference, EveryModeMatchesTheReference) {
   auto log = std::make_shared<ValidationLog>();
   {
     auto fast = test::make_checked_scorer(GetParam(), log);
-    ASSERT_TRUE(fast) << GetParam();
+    ASSERT_TRUE(fast) << to_string(GetParam());
     auto reference = make_reference_scorer();
     for (IntensityMode mode : {IntensityMode::paper, IntensityMode::directional}) {
       for (uint32_t seed = 1; seed <= 3; ++seed) {
@@ -108,10 +108,10 @@ TEST_P(ModeVsReference, EveryModeMatchesTheReference) {
         const RangeImage im = random_image(seed);
         auto want = reference->score(im, c);
         auto got = fast->score(im, c);
-        ASSERT_TRUE(want && got) << GetParam() << " " << to_string(mode) << " seed " << seed;
+        ASSERT_TRUE(want && got) << to_string(GetParam()) << " " << to_string(mode) << " seed " << seed;
         ASSERT_TRUE(want->score && got->score);
         EXPECT_NEAR(*got->score, *want->score, 1e-4)
-            << GetParam() << ", mode " << to_string(mode) << ", seed " << seed;
+            << to_string(GetParam()) << ", mode " << to_string(mode) << ", seed " << seed;
         int positive = 0, dim = 0;
         for (std::size_t i = 0; i < want->moran.size(); ++i) {
           if (want->n[i] == 0) continue;
@@ -141,7 +141,7 @@ TEST_P(ModeVsReference, EveryModeMatchesTheReference) {
   test::expect_no_validation_messages(*log);
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, ModeVsReference, ::testing::Values("cpu", "vulkan"));
+INSTANTIATE_TEST_SUITE_P(Backends, ModeVsReference, ::testing::Values(Backend::cpu, Backend::vulkan));
 
 }  // namespace
 }  // namespace lidarq

@@ -18,6 +18,7 @@
 #include "lidarq/io.hpp"
 #include "lidarq/monitor.hpp"
 #include "lidarq/projection.hpp"
+#include "lidarq/sync_scorer.hpp"
 #include "support/test_env.hpp"
 
 namespace lidarq {
@@ -165,8 +166,9 @@ RangeImage scripted_frame(double s) {
 }
 
 // Returns the score scripted into each image; optionally fails its `fail_call`-th call (0-based)
-// with `fail_code`, and optionally waits at a gate on its first call.
-class ScriptedScorer : public Scorer {
+// with `fail_code`, and optionally waits at a gate on its first call. It claims to be whichever
+// backend it is made for: the fakes stand in for a device (vulkan) and a fallback.
+class ScriptedScorer : public SyncScorer {
  public:
   struct Gate {
     std::mutex m;
@@ -174,9 +176,9 @@ class ScriptedScorer : public Scorer {
     bool entered = false;
     bool open = false;
   };
-  explicit ScriptedScorer(std::string name = "fake", int fail_call = -1,
+  explicit ScriptedScorer(Backend backend = Backend::vulkan, int fail_call = -1,
                           Errc fail_code = Errc::device_lost, std::shared_ptr<Gate> gate = {})
-      : name_(std::move(name)), fail_call_(fail_call), fail_code_(fail_code),
+      : backend_(backend), fail_call_(fail_call), fail_code_(fail_code),
         gate_(std::move(gate)) {}
 
   Result<FrameScore> score(const RangeImage& image, const MetricConfig& config) override {
@@ -201,11 +203,11 @@ class ScriptedScorer : public Scorer {
     }
     return f;
   }
-  std::string backend() const override { return name_; }
+  Backend backend() const override { return backend_; }
   std::string device() const override { return "test"; }
 
  private:
-  std::string name_;
+  Backend backend_;
   int fail_call_;
   Errc fail_code_;
   std::shared_ptr<Gate> gate_;
@@ -217,10 +219,10 @@ MonitorOptions fake_options(ScorerFactory factory = {}) {
   o.thresholds = thresholds(2, 2);
   o.geometry = tiny_geometry();
   o.metric = one_cell();
-  o.backend = "fake";
-  o.fallback_backend = "fake-fallback";
-  o.scorer_factory = factory ? std::move(factory) : [](const std::string& name) {
-    return Result<std::unique_ptr<Scorer>>(std::make_unique<ScriptedScorer>(name));
+  o.backend = Backend::vulkan;  // a fake device
+  o.fallback_backend = Backend::reference;  // a fake fallback
+  o.scorer_factory = factory ? std::move(factory) : [](Backend backend) {
+    return Result<std::unique_ptr<Scorer>>(std::make_unique<ScriptedScorer>(backend));
   };
   return o;
 }
@@ -267,7 +269,7 @@ TEST(Monitor, ReportsTheDebouncedStatePerFrameInOrder) {
     EXPECT_EQ(r.state, expected[i]);
     EXPECT_EQ(r.previous, previous);
     EXPECT_EQ(r.state_changed, r.state != previous);
-    EXPECT_EQ(r.backend, "fake");
+    EXPECT_EQ(r.backend, Backend::vulkan);
     EXPECT_TRUE(r.warning.empty());
     ASSERT_TRUE(r.status.has_value());
     if (script[i] >= 0) {
@@ -289,7 +291,7 @@ TEST(Monitor, ReportsTheDebouncedStatePerFrameInOrder) {
 
 TEST(Monitor, ASlowScorerDropsTheOldestWaitingFramesNeverTheNewest) {
   auto gate = std::make_shared<ScriptedScorer::Gate>();
-  auto mon = make_monitor(fake_options([gate](const std::string& name) {
+  auto mon = make_monitor(fake_options([gate](Backend name) {
     return Result<std::unique_ptr<Scorer>>(
         std::make_unique<ScriptedScorer>(name, -1, Errc::device_lost, gate));
   }));
@@ -326,11 +328,12 @@ TEST(Monitor, ASlowScorerDropsTheOldestWaitingFramesNeverTheNewest) {
 
 TEST(Monitor, FallsBackToCpuOnDeviceLossAndRescoresTheFailedFrame) {
   // The primary fails its third frame with device_lost; the fallback is the real cpu backend.
-  auto o = fake_options([](const std::string& name) -> Result<std::unique_ptr<Scorer>> {
-    if (name == "fake") return std::unique_ptr<Scorer>(std::make_unique<ScriptedScorer>("fake", 2));
+  auto o = fake_options([](Backend name) -> Result<std::unique_ptr<Scorer>> {
+    if (name == Backend::vulkan)
+      return std::unique_ptr<Scorer>(std::make_unique<ScriptedScorer>(name, 2));
     return make_scorer(name);
   });
-  o.fallback_backend = "cpu";
+  o.fallback_backend = Backend::cpu;
   o.backpressure = Backpressure::block;
   auto mon = make_monitor(std::move(o));
   ASSERT_TRUE(mon);
@@ -341,13 +344,13 @@ TEST(Monitor, FallsBackToCpuOnDeviceLossAndRescoresTheFailedFrame) {
   const auto reports = drain(*mon);
   ASSERT_EQ(reports.size(), 5u);
 
-  auto cpu = make_scorer("cpu");
+  auto cpu = make_scorer(Backend::cpu);
   ASSERT_TRUE(cpu.ok());
   auto expected = (*cpu)->score(frames[2], one_cell());
   ASSERT_TRUE(expected.ok());
   for (int i = 0; i < 5; ++i) {
     SCOPED_TRACE(i);
-    EXPECT_EQ(reports[i].backend, i < 2 ? "fake" : "cpu");
+    EXPECT_EQ(reports[i].backend, i < 2 ? Backend::vulkan : Backend::cpu);
     EXPECT_NE(reports[i].state, S::fault);
     EXPECT_FALSE(reports[i].error.has_value());
     EXPECT_EQ(reports[i].status, FrameStatus::ok);
@@ -357,14 +360,14 @@ TEST(Monitor, FallsBackToCpuOnDeviceLossAndRescoresTheFailedFrame) {
   EXPECT_NE(reports[2].warning.find("cpu"), std::string::npos) << reports[2].warning;
   EXPECT_TRUE(reports[3].warning.empty());
   EXPECT_EQ(mon->counters().fallbacks, 1u);
-  EXPECT_EQ(mon->backend(), "cpu");
+  EXPECT_EQ(mon->backend(), Backend::cpu);
 }
 
 TEST(Monitor, WithoutAFallbackADeviceLossIsAFaultForThatFrameOnly) {
-  auto o = fake_options([](const std::string& name) {
+  auto o = fake_options([](Backend name) {
     return Result<std::unique_ptr<Scorer>>(std::make_unique<ScriptedScorer>(name, 1));
   });
-  o.fallback_backend.clear();
+  o.fallback_backend.reset();
   o.backpressure = Backpressure::block;
   auto mon = make_monitor(std::move(o));
   ASSERT_TRUE(mon);
@@ -380,14 +383,15 @@ TEST(Monitor, WithoutAFallbackADeviceLossIsAFaultForThatFrameOnly) {
   EXPECT_FALSE(reports[1].status.has_value());
   EXPECT_FALSE(reports[1].warning.empty());
   EXPECT_EQ(reports[2].state, S::nominal);
-  EXPECT_EQ(reports[2].backend, "fake");
+  EXPECT_EQ(reports[2].backend, Backend::vulkan);
   EXPECT_EQ(mon->counters().failed, 1u);
   EXPECT_EQ(mon->counters().fallbacks, 0u);
 }
 
 TEST(Monitor, AFallbackThatCannotBeMadeIsAFaultAndNamesBothFailures) {
-  auto o = fake_options([](const std::string& name) -> Result<std::unique_ptr<Scorer>> {
-    if (name == "fake") return std::unique_ptr<Scorer>(std::make_unique<ScriptedScorer>("fake", 0));
+  auto o = fake_options([](Backend name) -> Result<std::unique_ptr<Scorer>> {
+    if (name == Backend::vulkan)
+      return std::unique_ptr<Scorer>(std::make_unique<ScriptedScorer>(name, 0));
     return fail(Errc::no_device, "no fallback here");
   });
   o.backpressure = Backpressure::block;
@@ -402,12 +406,12 @@ TEST(Monitor, AFallbackThatCannotBeMadeIsAFaultAndNamesBothFailures) {
   EXPECT_NE(reports[0].warning.find("scripted failure"), std::string::npos) << reports[0].warning;
   EXPECT_NE(reports[0].warning.find("no fallback here"), std::string::npos) << reports[0].warning;
   EXPECT_EQ(reports[1].state, S::nominal);  // the primary works again for the next frame
-  EXPECT_EQ(reports[1].backend, "fake");
+  EXPECT_EQ(reports[1].backend, Backend::vulkan);
 }
 
 TEST(Monitor, InputErrorsDoNotFallBack) {
   // invalid_argument is about the frame, not the device: the cpu backend would fail the same.
-  auto o = fake_options([](const std::string& name) {
+  auto o = fake_options([](Backend name) {
     return Result<std::unique_ptr<Scorer>>(
         std::make_unique<ScriptedScorer>(name, 0, Errc::invalid_argument));
   });
@@ -420,7 +424,7 @@ TEST(Monitor, InputErrorsDoNotFallBack) {
   ASSERT_EQ(reports.size(), 1u);
   EXPECT_EQ(reports[0].state, S::fault);
   EXPECT_EQ(mon->counters().fallbacks, 0u);
-  EXPECT_EQ(mon->backend(), "fake");
+  EXPECT_EQ(mon->backend(), Backend::vulkan);
 }
 
 TEST(Monitor, PointCloudsAreProjectedAndProjectionErrorsAreFaults) {
@@ -451,7 +455,7 @@ TEST(Monitor, PointCloudsAreProjectedAndProjectionErrorsAreFaults) {
   EXPECT_EQ(reports[1].state, S::fault);
   ASSERT_TRUE(reports[1].error.has_value());
   EXPECT_NE(reports[1].warning.find("projected"), std::string::npos) << reports[1].warning;
-  EXPECT_EQ(reports[1].backend, "");
+  EXPECT_EQ(reports[1].backend, std::nullopt);
 }
 
 TEST(Monitor, RejectsMalformedImagesAndLateFramesAtSubmit) {
@@ -477,7 +481,7 @@ TEST(Monitor, CreateRejectsBadOptionsAndAMissingBackend) {
   o = fake_options();
   o.metric.cell_cols = 60;
   EXPECT_FALSE(Monitor::create(std::move(o)).ok());
-  o = fake_options([](const std::string&) -> Result<std::unique_ptr<Scorer>> {
+  o = fake_options([](Backend) -> Result<std::unique_ptr<Scorer>> {
     return fail(Errc::no_device, "nothing here");
   });
   auto m = Monitor::create(std::move(o));
@@ -504,9 +508,9 @@ TEST(Monitor, ACallbackReceivesEveryReportInsteadOfTheQueue) {
 }
 
 TEST(Monitor, LatencyFieldsArePresentAndConsistent) {
-  auto o = fake_options([](const std::string& name) -> Result<std::unique_ptr<Scorer>> {
+  auto o = fake_options([](Backend name) -> Result<std::unique_ptr<Scorer>> {
     (void)name;
-    return make_scorer("cpu");
+    return make_scorer(Backend::cpu);
   });
   o.backpressure = Backpressure::block;
   auto mon = make_monitor(std::move(o));
@@ -526,7 +530,7 @@ TEST(Monitor, LatencyFieldsArePresentAndConsistent) {
   }
   EXPECT_GT(reports[0].projection.count(), 0);   // a cloud is projected
   EXPECT_EQ(reports[1].projection.count(), 0);   // an image is not
-  EXPECT_EQ(reports[0].backend, "cpu");
+  EXPECT_EQ(reports[0].backend, Backend::cpu);
 }
 
 TEST(Monitor, OneProducerOneConsumerSmoke) {
@@ -619,10 +623,10 @@ class PipelinedScorer : public Scorer {
     }
     log_->add("start " + id_of(image));
     ids_.push_back(id_of(image));
-    // A host fake takes the base class's start/collect (two in flight here, scored through
-    // score(), collected in order); a real device scorer is driven directly.
+    // A host fake is scored at start and its score waits in `host_` (two in flight here,
+    // collected in order); a real device scorer is driven directly.
     auto t = inner_->max_in_flight() >= 2 ? inner_->start(image, config)
-                                          : Scorer::start(image, config);
+                                          : host_.push(inner_->score(image, config));
     if (t) {
       std::lock_guard lk(log_->m);
       log_->most_in_flight = std::max(log_->most_in_flight, static_cast<int>(ids_.size()));
@@ -633,12 +637,12 @@ class PipelinedScorer : public Scorer {
     const std::string id = ids_.front();
     ids_.erase(ids_.begin());
     log_->add("collect " + id);
-    auto r = inner_->max_in_flight() >= 2 ? inner_->collect(ticket) : Scorer::collect(ticket);
+    auto r = inner_->max_in_flight() >= 2 ? inner_->collect(ticket) : host_.pop(ticket);
     if (collects_++ == fail_collect_) return fail(Errc::device_lost, "scripted loss at collect");
     return r;
   }
   int max_in_flight() const override { return 2; }
-  std::string backend() const override { return inner_->backend(); }
+  Backend backend() const override { return inner_->backend(); }
   std::string device() const override { return inner_->device(); }
 
   static std::string id_of(const RangeImage& im) {
@@ -649,6 +653,7 @@ class PipelinedScorer : public Scorer {
   std::unique_ptr<Scorer> inner_;
   std::shared_ptr<EventLog> log_;
   std::shared_ptr<ScriptedScorer::Gate> gate_;
+  HostTickets host_{2};
   std::vector<std::string> ids_;
   int fail_collect_, fail_start_;
   int starts_ = 0, collects_ = 0;
@@ -696,7 +701,7 @@ RangeImage numbered(RangeImage im, int id) {
 TEST(Monitor, StartsTheNextFrameBeforeCollectingThisOne) {
   auto log = std::make_shared<EventLog>();
   auto gate = std::make_shared<ScriptedScorer::Gate>();
-  auto o = fake_options([log, gate](const std::string& name) -> Result<std::unique_ptr<Scorer>> {
+  auto o = fake_options([log, gate](Backend name) -> Result<std::unique_ptr<Scorer>> {
     return std::unique_ptr<Scorer>(
         std::make_unique<PipelinedScorer>(std::make_unique<ScriptedScorer>(name), log, gate));
   });
@@ -724,12 +729,12 @@ TEST(Monitor, StartsTheNextFrameBeforeCollectingThisOne) {
 TEST(Monitor, ADeviceLossWithTwoFramesInFlightRescoresBoth) {
   auto log = std::make_shared<EventLog>();
   auto gate = std::make_shared<ScriptedScorer::Gate>();
-  auto o = fake_options([log, gate](const std::string& name) -> Result<std::unique_ptr<Scorer>> {
-    if (name == "cpu") return make_scorer("cpu");
+  auto o = fake_options([log, gate](Backend name) -> Result<std::unique_ptr<Scorer>> {
+    if (name == Backend::cpu) return make_scorer(Backend::cpu);
     return std::unique_ptr<Scorer>(std::make_unique<PipelinedScorer>(
         std::make_unique<ScriptedScorer>(name), log, gate, /*fail_collect=*/0));
   });
-  o.fallback_backend = "cpu";
+  o.fallback_backend = Backend::cpu;
   o.backpressure = Backpressure::block;
   std::vector<RangeImage> frames;
   for (int i = 0; i < 5; ++i) frames.push_back(numbered(scripted_frame(0.5), i));
@@ -739,12 +744,12 @@ TEST(Monitor, ADeviceLossWithTwoFramesInFlightRescoresBoth) {
   mon->close();
   const auto reports = drain(*mon);
   ASSERT_EQ(reports.size(), frames.size());
-  auto cpu = make_scorer("cpu");
+  auto cpu = make_scorer(Backend::cpu);
   ASSERT_TRUE(cpu.ok());
   for (std::size_t i = 0; i < reports.size(); ++i) {
     SCOPED_TRACE(i);
     EXPECT_EQ(reports[i].sequence, i);
-    EXPECT_EQ(reports[i].backend, "cpu");
+    EXPECT_EQ(reports[i].backend, Backend::cpu);
     EXPECT_NE(reports[i].state, S::fault);
     auto want = (*cpu)->score(frames[i], one_cell());
     ASSERT_TRUE(want.ok() && want->score);
@@ -754,7 +759,7 @@ TEST(Monitor, ADeviceLossWithTwoFramesInFlightRescoresBoth) {
   EXPECT_NE(reports[0].warning.find("device_lost"), std::string::npos) << reports[0].warning;
   EXPECT_NE(reports[1].warning.find("rescored on cpu"), std::string::npos) << reports[1].warning;
   EXPECT_EQ(mon->counters().fallbacks, 1u);
-  EXPECT_EQ(mon->backend(), "cpu");
+  EXPECT_EQ(mon->backend(), Backend::cpu);
 }
 
 // The device fails at the start of frame 1 while frame 0 is in flight: frame 1 is scored on
@@ -763,13 +768,13 @@ TEST(Monitor, ADeviceLossWithTwoFramesInFlightRescoresBoth) {
 TEST(Monitor, ADeviceLossAtStartWithAFrameInFlightRescoresIt) {
   auto log = std::make_shared<EventLog>();
   auto gate = std::make_shared<ScriptedScorer::Gate>();
-  auto o = fake_options([log, gate](const std::string& name) -> Result<std::unique_ptr<Scorer>> {
-    if (name == "cpu") return make_scorer("cpu");
+  auto o = fake_options([log, gate](Backend name) -> Result<std::unique_ptr<Scorer>> {
+    if (name == Backend::cpu) return make_scorer(Backend::cpu);
     return std::unique_ptr<Scorer>(std::make_unique<PipelinedScorer>(
         std::make_unique<ScriptedScorer>(name), log, gate, /*fail_collect=*/-1,
         /*fail_start=*/1));
   });
-  o.fallback_backend = "cpu";
+  o.fallback_backend = Backend::cpu;
   o.backpressure = Backpressure::block;
   std::vector<RangeImage> frames;
   for (int i = 0; i < 5; ++i) frames.push_back(numbered(scripted_frame(0.5), i));
@@ -778,7 +783,7 @@ TEST(Monitor, ADeviceLossAtStartWithAFrameInFlightRescoresIt) {
   for (std::size_t i = 0; i < reports.size(); ++i) {
     SCOPED_TRACE(i);
     EXPECT_EQ(reports[i].sequence, i);
-    EXPECT_EQ(reports[i].backend, "cpu");
+    EXPECT_EQ(reports[i].backend, Backend::cpu);
     EXPECT_NE(reports[i].state, S::fault);
     EXPECT_FALSE(reports[i].error.has_value());
   }
@@ -802,10 +807,10 @@ TEST(Monitor, VulkanWithTwoFramesInFlightMatchesTheReference) {
     o.geometry.cols = 2048;
     o.metric.cell_rows = 8;
     o.metric.cell_cols = 64;
-    o.backend = "vulkan";
-    o.fallback_backend.clear();  // a failure must show, not be hidden by the cpu
+    o.backend = Backend::vulkan;
+    o.fallback_backend.reset();  // a failure must show, not be hidden by the cpu
     o.backpressure = Backpressure::block;
-    o.scorer_factory = [log, gate, validation](const std::string& name)
+    o.scorer_factory = [log, gate, validation](Backend name)
         -> Result<std::unique_ptr<Scorer>> {
       ScorerOptions so;
       so.validation = validation;
@@ -834,7 +839,7 @@ TEST(Monitor, VulkanWithTwoFramesInFlightMatchesTheReference) {
     for (std::size_t i = 0; i < reports.size(); ++i) {
       SCOPED_TRACE(i);
       ASSERT_FALSE(reports[i].error.has_value()) << reports[i].error->message;
-      EXPECT_EQ(reports[i].backend, "vulkan");
+      EXPECT_EQ(reports[i].backend, Backend::vulkan);
       auto want = make_reference_scorer()->score(frames[i], metric);
       ASSERT_TRUE(want.ok() && want->score);
       EXPECT_NEAR(reports[i].score.value_or(-9), *want->score, 1e-5);

@@ -425,9 +425,9 @@ TEST(VulkanScorer, BuffersAreReusedAcrossFrames) {
 TEST(VulkanScorer, FactoryAndFrameWithoutReturns) {
   auto log = std::make_shared<ValidationLog>();
   {
-    auto scorer = test::make_checked_scorer("vulkan", log);
+    auto scorer = test::make_checked_scorer(Backend::vulkan, log);
     ASSERT_TRUE(scorer);
-    EXPECT_EQ(scorer->backend(), "vulkan");
+    EXPECT_EQ(scorer->backend(), Backend::vulkan);
     EXPECT_FALSE(scorer->device().empty());
     for (EmptyCells e : {EmptyCells::skip, EmptyCells::zero}) {
       Case c = make_case(8, 64, 2, 3, 0.0, Structure::smooth, 1);
@@ -607,20 +607,20 @@ TEST(VulkanScorer, TwoFramesInFlightMatchTheReference) {
 TEST(Scorer, HostBackendsStartAndCollectInOrder) {
   const Case c = make_case(4, 16, 3, 5, 0.8, Structure::scattered, 9);
   const RangeImage image = make_image(c);
-  for (const char* backend : {"cpu", "reference"}) {
+  for (Backend backend : {Backend::cpu, Backend::reference}) {
     auto scorer = make_scorer(backend);
     ASSERT_TRUE(scorer.ok());
     Scorer& s = **scorer;
     EXPECT_EQ(s.max_in_flight(), 1);
     auto t = s.start(image, c.config);
     ASSERT_TRUE(t.ok());
-    EXPECT_FALSE(s.start(image, c.config).ok()) << backend << ": a second frame in flight";
+    EXPECT_FALSE(s.start(image, c.config).ok()) << to_string(backend) << ": a second frame in flight";
     auto got = s.collect(*t);
     ASSERT_TRUE(got.ok());
     auto direct = s.score(image, c.config);
     ASSERT_TRUE(direct.ok());
-    expect_match(*direct, *got, std::string(backend) + ": start/collect vs score");
-    EXPECT_FALSE(s.collect(*t).ok()) << backend << ": collected twice";
+    expect_match(*direct, *got, std::string(to_string(backend)) + ": start/collect vs score");
+    EXPECT_FALSE(s.collect(*t).ok()) << to_string(backend) << ": collected twice";
   }
 }
 

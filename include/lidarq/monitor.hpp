@@ -24,6 +24,7 @@
 #include "lidarq/projection.hpp"
 #include "lidarq/range_image.hpp"
 #include "lidarq/result.hpp"
+#include "lidarq/backend.hpp"
 #include "lidarq/scorer.hpp"
 
 namespace lidarq {
@@ -100,10 +101,12 @@ struct MonitorReport {
   HealthState state = HealthState::unknown;     // the debounced state after this frame
   HealthState previous = HealthState::unknown;  // the state before it
   bool state_changed = false;                   // state != previous
-  std::string backend;  // the backend that produced the score ("" when none could)
+  /// The backend and device that produced the score (nullopt and "" when none could).
+  std::optional<Backend> backend;
+  std::string device;
   /// Set when something went wrong with this frame even if it was scored: the primary backend
-  /// failed and the fallback rescored it, or the frame could not be scored (then state is
-  /// fault). One line.
+  /// could not be made or failed and the fallback (re)scored it, or the frame could not be
+  /// scored (then state is fault). One line.
   std::string warning;
   std::optional<Error> error;  // why the frame could not be scored (state fault)
   std::chrono::nanoseconds latency{0};     // submit() -> report ready
@@ -122,9 +125,6 @@ enum class Backpressure {
   block,
 };
 
-/// Builds a scorer by backend name; tests inject fakes through it.
-using ScorerFactory = std::function<Result<std::unique_ptr<Scorer>>(const std::string& backend)>;
-
 /// How to build a monitor.
 struct MonitorOptions {
   HealthThresholds thresholds;
@@ -134,11 +134,13 @@ struct MonitorOptions {
   /// Rows from each point's ring when non-empty (sensor presets provide one), else from its
   /// elevation.
   RingMapping rings;
-  std::string backend = "vulkan";
-  /// Used for every frame after the primary backend fails with device_lost, vulkan or
-  /// out_of_memory; the failed frame is rescored with it. Empty: no fallback (the frame's
-  /// state is fault and the primary is used again for the next frame).
-  std::string fallback_backend = "cpu";
+  /// auto: a hardware Vulkan device when there is one, else cpu (choose_backend).
+  Backend backend = Backend::automatic;
+  /// Used for every frame after the primary backend fails with a device error
+  /// (is_device_error), and from the start when the primary cannot be made for want of a
+  /// device; failed frames are rescored with it (FallbackScorer). nullopt: no fallback (the
+  /// frame's state is fault and the primary is used again for the next frame).
+  std::optional<Backend> fallback_backend = Backend::cpu;
   /// Empty: make_scorer(backend, scorer).
   ScorerFactory scorer_factory;
   ScorerOptions scorer;
@@ -154,8 +156,9 @@ struct MonitorOptions {
 /// for one producer (submit) and one consumer (poll / wait_for); other calls from either.
 class Monitor {
  public:
-  /// Checks the options and makes the primary scorer (here, so a missing device is reported at
-  /// start-up rather than at the first frame); starts the threads.
+  /// Checks the options and makes the scorer (here, so a missing device is known at start-up
+  /// rather than at the first frame): the primary, or the fallback when the primary's device
+  /// is missing (the first report's warning says so); starts the threads.
   static Result<std::unique_ptr<Monitor>> create(MonitorOptions options);
   /// Stops the threads; frames not yet scored are discarded.
   ~Monitor();
@@ -181,8 +184,10 @@ class Monitor {
   MonitorCounters counters() const;
   /// The debounced state after the last scored frame.
   HealthState state() const;
-  /// The backend scoring now (the fallback's name after a fallback).
-  std::string backend() const;
+  /// The backend scoring now (the fallback after a fallback).
+  Backend backend() const;
+  /// What MonitorOptions::backend became and why ("auto: llvmpipe is a CPU device; ...").
+  BackendChoice backend_choice() const;
 
  private:
   struct Impl;

@@ -1,15 +1,18 @@
 #pragma once
 // Scorers: the metric computed by one backend. `reference` is the plain double-precision
 // definition and the oracle for every other path; `vulkan` runs it on any Vulkan device;
-// `cpu` is the multithreaded matrix form for machines without one.
+// `cpu` is the multithreaded matrix form for machines without one. Scorer is an interface
+// only: host backends take their start/collect from SyncScorer (sync_scorer.hpp), and
+// FallbackScorer (fallback_scorer.hpp) wraps one backend with another for device failures.
 
 #include <cstdint>
-#include <deque>
+#include <functional>
 #include <memory>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "lidarq/backend.hpp"
 #include "lidarq/metric.hpp"
 #include "lidarq/range_image.hpp"
 #include "lidarq/result.hpp"
@@ -40,25 +43,16 @@ class Scorer {
   /// At most max_in_flight() frames may be started and not yet collected. A frame's error can
   /// come from either call: Vulkan refuses a bad image or a lost device at start(), host
   /// backends return a ticket and report the error at collect().
-  virtual Result<Ticket> start(const RangeImage& image, const MetricConfig& config);
+  virtual Result<Ticket> start(const RangeImage& image, const MetricConfig& config) = 0;
   /// Waits for a started frame and returns its score. Frames are collected in start order.
   /// After a device loss every frame still in flight is reported lost.
-  virtual Result<FrameScore> collect(Ticket ticket);
+  virtual Result<FrameScore> collect(Ticket ticket) = 0;
   /// How many frames start() takes before one must be collected (1 for host backends).
-  virtual int max_in_flight() const { return 1; }
-  /// The backend's name as --backend spells it.
-  virtual std::string backend() const = 0;
+  virtual int max_in_flight() const = 0;
+  /// The backend the scores come from (never Backend::automatic).
+  virtual Backend backend() const = 0;
   /// The device the scores come from ("cpu" for host backends).
   virtual std::string device() const = 0;
-
- private:
-  // The default start/collect: scores finished in start(), waiting to be collected.
-  struct Finished {
-    uint64_t id;
-    Result<FrameScore> score;
-  };
-  std::deque<Finished> finished_;
-  uint64_t next_ticket_ = 1;
 };
 
 /// How to build a scorer.
@@ -70,15 +64,17 @@ struct ScorerOptions {
   std::shared_ptr<ValidationLog> validation;
 };
 
+/// Builds a scorer for a backend (never Backend::automatic); tests inject fakes through it.
+using ScorerFactory = std::function<Result<std::unique_ptr<Scorer>>(Backend backend)>;
+
 /// True for the errors of a device rather than of the frame (no_device, vulkan, device_lost,
 /// out_of_memory): the ones where scoring on a host backend instead helps.
 bool is_device_error(Errc code);
 
-/// The names make_scorer accepts.
-std::vector<std::string> scorer_backends();
-
-/// Builds a scorer by backend name ("reference", "vulkan", "cpu"; see scorer_backends()).
-Result<std::unique_ptr<Scorer>> make_scorer(const std::string& backend,
+/// Builds a scorer; Backend::automatic is resolved first (resolve_backend in backend.hpp).
+Result<std::unique_ptr<Scorer>> make_scorer(Backend backend, const ScorerOptions& options = {});
+/// The same for a backend name (parse_backend), for options read as text.
+Result<std::unique_ptr<Scorer>> make_scorer(std::string_view backend,
                                             const ScorerOptions& options = {});
 
 /// The plain definition in double precision (Eigen); slow and obviously right.

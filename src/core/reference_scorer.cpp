@@ -6,12 +6,12 @@
 #include <limits>
 
 #include "core/image_checks.hpp"
-#include "lidarq/scorer.hpp"
+#include "lidarq/sync_scorer.hpp"
 
 namespace lidarq {
 namespace {
 
-class ReferenceScorer final : public Scorer {
+class ReferenceScorer final : public SyncScorer {
  public:
   Result<FrameScore> score(const RangeImage& image, const MetricConfig& config) override {
     LIDARQ_TRY(check_image(image, config));
@@ -70,7 +70,7 @@ class ReferenceScorer final : public Scorer {
     return frame;
   }
 
-  std::string backend() const override { return "reference"; }
+  Backend backend() const override { return Backend::reference; }
   std::string device() const override { return "cpu"; }
 };
 

@@ -15,6 +15,7 @@
 #include "cpu/band_weights.hpp"
 #include "cpu/cell_sums.hpp"
 #include "cpu/thread_pool.hpp"
+#include "lidarq/sync_scorer.hpp"
 
 namespace lidarq {
 namespace cpu {
@@ -50,7 +51,7 @@ struct Scratch {
   PixelList pixels;
 };
 
-class CpuScorer final : public Scorer {
+class CpuScorer final : public SyncScorer {
  public:
   explicit CpuScorer(int threads) : pool_(threads), scratch_(static_cast<std::size_t>(pool_.size())) {}
 
@@ -76,7 +77,7 @@ class CpuScorer final : public Scorer {
     return out;
   }
 
-  std::string backend() const override { return "cpu"; }
+  Backend backend() const override { return Backend::cpu; }
   std::string device() const override { return "cpu"; }
 
  private:

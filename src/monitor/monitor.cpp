@@ -5,23 +5,20 @@
 #include "lidarq/monitor.hpp"
 
 #include <condition_variable>
+#include <algorithm>
 #include <deque>
 #include <mutex>
 #include <thread>
 #include <variant>
 
 #include "core/image_checks.hpp"
-#include "monitor/scoring_chain.hpp"
+#include "lidarq/fallback_scorer.hpp"
 
 namespace lidarq {
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-// Frames the scoring thread has started and not reported (frames that failed projection
-// included, which take no device slot).
-constexpr std::size_t kMaxInFlight = 2;
 
 // A frame on its way through the pipeline.
 struct Job {
@@ -31,7 +28,18 @@ struct Job {
   std::variant<PointCloud, RangeImage> frame;
   std::chrono::nanoseconds projection{0};
   std::optional<Error> error;  // staging failed: the frame is reported as fault
+  std::optional<Ticket> ticket;          // started on the scorer
+  std::chrono::nanoseconds scoring{0};   // time inside the scorer's calls so far
 };
+
+// Runs one scorer call, adding its time to `elapsed`.
+template <class Call>
+auto timed(std::chrono::nanoseconds& elapsed, Call call) {
+  const auto t0 = Clock::now();
+  auto r = call();
+  elapsed += Clock::now() - t0;
+  return r;
+}
 
 FrameEvidence evidence_of(const Result<FrameScore>& r) {
   if (!r.ok()) return {FrameEvidence::Kind::failed, 0.0};
@@ -47,8 +55,11 @@ FrameEvidence evidence_of(const Result<FrameScore>& r) {
 
 struct Monitor::Impl {
   MonitorOptions options;
-  monitor::ScoringChain chain;  // scoring thread only
-  HealthTracker tracker;        // scoring thread only
+  std::unique_ptr<FallbackScorer> scorer;  // scoring thread only (after create)
+  HealthTracker tracker;                   // scoring thread only
+  const BackendChoice choice;
+  std::string startup_warning;  // the fallback at creation, for the first report
+  bool fallback_counted = false;
 
   mutable std::mutex m;
   std::condition_variable staging_cv;  // a frame in the mailbox, or stopping
@@ -64,17 +75,24 @@ struct Monitor::Impl {
   uint64_t next_sequence = 0;
   MonitorCounters counters;
   HealthState state = HealthState::unknown;
-  std::string backend;
+  Backend backend;
   std::deque<MonitorReport> reports;
 
   std::thread staging_thread;
   std::thread scoring_thread;
 
-  Impl(MonitorOptions o, std::unique_ptr<Scorer> primary)
+  Impl(MonitorOptions o, std::unique_ptr<FallbackScorer> s)
       : options(std::move(o)),
-        chain(std::move(primary), options.fallback_backend, options.scorer_factory),
+        scorer(std::move(s)),
         tracker(options.thresholds),
-        backend(chain.backend()) {}
+        choice(scorer->choice()),
+        backend(scorer->backend()) {
+    if (auto w = scorer->take_warning()) startup_warning = std::move(*w);
+    if (scorer->on_fallback()) {
+      counters.fallbacks = 1;
+      fallback_counted = true;
+    }
+  }
 
   bool idle() const { return !mailbox && !staged && !staging_busy && !scoring_busy; }
 
@@ -145,10 +163,18 @@ struct Monitor::Impl {
   }
 
   // Hands a staged frame to the scorer (on Vulkan: uploads and submits it, and returns while
-  // the device computes). A frame that could not be projected has nothing to start.
+  // the device computes). A frame that could not be projected has nothing to start. The
+  // scorer keeps the image while a fallback is pending, to rescore it there if the device
+  // fails meanwhile.
   void start(Job& job) {
     if (job.error) return;
-    chain.start(std::move(std::get<RangeImage>(job.frame)), options.metric);
+    auto t = timed(job.scoring, [&] {
+      return scorer->start(std::move(std::get<RangeImage>(job.frame)), options.metric);
+    });
+    if (t)
+      job.ticket = *t;
+    else
+      job.error = t.error();
   }
 
   // The report of the oldest started frame, waiting for its score.
@@ -158,13 +184,16 @@ struct Monitor::Impl {
     r.timestamp = job.timestamp;
     r.projection = job.projection;
     FrameEvidence evidence{FrameEvidence::Kind::failed, 0.0};
-    if (job.error) {
+    if (!job.ticket) {
       r.error = job.error;
       r.warning = "frame could not be projected: " + job.error->message;
     } else {
-      auto c = chain.collect();
-      r.scoring = c.elapsed;
-      r.backend = c.backend;
+      ScoredFrame c = timed(job.scoring, [&] { return scorer->collect_frame(*job.ticket); });
+      r.scoring = job.scoring;
+      if (c.score.ok()) {
+        r.backend = c.backend;
+        r.device = c.device;
+      }
       r.warning = c.warning;
       evidence = evidence_of(c.score);
       if (c.score.ok()) {
@@ -174,10 +203,15 @@ struct Monitor::Impl {
         r.error = c.score.error();
         if (r.warning.empty()) r.warning = "frame could not be scored: " + c.score.error().message;
       }
-      if (c.fell_back) {
+      if (scorer->on_fallback() && !fallback_counted) {
+        fallback_counted = true;
         std::lock_guard lk(m);
         ++counters.fallbacks;
       }
+    }
+    if (!startup_warning.empty()) {
+      r.warning = r.warning.empty() ? startup_warning : startup_warning + "; " + r.warning;
+      startup_warning.clear();
     }
     r.previous = tracker.state();
     r.state = tracker.update(evidence);
@@ -190,17 +224,18 @@ struct Monitor::Impl {
   // back waiting for a successor, so at 10-20 Hz, when k is done long before k+1 arrives,
   // nothing overlaps and latency is one frame's; when frames queue up, two are in flight.
   void scoring_loop() {
-    std::deque<Job> in_flight;  // started, in order; the chain holds their images
+    std::deque<Job> in_flight;  // started, in order
     std::unique_lock lk(m);
     for (;;) {
       if (in_flight.empty()) {
         scoring_cv.wait(lk, [&] { return stopping || staged; });
         if (stopping) return;
       }
-      // Ahead only where the device computes meanwhile: on a host backend start() is the
-      // whole scoring, and would delay the report of the frame before it.
-      while (staged && !stopping && in_flight.size() < kMaxInFlight &&
-             (in_flight.empty() || (chain.overlaps() && chain.can_start()))) {
+      // Ahead only where the device computes meanwhile (max_in_flight() > 1): on a host
+      // backend start() is the whole scoring, and would delay the report of the frame before
+      // it. Frames that failed projection count too, though they take no device slot.
+      while (staged && !stopping &&
+             in_flight.size() < static_cast<std::size_t>(std::max(1, scorer->max_in_flight()))) {
         in_flight.push_back(take(staged, scoring_busy));
         lk.unlock();
         start(in_flight.back());
@@ -214,7 +249,7 @@ struct Monitor::Impl {
       ++counters.scored;
       if (r.state == HealthState::fault) ++counters.failed;
       state = r.state;
-      backend = chain.backend();
+      backend = scorer->backend();
       r.latency = Clock::now() - job.submitted;
       r.counters = counters;
       if (options.on_report) {
@@ -242,15 +277,13 @@ Result<std::unique_ptr<Monitor>> Monitor::create(MonitorOptions options) {
   if (!options.rings.ring_to_row.empty()) LIDARQ_TRY(validate(options.rings, options.geometry));
   if (options.max_queued_reports < 1)
     return fail(Errc::invalid_argument, "monitor: max_queued_reports must be >= 1");
-  if (!options.scorer_factory) {
-    options.scorer_factory = [scorer = options.scorer](const std::string& backend) {
-      return make_scorer(backend, scorer);
-    };
-  }
-  auto primary = options.scorer_factory(options.backend);
-  if (!primary) return primary.error().with_context("monitor: backend " + options.backend);
-  if (!*primary) return fail(Errc::internal, "monitor: the scorer factory returned null");
-  auto impl = std::make_unique<Impl>(std::move(options), std::move(primary).value());
+  FallbackOptions fo;
+  fo.fallback = options.fallback_backend;
+  fo.scorer = options.scorer;
+  fo.factory = options.scorer_factory;
+  auto scorer = FallbackScorer::create(options.backend, std::move(fo));
+  if (!scorer) return scorer.error().with_context("monitor");
+  auto impl = std::make_unique<Impl>(std::move(options), std::move(scorer).value());
   Impl* p = impl.get();
   p->staging_thread = std::thread([p] { p->staging_loop(); });
   p->scoring_thread = std::thread([p] { p->scoring_loop(); });
@@ -315,9 +348,11 @@ HealthState Monitor::state() const {
   return impl_->state;
 }
 
-std::string Monitor::backend() const {
+Backend Monitor::backend() const {
   std::lock_guard lk(impl_->m);
   return impl_->backend;
 }
+
+BackendChoice Monitor::backend_choice() const { return impl_->choice; }
 
 }  // namespace lidarq

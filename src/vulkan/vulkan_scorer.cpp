@@ -200,7 +200,7 @@ class VulkanScorerImpl final : public VulkanScorer {
     return ms_since(start);
   }
 
-  std::string backend() const override { return "vulkan"; }
+  Backend backend() const override { return Backend::vulkan; }
   std::string device() const override { return device_.info().name; }
   const DeviceInfo& device_info() const override { return device_.info(); }
   const std::vector<std::string>& selection_reasons() const override { return reasons_; }

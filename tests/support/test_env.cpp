@@ -21,13 +21,13 @@ std::string data_path(const std::string& relative) {
 
 bool have_data() { return fs::is_directory(data_path("")); }
 
-std::unique_ptr<Scorer> make_checked_scorer(const std::string& backend,
+std::unique_ptr<Scorer> make_checked_scorer(Backend backend,
                                             const std::shared_ptr<ValidationLog>& log) {
   ScorerOptions options;
   options.validation = log;
   auto scorer = make_scorer(backend, options);
   if (!scorer) {
-    ADD_FAILURE() << "make_scorer(" << backend << "): " << scorer.error().message;
+    ADD_FAILURE() << "make_scorer(" << to_string(backend) << "): " << scorer.error().message;
     return nullptr;
   }
   return std::move(scorer).value();

@@ -10,6 +10,11 @@
 #include "lidarq/scorer.hpp"
 #include "lidarq/validation_log.hpp"
 
+namespace lidarq {
+/// gtest prints a Backend by its name.
+inline void PrintTo(Backend backend, std::ostream* os) { *os << to_string(backend); }
+}  // namespace lidarq
+
 namespace lidarq::test {
 
 /// ../shared/data (or $LIDARQ_DATA_DIR) joined with `relative`.
@@ -18,7 +23,7 @@ std::string data_path(const std::string& relative);
 bool have_data();
 
 /// A scorer of `backend` whose Vulkan instance (if any) reports into `log` (validation on).
-std::unique_ptr<Scorer> make_checked_scorer(const std::string& backend,
+std::unique_ptr<Scorer> make_checked_scorer(Backend backend,
                                             const std::shared_ptr<ValidationLog>& log);
 
 /// Fails the current test with every message in the log.

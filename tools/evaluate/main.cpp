@@ -111,7 +111,7 @@ int main(int argc, char** argv) {
   study.data = data;
   study.out = out;
   study.quick = quick;
-  auto scorer = make_scorer("cpu");
+  auto scorer = make_scorer(Backend::cpu);
   if (!scorer) {
     std::cerr << "lidarq-evaluate: " << scorer.error().message << "\n";
     return 1;

@@ -162,7 +162,6 @@ Result<FrameScore> score_frame(DemoFrame& f, Scorer& scorer) {
 }
 
 int run_demo(const DemoOptions& o) {
-  if (auto ok = check_backend(o.backend); !ok) return usage_error(ok.error().message);
   const fs::path dir = fs::path(data_dir(o)).lexically_normal();
   const bool real = fs::is_directory(dir);
   auto listed = real ? real_frames(dir) : Result<std::vector<DemoFrame>>(synthetic_frames());
@@ -179,7 +178,7 @@ int run_demo(const DemoOptions& o) {
       fmt::print("No data folder at {} (set LIDARQ_DATA_DIR): synthetic frames instead\n",
                  dir.string());
     fmt::print("backend {} on {}; inverse-square weights, intensity multiplier off\n\n",
-               scorer.backend(), scorer.device());
+               to_string(scorer.backend()), scorer.device());
     fmt::print("{:<44} {:<24} {:>8} {:>6} {:>15}\n", "frame", "condition (sensor)", "score",
                "cell", "cells occupied");
     int failed = 0;

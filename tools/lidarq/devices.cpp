@@ -1,5 +1,6 @@
-// `lidarq devices`: every Vulkan device with the limits the scorer cares about, and which one
-// lidarq would pick (honouring --device and LIDARQ_DEVICE) with the reason for each.
+// `lidarq devices`: every Vulkan device with the limits the scorer cares about, which one
+// lidarq would pick (honouring --device and LIDARQ_DEVICE) with the reason for each, and what
+// `--backend auto` (the default) picks and why.
 
 #include <fmt/format.h>
 
@@ -7,6 +8,7 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "lidarq/backend.hpp"
 #include "lidarq/devices.hpp"
 #include "record.hpp"
 
@@ -70,15 +72,30 @@ void print_text(const std::vector<DeviceInfo>& devices, const Selection& sel,
                                 : "selector '" + selector + "'");
 }
 
+Json choice_json(const BackendChoice& c) {
+  return Json{{"backend", to_string(c.backend)}, {"reason", c.reason}};
+}
+
+// "--backend auto picks cpu: auto: llvmpipe is a CPU device; ..."
+std::string choice_line(const BackendChoice& c) {
+  return fmt::format("--backend auto picks {}: {}", to_string(c.backend), c.reason);
+}
+
 int run_devices(const DevicesOptions& o) {
-  auto devices = list_devices();
-  if (!devices)
-    return failed("no Vulkan devices: " + devices.error().message +
-                  " (is a Vulkan driver installed? lavapipe: mesa-vulkan-drivers)");
-  if (devices->empty())
-    return failed("no Vulkan devices: the loader found none (is a Vulkan driver installed? "
-                  "lavapipe: mesa-vulkan-drivers)");
   const std::string selector = device_selector(o.device);
+  auto devices = list_devices();
+  if (!devices || devices->empty()) {
+    const BackendChoice c = resolve_backend(Backend::automatic, selector);
+    if (o.json)
+      std::cout << Json{{"devices", Json::array()}, {"auto", choice_json(c)}}.dump(2) << '\n';
+    else
+      fmt::print("{}\n", choice_line(c));
+    return failed(!devices ? "no Vulkan devices: " + devices.error().message +
+                                 " (is a Vulkan driver installed? lavapipe: mesa-vulkan-drivers)"
+                           : "no Vulkan devices: the loader found none (is a Vulkan driver "
+                             "installed? lavapipe: mesa-vulkan-drivers)");
+  }
+  const BackendChoice automatic = choose_backend(Backend::automatic, *devices, selector);
   auto sel = select_device(*devices, selector);
   // Still list the devices when none fits, so the user sees what is there.
   const Selection shown = sel ? *sel : Selection{};
@@ -87,10 +104,12 @@ int run_devices(const DevicesOptions& o) {
     for (const auto& d : *devices) list.push_back(device_json(d, shown));
     Json out{{"devices", list}, {"selector", selector}};
     out["picked"] = sel ? Json(sel->index) : Json(nullptr);
+    out["auto"] = choice_json(automatic);
     if (!sel) out["error"] = sel.error().message;
     std::cout << out.dump(2) << '\n';
   } else {
     print_text(*devices, shown, selector);
+    fmt::print("{}\n", choice_line(automatic));
   }
   if (!sel) return failed(sel.error().message);
   return kExitOk;
@@ -101,7 +120,8 @@ int run_devices(const DevicesOptions& o) {
 Command add_devices_command(CLI::App& parent) {
   auto o = std::make_shared<DevicesOptions>();
   CLI::App* app = parent.add_subcommand(
-      "devices", "List the Vulkan devices, their limits, and which one lidarq would use");
+      "devices", "List the Vulkan devices, their limits, which one lidarq would use, and what "
+                 "--backend auto picks");
   app->add_flag("--json", o->json, "Print JSON instead of text");
   app->add_option("--device", o->device,
                   "Selector to try: an index or a name substring (default: $LIDARQ_DEVICE, "

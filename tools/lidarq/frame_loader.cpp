@@ -131,10 +131,7 @@ Result<ScoringSettings> resolve_frame_inputs(FrameInputOptions& o,
 Result<ScoringSettings> resolve_scoring_options(ScoringOptions& o,
                                                 const std::vector<std::string>& paths,
                                                 GridCheck grid) {
-  auto s = resolve_frame_inputs(o, paths, grid);
-  if (!s) return s;
-  LIDARQ_TRY(check_backend(o.backend));
-  return s;
+  return resolve_frame_inputs(o, paths, grid);
 }
 
 bool is_range_image_file(const std::string& path) {

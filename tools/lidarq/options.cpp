@@ -274,20 +274,17 @@ Status validate_alone(const MetricConfig& config, const ImageGeometry& angles) {
 
 void add_backend_options(CLI::App& app, BackendOptions& o) {
   const char* group = "Backend";
-  app.add_option("--backend", o.backend,
-                 fmt::format("Scorer backend: {}", fmt::join(scorer_backends(), ", ")))
-      ->capture_default_str()->group(group);
+  app.add_option_function<std::string>(
+         "--backend", [&o](const std::string& name) { o.backend = parse_backend(name).value(); },
+         fmt::format("Scorer backend: {} (default: {}: a hardware Vulkan GPU when there is one, "
+                     "else cpu; `lidarq devices` says which and why)",
+                     fmt::join(backend_names(), ", "), to_string(o.backend)))
+      ->check(CLI::IsMember(backend_names()))
+      ->group(group);
   app.add_option("--device", o.device,
                  "Vulkan device by index or name substring (default: $LIDARQ_DEVICE, else the "
                  "best device)")
       ->group(group);
-}
-
-Status check_backend(const BackendOptions& o) {
-  const auto names = scorer_backends();
-  if (std::find(names.begin(), names.end(), o.backend) != names.end()) return {};
-  return fail(Errc::invalid_argument,
-              fmt::format("--backend '{}' is not one of: {}", o.backend, fmt::join(names, ", ")));
 }
 
 void add_frame_input_options(CLI::App& app, FrameInputOptions& o) {
@@ -330,17 +327,32 @@ int report_validation(const ScorerOptions& so, int code) {
   return code;
 }
 
-int run_with_scorer(const BackendOptions& options, const std::function<int(Scorer&)>& body) {
+void print_fallback_warning(FallbackScorer& scorer) {
+  if (auto w = scorer.take_warning()) std::cerr << "lidarq: warning: " << *w << '\n';
+}
+
+Result<std::unique_ptr<FallbackScorer>> make_cli_scorer(const BackendOptions& options,
+                                                        const ScorerOptions& so) {
+  FallbackOptions fo;
+  fo.fallback = options.fallback;
+  fo.scorer = so;
+  auto made = FallbackScorer::create(options.backend, std::move(fo));
+  if (made) print_fallback_warning(**made);
+  return made;
+}
+
+int run_with_scorer(const BackendOptions& options,
+                    const std::function<int(FallbackScorer&)>& body) {
   const ScorerOptions so = scorer_options(options);
   int code = kExitOk;
   {
-    auto made = make_scorer(options.backend, so);
+    auto made = make_cli_scorer(options, so);
     if (!made) {
       std::cerr << "lidarq: " << made.error().message << '\n';
       return kExitFailed;
     }
-    std::unique_ptr<Scorer> scorer = std::move(made).value();
-    code = body(*scorer);
+    code = body(**made);
+    print_fallback_warning(**made);
   }  // the scorer is gone: messages of device and instance teardown are in the log now
   return report_validation(so, code);
 }

@@ -8,11 +8,14 @@
 #include <CLI/CLI.hpp>
 
 #include <functional>
+#include <memory>
+#include <optional>
 #include <string>
 
 #include "lidarq/geometry.hpp"
 #include "lidarq/metric.hpp"
 #include "lidarq/result.hpp"
+#include "lidarq/fallback_scorer.hpp"
 #include "lidarq/scorer.hpp"
 
 namespace lidarq::cli {
@@ -87,12 +90,14 @@ Status validate_alone(const MetricConfig& config, const ImageGeometry& angles);
 
 /// --backend --device.
 struct BackendOptions {
-  std::string backend = "vulkan";
+  Backend backend = Backend::automatic;
   std::string device;
+  /// Where frames go after a device error (no option: `validate` sets none, as it checks the
+  /// device itself).
+  std::optional<Backend> fallback = Backend::cpu;
 };
+/// Adds --backend (parsed by parse_backend; auto by default) and --device.
 void add_backend_options(CLI::App& app, BackendOptions& options);
-/// Checks that --backend names a backend this build has.
-Status check_backend(const BackendOptions& options);
 
 /// The inputs of every command that reads and scores frames: --config, the frame and metric
 /// options. frame_loader.hpp's resolve_frame_inputs turns them into settings. Commands that
@@ -125,9 +130,18 @@ ScorerOptions scorer_options(const BackendOptions& options);
 /// else `code`. Call after the scorer is destroyed (teardown messages come last).
 int report_validation(const ScorerOptions& options, int code);
 
-/// Makes the scorer (with the validation layers when LIDARQ_VALIDATION=1), runs `body` with it,
-/// destroys it and then returns kExitValidation if the layers said anything, else body's code.
-/// A scorer that cannot be made is reported and gives kExitFailed.
-int run_with_scorer(const BackendOptions& options, const std::function<int(Scorer&)>& body);
+/// Makes the scorer (with the validation layers when LIDARQ_VALIDATION=1): a FallbackScorer of
+/// the options' backend with the cpu fallback, so `auto` and a machine without Vulkan score on
+/// cpu. Prints its warning, if any, once on stderr ("lidarq: warning: ...").
+Result<std::unique_ptr<FallbackScorer>> make_cli_scorer(const BackendOptions& options,
+                                                        const ScorerOptions& so);
+/// Prints the scorer's warning about a switch to the fallback, once ("lidarq: warning: ...").
+void print_fallback_warning(FallbackScorer& scorer);
+
+/// Makes the scorer (make_cli_scorer), runs `body` with it, destroys it and then returns
+/// kExitValidation if the layers said anything, else body's code. A scorer that cannot be made
+/// is reported and gives kExitFailed.
+int run_with_scorer(const BackendOptions& options,
+                    const std::function<int(FallbackScorer&)>& body);
 
 }  // namespace lidarq::cli

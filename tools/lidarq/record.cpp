@@ -31,8 +31,11 @@ Json frame_record(const std::string& source, const FrameScore& frame, const Poin
   r["points_in"] = counts.points_in;
   r["points_used"] = counts.points_used;
   r["points_dropped"] = {{"out_of_fov", counts.out_of_fov}, {"invalid", counts.invalid}};
-  r["backend"] = context.backend;
+  r["backend"] = to_string(context.backend);
   r["device"] = context.device;
+  if (context.choice)
+    r["backend_choice"] = {{"requested", to_string(context.choice->requested)},
+                           {"reason", context.choice->reason}};
   if (config.gamma_ref)
     r["intensity_multiplier"] = {
         {"gamma_ref", *config.gamma_ref}, {"k", config.k}, {"mode", to_string(config.intensity)}};

@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "lidarq/backend.hpp"
 #include "lidarq/metric.hpp"
 #include "lidarq/result.hpp"
 
@@ -24,8 +25,9 @@ struct PointCounts {
 /// Where a score came from, for the record.
 struct ScoreContext {
   const MetricConfig* config = nullptr;
-  std::string backend;
+  Backend backend = Backend::cpu;  // the one that produced the frame
   std::string device;
+  const BackendChoice* choice = nullptr;  // what --backend became and why
   bool cells = false;  // include the per-cell arrays
 };
 

@@ -20,7 +20,6 @@
 #include "scan_prefetch.hpp"
 #include "scan_progress.hpp"
 #include "scan_report.hpp"
-#include "scan_scorer.hpp"
 
 namespace lidarq::cli {
 
@@ -123,13 +122,13 @@ Result<Json> score_frame(Prefetched& p, const Plan& plan, FallbackScorer& scorer
   const MetricConfig& config = plan.settings.config;
   LoadedFrame& frame = *p.frame;
   LIDARQ_TRY(check_image_size(frame, config, p.input->path));
-  auto scored = scorer.score(frame.image, config);
-  if (!scored) return scored.error().with_context(p.input->path);
+  ScoredFrame scored = scorer.score_frame(frame.image, config);
+  print_fallback_warning(scorer);  // once, at the switch
+  if (!scored.score) return scored.score.error().with_context(p.input->path);
   const ProjectionStats& st = frame.stats;
-  Json body = frame_record(p.input->path, *scored,
+  Json body = frame_record(p.input->path, *scored.score,
                            {st.points_in, st.points_used, st.out_of_fov, st.invalid},
-                           {&config, scorer.current().backend(), scorer.current().device(),
-                            cells});
+                           {&config, scored.backend, scored.device, &scorer.choice(), cells});
   if (frame.cloud) add_label_counts(body, *frame.cloud);
   return body;
 }
@@ -208,9 +207,9 @@ int run_scan(ScanOptions& o) {
   const ScorerOptions so = scorer_options(o.scoring.backend);
   int code = kExitOk;
   {
-    auto made = FallbackScorer::make(o.scoring.backend.backend, so);
+    auto made = make_cli_scorer(o.scoring.backend, so);
     if (!made) return fail_run(made.error());
-    FallbackScorer scorer = std::move(made).value();
+    FallbackScorer& scorer = **made;
     SignalGuard signals;
     g_signal = 0;
     Progress progress(todo.size());

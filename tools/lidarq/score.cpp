@@ -45,20 +45,23 @@ struct Batch {
   bool cells = false;
 };
 
-Result<Json> score_file(const std::string& path, const Batch& batch, Scorer& scorer) {
+Result<Json> score_file(const std::string& path, const Batch& batch, FallbackScorer& scorer) {
   const MetricConfig& config = batch.settings.config;
   auto frame = load_frame(path, batch.settings.frames);
   if (!frame) return frame.error();
   LIDARQ_TRY(check_image_size(*frame, config, path));
   const ProjectionStats& stats = frame->stats;
   const PointCounts counts{stats.points_in, stats.points_used, stats.out_of_fov, stats.invalid};
-  auto scored = scorer.score(frame->image, config);
+  ScoredFrame frame_score = scorer.score_frame(frame->image, config);
+  print_fallback_warning(scorer);  // once, at the switch
+  const Result<FrameScore>& scored = frame_score.score;
   if (!scored) return scored.error().with_context(path);
   if (scored->status == FrameStatus::non_finite)
     std::cerr << "lidarq: " << path << ": warning: a cell's value is not finite (corrupt "
                                        "intensity or range?); score null\n";
   Json record = frame_record(path, *scored, counts,
-                             {&config, scorer.backend(), scorer.device(), batch.cells});
+                             {&config, frame_score.backend, frame_score.device, &scorer.choice(),
+                              batch.cells});
   if (frame->cloud) add_label_counts(record, *frame->cloud);
   return record;
 }
@@ -80,7 +83,7 @@ int run_score(ScoreOptions& o) {
     std::cerr << "lidarq: " << ok.error().message << '\n';
     return kExitFailed;
   }
-  return run_with_scorer(o.scoring.backend, [&](Scorer& scorer) {
+  return run_with_scorer(o.scoring.backend, [&](FallbackScorer& scorer) {
     int failed = 0;
     for (const auto& path : o.files) {
       auto record = score_file(path, batch, scorer);

@@ -81,16 +81,19 @@ int run_validate(ValidateOptions& o) {
   if (!batch) return usage_error(batch.error().message);
   if (o.tolerance_moran < 0 || o.tolerance_score < 0)
     return usage_error("--tolerance-moran and --tolerance-score must be >= 0");
-  const BackendOptions device{"vulkan", o.device};
-  const BackendOptions host{o.against, ""};
-  if (auto ok = check_backend(host); !ok) return usage_error(ok.error().message);
+  // No fallback: a device that fails must show, not be replaced by the host it is checked
+  // against.
+  const BackendOptions device{Backend::vulkan, o.device, std::nullopt};
+  auto against = parse_backend(o.against);
+  if (!against) return usage_error(against.error().message);
+  const BackendOptions host{*against, "", std::nullopt};
   return run_with_scorer(device, [&](Scorer& gpu) {
     return run_with_scorer(host, [&](Scorer& cpu) {
       int failures = 0, errors = 0;
       Json frames = Json::array();
       if (!o.json)
         fmt::print("device: {} ({})  against: {}\ntolerances: |dI|, |d(K*I)| <= {:g}, |dscore| <= {:g}\n",
-                   gpu.device(), gpu.backend(), cpu.backend(), o.tolerance_moran, o.tolerance_score);
+                   gpu.device(), to_string(gpu.backend()), to_string(cpu.backend()), o.tolerance_moran, o.tolerance_score);
       for (const auto& path : o.files) {
         auto frame = load_scorable_frame(path, *batch);
         Result<FrameScore> dev = frame ? gpu.score(frame->image, batch->config) : frame.error();
@@ -117,7 +120,7 @@ int run_validate(ValidateOptions& o) {
           o.files.size() - static_cast<std::size_t>(failures + errors), o.files.size(),
           errors ? fmt::format(", {} could not be scored", errors) : "");
       if (o.json)
-        std::cout << Json{{"device", gpu.device()}, {"against", cpu.backend()},
+        std::cout << Json{{"device", gpu.device()}, {"against", to_string(cpu.backend())},
                           {"tolerance_moran", o.tolerance_moran},
                           {"tolerance_score", o.tolerance_score}, {"frames", frames},
                           {"verdict", pass ? "PASS" : "FAIL"}}

@@ -32,7 +32,7 @@ struct Options {
   int cols = 0;
   std::string rows_from = "ring";
   std::string cell;
-  std::string backend = "vulkan";
+  std::string backend = "auto";
   std::string fallback = "cpu";
   double speed = 1.0;
   bool fast = false;
@@ -74,7 +74,7 @@ class Printer {
           "frame {} t={:.3f} score={} state={} backend={} latency_ms={:.2f} scoring_ms={:.2f} "
           "projection_ms={:.2f}\n",
           f.name, r.timestamp, score_text(r), to_string(r.state),
-          r.backend.empty() ? "none" : r.backend, ms(r.latency), ms(r.scoring), ms(r.projection));
+          r.backend ? to_string(*r.backend) : "none", ms(r.latency), ms(r.scoring), ms(r.projection));
     if (r.state_changed)
       std::cout << fmt::format("state {} -> {} at frame {} t={:.3f} score={}\n",
                                to_string(r.previous), to_string(r.state), f.name, r.timestamp,
@@ -116,8 +116,16 @@ Result<MonitorOptions> monitor_options(const Options& o) {
   } else if (o.rows_from != "elevation") {
     return fail(Errc::invalid_argument, "--rows-from '" + o.rows_from + "' is not ring or elevation");
   }
-  m.backend = o.backend;
-  m.fallback_backend = o.fallback == "none" ? "" : o.fallback;
+  auto backend = parse_backend(o.backend);
+  if (!backend) return backend.error().with_context("--backend");
+  m.backend = *backend;
+  if (o.fallback == "none") {
+    m.fallback_backend.reset();
+  } else {
+    auto fallback = parse_backend(o.fallback);
+    if (!fallback) return fallback.error().with_context("--fallback");
+    m.fallback_backend = *fallback;
+  }
   m.backpressure = o.fast ? Backpressure::block : Backpressure::drop_oldest;
   return m;
 }
@@ -143,6 +151,9 @@ int run(const Options& o) {
     return 1;
   }
   Monitor& mon = **monitor;
+  const BackendChoice choice = mon.backend_choice();
+  std::cerr << fmt::format("{}: backend {} ({})\n", kName, to_string(choice.backend),
+                           choice.reason);
   Printer printer(*frames, o.verbose);
   auto drain = [&] {
     while (auto r = mon.poll()) printer.print(*r);
@@ -184,7 +195,7 @@ int run(const Options& o) {
       "frames: {} submitted, {} scored, {} dropped, {} failed, {} unreadable; fallbacks: {}; "
       "final state: {} (backend {})\n",
       c.submitted, c.scored, c.dropped, c.failed, unreadable, c.fallbacks, to_string(mon.state()),
-      mon.backend());
+      to_string(mon.backend()));
   if (s.n > 0)
     std::cout << fmt::format("latency_ms: mean {:.2f} max {:.2f}; scoring_ms: mean {:.2f} max {:.2f}\n",
                              s.latency_sum / s.n, s.latency_max, s.scoring_sum / s.n, s.scoring_max);
@@ -218,7 +229,10 @@ int main(int argc, char** argv) {
   app.add_option("--rows-from", o.rows_from, "Image rows from each point's 'ring' or its 'elevation'")
       ->capture_default_str();
   app.add_option("--cell", o.cell, "Cell size ROWSxCOLS (default: the preset's)");
-  app.add_option("--backend", o.backend, "Scoring backend")->capture_default_str();
+  app.add_option("--backend", o.backend,
+                 fmt::format("Scoring backend: {} (auto: a hardware Vulkan GPU when there is "
+                             "one, else cpu)", fmt::join(backend_names(), ", ")))
+      ->capture_default_str();
   app.add_option("--fallback", o.fallback, "Backend after a device failure, or 'none'")
       ->capture_default_str();
   app.add_option("--enter-below", o.thresholds.enter_below, "T_enter")->capture_default_str();
