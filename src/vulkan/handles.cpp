@@ -75,7 +75,6 @@ Result<Device> Device::create(VkPhysicalDevice physical, const DeviceInfo& info)
   create.queueCreateInfoCount = 1;
   create.pQueueCreateInfos = &queue;
   LIDARQ_TRY(check(vkCreateDevice(physical, &create, nullptr, &d.device_), "vkCreateDevice"));
-  d.physical_ = physical;
   d.info_ = info;
   vkGetDeviceQueue(d.device_, d.family_, 0, &d.queue_);
   vkGetPhysicalDeviceMemoryProperties(physical, &d.memory_);
@@ -83,8 +82,7 @@ Result<Device> Device::create(VkPhysicalDevice physical, const DeviceInfo& info)
 }
 
 Device::Device(Device&& o) noexcept
-    : physical_(o.physical_),
-      device_(std::exchange(o.device_, VK_NULL_HANDLE)),
+    : device_(std::exchange(o.device_, VK_NULL_HANDLE)),
       queue_(o.queue_),
       family_(o.family_),
       timestamp_bits_(o.timestamp_bits_),
@@ -94,7 +92,6 @@ Device::Device(Device&& o) noexcept
 Device& Device::operator=(Device&& o) noexcept {
   if (this != &o) {
     reset();
-    physical_ = o.physical_;
     device_ = std::exchange(o.device_, VK_NULL_HANDLE);
     queue_ = o.queue_;
     family_ = o.family_;

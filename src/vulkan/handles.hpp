@@ -122,7 +122,6 @@ class Device {
   ~Device();
 
   VkDevice get() const { return device_; }
-  VkPhysicalDevice physical() const { return physical_; }
   VkQueue queue() const { return queue_; }
   uint32_t queue_family() const { return family_; }
   const DeviceInfo& info() const { return info_; }
@@ -132,7 +131,6 @@ class Device {
  private:
   void reset();
 
-  VkPhysicalDevice physical_ = VK_NULL_HANDLE;
   VkDevice device_ = VK_NULL_HANDLE;
   VkQueue queue_ = VK_NULL_HANDLE;
   uint32_t family_ = 0;

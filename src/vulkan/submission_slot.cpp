@@ -154,7 +154,54 @@ void SubmissionSlot::record_readback(const vk::FramePlan& plan) const {
           VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
 }
 
-Status SubmissionSlot::submit() {
+Status SubmissionSlot::begin_commands() {
+  LIDARQ_TRY(check(vkResetCommandBuffer(cmd_, 0), "vkResetCommandBuffer"));
+  VkCommandBufferBeginInfo begin{};
+  begin.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
+  begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+  LIDARQ_TRY(check(vkBeginCommandBuffer(cmd_, &begin), "vkBeginCommandBuffer"));
+  if (timestamps_ != VK_NULL_HANDLE) {
+    vkCmdResetQueryPool(cmd_, timestamps_, query_, 2);
+    vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, timestamps_, query_);
+  }
+  return {};
+}
+
+Status SubmissionSlot::end_commands() {
+  if (timestamps_ != VK_NULL_HANDLE)
+    vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, timestamps_, query_ + 1);
+  return check(vkEndCommandBuffer(cmd_), "vkEndCommandBuffer");
+}
+
+Status SubmissionSlot::submit(const vk::FramePlan& plan, std::span<const RangeImage> images,
+                              const RecordKernels& kernels, int& allocations) {
+  if (busy_) return fail(Errc::internal, "submit: the slot's last submission is in flight");
+  const auto& c = plan.constants;
+  LIDARQ_TRY(reserve(plan, allocations));
+  LIDARQ_TRY(upload(images, static_cast<int>(c.cell_rows)));
+  LIDARQ_TRY(begin_commands());
+  record_upload(plan);
+  LIDARQ_TRY(kernels(cmd_, set_));
+  record_readback(plan);
+  LIDARQ_TRY(end_commands());
+  plan_ = plan;
+  grids_.clear();
+  for (const RangeImage& image : images)
+    grids_.push_back(GridShape{image.rows() / static_cast<int>(c.cell_rows),
+                               static_cast<int>(c.grid_cols), static_cast<int>(c.cell_rows),
+                               static_cast<int>(c.cell_cols)});
+  return queue_submit();
+}
+
+Status SubmissionSlot::submit_probe(const RecordKernels& kernels) {
+  if (busy_) return fail(Errc::internal, "submit: the slot's last submission is in flight");
+  LIDARQ_TRY(begin_commands());
+  LIDARQ_TRY(kernels(cmd_, set_));
+  LIDARQ_TRY(end_commands());
+  return queue_submit();
+}
+
+Status SubmissionSlot::queue_submit() {
   const Device& device = *owner_;
   const VkFence fence = fence_.get();
   LIDARQ_TRY(check(vkResetFences(device_, 1, &fence), "vkResetFences"));
@@ -196,11 +243,6 @@ Status SubmissionSlot::wait() {
   const uint64_t elapsed = (ticks[1] - ticks[0]) & mask;
   device_time_ms_ = static_cast<double>(elapsed) * device.info().timestamp_period * 1e-6;
   return {};
-}
-
-void SubmissionSlot::set_frames(const vk::FramePlan& plan, std::vector<GridShape> grids) {
-  plan_ = plan;
-  grids_ = std::move(grids);
 }
 
 FrameScore SubmissionSlot::read_back(uint32_t f) const {

@@ -7,6 +7,7 @@
 #include <vulkan/vulkan.h>
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <span>
 #include <vector>
@@ -20,6 +21,9 @@
 
 namespace lidarq::vk {
 
+/// Records a submission's kernels into `cmd`, with the slot's descriptor set `set` to bind.
+using RecordKernels = std::function<Status(VkCommandBuffer cmd, VkDescriptorSet set)>;
+
 class SubmissionSlot {
  public:
   /// A slot with its command buffer, fence and descriptor set; buffers come with reserve().
@@ -29,36 +33,47 @@ class SubmissionSlot {
                                        VkDescriptorSetLayout layout, VkQueryPool timestamps,
                                        uint32_t query, bool force_staging);
 
-  /// Makes the buffers hold `plan` (growing, never shrinking) and rebinds them if any was
-  /// replaced; counts each new buffer in `allocations`.
-  Status reserve(const vk::FramePlan& plan, int& allocations);
-  /// Writes the stacked image of `images` into the input buffer (layout: upload() in the .cpp).
-  Status upload(std::span<const RangeImage> images, int cell_rows);
-  /// Records the copy from staging into the input buffer, if staged, and the barrier after it.
-  void record_upload(const vk::FramePlan& plan) const;
-  /// Records the copies of the results into their staging buffers, if staged, and the barrier
-  /// that makes them visible to the host.
-  void record_readback(const vk::FramePlan& plan) const;
-  /// Submits the recorded command buffer; the slot is busy until wait() returns.
-  Status submit();
+  /// Submits `images` (plan.frames of them, stackable) in one call, so the steps cannot come
+  /// out of order: grows the buffers to `plan` (counting each new one in `allocations`) and
+  /// rebinds them, writes the stacked image, records the upload, `kernels` and the read-back
+  /// between the two timestamps, and submits. The slot is busy until wait() returns; then
+  /// read_back() has the frames.
+  Status submit(const vk::FramePlan& plan, std::span<const RangeImage> images,
+                const RecordKernels& kernels, int& allocations);
+  /// Records `kernels` alone between the timestamps and submits them, with no buffers and no
+  /// frames: the empty-submission probe. The slot is busy until wait() returns.
+  Status submit_probe(const RecordKernels& kernels);
   /// Waits (bounded) for the submission; reads the timestamps into device_time_ms(). The slot
   /// is free again afterwards unless the device was lost or did not finish in time.
   Status wait();
   /// Frame f of the finished submission, from its cells' and its frame's results.
   FrameScore read_back(uint32_t f) const;
 
-  VkCommandBuffer commands() const { return cmd_; }
-  VkDescriptorSet descriptors() const { return set_; }
-  VkQueryPool timestamps() const { return timestamps_; }
-  uint32_t first_query() const { return query_; }
   bool busy() const { return busy_; }
-  /// The submission's plan and each frame's grid (what read_back needs).
-  void set_frames(const vk::FramePlan& plan, std::vector<GridShape> grids);
+  /// The plan of the last submit().
   const vk::FramePlan& plan() const { return plan_; }
   std::optional<double> device_time_ms() const { return device_time_ms_; }
 
  private:
   SubmissionSlot() = default;
+
+  // The steps of submit(), in its order.
+  // Makes the buffers hold `plan` (growing, never shrinking) and rebinds them if any was
+  // replaced; counts each new buffer in `allocations`.
+  Status reserve(const vk::FramePlan& plan, int& allocations);
+  // Writes the stacked image of `images` into the input buffer (layout: upload() in the .cpp).
+  Status upload(std::span<const RangeImage> images, int cell_rows);
+  // Resets and begins the command buffer with the first timestamp.
+  Status begin_commands();
+  // Records the copy from staging into the input buffer, if staged, and the barrier after it.
+  void record_upload(const vk::FramePlan& plan) const;
+  // Records the copies of the results into their staging buffers, if staged, and the barrier
+  // that makes them visible to the host.
+  void record_readback(const vk::FramePlan& plan) const;
+  // Ends the command buffer with the second timestamp.
+  Status end_commands();
+  // Submits the recorded command buffer; the slot is busy until wait() returns.
+  Status queue_submit();
 
   VkDevice device_ = VK_NULL_HANDLE;
   const Device* owner_ = nullptr;  // the scorer's device, which outlives its slots

@@ -42,6 +42,13 @@ bool stackable(const ImageGeometry& x, const ImageGeometry& y) {
          static_cast<float>(x.delta_az()) == static_cast<float>(y.delta_az());
 }
 
+// The largest storage buffer a plan binds, in bytes: what the device's
+// maxStorageBufferRange must hold.
+uint64_t largest_buffer(const vk::FramePlan& plan) {
+  return std::max<uint64_t>({plan.input_floats * sizeof(float), plan.stats_bytes,
+                             plan.partials_bytes, plan.results_bytes, plan.frames_bytes});
+}
+
 void compute_to_compute(VkCommandBuffer cmd) {
   memory_barrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
           VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
@@ -55,7 +62,6 @@ class VulkanScorerImpl final : public VulkanScorer {
   }
 
   Status init(const ScorerOptions& options, const VulkanTuning& tuning) {
-    tuning_ = tuning;
     preferred_ = tuning.force_workgroup_kernels ? vk::PairKernel::pixels : vk::PairKernel::tiled;
     auto instance = vk::Instance::create(options.validation);
     if (!instance) return instance.error();
@@ -68,7 +74,6 @@ class VulkanScorerImpl final : public VulkanScorer {
       infos.push_back(vk::describe((*physical)[i], static_cast<int>(i)));
     auto selection = select_device(infos, device_selector(options.device));
     if (!selection) return selection.error();
-    reasons_ = selection->reasons;
     auto device = vk::Device::create((*physical)[selection->index], infos[selection->index]);
     if (!device) return device.error();
     device_ = std::move(device).value();
@@ -185,16 +190,15 @@ class VulkanScorerImpl final : public VulkanScorer {
     vk::SubmissionSlot* slot = free_slot();
     if (!slot) return too_many_in_flight();
     const auto start = std::chrono::steady_clock::now();
-    const VkCommandBuffer cmd = slot->commands();
-    LIDARQ_TRY(begin_commands(*slot));
     auto p = pipeline(vk::Kernel::empty, max_workgroup_size_);
     if (!p) return p.error();
-    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, *p);
-    vkCmdDispatch(cmd, 1, 1, 1);
-    memory_barrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
-            VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
-    LIDARQ_TRY(end_commands(*slot));
-    LIDARQ_TRY(noting_loss(slot->submit()));
+    LIDARQ_TRY(noting_loss(slot->submit_probe([&](VkCommandBuffer cmd, VkDescriptorSet) {
+      vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, *p);
+      vkCmdDispatch(cmd, 1, 1, 1);
+      memory_barrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
+                     VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
+      return Status{};
+    })));
     LIDARQ_TRY(noting_loss(slot->wait()));
     last_time_ms_ = slot->device_time_ms();
     return ms_since(start);
@@ -203,7 +207,6 @@ class VulkanScorerImpl final : public VulkanScorer {
   Backend backend() const override { return Backend::vulkan; }
   std::string device() const override { return device_.info().name; }
   const DeviceInfo& device_info() const override { return device_.info(); }
-  const std::vector<std::string>& selection_reasons() const override { return reasons_; }
   std::optional<double> last_device_time_ms() const override { return last_time_ms_; }
   bool uses_subgroups() const override { return reduction_ == vk::Reduction::subgroup; }
   int buffer_allocations() const override { return allocations_; }
@@ -237,8 +240,7 @@ class VulkanScorerImpl final : public VulkanScorer {
   // own limits check_limits reports).
   std::size_t frames_per_submission(const ImageGeometry& g, const MetricConfig& config) const {
     const vk::FramePlan one = vk::plan_frame(g, config, device_.info(), 1, preferred_);
-    const uint64_t largest = std::max<uint64_t>({one.input_floats * sizeof(float), one.stats_bytes,
-                                                 one.partials_bytes, one.results_bytes, 1});
+    const uint64_t largest = std::max<uint64_t>(largest_buffer(one), 1);
     const uint64_t pixels = std::max<uint64_t>(static_cast<uint64_t>(g.pixels()), 1);
     const uint64_t room = std::min<uint64_t>({shader::kMaxBatchFrames, kMaxPixels / pixels,
                                               device_.info().max_storage_buffer_range / largest});
@@ -251,8 +253,7 @@ class VulkanScorerImpl final : public VulkanScorer {
       return fail(Errc::unsupported, fmt::format("a {}x{} image is beyond the {} pixels the "
                                                  "Vulkan scorer counts exactly",
                                                  g.rows, g.cols, kMaxPixels));
-    const uint64_t largest = std::max<uint64_t>({plan.input_floats * sizeof(float), plan.stats_bytes,
-                                       plan.partials_bytes, plan.results_bytes, plan.frames_bytes});
+    const uint64_t largest = largest_buffer(plan);
     if (largest > d.max_storage_buffer_range)
       return fail(Errc::unsupported,
                   fmt::format("the frame needs a {}-byte storage buffer; {} allows {}", largest,
@@ -288,36 +289,8 @@ class VulkanScorerImpl final : public VulkanScorer {
     return {};
   }
 
-  // Starts the slot's command buffer with its first timestamp.
-  Status begin_commands(const vk::SubmissionSlot& slot) {
-    const VkCommandBuffer cmd = slot.commands();
-    LIDARQ_TRY(check(vkResetCommandBuffer(cmd, 0), "vkResetCommandBuffer"));
-    VkCommandBufferBeginInfo begin{};
-    begin.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
-    begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
-    LIDARQ_TRY(check(vkBeginCommandBuffer(cmd, &begin), "vkBeginCommandBuffer"));
-    if (slot.timestamps() != VK_NULL_HANDLE) {
-      vkCmdResetQueryPool(cmd, slot.timestamps(), slot.first_query(), 2);
-      vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, slot.timestamps(),
-                          slot.first_query());
-    }
-    return {};
-  }
-
-  // Ends it with the second timestamp.
-  Status end_commands(const vk::SubmissionSlot& slot) {
-    const VkCommandBuffer cmd = slot.commands();
-    if (slot.timestamps() != VK_NULL_HANDLE)
-      vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, slot.timestamps(),
-                          slot.first_query() + 1);
-    return check(vkEndCommandBuffer(cmd), "vkEndCommandBuffer");
-  }
-
-  Status record(const vk::SubmissionSlot& slot, const vk::FramePlan& plan) {
-    const VkCommandBuffer cmd = slot.commands();
-    LIDARQ_TRY(begin_commands(slot));
-    slot.record_upload(plan);
-    const VkDescriptorSet set = slot.descriptors();
+  // The four passes of `plan` (between the slot's upload and read-back).
+  Status record_kernels(VkCommandBuffer cmd, VkDescriptorSet set, const vk::FramePlan& plan) {
     vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_layout_.get(), 0, 1,
                             &set, 0, nullptr);
     vkCmdPushConstants(cmd, pipeline_layout_.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0,
@@ -340,21 +313,15 @@ class VulkanScorerImpl final : public VulkanScorer {
     else
       LIDARQ_TRY(dispatch(cmd, vk::Kernel::cell_finish, plan.cell_workgroup, cells));
     compute_to_compute(cmd);
-    LIDARQ_TRY(dispatch(cmd, vk::Kernel::frame_score, plan.frame_workgroup, plan.frames));
-    slot.record_readback(plan);
-    return end_commands(slot);
+    return dispatch(cmd, vk::Kernel::frame_score, plan.frame_workgroup, plan.frames);
   }
 
   // Fills the slot with `images` (plan.frames of them, stackable), records and submits.
   Status submit_frames(vk::SubmissionSlot& slot, std::span<const RangeImage> images,
                        const vk::FramePlan& plan) {
-    LIDARQ_TRY(slot.reserve(plan, allocations_));
-    LIDARQ_TRY(slot.upload(images, static_cast<int>(plan.constants.cell_rows)));
-    LIDARQ_TRY(record(slot, plan));
-    std::vector<GridShape> grids;
-    for (const RangeImage& image : images) grids.push_back(grid_shape_of(image, plan));
-    slot.set_frames(plan, std::move(grids));
-    return slot.submit();
+    return slot.submit(plan, images, [&](VkCommandBuffer cmd, VkDescriptorSet set) {
+      return record_kernels(cmd, set, plan);
+    }, allocations_);
   }
 
   // Waits for the slot's submission; what it moved and how long the device took become the
@@ -367,18 +334,10 @@ class VulkanScorerImpl final : public VulkanScorer {
     return {};
   }
 
-  static GridShape grid_shape_of(const RangeImage& image, const vk::FramePlan& plan) {
-    const auto& c = plan.constants;
-    return GridShape{image.rows() / static_cast<int>(c.cell_rows), static_cast<int>(c.grid_cols),
-                     static_cast<int>(c.cell_rows), static_cast<int>(c.cell_cols)};
-  }
-
-  VulkanTuning tuning_;
   // Declaration order is teardown order reversed: everything below the device dies first,
   // the instance (and the validation log it keeps alive) last.
   vk::Instance instance_;
   vk::Device device_;
-  std::vector<std::string> reasons_;
   vk::Reduction reduction_ = vk::Reduction::shared;
   vk::DescriptorSetLayout set_layout_;
   vk::PipelineLayout pipeline_layout_;

@@ -34,8 +34,6 @@ class VulkanScorer : public Scorer {
  public:
   /// The chosen device's description.
   virtual const DeviceInfo& device_info() const = 0;
-  /// Why each device was or was not chosen (select_device's reasons).
-  virtual const std::vector<std::string>& selection_reasons() const = 0;
   /// GPU time of the last submission (score(), or one chunk of score_batch()) from timestamp
   /// queries; nullopt without them. With two frames in flight the second's span can include
   /// time the device spent finishing the first.
