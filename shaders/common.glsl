@@ -4,17 +4,18 @@
 #include "shader_config.h"
 
 // The workgroup size: a specialization constant, so the host clamps it to the device and the
-// same value sizes the shared arrays.
-layout(local_size_x_id = 0) in;
-layout(constant_id = 0) const uint WG_SIZE = 64u;
+// same value sizes the shared arrays. Ids and bindings come from shader_config.h, which the
+// host builds its pipelines and descriptor sets from.
+layout(local_size_x_id = kSpecWorkgroupSize) in;
+layout(constant_id = kSpecWorkgroupSize) const uint WG_SIZE = 64u;
 
 layout(push_constant) uniform Push { FrameConstants pc; };
 
-layout(std430, binding = 0) readonly buffer Inputs { float inputs[]; };
-layout(std430, binding = 1) buffer Stats { CellStats stats[]; };
-layout(std430, binding = 2) buffer Partials { vec2 partials[]; };
-layout(std430, binding = 3) buffer Results { CellResult cells[]; };
-layout(std430, binding = 4) buffer Frames { FrameResult frames[]; };
+layout(std430, binding = kBindingInputs) readonly buffer Inputs { float inputs[]; };
+layout(std430, binding = kBindingStats) buffer Stats { CellStats stats[]; };
+layout(std430, binding = kBindingPartials) buffer Partials { vec2 partials[]; };
+layout(std430, binding = kBindingResults) buffer Results { CellResult cells[]; };
+layout(std430, binding = kBindingFrames) buffer Frames { FrameResult frames[]; };
 
 const float kFloatMax = 3.402823466e38;
 float quiet_nan() { return uintBitsToFloat(0x7fc00000u); }

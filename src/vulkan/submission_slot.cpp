@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cstring>
+#include <utility>
 
 #include "shader_config.h"
 
@@ -89,17 +90,20 @@ Status SubmissionSlot::reserve(const vk::FramePlan& plan, int& allocations) {
   LIDARQ_TRY(grow(frames_.size(), plan.frames_bytes, limit, stale, allocations,
                   host_buffer(frames_, HostAccess::read)));
   if (!stale) return {};
-  const std::array<VkBuffer, shader::kBindingCount> buffers = {
-      inputs_.device_buffer(), stats_.get(), partials_.get(), results_.device_buffer(),
-      frames_.device_buffer()};
+  const std::array<std::pair<uint32_t, VkBuffer>, shader::kBindingCount> buffers = {{
+      {shader::kBindingInputs, inputs_.device_buffer()},
+      {shader::kBindingStats, stats_.get()},
+      {shader::kBindingPartials, partials_.get()},
+      {shader::kBindingResults, results_.device_buffer()},
+      {shader::kBindingFrames, frames_.device_buffer()}}};
   std::array<VkDescriptorBufferInfo, shader::kBindingCount> infos{};
   std::array<VkWriteDescriptorSet, shader::kBindingCount> writes{};
   for (uint32_t i = 0; i < shader::kBindingCount; ++i) {
-    infos[i] = {buffers[i], 0, VK_WHOLE_SIZE};
+    infos[i] = {buffers[i].second, 0, VK_WHOLE_SIZE};
     writes[i] = {};
     writes[i].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
     writes[i].dstSet = set_;
-    writes[i].dstBinding = i;
+    writes[i].dstBinding = buffers[i].first;
     writes[i].descriptorCount = 1;
     writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
     writes[i].pBufferInfo = &infos[i];
