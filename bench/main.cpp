@@ -11,6 +11,7 @@
 #include <deque>
 #include <functional>
 #include <map>
+#include <optional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -132,6 +133,7 @@ double g_sgemm_rate = 0;
 // device's start-up is paid once, outside any timing.
 struct Path {
   std::string name;
+  std::optional<Backend> backend;  // nullopt for the naive loop, which is no backend
   std::function<Result<std::unique_ptr<Scorer>>()> make;
 };
 
@@ -194,7 +196,7 @@ const FrameScore* oracle(Backend backend, const Case& k, int frame) {
 
 // Empty when the path's output for the case's first batch agrees with the oracles.
 std::string verify(const Path& path, Scorer& scorer, const Case& k) {
-  if (path.name == "reference") return {};  // the oracle itself
+  if (path.backend == Backend::reference) return {};  // the oracle itself
   const SensorFrames& sf = frames()[k.sensor->name];
   const MetricConfig config = k.config();
   const std::span<const RangeImage> images(sf.pool.ring.data(),
@@ -214,7 +216,7 @@ std::string verify(const Path& path, Scorer& scorer, const Case& k) {
       m = ref ? compare_frames(mine, *ref) : "reference failed";
     } else {
       m = compare_sampled_cells(sf.pool.ring[static_cast<std::size_t>(f)], config, mine, kSampledCells);
-      if (m.empty() && path.name != "cpu") {
+      if (m.empty() && path.backend != Backend::cpu) {
         const FrameScore* cpu = oracle(Backend::cpu, k, f);
         m = cpu ? compare_frames(mine, *cpu) : "cpu failed";
       }
@@ -334,9 +336,10 @@ void run_sgemm(benchmark::State& state) {
 
 std::vector<Path> paths() {
   std::vector<Path> out = {
-      {"naive", [] { return Result<std::unique_ptr<Scorer>>(make_naive_scorer()); }},
-      {"reference", [] { return make_scorer(Backend::reference); }},
-      {"cpu", [] { return make_scorer(Backend::cpu); }},
+      {"naive", std::nullopt,
+       [] { return Result<std::unique_ptr<Scorer>>(make_naive_scorer()); }},
+      {"reference", Backend::reference, [] { return make_scorer(Backend::reference); }},
+      {"cpu", Backend::cpu, [] { return make_scorer(Backend::cpu); }},
   };
   auto devices = list_devices();
   if (!devices) {
@@ -345,7 +348,7 @@ std::vector<Path> paths() {
   }
   for (const DeviceInfo& d : *devices) {
     const std::string index = std::to_string(d.index);
-    out.push_back({"vulkan:" + index, [index] {
+    out.push_back({"vulkan:" + index, Backend::vulkan, [index] {
                      ScorerOptions options;
                      options.device = index;
                      return make_scorer(Backend::vulkan, options);
@@ -389,11 +392,11 @@ void register_all() {
           const double squares = batch_squares(frames()[s.name].costs.at({cell.rows, cell.cols}), batch);
           for (const Path& path : all_paths) {
             if (path.name == "naive" && squares * kNaiveSecondsPerPair > kNaiveMaxSeconds) continue;
-            if (path.name == "reference" && squares * kReferenceSecondsPerPair > kReferenceMaxSeconds)
+            if (path.backend == Backend::reference && squares * kReferenceSecondsPerPair > kReferenceMaxSeconds)
               continue;
             register_case(path, k);
             // Double buffering: one frame at a time, the next uploaded while this computes.
-            if (path.name.starts_with("vulkan") && batch == 1 && !sweep &&
+            if (path.backend == Backend::vulkan && batch == 1 && !sweep &&
                 w == Weights::inverse_square)
               register_case(path, Case{&s, cell, w, 1, 2});
           }
