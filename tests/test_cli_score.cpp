@@ -156,6 +156,32 @@ TEST(CliScore, SyntheticFrameRecordAndOptions) {
   EXPECT_FALSE(j.contains("cells"));
 }
 
+// The suite's only Vulkan device is lavapipe (tests/CMakeLists.txt): `auto`, the default,
+// takes cpu there and every record says so; asking for vulkan still gets lavapipe.
+TEST(CliScore, AutoTakesCpuOnLavapipeAndTheRecordSaysWhy) {
+  auto r = run_cli("score --cell 16x128 " + quoted(good_bin()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, "");  // a choice, not a failure: no warning
+  auto recs = records(r.out);
+  ASSERT_EQ(recs.size(), 1u);
+  EXPECT_EQ(recs[0]["backend"], "cpu");
+  EXPECT_EQ(recs[0]["backend_choice"],
+            json({{"requested", "auto"},
+                  {"reason", "auto: llvmpipe is a CPU device; cpu backend is faster there"}}));
+  r = run_cli("score --backend vulkan --cell 16x128 " + quoted(good_bin()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  recs = records(r.out);
+  ASSERT_EQ(recs.size(), 1u);
+  EXPECT_EQ(recs[0]["backend"], "vulkan");
+  EXPECT_NE(recs[0]["device"].get<std::string>().find("llvmpipe"), std::string::npos);
+  EXPECT_EQ(recs[0]["backend_choice"], json({{"requested", "vulkan"}, {"reason", "requested"}}));
+  r = run_cli("devices");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("--backend auto picks cpu: auto: llvmpipe is a CPU device"),
+            std::string::npos)
+      << r.out;
+}
+
 TEST(CliScore, NpyImageBringsItsOwnSize) {
   RangeImage im = RangeImage::empty(grid(16, 128));
   for (int p = 0; p < im.geometry.pixels(); ++p) {
