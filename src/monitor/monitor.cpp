@@ -4,8 +4,8 @@
 
 #include "lidarq/monitor.hpp"
 
-#include <condition_variable>
 #include <algorithm>
+#include <condition_variable>
 #include <deque>
 #include <mutex>
 #include <thread>
@@ -27,7 +27,7 @@ struct Job {
   Clock::time_point submitted;
   std::variant<PointCloud, RangeImage> frame;
   std::chrono::nanoseconds projection{0};
-  std::optional<Error> error;  // staging failed: the frame is reported as fault
+  std::optional<Error> error;  // staging or start failed: the frame is reported as fault
   std::optional<Ticket> ticket;          // started on the scorer
   std::chrono::nanoseconds scoring{0};   // time inside the scorer's calls so far
 };
@@ -185,8 +185,13 @@ struct Monitor::Impl {
     r.projection = job.projection;
     FrameEvidence evidence{FrameEvidence::Kind::failed, 0.0};
     if (!job.ticket) {
+      // A cloud that could not be projected, or (not expected: the loop keeps within
+      // max_in_flight) a frame the scorer would not start.
       r.error = job.error;
-      r.warning = "frame could not be projected: " + job.error->message;
+      r.warning = std::string(std::holds_alternative<PointCloud>(job.frame)
+                                  ? "frame could not be projected: "
+                                  : "frame could not be started: ") +
+                  job.error->message;
     } else {
       ScoredFrame c = timed(job.scoring, [&] { return scorer->collect_frame(*job.ticket); });
       r.scoring = job.scoring;
