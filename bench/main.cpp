@@ -11,6 +11,7 @@
 #include <deque>
 #include <functional>
 #include <map>
+#include <optional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -132,6 +133,7 @@ double g_sgemm_rate = 0;
 // device's start-up is paid once, outside any timing.
 struct Path {
   std::string name;
+  std::optional<Backend> backend;  // nullopt for the naive loop, which is no backend
   std::function<Result<std::unique_ptr<Scorer>>()> make;
 };
 
@@ -180,9 +182,9 @@ Result<std::vector<FrameScore>> run_path(Scorer& scorer, std::span<const RangeIm
 }
 
 // The reference and cpu scores of a case's frames, computed once and shared by its paths.
-const FrameScore* oracle(const std::string& backend, const Case& k, int frame) {
+const FrameScore* oracle(Backend backend, const Case& k, int frame) {
   static std::map<std::string, std::unique_ptr<FrameScore>> cache;
-  const std::string key = fmt::format("{}/{}/{}", backend, k.key(), frame);
+  const std::string key = fmt::format("{}/{}/{}", to_string(backend), k.key(), frame);
   auto it = cache.find(key);
   if (it != cache.end()) return it->second.get();
   auto scorer = make_scorer(backend);
@@ -194,7 +196,7 @@ const FrameScore* oracle(const std::string& backend, const Case& k, int frame) {
 
 // Empty when the path's output for the case's first batch agrees with the oracles.
 std::string verify(const Path& path, Scorer& scorer, const Case& k) {
-  if (path.name == "reference") return {};  // the oracle itself
+  if (path.backend == Backend::reference) return {};  // the oracle itself
   const SensorFrames& sf = frames()[k.sensor->name];
   const MetricConfig config = k.config();
   const std::span<const RangeImage> images(sf.pool.ring.data(),
@@ -210,12 +212,12 @@ std::string verify(const Path& path, Scorer& scorer, const Case& k) {
     const FrameScore& mine = (*got)[static_cast<std::size_t>(f)];
     std::string m;
     if (costs[static_cast<std::size_t>(f)].pairs <= kFullCheckPairs) {
-      const FrameScore* ref = oracle("reference", k, f);
+      const FrameScore* ref = oracle(Backend::reference, k, f);
       m = ref ? compare_frames(mine, *ref) : "reference failed";
     } else {
       m = compare_sampled_cells(sf.pool.ring[static_cast<std::size_t>(f)], config, mine, kSampledCells);
-      if (m.empty() && path.name != "cpu") {
-        const FrameScore* cpu = oracle("cpu", k, f);
+      if (m.empty() && path.backend != Backend::cpu) {
+        const FrameScore* cpu = oracle(Backend::cpu, k, f);
         m = cpu ? compare_frames(mine, *cpu) : "cpu failed";
       }
     }
@@ -334,9 +336,10 @@ void run_sgemm(benchmark::State& state) {
 
 std::vector<Path> paths() {
   std::vector<Path> out = {
-      {"naive", [] { return Result<std::unique_ptr<Scorer>>(make_naive_scorer()); }},
-      {"reference", [] { return make_scorer("reference"); }},
-      {"cpu", [] { return make_scorer("cpu"); }},
+      {"naive", std::nullopt,
+       [] { return Result<std::unique_ptr<Scorer>>(make_naive_scorer()); }},
+      {"reference", Backend::reference, [] { return make_scorer(Backend::reference); }},
+      {"cpu", Backend::cpu, [] { return make_scorer(Backend::cpu); }},
   };
   auto devices = list_devices();
   if (!devices) {
@@ -345,10 +348,10 @@ std::vector<Path> paths() {
   }
   for (const DeviceInfo& d : *devices) {
     const std::string index = std::to_string(d.index);
-    out.push_back({"vulkan:" + index, [index] {
+    out.push_back({"vulkan:" + index, Backend::vulkan, [index] {
                      ScorerOptions options;
                      options.device = index;
-                     return make_scorer("vulkan", options);
+                     return make_scorer(Backend::vulkan, options);
                    }});
   }
   return out;
@@ -389,11 +392,11 @@ void register_all() {
           const double squares = batch_squares(frames()[s.name].costs.at({cell.rows, cell.cols}), batch);
           for (const Path& path : all_paths) {
             if (path.name == "naive" && squares * kNaiveSecondsPerPair > kNaiveMaxSeconds) continue;
-            if (path.name == "reference" && squares * kReferenceSecondsPerPair > kReferenceMaxSeconds)
+            if (path.backend == Backend::reference && squares * kReferenceSecondsPerPair > kReferenceMaxSeconds)
               continue;
             register_case(path, k);
             // Double buffering: one frame at a time, the next uploaded while this computes.
-            if (path.name.starts_with("vulkan") && batch == 1 && !sweep &&
+            if (path.backend == Backend::vulkan && batch == 1 && !sweep &&
                 w == Weights::inverse_square)
               register_case(path, Case{&s, cell, w, 1, 2});
           }
