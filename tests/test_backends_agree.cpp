@@ -383,7 +383,9 @@ TEST(CpuBandWeights, TallCellScoresLikeTheReference) {
   const RangeImage image = sparse_image(16384, 2, 5);
   const MetricConfig config = cells(16384, 1);
   auto want = make_reference_scorer()->score(image, config);
-  auto got = make_scorer("cpu", {}).value()->score(image, config);
+  auto cpu = test::make_checked_scorer("cpu", nullptr);
+  ASSERT_TRUE(cpu);
+  auto got = cpu->score(image, config);
   ASSERT_TRUE(want.ok() && got.ok());
   for (const Disagreement& d : disagreements(*want, *got, config)) ADD_FAILURE() << d.what;
 }
