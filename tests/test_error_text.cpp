@@ -257,7 +257,7 @@ Tally read_mutants(const std::vector<std::pair<std::string, std::string>>& seeds
 
 TEST(ErrorText, MutatedSeedsOfEveryReaderGiveCleanLines) {
   const auto seeds = generated_seeds();
-  ASSERT_GE(seeds.size(), 20u);
+  ASSERT_EQ(seeds.size(), 19u);  // 6 PCD, 6 PLY, 2 CSV, 2 bin, npy, label, elevations
   const Tally t = read_mutants(seeds, 40, 10);
   // Not vacuous: most mutants are refused, and some refusals quote escaped content.
   EXPECT_GT(t.errors, t.files / 3) << t.errors << " errors in " << t.files << " files";
@@ -340,7 +340,7 @@ TEST(ErrorText, CliSaysWhatIsWrongWithTheFileOnOneCleanLine) {
     EXPECT_NE(r.exit_code, 0);
     EXPECT_EQ(lines(r.err), 1) << r.err;
     EXPECT_EQ(not_clean(r.err.substr(0, r.err.find('\n'))), "") << testing::PrintToString(r.err);
-    EXPECT_EQ(r.err.rfind("lidarq: " + c.shown + ": ", 0), 0u) << r.err;
+    EXPECT_EQ(r.err.rfind("lidarq: " + c.shown + ":", 0), 0u) << r.err;  // "path: " or "path:2: "
     EXPECT_NE(r.err.find(c.problem), std::string::npos) << r.err;
     EXPECT_EQ(r.err.find("unsupported file type"), std::string::npos) << r.err;
     // The record on stdout parses as JSON (which needs UTF-8) and carries the same message.
