@@ -15,8 +15,12 @@ target_include_directories(lidarq
   PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
 target_link_libraries(lidarq
   PUBLIC Threads::Threads
-  PRIVATE Vulkan::Vulkan Eigen3::Eigen fmt::fmt lidarq_shaders)
+  PRIVATE Vulkan::Vulkan Eigen3::Eigen fmt::fmt nlohmann_json::nlohmann_json lidarq_shaders)
 target_compile_options(lidarq PRIVATE -Wall -Wextra -Wpedantic)
+# lidarq_version() and every record's "lidarq_version": the project version of CMakeLists.txt
+# (on the one file that needs it, so a version bump recompiles only that file).
+set_source_files_properties("${CMAKE_CURRENT_SOURCE_DIR}/core/frame_setup.cpp"
+  PROPERTIES COMPILE_DEFINITIONS "LIDARQ_VERSION=\"${PROJECT_VERSION}\"")
 
 # The cpu backend's float GEMMs run about 2.7x faster with AVX2 and FMA than with x86-64's SSE2
 # baseline. Only where the build host runs them (tests and benchmarks run where they are

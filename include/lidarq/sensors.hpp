@@ -20,8 +20,10 @@ struct SensorPreset {
   /// (row 0 the highest). Uniform sensors leave the table empty: their beams sit on the row
   /// centres of a field of view extended half a beam spacing past the outer beams.
   ImageGeometry geometry;
-  int cell_rows = 8;   // the default cell: divides geometry.rows, and cols when it is a
-  int cell_cols = 64;  // divides every column count the preset allows
+  /// The preset's cell (every preset sets it): divides geometry.rows, and cols when it
+  /// divides every column count the preset allows. The setup's default cell is hdl64's.
+  int cell_rows = 0;
+  int cell_cols = 0;
   /// The top of the sensor's intensity scale (1 for KITTI reflectance, 255 for 8-bit), for
   /// choosing a reference intensity.
   double intensity_max = 255.0;
