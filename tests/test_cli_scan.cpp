@@ -234,6 +234,59 @@ TEST(CliScan, PartialLastLineIsCutOffOnResume) {
   EXPECT_EQ(read_records(out).size(), static_cast<std::size_t>(kFogFrames));
 }
 
+TEST(CliScan, ResumeWithOtherSettingsIsRefusedAndTheFileUntouched) {
+  LIDARQ_REQUIRE_DATA();
+  const fs::path dir = scratch("resume_setup");
+  const fs::path out = dir / "out.jsonl";
+  const std::string common = quoted(fog_dir()) + " --sensor hdl32 --backend cpu --every 7";
+  auto r = run_cli("scan " + common + " --output " + quoted(out.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto written = read_records(out);
+  ASSERT_EQ(written.size(), 3u);
+  for (const auto& rec : written) {
+    EXPECT_EQ(rec["setup"]["sensor"], "hdl32");
+    EXPECT_TRUE(rec["lidarq_version"].is_string());
+  }
+  // Two records and half of the third: even the partial line must stay as it is.
+  const std::string whole = slurp(out);
+  const std::size_t two = whole.find('\n', whole.find('\n') + 1) + 1;
+  const std::string before = whole.substr(0, two + 20);
+  std::ofstream(out, std::ios::binary | std::ios::trunc) << before;
+
+  r = run_cli("scan " + common + " --gamma-ref 10 --cell 2x64 --resume --output " +
+              quoted(out.string()));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(slurp(out), before);
+  EXPECT_NE(r.err.find("other settings"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("gamma_ref null there, 10.0 here"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("cell \"4x128\" there, \"2x64\" here"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("sensor"), std::string::npos) << r.err;  // only what differs
+  EXPECT_TRUE(r.out.empty());
+  // The sensor's default (hdl64) is another setting too.
+  r = run_cli("scan " + quoted(fog_dir()) + " --backend cpu --every 7 --resume --output " +
+              quoted(out.string()));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("sensor \"hdl32\" there, \"hdl64\" here"), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(out), before);
+
+  // A record without "setup" (an older lidarq) cannot be checked: refused the same way.
+  json old = written[0];
+  old.erase("setup");
+  old.erase("lidarq_version");
+  std::ofstream(out, std::ios::binary | std::ios::trunc) << old.dump() << "\n";
+  const std::string legacy = slurp(out);
+  r = run_cli("scan " + common + " --resume --output " + quoted(out.string()));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("no \"setup\""), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(out), legacy);
+
+  // The same settings resume.
+  std::ofstream(out, std::ios::binary | std::ios::trunc) << before;
+  r = run_cli("scan " + common + " --resume --output " + quoted(out.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(scores_by_source(read_records(out)), scores_by_source(written));
+}
+
 TEST(CliScan, SigtermStopsCleanlyAndResumes) {
   LIDARQ_REQUIRE_DATA();
   const fs::path seq = long_sequence("term_seq", 5);  // 105 frames
@@ -426,11 +479,12 @@ TEST(CliScan, ConfigFilePrecedence) {
 TEST(CliScan, SensorPresetAndRowsFromRing) {
   LIDARQ_REQUIRE_DATA();
   const std::string frame = quoted(fog_dir() + "/000020.csv");
-  // Without --sensor: the built-in KITTI default, 64 x 2048 in cells of 8 x 64.
+  // Without --sensor: the built-in default, the hdl64 preset (64 x 2048 in cells of 4 x 64).
   auto r = run_cli("scan " + frame + " --backend cpu");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   auto plain = parse_lines(r.out).at(0);
-  EXPECT_EQ(plain["grid"], json({{"rows", 8}, {"cols", 32}, {"cell_rows", 8}, {"cell_cols", 64}}));
+  EXPECT_EQ(plain["grid"], preset_grid("hdl64"));
+  EXPECT_EQ(plain["grid"], json({{"rows", 16}, {"cols", 32}, {"cell_rows", 4}, {"cell_cols", 64}}));
   // The HDL-32E's field of view (-30.67..+10.67) keeps the points KITTI's -25..+3 drops.
   r = run_cli("scan " + frame + " --backend cpu --sensor hdl32 --rows-from ring");
   ASSERT_EQ(r.exit_code, 0) << r.err;

@@ -100,11 +100,14 @@ TEST(CliScore, RealKittiFrameAgreesAcrossBackends) {
   for (const json* j : {&ref, &vk}) {
     for (const char* key : {"source", "status", "score", "grid", "cells_occupied", "points_in",
                             "points_used", "points_dropped", "backend", "device",
-                            "intensity_multiplier", "weights", "empty_cells", "cells"})
+                            "intensity_multiplier", "weights", "empty_cells", "setup",
+                            "lidarq_version", "cells"})
       EXPECT_TRUE(j->contains(key)) << key << " missing in " << j->dump();
     EXPECT_EQ((*j)["source"], path);
     EXPECT_EQ((*j)["status"], "ok");
-    EXPECT_EQ((*j)["grid"], json({{"rows", 8}, {"cols", 32}, {"cell_rows", 8}, {"cell_cols", 64}}));
+    // The default is the hdl64 preset, its 4 x 64 cell included.
+    EXPECT_EQ((*j)["grid"], json({{"rows", 16}, {"cols", 32}, {"cell_rows", 4}, {"cell_cols", 64}}));
+    EXPECT_EQ((*j)["setup"]["sensor"], "hdl64");
     EXPECT_EQ((*j)["points_in"], fs::file_size(path) / 16);
     EXPECT_EQ((*j)["points_used"].get<uint64_t>() + (*j)["points_dropped"]["out_of_fov"].get<uint64_t>() +
                   (*j)["points_dropped"]["invalid"].get<uint64_t>(),
@@ -113,10 +116,11 @@ TEST(CliScore, RealKittiFrameAgreesAcrossBackends) {
     EXPECT_EQ((*j)["weights"], "inverse-square");
     EXPECT_EQ((*j)["empty_cells"], "skip");
     const json& cells = (*j)["cells"];
-    for (const char* key : {"n", "moran", "k", "mean_intensity"})
-      ASSERT_EQ(cells[key].size(), 256u) << key;
+    for (const char* key : {"n", "moran", "multiplier", "mean_intensity"})
+      ASSERT_EQ(cells[key].size(), 512u) << key;
+    EXPECT_FALSE(cells.contains("k"));  // renamed: "k" is the multiplier's scale
     int occupied = 0;
-    for (std::size_t c = 0; c < 256; ++c) {
+    for (std::size_t c = 0; c < 512; ++c) {
       const bool empty = cells["n"][c] == 0;
       occupied += !empty;
       EXPECT_EQ(cells["moran"][c].is_null(), empty) << "cell " << c;
@@ -129,11 +133,55 @@ TEST(CliScore, RealKittiFrameAgreesAcrossBackends) {
   EXPECT_EQ(ref["points_used"], vk["points_used"]);
   EXPECT_EQ(ref["cells"]["n"], vk["cells"]["n"]);
   EXPECT_NEAR(ref["score"].get<double>(), vk["score"].get<double>(), 1e-5);
-  for (std::size_t c = 0; c < 256; ++c) {
+  for (std::size_t c = 0; c < 512; ++c) {
     if (ref["cells"]["moran"][c].is_null()) continue;
     EXPECT_NEAR(ref["cells"]["moran"][c].get<double>(), vk["cells"]["moran"][c].get<double>(), 1e-4)
         << "cell " << c;
   }
+}
+
+TEST(CliScore, TheOneDefaultIsTheHdl64Preset) {
+  // Without --sensor the record is byte for byte the one of --sensor hdl64, and says so.
+  const std::string file = quoted(good_bin());
+  auto plain = run_cli("score --backend reference --cells " + file);
+  auto named = run_cli("score --backend reference --cells --sensor hdl64 " + file);
+  ASSERT_EQ(plain.exit_code, 0) << plain.err;
+  ASSERT_EQ(named.exit_code, 0) << named.err;
+  EXPECT_EQ(plain.out, named.out);
+  const json j = records(plain.out).at(0);
+  EXPECT_EQ(j["grid"]["cell_rows"], 4);
+  EXPECT_EQ(j["grid"]["cell_cols"], 64);
+  const json& setup = j["setup"];
+  EXPECT_EQ(setup["sensor"], "hdl64");
+  EXPECT_EQ(setup["beams"], "preset");
+  EXPECT_EQ(setup["rows"], 64);
+  EXPECT_EQ(setup["cols"], 2048);
+  EXPECT_EQ(setup["fov_up"], 3.0);
+  EXPECT_EQ(setup["fov_down"], -25.0);
+  EXPECT_EQ(setup["az_min"], -180.0);
+  EXPECT_EQ(setup["az_max"], 180.0);
+  EXPECT_EQ(setup["cell"], "4x64");
+  EXPECT_EQ(setup["weights"], "inverse-square");
+  EXPECT_EQ(setup["intensity"], "directional");
+  EXPECT_EQ(setup["gamma_ref"], nullptr);
+  EXPECT_EQ(setup["k"], 1.0);
+  EXPECT_EQ(setup["empty_cells"], "skip");
+  EXPECT_EQ(setup["rows_from"], "elevation");
+  EXPECT_EQ(setup["fields"], "auto");
+  // The version is the one --version prints.
+  auto version = run_cli("--version");
+  EXPECT_EQ(version.out.find(j["lidarq_version"].get<std::string>()), 7u) << version.out;
+  // Error records say the setup too.
+  auto missing = run_cli("score --backend reference --gamma-ref 3 " + quoted(fixture("nope.bin")));
+  EXPECT_EQ(missing.exit_code, 1);
+  const json e = records(missing.out).at(0);
+  EXPECT_EQ(e["status"], "error");
+  EXPECT_EQ(e["setup"]["gamma_ref"], 3.0);
+  // --help says what the default is.
+  auto help = run_cli("score --help");
+  EXPECT_NE(help.out.find("`lidarq score FILE` is `lidarq score --sensor hdl64 FILE`"),
+            std::string::npos)
+      << help.out;
 }
 
 TEST(CliScore, SyntheticFrameRecordAndOptions) {
@@ -148,7 +196,7 @@ TEST(CliScore, SyntheticFrameRecordAndOptions) {
   EXPECT_TRUE(j["score"].is_number());
   EXPECT_EQ(j["grid"], json({{"rows", 4}, {"cols", 16}, {"cell_rows", 16}, {"cell_cols", 128}}));
   EXPECT_EQ(j["points_in"], sphere_cloud().size());
-  EXPECT_EQ(j["intensity_multiplier"], json({{"gamma_ref", 20.0}, {"k", 0.5}, {"mode", "directional"}}));
+  EXPECT_EQ(j["intensity_multiplier"], json({{"gamma_ref", 20.0}, {"scale", 0.5}, {"mode", "directional"}}));
   EXPECT_EQ(j["weights"], "uniform");
   EXPECT_EQ(j["empty_cells"], "zero");
   EXPECT_EQ(j["backend"], "reference");
@@ -168,7 +216,7 @@ TEST(CliScore, NpyImageBringsItsOwnSize) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   auto recs = records(r.out);
   ASSERT_EQ(recs.size(), 1u);
-  EXPECT_EQ(recs[0]["grid"], json({{"rows", 2}, {"cols", 2}, {"cell_rows", 8}, {"cell_cols", 64}}));
+  EXPECT_EQ(recs[0]["grid"], json({{"rows", 4}, {"cols", 2}, {"cell_rows", 4}, {"cell_cols", 64}}));
   const int valid = 16 * 128 - (16 * 128 + 2) / 3;
   EXPECT_EQ(recs[0]["points_in"], valid);
   EXPECT_EQ(recs[0]["points_used"], valid);
@@ -208,7 +256,7 @@ TEST(CliScore, BadFilesAreOneLineNamingTheFileAndTheProblem) {
         << std::string("\x93NUMPY\x01\x00", 8) << static_cast<char>(h.size()) << '\0' << h
         << std::string(8, '\0');
   }
-  const std::string small_npy = fixture("small.npy");  // 10x10: 8x64 cells do not divide it
+  const std::string small_npy = fixture("small.npy");  // 10x10: 4x64 cells do not divide it
   ASSERT_TRUE(write_npy(small_npy, RangeImage::empty(grid(10, 10))).ok());
   const std::string missing = fixture("missing.bin");
 
@@ -218,7 +266,7 @@ TEST(CliScore, BadFilesAreOneLineNamingTheFileAndTheProblem) {
   expect_failure(ref + quoted(csv), 1, csv + ":3: expected 4 numbers like line 1, got 3");
   expect_failure(ref + quoted(dtype), 1, dtype + ": dtype '<i4' not supported");
   expect_failure(ref + quoted(shape), 1, shape + ": shape (1, 2) is not (rows, cols, 2)");
-  expect_failure(ref + quoted(small_npy), 1, small_npy + ": cell size 8x64");
+  expect_failure(ref + quoted(small_npy), 1, small_npy + ": cell size 4x64");
   expect_failure(ref + quoted(fixture("frame.las")), 1, "unsupported file type '.las'");
 
   // The failed file still gets a record, so a batch never silently loses a frame.

@@ -1,10 +1,17 @@
+# The frame setup's command-line options (tools/common/), shared by `lidarq` and the replay so
+# both take the same options.
+add_library(lidarq_setup_cli STATIC "${CMAKE_CURRENT_SOURCE_DIR}/common/setup_cli.cpp")
+target_include_directories(lidarq_setup_cli PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/common")
+target_link_libraries(lidarq_setup_cli PUBLIC lidarq CLI11::CLI11 PRIVATE fmt::fmt)
+target_compile_options(lidarq_setup_cli PRIVATE -Wall -Wextra)
+
 # The `lidarq` command: tools/lidarq/main.cpp dispatches to one file per subcommand.
 file(GLOB LIDARQ_CLI_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/lidarq/*.cpp")
 add_executable(lidarq_cli ${LIDARQ_CLI_SOURCES})
 set_target_properties(lidarq_cli PROPERTIES OUTPUT_NAME lidarq RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}")
 target_include_directories(lidarq_cli PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/lidarq")
 target_compile_definitions(lidarq_cli PRIVATE LIDARQ_DATA_DIR="${LIDARQ_DATA_DIR}")
-target_link_libraries(lidarq_cli PRIVATE lidarq CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
+target_link_libraries(lidarq_cli PRIVATE lidarq lidarq_setup_cli CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_options(lidarq_cli PRIVATE -Wall -Wextra)
 
 # `lidarq-monitor-replay`: a recorded drive through lidarq::Monitor at its real rate
@@ -12,7 +19,7 @@ target_compile_options(lidarq_cli PRIVATE -Wall -Wextra)
 file(GLOB LIDARQ_MONITOR_REPLAY_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/monitor_replay/*.cpp")
 add_executable(lidarq_monitor_replay ${LIDARQ_MONITOR_REPLAY_SOURCES})
 set_target_properties(lidarq_monitor_replay PROPERTIES OUTPUT_NAME lidarq-monitor-replay RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}")
-target_link_libraries(lidarq_monitor_replay PRIVATE lidarq CLI11::CLI11 fmt::fmt)
+target_link_libraries(lidarq_monitor_replay PRIVATE lidarq lidarq_setup_cli CLI11::CLI11 fmt::fmt)
 target_compile_options(lidarq_monitor_replay PRIVATE -Wall -Wextra)
 function(lidarq_monitor_replay_test_dependency)
   if(TARGET test_monitor)

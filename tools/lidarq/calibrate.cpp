@@ -68,31 +68,28 @@ std::string summary_text(const Summary& s) {
                      s.median, s.mad, s.p5, s.p25, s.p75, s.p95, s.n, s.min, s.max);
 }
 
-// The options worth repeating in the config: those that shaped the grid and cells here.
-constexpr const char* kCarried[] = {"sensor", "elevations", "rows-from", "fields", "rows", "cols",
-                                    "fov-up", "fov-down", "az-min", "az-max", "cell", "weights",
-                                    "k", "empty-cells"};
-
 bool is_number(const std::string& s) {
   char* end = nullptr;
   std::strtod(s.c_str(), &end);
   return !s.empty() && end == s.c_str() + s.size();
 }
 
-// key -> value text, for the options given (command line or --config), plus the cell in force
-// (the preset's when none was given): γ_ref is a cell mean, valid for this cell size only.
-std::vector<std::pair<std::string, std::string>> carried(const CLI::App& app, const MetricConfig& config,
-                                                         double gamma_ref) {
-  std::vector<std::pair<std::string, std::string>> out;
-  for (const char* key : kCarried) {
-    const CLI::Option* opt = app.get_option_no_throw(std::string("--") + key);
-    if (!opt || std::string(key) == "cell" || !given(app, std::string("--") + key)) continue;
-    const auto& results = opt->results();
-    if (!results.empty()) out.emplace_back(key, results.back());
-  }
-  out.emplace_back("cell", fmt::format("{}x{}", config.cell_rows, config.cell_cols));
-  out.emplace_back("gamma-ref", fmt::format("{:.6g}", gamma_ref));
-  return out;
+// key -> value text: the setup options the user gave (command line or --config), the sensor in
+// force when it is a preset (the default's too, so the file does not depend on which preset is
+// the default), and the cell in force: γ_ref is a cell mean, valid for this cell size only.
+Result<std::vector<std::pair<std::string, std::string>>> carried(const FrameInputOptions& inputs,
+                                                                 const FrameSetup& setup,
+                                                                 double gamma_ref) {
+  auto request = setup_request(inputs.setup);
+  if (!request) return request.error();
+  auto requested = requested_options(*request);
+  if (!requested) return requested.error();
+  SetupOptions o = std::move(requested).value();
+  if (!o.sensor && setup.sensor != kCustomSensor) o.sensor = setup.sensor;
+  o.labels.reset();  // labels change the records, not the score
+  o.cell = setup.cell();
+  o.gamma_ref = gamma_ref;
+  return option_texts(o);
 }
 
 Status write_config(const std::string& path, const std::vector<std::pair<std::string, std::string>>& keys,
@@ -127,16 +124,16 @@ Status write_config(const std::string& path, const std::vector<std::pair<std::st
 }
 
 int run_calibrate(CalibrateOptions& o) {
-  auto batch = resolve_frame_inputs(o.inputs, o.files, GridCheck::per_frame);
-  if (!batch) return usage_error(batch.error().message);
+  auto setup = resolve_frame_inputs(o.inputs, o.files, GridCheck::per_frame);
+  if (!setup) return usage_error(setup.error().message);
   // The reference scorer's per-cell mean intensities are exactly what K compares with γ_ref.
   auto scorer = make_reference_scorer();
   std::vector<double> frame_means, cell_means;
   Json frames = Json::array();
   int errors = 0;
   for (const auto& path : o.files) {
-    auto frame = load_scorable_frame(path, *batch);
-    Result<FrameScore> scored = frame ? scorer->score(frame->image, batch->config) : frame.error();
+    auto frame = load_frame(path, *setup);
+    Result<FrameScore> scored = frame ? scorer->score(frame->image, setup->metric) : frame.error();
     if (!scored) {
       ++errors;
       std::cerr << "lidarq: " << scored.error().with_context(path).message << '\n';
@@ -187,8 +184,9 @@ int run_calibrate(CalibrateOptions& o) {
                summary_text(fs), summary_text(cs), gamma_ref);
   }
   if (!o.out.empty()) {
-    if (auto ok = write_config(o.out, carried(*o.inputs.app, batch->config, gamma_ref), comment); !ok)
-      return failed(ok.error().message);
+    auto keys = carried(o.inputs, *setup, gamma_ref);
+    if (!keys) return failed(keys.error().message);
+    if (auto ok = write_config(o.out, *keys, comment); !ok) return failed(ok.error().message);
     if (!o.json) fmt::print("wrote {}\n", o.out);
   }
   return errors ? kExitFailed : kExitOk;
@@ -202,8 +200,9 @@ Command add_calibrate_command(CLI::App& parent) {
       "calibrate", "Reference intensity (gamma-ref) from nominal frames, as a config file");
   add_frame_input_options(*app, o->inputs);
   app->add_option("--out", o->out,
-                  "Write a config (.toml or .json) for score/scan --config: gamma-ref, cell and "
-                  "the frame options given here")
+                  "Write a config (.toml or .json) for score/scan/lidarq-monitor-replay "
+                  "--config: gamma-ref, the sensor and cell in force, and the frame options "
+                  "given here")
       ->group("Output");
   app->add_flag("--json", o->json, "Print the statistics as JSON")->group("Output");
   app->add_option("FILE", o->files, "Nominal frames (clear weather, working sensor)")->required();

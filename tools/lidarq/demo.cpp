@@ -17,7 +17,7 @@
 #include "commands.hpp"
 #include "lidarq/io.hpp"
 #include "lidarq/projection.hpp"
-#include "lidarq/sensors.hpp"
+#include "lidarq/frame_setup.hpp"
 
 namespace fs = std::filesystem;
 
@@ -34,8 +34,7 @@ struct DemoOptions {
 struct DemoFrame {
   std::string name;
   std::string condition;
-  ImageGeometry geometry;
-  MetricConfig config;
+  FrameSetup setup;  // the sensor's preset
   std::string path;   // empty for a synthetic frame
   PointCloud cloud;   // the synthetic frame's points
 };
@@ -75,14 +74,13 @@ Result<std::vector<DemoFrame>> real_frames(const fs::path& dir) {
   };
   std::vector<DemoFrame> frames;
   for (const auto& s : sources) {
-    auto preset = sensor_preset(s.sensor);
-    if (!preset) return preset.error();
-    MetricConfig config;
-    config.cell_rows = preset->cell_rows;
-    config.cell_cols = preset->cell_cols;
+    SetupRequest request;
+    request.flags.sensor = s.sensor;
+    auto setup = make_frame_setup(request);
+    if (!setup) return setup.error();
     for (const auto& p : files_in(dir / s.folder, s.extension, s.limit))
       frames.push_back({fs::relative(p, dir).string(), std::string(s.condition) + " (" + s.sensor + ")",
-                        preset->geometry, config, p.string(), {}});
+                        *setup, p.string(), {}});
   }
   return frames;
 }
@@ -127,14 +125,14 @@ PointCloud synthetic_scene(const ImageGeometry& g, double noise, double fog_rang
   return cloud;
 }
 
-// On `lidarq score`'s default grid and cells.
+// On `lidarq score`'s default setup (the hdl64 preset).
 std::vector<DemoFrame> synthetic_frames() {
-  const ImageGeometry g;
-  const MetricConfig c;
+  const FrameSetup& d = default_frame_setup();
+  const ImageGeometry& g = d.geometry;
   return {
-      {"synthetic street", "clear", g, c, "", synthetic_scene(g, 0.0, 0.0, 1)},
-      {"synthetic street", "snow (25% scatter)", g, c, "", synthetic_scene(g, 0.25, 0.0, 2)},
-      {"synthetic street", "fog (20 m, 10% scatter)", g, c, "", synthetic_scene(g, 0.10, 20.0, 3)},
+      {"synthetic street", "clear", d, "", synthetic_scene(g, 0.0, 0.0, 1)},
+      {"synthetic street", "snow (25% scatter)", d, "", synthetic_scene(g, 0.25, 0.0, 2)},
+      {"synthetic street", "fog (20 m, 10% scatter)", d, "", synthetic_scene(g, 0.10, 20.0, 3)},
   };
 }
 
@@ -146,19 +144,9 @@ std::string fit(const std::string& name, std::size_t width) {
 }
 
 Result<FrameScore> score_frame(DemoFrame& f, Scorer& scorer) {
-  if (!f.path.empty()) {
-    ReadOptions read;
-    read.image_geometry = f.geometry;
-    auto frame = read_frame(f.path, read);
-    if (!frame) return frame.error();
-    if (!std::holds_alternative<PointCloud>(*frame))
-      return fail(Errc::unsupported, f.path + ": the demo scores point clouds only");
-    f.cloud = std::get<PointCloud>(std::move(frame).value());
-  }
-  auto image = project(f.cloud, f.geometry);
-  if (!image) return image.error().with_context(f.name);
-  LIDARQ_TRY(validate(f.config, image->geometry));
-  return scorer.score(*image, f.config);
+  auto frame = f.path.empty() ? frame_image(f.cloud, f.setup) : load_frame(f.path, f.setup);
+  if (!frame) return f.path.empty() ? frame.error().with_context(f.name) : frame.error();
+  return scorer.score(frame->image, f.setup.metric);
 }
 
 int run_demo(const DemoOptions& o) {
@@ -193,7 +181,7 @@ int run_demo(const DemoOptions& o) {
       }
       std::string score = s->score ? fmt::format("{:.4f}", *s->score) : "-";
       fmt::print("{:<44} {:<24} {:>8} {:>6} {:>15}\n", fit(f.name, 44), f.condition, score,
-                 fmt::format("{}x{}", f.config.cell_rows, f.config.cell_cols),
+                 fmt::format("{}x{}", f.setup.metric.cell_rows, f.setup.metric.cell_cols),
                  fmt::format("{}/{}", s->cells_occupied, s->grid.cells()));
     }
     fmt::print("\nThe score is the mean over cells of Moran's I of the ranges: near 1 when returns\n"

@@ -6,16 +6,13 @@
 #include <vector>
 
 #include "commands.hpp"
-
-#ifndef LIDARQ_VERSION
-#define LIDARQ_VERSION "0.1.0"  // the project() version; tools/CMakeLists.txt may pass it
-#endif
+#include "lidarq/frame_setup.hpp"
 
 int main(int argc, char** argv) {
   using namespace lidarq::cli;
   CLI::App app{"lidarq: scores LiDAR frames for anomalies by the spatial autocorrelation of "
                "their ranges, weighted by intensity"};
-  app.set_version_flag("--version", std::string("lidarq ") + LIDARQ_VERSION);
+  app.set_version_flag("--version", std::string("lidarq ") + lidarq::lidarq_version());
   // Not require_subcommand(): CLI11 would then answer "a subcommand is required" to a
   // misspelt one instead of naming it.
   const std::vector<Command> commands = {add_score_command(app), add_scan_command(app),

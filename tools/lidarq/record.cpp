@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "lidarq/frame_setup.hpp"
+
 namespace lidarq::cli {
 
 Json number_or_null(double value) { return std::isfinite(value) ? Json(value) : Json(nullptr); }
@@ -35,27 +37,34 @@ Json frame_record(const std::string& source, const FrameScore& frame, const Poin
   r["device"] = context.device;
   if (config.gamma_ref)
     r["intensity_multiplier"] = {
-        {"gamma_ref", *config.gamma_ref}, {"k", config.k}, {"mode", to_string(config.intensity)}};
+        {"gamma_ref", *config.gamma_ref}, {"scale", config.k}, {"mode", to_string(config.intensity)}};
   else
     r["intensity_multiplier"] = "off";
   r["weights"] = to_string(config.weights);
   r["empty_cells"] = to_string(config.empty_cells);
+  if (context.setup) add_provenance(r, *context.setup);
   if (context.cells) {
     r["cells"] = {{"n", frame.n},
                   {"moran", numbers_or_nulls(frame.moran)},
-                  {"k", numbers_or_nulls(frame.multiplier)},
+                  {"multiplier", numbers_or_nulls(frame.multiplier)},
                   {"mean_intensity", numbers_or_nulls(frame.mean_intensity)}};
   }
   return r;
 }
 
-Json error_record(const std::string& source, const Error& error) {
+Json error_record(const std::string& source, const Error& error, const Json* setup) {
   Json r;
   r["source"] = source;
   r["status"] = "error";
   r["error"] = error.message;
   r["error_code"] = errc_name(error.code);
+  if (setup) add_provenance(r, *setup);
   return r;
+}
+
+void add_provenance(Json& record, const Json& setup) {
+  record["setup"] = setup;
+  record["lidarq_version"] = lidarq_version();
 }
 
 }  // namespace lidarq::cli

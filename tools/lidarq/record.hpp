@@ -27,14 +27,20 @@ struct ScoreContext {
   std::string backend;
   std::string device;
   bool cells = false;  // include the per-cell arrays
+  const Json* setup = nullptr;  // the run's setup_json, for "setup" and "lidarq_version"
 };
 
-/// {"source", "status", "score", "grid", ..., "cells"?} for a scored frame.
+/// {"source", "status", "score", "grid", ..., "setup", "lidarq_version", "cells"?} for a
+/// scored frame.
 Json frame_record(const std::string& source, const FrameScore& frame, const PointCounts& counts,
                   const ScoreContext& context);
 
-/// {"source", "status": "error", "error", "error_code"} for a frame that could not be scored.
-Json error_record(const std::string& source, const Error& error);
+/// {"source", "status": "error", "error", "error_code", "setup"?, "lidarq_version"?} for a
+/// frame that could not be scored (the setup and version when `setup` is given).
+Json error_record(const std::string& source, const Error& error, const Json* setup = nullptr);
+
+/// Adds "setup" and "lidarq_version" to a record.
+void add_provenance(Json& record, const Json& setup);
 
 /// A number, or null for NaN and infinities (JSON has no such numbers).
 Json number_or_null(double value);

@@ -72,14 +72,14 @@ Shade make_shade(const RangeImage& im, bool by_range) {
 }
 
 int run_render(RenderOptions& o) {
-  auto batch = resolve_scoring_options(o.scoring, {o.file}, GridCheck::per_frame);
-  if (!batch) return usage_error(batch.error().message);
+  auto setup = resolve_scoring_options(o.scoring, {o.file}, GridCheck::per_frame);
+  if (!setup) return usage_error(setup.error().message);
   if (o.scale < 1 || o.scale > 64) return usage_error("--scale must be 1..64");
   if (!std::isfinite(o.threshold)) return usage_error("--threshold must be a number");
   return run_with_scorer(o.scoring.backend, [&](Scorer& scorer) {
-    auto frame = load_scorable_frame(o.file, *batch);
+    auto frame = load_frame(o.file, *setup);
     if (!frame) return failed(frame.error().message);
-    auto scored = scorer.score(frame->image, batch->config);
+    auto scored = scorer.score(frame->image, setup->metric);
     if (!scored) return failed(scored.error().with_context(o.file).message);
     const RangeImage& im = frame->image;
     const GridShape& g = scored->grid;

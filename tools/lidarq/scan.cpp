@@ -12,6 +12,7 @@
 #include <set>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "commands.hpp"
 #include "frame_loader.hpp"
@@ -59,7 +60,11 @@ A device that cannot be made or that fails mid-run (no_device, vulkan, device_lo
 out_of_memory) gives one warning and the rest of the run on the cpu backend; each record's
 "backend" and "device" say which scored it.
 
-Precedence of values: command line > --config FILE > --sensor preset > built-in default.
+Precedence of values: command line > --config FILE > --sensor preset > the default, the
+hdl64 preset (its 4x64 cell included). Every record's "setup" says what made it (see `lidarq
+score --help`); --resume refuses (exit 2, the file untouched, naming the settings that
+differ) when the records in --output were made with other settings, or carry no "setup"
+(an older lidarq).
 
 Exit status: 0 every frame scored, 1 a frame failed (an error record, the others scored) or
 no scorer could be made, 2 bad options, 3 Vulkan validation messages (LIDARQ_VALIDATION=1),
@@ -102,7 +107,8 @@ void keep_frame_buffers_in_heap() {
 
 // Everything fixed for the run.
 struct Plan {
-  ScoringSettings settings;
+  FrameSetup setup;
+  Json setup_json;  // every record's "setup"; --resume checks the file's against it
   std::vector<ScanInput> sequence;
   std::optional<double> threshold;
 };
@@ -120,16 +126,15 @@ Json sequence_record(const ScanInput& input, const Json& body) {
 
 Result<Json> score_frame(Prefetched& p, const Plan& plan, FallbackScorer& scorer, bool cells) {
   if (!p.frame) return p.frame.error();
-  const MetricConfig& config = plan.settings.config;
+  const MetricConfig& config = plan.setup.metric;
   LoadedFrame& frame = *p.frame;
-  LIDARQ_TRY(check_image_size(frame, config, p.input->path));
   auto scored = scorer.score(frame.image, config);
   if (!scored) return scored.error().with_context(p.input->path);
   const ProjectionStats& st = frame.stats;
   Json body = frame_record(p.input->path, *scored,
                            {st.points_in, st.points_used, st.out_of_fov, st.invalid},
                            {&config, scorer.current().backend(), scorer.current().device(),
-                            cells});
+                            cells, &plan.setup_json});
   if (frame.cloud) add_label_counts(body, *frame.cloud);
   return body;
 }
@@ -138,7 +143,8 @@ Result<Plan> make_plan(ScanOptions& o) {
   Plan plan;
   // The file's values for the sequence options are needed before the frame options are
   // resolved (which applies it again, harmlessly: options with a value are left alone).
-  if (!o.scoring.config.empty()) LIDARQ_TRY(apply_config_file(*o.scoring.app, o.scoring.config));
+  if (!o.scoring.setup.config.empty())
+    LIDARQ_TRY(apply_config_file(*o.scoring.setup.app, o.scoring.setup.config));
   if (o.every < 1) return fail(Errc::invalid_argument, fmt::format("--every {} is not >= 1", o.every));
   if (o.queue < 0 || o.queue > 64)
     return fail(Errc::invalid_argument, fmt::format("--queue {} is not in 0..64", o.queue));
@@ -156,10 +162,11 @@ Result<Plan> make_plan(ScanOptions& o) {
   auto sequence = make_sequence(*paths, times, o.every);
   if (!sequence) return sequence.error();
   plan.sequence = std::move(sequence).value();
-  auto settings = resolve_scoring_options(o.scoring, *paths);
-  if (!settings) return settings.error();
-  plan.settings = std::move(settings).value();
-  if (given(*o.scoring.app, "--threshold")) plan.threshold = o.threshold;
+  auto setup = resolve_scoring_options(o.scoring, *paths);
+  if (!setup) return setup.error();
+  plan.setup = std::move(setup).value();
+  plan.setup_json = setup_json(plan.setup);
+  if (given(*o.scoring.setup.app, "--threshold")) plan.threshold = o.threshold;
   return plan;
 }
 
@@ -178,6 +185,39 @@ Status write_reports(const ScanOptions& o, const Plan& plan, const std::vector<J
   return {};
 }
 
+// --resume's check: every record already in `path` was made under this run's setup. A record
+// without one (an older lidarq) cannot be compared, so it is refused too: appending to it
+// could mix incomparable scores, and --force or another --output is the user's choice.
+ScanJournal::Check same_setup(const std::string& path, const Json& setup) {
+  return [path, setup](const std::vector<Json>& records) -> Status {
+    for (std::size_t i = 0; i < records.size(); ++i) {
+      const Json& r = records[i];
+      if (!r.contains("setup") || !r["setup"].is_object())
+        return fail(Errc::invalid_argument,
+                    fmt::format("{}: line {}: the record has no \"setup\" (written by a lidarq "
+                                "older than {}?), so its settings cannot be checked; not "
+                                "resuming into it (the file is untouched): --force starts "
+                                "again, or choose another --output",
+                                path, i + 1, lidarq_version()));
+      const Json& was = r["setup"];
+      if (was == setup) continue;
+      std::vector<std::string> differ;
+      for (const auto& [key, now] : setup.items()) {
+        const Json old = was.contains(key) ? was[key] : Json("(absent)");
+        if (old != now) differ.push_back(fmt::format("{} {} there, {} here", key, old.dump(), now.dump()));
+      }
+      for (const auto& [key, old] : was.items())
+        if (!setup.contains(key)) differ.push_back(fmt::format("{} {} there, absent here", key, old.dump()));
+      return fail(Errc::invalid_argument,
+                  fmt::format("{}: line {}: made with other settings ({}); not resuming into it "
+                              "(the file is untouched): resume with the same options, or "
+                              "--force to start again",
+                              path, i + 1, fmt::join(differ, "; ")));
+    }
+    return {};
+  };
+}
+
 int fail_run(const Error& e) {
   std::cerr << "lidarq: " << e.message << '\n';
   return kExitFailed;
@@ -192,7 +232,7 @@ int run_scan(ScanOptions& o) {
                     : o.force ? ScanJournal::Mode::overwrite
                               : ScanJournal::Mode::create;
   std::vector<Json> records;
-  auto opened = ScanJournal::open(o.output, mode, &records);
+  auto opened = ScanJournal::open(o.output, mode, &records, same_setup(o.output, plan.setup_json));
   if (!opened) return opened.error().code == Errc::invalid_argument ? usage_error(opened.error().message)
                                                                      : fail_run(opened.error());
   ScanJournal journal = std::move(opened).value();
@@ -215,7 +255,7 @@ int run_scan(ScanOptions& o) {
     g_signal = 0;
     Progress progress(todo.size());
     if (o.queue > 0) keep_frame_buffers_in_heap();
-    FramePrefetcher frames(todo, plan.settings.frames, o.queue);
+    FramePrefetcher frames(todo, plan.setup, o.queue);
     using Clock = std::chrono::steady_clock;
     Clock::duration waited{}, scoring{};  // where the time went, for the final line
     std::size_t scored = 0;
@@ -230,7 +270,8 @@ int run_scan(ScanOptions& o) {
       ++scored;
       if (!body) std::cerr << "lidarq: " << body.error().message << '\n';
       Json record = sequence_record(
-          *next->input, body ? *body : error_record(next->input->path, body.error()));
+          *next->input,
+          body ? *body : error_record(next->input->path, body.error(), &plan.setup_json));
       if (auto ok = journal.append(record); !ok) return fail_run(ok.error());
       records.push_back(std::move(record));
       progress.frame_done();

@@ -31,8 +31,10 @@ Status write_all(int fd, const std::string& text, const std::string& path) {
   return {};
 }
 
-// Reads the complete lines of `path` as records and cuts off a partial last line.
-Status recover(const std::string& path, int fd, std::vector<Json>* existing) {
+// Reads the complete lines of `path` as records and, once `check` accepts them, cuts off a
+// partial last line.
+Status recover(const std::string& path, int fd, std::vector<Json>* existing,
+               const ScanJournal::Check& check) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return os_error(path, "cannot read");
   std::ostringstream s;
@@ -41,6 +43,7 @@ Status recover(const std::string& path, int fd, std::vector<Json>* existing) {
   const std::size_t complete = text.rfind('\n') == std::string::npos ? 0 : text.rfind('\n') + 1;
   std::size_t begin = 0;
   int line_no = 0;
+  std::vector<Json> records;
   while (begin < complete) {
     const std::size_t end = text.find('\n', begin);
     ++line_no;
@@ -50,9 +53,11 @@ Status recover(const std::string& path, int fd, std::vector<Json>* existing) {
       return fail(Errc::parse,
                   fmt::format("{}: line {}: not a lidarq scan record; not resuming into it",
                               path, line_no));
-    if (existing) existing->push_back(std::move(record));
+    records.push_back(std::move(record));
     begin = end + 1;
   }
+  if (check) LIDARQ_TRY(check(records));
+  if (existing) *existing = std::move(records);
   if (complete < text.size() && ::ftruncate(fd, static_cast<off_t>(complete)) != 0)
     return os_error(path, "cannot cut off the partial last record");
   return {};
@@ -80,7 +85,7 @@ ScanJournal& ScanJournal::operator=(ScanJournal&& o) noexcept {
 ScanJournal::~ScanJournal() { (void)close(); }
 
 Result<ScanJournal> ScanJournal::open(const std::string& path, Mode mode,
-                                      std::vector<Json>* existing) {
+                                      std::vector<Json>* existing, const Check& check) {
   ScanJournal j;
   j.path_ = path;
   j.last_sync_ = std::chrono::steady_clock::now();
@@ -99,7 +104,7 @@ Result<ScanJournal> ScanJournal::open(const std::string& path, Mode mode,
                 fmt::format("{}: exists and holds records: --resume to continue that scan, "
                             "--force to start again",
                             path));
-  if (mode == Mode::resume) LIDARQ_TRY(recover(path, j.fd_, existing));
+  if (mode == Mode::resume) LIDARQ_TRY(recover(path, j.fd_, existing, check));
   return j;
 }
 

@@ -11,6 +11,7 @@
 // partial last line and keeps every complete one.
 
 #include <chrono>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -35,9 +36,15 @@ class ScanJournal {
   /// Syncs and closes the file.
   ~ScanJournal();
 
+  /// Checks the records already in a file before anything in it changes.
+  using Check = std::function<Status(const std::vector<Json>& records)>;
+
   /// Opens `path` (empty: stdout, where only Mode::create makes sense). With Mode::resume,
-  /// `existing` receives the records already in the file, in file order.
-  static Result<ScanJournal> open(const std::string& path, Mode mode, std::vector<Json>* existing);
+  /// `existing` receives the records already in the file, in file order, once `check` (when
+  /// set) accepts them; when it refuses, its error is returned and the file is left as it was
+  /// (a partial last line included).
+  static Result<ScanJournal> open(const std::string& path, Mode mode, std::vector<Json>* existing,
+                                  const Check& check = {});
 
   /// Appends one record as one line.
   Status append(const Json& record);

@@ -25,8 +25,8 @@ struct Prefetched {
 class FramePrefetcher {
  public:
   /// Starts loading `inputs` in order; depth 0 loads each frame in next() instead (no thread).
-  /// `inputs` and `settings` must outlive the prefetcher.
-  FramePrefetcher(const std::vector<ScanInput>& inputs, const FrameSettings& settings, int depth);
+  /// `inputs` and `setup` must outlive the prefetcher.
+  FramePrefetcher(const std::vector<ScanInput>& inputs, const FrameSetup& setup, int depth);
   FramePrefetcher(const FramePrefetcher&) = delete;
   FramePrefetcher& operator=(const FramePrefetcher&) = delete;
   /// Stops the reader after the frame it is loading and joins it.
@@ -39,7 +39,7 @@ class FramePrefetcher {
   void run();
 
   const std::vector<ScanInput>& inputs_;
-  const FrameSettings& settings_;
+  const FrameSetup& setup_;
   const std::size_t depth_;
   std::size_t taken_ = 0;  // frames handed out by next()
 

@@ -25,12 +25,21 @@ constexpr const char* kFooter = R"(Records: one JSON object per line and per FIL
 written to FILE.tmp and renamed when the batch is done):
   {"source", "status": "ok" | "no_returns" | "non_finite", "score" (null unless ok), "grid",
    "cells_occupied", "points_in", "points_used", "points_dropped": {"out_of_fov", "invalid"},
-   "backend", "device", "intensity_multiplier" ("off" without --gamma-ref), "weights",
-   "empty_cells", "cells" (with --cells: "n", "moran", "k", "mean_intensity", row-major,
-   null for empty cells), "labels" (with --labels: points per class, {"<class>": count})}
-A file that cannot be scored gives {"source", "status": "error", "error", "error_code"}
-and a line "lidarq: <file>: <problem>" on stderr; the other files are still scored.
-Lower scores are more anomalous.
+   "backend", "device", "intensity_multiplier" ({"gamma_ref", "scale", "mode"}, or "off"
+   without --gamma-ref), "weights", "empty_cells", "setup" (every setting that made the score:
+   "sensor", "beams", "rows", "cols", "fov_up", "fov_down", "az_min", "az_max", "cell",
+   "weights", "intensity", "gamma_ref", "k", "empty_cells", "rows_from", "fields"),
+   "lidarq_version", "cells" (with --cells: "n", "moran", "multiplier" (K),
+   "mean_intensity", row-major, null for empty cells), "labels" (with --labels: points per
+   class, {"<class>": count})}
+A file that cannot be scored gives {"source", "status": "error", "error", "error_code",
+"setup", "lidarq_version"} and a line "lidarq: <file>: <problem>" on stderr; the other files
+are still scored. Lower scores are more anomalous.
+
+Setup: command line > --config FILE > --sensor preset > the default, the hdl64 preset (its
+4x64 cell included): `lidarq score FILE` is `lidarq score --sensor hdl64 FILE`, and its
+records say "sensor": "hdl64". Without --sensor, --rows/--fov-up/--fov-down describe uniform
+rows of your own ("sensor": "custom"), as does --elevations FILE.
 
 Files: .bin (float32 x y z intensity; .pcd.bin and --fields xyzir add a ring), .csv/.txt
 (x,y,z,intensity[,ring]), .pcd, .ply, .npy ((rows, cols, 2) range and intensity; rows and
@@ -41,15 +50,15 @@ no scorer could be made, 2 bad options, 3 Vulkan validation messages (LIDARQ_VAL
 
 // Everything fixed for the batch.
 struct Batch {
-  ScoringSettings settings;
+  FrameSetup setup;
+  Json setup_json;  // every record's "setup"
   bool cells = false;
 };
 
 Result<Json> score_file(const std::string& path, const Batch& batch, Scorer& scorer) {
-  const MetricConfig& config = batch.settings.config;
-  auto frame = load_frame(path, batch.settings.frames);
+  const MetricConfig& config = batch.setup.metric;
+  auto frame = load_frame(path, batch.setup);
   if (!frame) return frame.error();
-  LIDARQ_TRY(check_image_size(*frame, config, path));
   const ProjectionStats& stats = frame->stats;
   const PointCounts counts{stats.points_in, stats.points_used, stats.out_of_fov, stats.invalid};
   auto scored = scorer.score(frame->image, config);
@@ -58,7 +67,7 @@ Result<Json> score_file(const std::string& path, const Batch& batch, Scorer& sco
     std::cerr << "lidarq: " << path << ": warning: a cell's value is not finite (corrupt "
                                        "intensity or range?); score null\n";
   Json record = frame_record(path, *scored, counts,
-                             {&config, scorer.backend(), scorer.device(), batch.cells});
+                             {&config, scorer.backend(), scorer.device(), batch.cells, &batch.setup_json});
   if (frame->cloud) add_label_counts(record, *frame->cloud);
   return record;
 }
@@ -70,9 +79,10 @@ std::string dump(const Json& record) {
 
 int run_score(ScoreOptions& o) {
   Batch batch;
-  auto settings = resolve_scoring_options(o.scoring, o.files);
-  if (!settings) return usage_error(settings.error().message);
-  batch.settings = std::move(settings).value();
+  auto setup = resolve_scoring_options(o.scoring, o.files);
+  if (!setup) return usage_error(setup.error().message);
+  batch.setup = std::move(setup).value();
+  batch.setup_json = setup_json(batch.setup);
   batch.cells = o.cells;
 
   JsonlSink sink;
@@ -88,7 +98,7 @@ int run_score(ScoreOptions& o) {
         ++failed;
         std::cerr << "lidarq: " << record.error().message << '\n';
       }
-      auto ok = sink.write(dump(record ? *record : error_record(path, record.error())));
+      auto ok = sink.write(dump(record ? *record : error_record(path, record.error(), &batch.setup_json)));
       if (!ok) {
         std::cerr << "lidarq: " << ok.error().message << '\n';
         return static_cast<int>(kExitFailed);

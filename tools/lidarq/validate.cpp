@@ -77,8 +77,8 @@ Json comparison_json(const std::string& path, const Comparison& c, const FrameSc
 }
 
 int run_validate(ValidateOptions& o) {
-  auto batch = resolve_frame_inputs(o.inputs, o.files, GridCheck::per_frame);
-  if (!batch) return usage_error(batch.error().message);
+  auto setup = resolve_frame_inputs(o.inputs, o.files, GridCheck::per_frame);
+  if (!setup) return usage_error(setup.error().message);
   if (o.tolerance_moran < 0 || o.tolerance_score < 0)
     return usage_error("--tolerance-moran and --tolerance-score must be >= 0");
   const BackendOptions device{"vulkan", o.device};
@@ -92,16 +92,16 @@ int run_validate(ValidateOptions& o) {
         fmt::print("device: {} ({})  against: {}\ntolerances: |dI|, |d(K*I)| <= {:g}, |dscore| <= {:g}\n",
                    gpu.device(), gpu.backend(), cpu.backend(), o.tolerance_moran, o.tolerance_score);
       for (const auto& path : o.files) {
-        auto frame = load_scorable_frame(path, *batch);
-        Result<FrameScore> dev = frame ? gpu.score(frame->image, batch->config) : frame.error();
-        Result<FrameScore> ref = dev ? cpu.score(frame->image, batch->config) : dev.error();
+        auto frame = load_frame(path, *setup);
+        Result<FrameScore> dev = frame ? gpu.score(frame->image, setup->metric) : frame.error();
+        Result<FrameScore> ref = dev ? cpu.score(frame->image, setup->metric) : dev.error();
         if (!ref) {
           ++errors;
           std::cerr << "lidarq: " << ref.error().with_context(path).message << '\n';
           if (o.json) frames.push_back(error_record(path, ref.error()));
           continue;
         }
-        const Comparison c = compare(*dev, *ref, batch->config, o);
+        const Comparison c = compare(*dev, *ref, setup->metric, o);
         failures += !c.pass;
         if (o.json) {
           frames.push_back(comparison_json(path, c, *dev, *ref));
