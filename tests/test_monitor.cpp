@@ -215,8 +215,9 @@ class ScriptedScorer : public Scorer {
 MonitorOptions fake_options(ScorerFactory factory = {}) {
   MonitorOptions o;
   o.thresholds = thresholds(2, 2);
-  o.geometry = tiny_geometry();
-  o.metric = one_cell();
+  o.setup = FrameSetup{};  // a tiny grid by hand: these tests are about the pipeline
+  o.setup.geometry = tiny_geometry();
+  o.setup.metric = one_cell();
   o.backend = "fake";
   o.fallback_backend = "fake-fallback";
   o.scorer_factory = factory ? std::move(factory) : [](const std::string& name) {
@@ -426,7 +427,8 @@ TEST(Monitor, InputErrorsDoNotFallBack) {
 TEST(Monitor, PointCloudsAreProjectedAndProjectionErrorsAreFaults) {
   auto o = fake_options();
   o.backpressure = Backpressure::block;
-  o.rings = RingMapping::bottom_up(8);
+  o.setup.rows_from = RowsFrom::ring;
+  o.setup.rings = RingMapping::bottom_up(8);
   auto mon = make_monitor(std::move(o));
   ASSERT_TRUE(mon);
   PointCloud with_rings;
@@ -475,7 +477,7 @@ TEST(Monitor, CreateRejectsBadOptionsAndAMissingBackend) {
   o.thresholds.exit_above = 0.0;
   EXPECT_FALSE(Monitor::create(std::move(o)).ok());
   o = fake_options();
-  o.metric.cell_cols = 60;
+  o.setup.metric.cell_cols = 60;
   EXPECT_FALSE(Monitor::create(std::move(o)).ok());
   o = fake_options([](const std::string&) -> Result<std::unique_ptr<Scorer>> {
     return fail(Errc::no_device, "nothing here");
@@ -798,10 +800,11 @@ TEST(Monitor, VulkanWithTwoFramesInFlightMatchesTheReference) {
     auto gate = std::make_shared<ScriptedScorer::Gate>();
     MonitorOptions o;
     o.thresholds = thresholds(2, 2);
-    o.geometry.rows = 64;
-    o.geometry.cols = 2048;
-    o.metric.cell_rows = 8;
-    o.metric.cell_cols = 64;
+    o.setup.geometry.rows = 64;
+    o.setup.geometry.cols = 2048;
+    o.setup.geometry.row_elevation_deg.clear();  // uniform rows, as this test was written for
+    o.setup.metric.cell_rows = 8;
+    o.setup.metric.cell_cols = 64;
     o.backend = "vulkan";
     o.fallback_backend.clear();  // a failure must show, not be hidden by the cpu
     o.backpressure = Backpressure::block;
@@ -819,7 +822,7 @@ TEST(Monitor, VulkanWithTwoFramesInFlightMatchesTheReference) {
       auto cloud = read_bin(test::data_path(std::string("kitti_hdl64/") + f + ".bin"),
                             BinFields::xyzi);
       ASSERT_TRUE(cloud.ok()) << cloud.error().message;
-      auto image = project(*cloud, o.geometry);
+      auto image = project(*cloud, o.setup.geometry);
       ASSERT_TRUE(image.ok());
       // The id rides in pixel 1's intensity only if pixel 1 has no return; else keep order.
       frames.push_back(std::move(image).value());
@@ -828,7 +831,7 @@ TEST(Monitor, VulkanWithTwoFramesInFlightMatchesTheReference) {
       frames[static_cast<std::size_t>(i)].range[1] = 0.0f;  // a no-return pixel carries the id
       frames[static_cast<std::size_t>(i)] = numbered(frames[static_cast<std::size_t>(i)], i);
     }
-    const MetricConfig metric = o.metric;
+    const MetricConfig metric = o.setup.metric;
     const auto reports = run_with_frame_one_staged(std::move(o), frames, *gate);
     ASSERT_EQ(reports.size(), frames.size());
     for (std::size_t i = 0; i < reports.size(); ++i) {
@@ -854,7 +857,7 @@ test::CommandResult run_replay(const std::string& args) {
 TEST(MonitorReplay, ReplaysTheRadiateFogDrive) {
   LIDARQ_REQUIRE_DATA();
   const auto r = run_replay("'" + test::data_path("radiate_fog_hdl32") +
-                            "' --backend cpu --as-fast-as-possible --verbose");
+                            "' --sensor hdl32 --rows-from ring --backend cpu --as-fast-as-possible --verbose");
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   EXPECT_NE(r.out.find("frames: 21 submitted, 21 scored, 0 dropped, 0 failed, 0 unreadable"),
             std::string::npos)
@@ -876,11 +879,62 @@ TEST(MonitorReplay, StricterThresholdsTurnTheFogDriveDegraded) {
   // Every RADIATE fog frame scores below 0.7 (cpu backend): with T_enter 0.7 the first frame
   // decides degraded and the drive never recovers.
   const auto r = run_replay("'" + test::data_path("radiate_fog_hdl32") +
-                            "' --backend cpu --as-fast-as-possible --enter-below 0.7 "
+                            "' --sensor hdl32 --rows-from ring --backend cpu --as-fast-as-possible "
+                            "--enter-below 0.7 "
                             "--exit-above 0.8");
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   EXPECT_NE(r.out.find("state unknown -> degraded at frame 000018"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("final state: degraded"), std::string::npos) << r.out;
+}
+
+// The score= values of --verbose lines, in order.
+std::vector<std::string> verbose_scores(const std::string& out) {
+  std::vector<std::string> scores;
+  for (std::size_t p = out.find(" score="); p != std::string::npos; p = out.find(" score=", p + 1))
+    if (out.rfind("frame ", p) != std::string::npos && out.find(" state=", p) < out.find('\n', p))
+      scores.push_back(out.substr(p + 7, out.find(' ', p + 7) - p - 7));
+  return scores;
+}
+
+TEST(MonitorReplay, ReplaysTheConfigThatCalibrateWrites) {
+  LIDARQ_REQUIRE_DATA();
+  namespace fs = std::filesystem;
+  const std::string drive = "'" + test::data_path("radiate_fog_hdl32") + "'";
+  const std::string frames = test::data_path("radiate_fog_hdl32/velo_lidar");
+  const std::string config = (fs::path(test::temp_dir()) / "replay_calibrated.toml").string();
+  auto c = test::run_cli("calibrate --sensor hdl32 --rows-from ring --out '" + config + "' '" +
+                         frames + "/000020.csv' '" + frames + "/000021.csv'");
+  ASSERT_EQ(c.exit_code, 0) << c.err;
+  std::ifstream in(config);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto found = text.find("\ngamma-ref = ");
+  const auto at = found == std::string::npos ? found : found + 1;
+  ASSERT_NE(at, std::string::npos) << text;
+  const std::string gamma = text.substr(at + 12, text.find('\n', at) - at - 12);
+
+  const std::string common = " --backend cpu --as-fast-as-possible --verbose";
+  const auto from_file = run_replay(drive + " --config '" + config + "'" + common);
+  ASSERT_EQ(from_file.exit_code, 0) << from_file.out << from_file.err;
+  const auto by_flags =
+      run_replay(drive + " --sensor hdl32 --rows-from ring --gamma-ref " + gamma + common);
+  ASSERT_EQ(by_flags.exit_code, 0) << by_flags.err;
+  const auto plain = run_replay(drive + " --sensor hdl32 --rows-from ring" + common);
+  ASSERT_EQ(plain.exit_code, 0) << plain.err;
+  const auto scores = verbose_scores(from_file.out);
+  EXPECT_EQ(scores.size(), 21u) << from_file.out;
+  EXPECT_EQ(scores, verbose_scores(by_flags.out));
+  EXPECT_NE(scores, verbose_scores(plain.out));  // the multiplier is on from the file
+
+  // The file's other keys are the replay's own options; unknown ones name the file and key.
+  const std::string bad = (fs::path(test::temp_dir()) / "replay_bad.toml").string();
+  std::ofstream(bad) << "sensor = \"hdl32\"\nenter-below = 0.5\nexit-above = 0.4\n";
+  auto r = run_replay(drive + " --config '" + bad + "'" + common);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("exit threshold"), std::string::npos) << r.err;
+  std::ofstream(bad, std::ios::trunc) << "sensr = \"hdl32\"\n";
+  r = run_replay(drive + " --config '" + bad + "'" + common);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find(bad + ": unknown key 'sensr'"), std::string::npos) << r.err;
 }
 
 TEST(MonitorReplay, BadInputIsOneLineAndANonZeroExit) {

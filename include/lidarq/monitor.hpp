@@ -19,6 +19,7 @@
 #include <optional>
 #include <string>
 
+#include "lidarq/frame_setup.hpp"
 #include "lidarq/metric.hpp"
 #include "lidarq/point_cloud.hpp"
 #include "lidarq/projection.hpp"
@@ -128,12 +129,10 @@ using ScorerFactory = std::function<Result<std::unique_ptr<Scorer>>(const std::s
 /// How to build a monitor.
 struct MonitorOptions {
   HealthThresholds thresholds;
-  MetricConfig metric;
-  /// The grid point clouds are projected onto (range images bring their own geometry).
-  ImageGeometry geometry;
-  /// Rows from each point's ring when non-empty (sensor presets provide one), else from its
-  /// elevation.
-  RingMapping rings;
+  /// How frames become images and are scored (lidarq/frame_setup.hpp): the grid point clouds
+  /// are projected onto, rows from elevations or rings, the metric's configuration. Range
+  /// images bring their own geometry. The default is the hdl64 preset's, as everywhere.
+  FrameSetup setup = default_frame_setup();
   std::string backend = "vulkan";
   /// Used for every frame after the primary backend fails with device_lost, vulkan or
   /// out_of_memory; the failed frame is rescored with it. Empty: no fallback (the frame's

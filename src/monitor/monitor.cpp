@@ -111,15 +111,13 @@ struct Monitor::Impl {
     auto* cloud = std::get_if<PointCloud>(&job.frame);
     if (!cloud) return;
     const auto t0 = Clock::now();
-    auto image = options.rings.ring_to_row.empty()
-                     ? project(*cloud, options.geometry)
-                     : project(*cloud, options.geometry, options.rings);
+    auto image = frame_image(*cloud, options.setup);
     job.projection = Clock::now() - t0;
     if (!image) {
       job.error = image.error();
       return;
     }
-    job.frame = std::move(image).value();
+    job.frame = std::move(image->image);
   }
 
   void staging_loop() {
@@ -148,7 +146,7 @@ struct Monitor::Impl {
   // the device computes). A frame that could not be projected has nothing to start.
   void start(Job& job) {
     if (job.error) return;
-    chain.start(std::move(std::get<RangeImage>(job.frame)), options.metric);
+    chain.start(std::move(std::get<RangeImage>(job.frame)), options.setup.metric);
   }
 
   // The report of the oldest started frame, waiting for its score.
@@ -237,9 +235,10 @@ struct Monitor::Impl {
 
 Result<std::unique_ptr<Monitor>> Monitor::create(MonitorOptions options) {
   LIDARQ_TRY(validate(options.thresholds));
-  LIDARQ_TRY(validate(options.geometry));
-  LIDARQ_TRY(validate(options.metric, options.geometry));
-  if (!options.rings.ring_to_row.empty()) LIDARQ_TRY(validate(options.rings, options.geometry));
+  const FrameSetup& setup = options.setup;
+  LIDARQ_TRY(validate(setup.geometry));
+  LIDARQ_TRY(check_grid(setup));
+  if (setup.rings) LIDARQ_TRY(validate(*setup.rings, setup.geometry));
   if (options.max_queued_reports < 1)
     return fail(Errc::invalid_argument, "monitor: max_queued_reports must be >= 1");
   if (!options.scorer_factory) {
@@ -278,7 +277,7 @@ Status Monitor::submit(PointCloud cloud, double timestamp) {
 Status Monitor::submit(RangeImage image, double timestamp) {
   // Checked here, on the caller's thread, so a malformed image is the caller's error and not a
   // fault of the sensor.
-  LIDARQ_TRY(check_image(image, impl_->options.metric));
+  LIDARQ_TRY(check_image(image, impl_->options.setup.metric));
   return impl_->accept(std::move(image), timestamp);
 }
 

@@ -7,14 +7,14 @@
 #include <algorithm>
 #include <chrono>
 #include <iostream>
-#include <sstream>
 #include <thread>
 #include <variant>
 
 #include "frame_list.hpp"
+#include "lidarq/frame_setup.hpp"
 #include "lidarq/io.hpp"
 #include "lidarq/monitor.hpp"
-#include "lidarq/sensors.hpp"
+#include "setup_cli.hpp"
 
 namespace {
 
@@ -28,10 +28,7 @@ struct Options {
   std::string ext;
   std::string timestamps;
   double rate_hz = 10.0;
-  std::string sensor = "hdl32";
-  int cols = 0;
-  std::string rows_from = "ring";
-  std::string cell;
+  cli::SetupCli setup;  // the frame options, as `lidarq scan` takes them
   std::string backend = "vulkan";
   std::string fallback = "cpu";
   double speed = 1.0;
@@ -90,41 +87,35 @@ class Printer {
   Stats stats_;
 };
 
-Result<MonitorOptions> monitor_options(const Options& o) {
+// The monitor's options: the frame setup of the command line (and --config, whose other keys
+// are this tool's options), then the thresholds and backends.
+Result<MonitorOptions> monitor_options(CLI::App& app, const Options& o) {
+  if (!o.setup.config.empty()) LIDARQ_TRY(cli::apply_config_file(app, o.setup.config));
   LIDARQ_TRY(validate(o.thresholds));
-  auto preset = sensor_preset(o.sensor, o.cols);
-  if (!preset) return preset.error();
+  auto request = cli::setup_request(o.setup);
+  if (!request) return request.error();
+  auto setup = make_frame_setup(*request);
+  if (!setup) return setup.error();
+  if (setup->labels)
+    return fail(Errc::invalid_argument, "--labels: the monitor scores frames, it reads no labels");
+  LIDARQ_TRY(check_grid(*setup));
   MonitorOptions m;
   m.thresholds = o.thresholds;
-  m.geometry = preset->geometry;
-  m.metric.cell_rows = preset->cell_rows;
-  m.metric.cell_cols = preset->cell_cols;
-  if (!o.cell.empty()) {
-    int a = 0, b = 0;
-    char x = 0;
-    std::istringstream s(o.cell);
-    if (!(s >> a >> x >> b) || x != 'x' || !s.eof())
-      return fail(Errc::invalid_argument, "--cell '" + o.cell + "' is not ROWSxCOLS");
-    m.metric.cell_rows = a;
-    m.metric.cell_cols = b;
-  }
-  if (o.rows_from == "ring") {
-    if (preset->rings.ring_to_row.empty())
-      return fail(Errc::invalid_argument,
-                  "sensor " + o.sensor + " has no ring convention: use --rows-from elevation");
-    m.rings = preset->rings;
-  } else if (o.rows_from != "elevation") {
-    return fail(Errc::invalid_argument, "--rows-from '" + o.rows_from + "' is not ring or elevation");
-  }
+  m.setup = std::move(setup).value();
   m.backend = o.backend;
   m.fallback_backend = o.fallback == "none" ? "" : o.fallback;
   m.backpressure = o.fast ? Backpressure::block : Backpressure::drop_oldest;
   return m;
 }
 
-int run(const Options& o) {
+int run(CLI::App& app, Options& o) {
   if (!(o.speed > 0)) {
     std::cerr << kName << ": --speed must be > 0\n";
+    return 2;
+  }
+  auto options = monitor_options(app, o);
+  if (!options) {
+    std::cerr << kName << ": " << options.error().message << '\n';
     return 2;
   }
   auto frames = replay::list_frames(o.dir, o.ext, o.timestamps, o.rate_hz);
@@ -132,11 +123,7 @@ int run(const Options& o) {
     std::cerr << kName << ": " << frames.error().message << '\n';
     return 2;
   }
-  auto options = monitor_options(o);
-  if (!options) {
-    std::cerr << kName << ": " << options.error().message << '\n';
-    return 2;
-  }
+  const FrameSetup setup = options->setup;
   auto monitor = Monitor::create(std::move(options).value());
   if (!monitor) {
     std::cerr << kName << ": " << monitor.error().message << '\n';
@@ -153,7 +140,7 @@ int run(const Options& o) {
   const double t0 = frames->front().timestamp;
   for (std::size_t i = 0; i < frames->size(); ++i) {
     const auto& f = (*frames)[i];
-    auto frame = read_frame(f.path);
+    auto frame = read_frame(f.path, setup);
     if (!frame) {
       ++unreadable;
       std::cerr << kName << ": " << f.path << ": " << frame.error().message << '\n';
@@ -202,7 +189,10 @@ int main(int argc, char** argv) {
       "RADIATE sequence (DIR/velo_lidar/*.csv with DIR/velo_lidar.txt timestamps).\n"
       "Prints 'state A -> B at frame NAME t=T score=S' per change, a line per frame with "
       "--verbose, and a summary.\nExit status: 0 every frame scored, 1 a frame unreadable or "
-      "unscorable or no scorer, 2 bad options or input directory.");
+      "unscorable or no scorer, 2 bad options or input directory.\n"
+      "Frame options as `lidarq scan` takes them, --config included (the output of `lidarq "
+      "calibrate --out` replays): command line > --config FILE > --sensor preset > the "
+      "default, the hdl64 preset with rows from elevation. A RADIATE drive: --sensor hdl32.");
   app.add_option("DIR", o.dir, "The recorded frames")->required();
   app.add_option("--ext", o.ext,
                  "Replay only files with this extension (default: .bin .csv .npy .pcd .ply)");
@@ -211,13 +201,7 @@ int main(int argc, char** argv) {
                  "velo_lidar.txt when present)");
   app.add_option("--rate", o.rate_hz, "Frame rate (Hz) when there is no timestamp file")
       ->check(CLI::PositiveNumber);
-  app.add_option("--sensor", o.sensor,
-                 fmt::format("Sensor preset: {}", fmt::join(sensor_names(), ", ")))
-      ->capture_default_str();
-  app.add_option("--cols", o.cols, "Image columns (0: the preset's)");
-  app.add_option("--rows-from", o.rows_from, "Image rows from each point's 'ring' or its 'elevation'")
-      ->capture_default_str();
-  app.add_option("--cell", o.cell, "Cell size ROWSxCOLS (default: the preset's)");
+  cli::add_setup_options(app, o.setup);
   app.add_option("--backend", o.backend, "Scoring backend")->capture_default_str();
   app.add_option("--fallback", o.fallback, "Backend after a device failure, or 'none'")
       ->capture_default_str();
@@ -247,5 +231,5 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
-  return run(o);
+  return run(app, o);
 }
