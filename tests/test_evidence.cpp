@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "lidarq/frame_setup.hpp"
 #include "lidarq/io.hpp"
 #include "lidarq/labels.hpp"
 #include "lidarq/projection.hpp"
@@ -26,20 +27,28 @@ double median_of(std::vector<float> v) {
   return v[v.size() / 2];
 }
 
-// The shipped defaults for a preset: MetricConfig's defaults with the preset's cell.
-MetricConfig defaults_for(const SensorPreset& p, std::optional<double> gamma_ref) {
-  MetricConfig c;
-  c.cell_rows = p.cell_rows;
-  c.cell_cols = p.cell_cols;
-  c.gamma_ref = gamma_ref;
-  return c;
+// The shipped defaults for a sensor: the setup `lidarq score --sensor NAME [--gamma-ref G]`
+// makes, with rows from rings where the sensor has a convention (the synthetic frames carry
+// rings; the study scores them so).
+FrameSetup defaults_for(const std::string& sensor, std::optional<double> gamma_ref,
+                        std::optional<IntensityMode> intensity = {}) {
+  SetupRequest request;
+  request.flags.sensor = sensor;
+  request.flags.gamma_ref = gamma_ref;
+  request.flags.intensity = intensity;
+  auto p = sensor_preset(sensor);
+  EXPECT_TRUE(p);
+  if (p && !p->rings.ring_to_row.empty()) request.flags.rows_from = RowsFrom::ring;
+  auto setup = make_frame_setup(request);
+  EXPECT_TRUE(setup) << setup.error().message;
+  return setup ? *setup : FrameSetup{};
 }
 
-double score(Scorer& scorer, const PointCloud& cloud, const SensorPreset& p, const MetricConfig& c) {
-  auto image = cloud.has_ring() && !p.rings.ring_to_row.empty() ? project(cloud, p.geometry, p.rings)
-                                                                 : project(cloud, p.geometry);
-  EXPECT_TRUE(image);
-  auto s = scorer.score(*image, c);
+double score(Scorer& scorer, const PointCloud& cloud, const FrameSetup& setup) {
+  auto frame = frame_image(cloud, setup);
+  EXPECT_TRUE(frame) << frame.error().message;
+  if (!frame) return 0.0;
+  auto s = scorer.score(frame->image, setup.metric);
   EXPECT_TRUE(s && s->score) << (s ? "no score" : s.error().message);
   return s && s->score ? *s->score : 0.0;
 }
@@ -61,17 +70,15 @@ TEST(Evidence, DefaultsOrderTheWadsFrameBelowItselfWithoutSnow) {
   const double gamma_ref = median_of(clear_intensity);
   EXPECT_NEAR(gamma_ref, 10.0, 2.0);  // the nominal intensity the data README gives
 
-  auto preset = sensor_preset("wads");
-  ASSERT_TRUE(preset);
   auto scorer = make_scorer("cpu");
   ASSERT_TRUE(scorer);
   for (std::optional<double> g : {std::optional<double>{}, std::optional<double>{gamma_ref}}) {
-    const MetricConfig c = defaults_for(*preset, g);
-    const double with_snow = score(**scorer, *cloud, *preset, c);
-    const double without = score(**scorer, clear, *preset, c);
+    const FrameSetup setup = defaults_for("wads", g);
+    const double with_snow = score(**scorer, *cloud, setup);
+    const double without = score(**scorer, clear, setup);
     EXPECT_LT(with_snow, without - 0.1)
         << "gamma_ref " << (g ? std::to_string(*g) : "off") << ", intensity "
-        << to_string(c.intensity) << ", k " << c.k;
+        << to_string(setup.metric.intensity) << ", k " << setup.metric.k;
   }
 }
 
@@ -109,10 +116,10 @@ class Sweep : public ::testing::Test {
 TEST_F(Sweep, ScoreFallsWithSeverityUnderTheDefaults) {
   for (NoiseKind kind : {NoiseKind::rain905, NoiseKind::snow, NoiseKind::emi, NoiseKind::fault}) {
     for (std::optional<double> g : {std::optional<double>{}, std::optional<double>{gamma_ref_}}) {
-      const MetricConfig c = defaults_for(preset_, g);
-      double previous = score(*scorer_, clean_, preset_, c);
+      const FrameSetup setup = defaults_for("hdl32", g);
+      double previous = score(*scorer_, clean_, setup);
       for (double s : {0.25, 0.5, 0.75, 1.0}) {
-        const double now = score(*scorer_, noisy(kind, s), preset_, c);
+        const double now = score(*scorer_, noisy(kind, s), setup);
         EXPECT_LT(now, previous) << to_string(kind) << " at " << s << ", gamma_ref "
                                  << (g ? "on" : "off");
         previous = now;
@@ -122,13 +129,13 @@ TEST_F(Sweep, ScoreFallsWithSeverityUnderTheDefaults) {
 }
 
 TEST_F(Sweep, DefaultIntensityModeCatchesRain1550ThatThePapersKIRewards) {
-  MetricConfig c = defaults_for(preset_, gamma_ref_);
   const PointCloud rain = noisy(NoiseKind::rain1550, 0.5);
   // The default: a dim clustered cell moves toward anomalous.
-  EXPECT_LT(score(*scorer_, rain, preset_, c), score(*scorer_, clean_, preset_, c) - 0.02);
+  const FrameSetup dflt = defaults_for("hdl32", gamma_ref_);
+  EXPECT_LT(score(*scorer_, rain, dflt), score(*scorer_, clean_, dflt) - 0.02);
   // The paper's K*I, kept as an option: the same frame looks cleaner than the clean one.
-  c.intensity = IntensityMode::paper;
-  EXPECT_GT(score(*scorer_, rain, preset_, c), score(*scorer_, clean_, preset_, c));
+  const FrameSetup paper = defaults_for("hdl32", gamma_ref_, IntensityMode::paper);
+  EXPECT_GT(score(*scorer_, rain, paper), score(*scorer_, clean_, paper));
 }
 
 }  // namespace

@@ -68,10 +68,32 @@ Result<PointCloud> add_noise(const PointCloud& cloud, const SensorPreset& preset
   return apply_noise(cloud, spec, context);
 }
 
-Result<RangeImage> project_for(const PointCloud& cloud, const SensorPreset& preset) {
-  if (cloud.has_ring() && !preset.rings.ring_to_row.empty())
-    return project(cloud, preset.geometry, preset.rings);
-  return project(cloud, preset.geometry);
+Result<SensorSetup> sensor_setup(const std::string& name) {
+  SensorSetup s;
+  auto preset = sensor_preset(name);
+  if (!preset) return preset.error();
+  s.preset = *preset;
+  s.cells = {{preset->cell_rows, preset->cell_cols}};
+  SetupRequest request;
+  request.flags.sensor = name;
+  auto by_elevation = make_frame_setup(request);
+  if (!by_elevation) return by_elevation.error();
+  s.by_elevation = std::move(by_elevation).value();
+  if (!preset->rings.ring_to_row.empty()) {
+    request.flags.rows_from = RowsFrom::ring;
+    auto by_ring = make_frame_setup(request);
+    if (!by_ring) return by_ring.error();
+    s.by_ring = std::move(by_ring).value();
+  }
+  return s;
+}
+
+Result<RangeImage> project_for(const PointCloud& cloud, const SensorSetup& sensor) {
+  const FrameSetup& setup =
+      cloud.has_ring() && sensor.by_ring ? *sensor.by_ring : sensor.by_elevation;
+  auto frame = frame_image(cloud, setup);
+  if (!frame) return frame.error();
+  return std::move(frame->image);
 }
 
 Result<PointCloud> read_real(const std::filesystem::path& path) {
@@ -99,7 +121,7 @@ double median_intensity(const std::vector<const PointCloud*>& clouds) {
 
 Result<Eval> evaluate(Study& study, const SensorSetup& sensor, const PointCloud& cloud,
                       double gamma_ref, bool with_baselines) {
-  auto image = project_for(cloud, sensor.preset);
+  auto image = project_for(cloud, sensor);
   if (!image) return image.error();
   Eval e;
   e.sensor = sensor.preset.name;

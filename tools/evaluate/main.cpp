@@ -30,13 +30,12 @@ Status setup_sensors(Study& study) {
       {"forward-120x25", {{16, 64}, {8, 64}, {32, 64}, {16, 32}, {16, 128}}, "", ""},
   };
   for (const Spec& s : specs) {
-    auto preset = sensor_preset(s.name);
-    if (!preset) return preset.error();
-    SensorSetup setup;
-    setup.preset = *preset;
-    setup.cells = s.cells;
+    auto made = sensor_setup(s.name);
+    if (!made) return made.error();
+    SensorSetup setup = std::move(made).value();
     // The preset's own cell first, whatever it is now (the study may have moved it).
-    const std::pair<int, int> own{preset->cell_rows, preset->cell_cols};
+    const std::pair<int, int> own = setup.cells.front();
+    setup.cells = s.cells;
     std::erase(setup.cells, own);
     setup.cells.insert(setup.cells.begin(), own);
     setup.real_folder = s.real_folder;

@@ -37,11 +37,9 @@ std::string real_snow(Study& study) {
   if (!cloud) return "WADS frame not read: " + cloud.error().message + "\n";
   if (auto ok = attach_labels(*cloud, (dir / "sample.label").string()); !ok)
     return "WADS labels not read: " + ok.error().message + "\n";
-  auto preset = sensor_preset("wads");
-  if (!preset) return preset.error().message + "\n";
-  SensorSetup wads;
-  wads.preset = *preset;
-  wads.cells = {{preset->cell_rows, preset->cell_cols}};
+  auto made = sensor_setup("wads");
+  if (!made) return made.error().message + "\n";
+  SensorSetup wads = std::move(made).value();
   auto is_snow = [](uint32_t l) { return l == kFallingSnow || l == kAccumulatedSnow; };
   std::vector<double> clear_intensity;
   for (std::size_t i = 0; i < cloud->size(); ++i)

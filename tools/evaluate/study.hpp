@@ -9,10 +9,12 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "lidarq/baselines.hpp"
+#include "lidarq/frame_setup.hpp"
 #include "lidarq/metric.hpp"
 #include "lidarq/plot.hpp"
 #include "lidarq/point_cloud.hpp"
@@ -35,6 +37,8 @@ struct Variant {
 /// A sensor as the study uses it: its preset, the cell sizes swept and its reference intensity.
 struct SensorSetup {
   SensorPreset preset;
+  FrameSetup by_elevation;              // the preset's setup, rows from elevation
+  std::optional<FrameSetup> by_ring;    // rows from rings, where the preset has a convention
   std::vector<std::pair<int, int>> cells;  // [0] is the preset's default
   double gamma_ref = 1.0;       // median intensity of its clean synthetic frames
   std::string real_folder;      // real clean frames of this sensor under ../shared/data, or ""
@@ -85,8 +89,10 @@ Result<PointCloud> synthetic_frame(const SensorPreset& preset, const Scene& scen
 /// Noise `spec` applied to a cloud seen by the preset, from seed `seed`.
 Result<PointCloud> add_noise(const PointCloud& cloud, const SensorPreset& preset,
                              const NoiseSpec& spec, uint64_t seed);
+/// The preset `name` and its frame setups, its own cell the only one (callers add more).
+Result<SensorSetup> sensor_setup(const std::string& name);
 /// Projects by ring where the preset has a mapping and the cloud has rings, else by elevation.
-Result<RangeImage> project_for(const PointCloud& cloud, const SensorPreset& preset);
+Result<RangeImage> project_for(const PointCloud& cloud, const SensorSetup& sensor);
 /// Reads a real frame (KITTI .bin, nuScenes .pcd.bin, RADIATE .csv).
 Result<PointCloud> read_real(const std::filesystem::path& path);
 /// Sorted files of a folder ending in `suffix`.
