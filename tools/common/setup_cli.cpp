@@ -1,6 +1,9 @@
 #include "setup_cli.hpp"
 
+#include <filesystem>
+
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "lidarq/sensors.hpp"
 
@@ -13,6 +16,19 @@ struct OptionHelp {
   const char* group;
   std::string text;
 };
+
+// What --help shows as the value of each option.
+const char* type_name(const std::string& name) {
+  static const std::map<std::string, const char*> types = {
+      {"sensor", "NAME"},       {"elevations", "FILE"},     {"rows", "INT"},
+      {"cols", "INT"},          {"fov-up", "DEG"},          {"fov-down", "DEG"},
+      {"az-min", "DEG"},        {"az-max", "DEG"},          {"rows-from", "elevation|ring"},
+      {"fields", "xyzi|xyzir"}, {"cell", "AxB"},            {"weights", "NAME"},
+      {"gamma-ref", "FLOAT"},   {"k", "FLOAT"},             {"empty-cells", "skip|zero"},
+      {"intensity", "directional|paper"}};
+  auto it = types.find(name);
+  return it == types.end() ? "TEXT" : it->second;
+}
 
 std::vector<OptionHelp> option_help() {
   const FrameSetup& d = default_frame_setup();
@@ -83,7 +99,7 @@ void add_setup_options(CLI::App& app, SetupCli& o) {
     if (std::string(h.name) == "labels")
       app.add_flag(flag, o.labels, h.text)->group(h.group);
     else
-      app.add_option(flag, o.values[h.name], h.text)->group(h.group);
+      app.add_option(flag, o.values[h.name], h.text)->type_name(type_name(h.name))->group(h.group);
   }
 }
 
@@ -119,7 +135,8 @@ Status apply_config_file(CLI::App& app, const std::string& path) {
       return fail(Errc::invalid_argument,
                   fmt::format("{}: unknown key '{}' (keys are the long options of {} without "
                               "dashes)",
-                              path, key, app.get_name()));
+                              path, key,
+                              std::filesystem::path(app.get_name()).filename().string()));
     if (opt->count() > 0) continue;  // the command line wins
     try {
       for (const auto& v : values) opt->add_result(v);
