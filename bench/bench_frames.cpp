@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <random>
 
+#include "lidarq/frame_setup.hpp"
 #include "lidarq/io.hpp"
 #include "lidarq/projection.hpp"
 
@@ -23,16 +24,16 @@ constexpr const char* kSources[] = {
     "wads_snow_sample/sample.bin",
 };
 
-// Every source goes through one geometry (the HDL-64's +3 / -25 degrees at the sensor's grid
-// size), so a batch is one geometry and the cpu scorer batches its GEMMs; WADS loses its
-// points above +3 degrees.
+// Every source goes through one geometry (the default setup's +3 / -25 degrees, as uniform
+// rows at the sensor's grid size: `--rows R --cols C`), so a batch is one geometry and the cpu
+// scorer batches its GEMMs; WADS loses its points above +3 degrees. The cells are the
+// benchmark's own (a sweep), so frames are projected here rather than by frame_image.
 ImageGeometry geometry_of(const Sensor& s) {
-  ImageGeometry g;
-  g.rows = s.rows;
-  g.cols = s.cols;
-  g.el_max_deg = 3.0;
-  g.el_min_deg = -25.0;
-  return g;
+  SetupRequest request;
+  request.flags.rows = s.rows;
+  request.flags.cols = s.cols;
+  auto setup = make_frame_setup(request);
+  return setup ? setup->geometry : ImageGeometry{};
 }
 
 // A street-like frame: ground rings below the horizon, walls and objects above, about 10% of
