@@ -15,6 +15,7 @@
 #include "lidarq/labels.hpp"
 #include "lidarq/pcd.hpp"
 #include "lidarq/ply.hpp"
+#include "lidarq/frame_setup.hpp"
 #include "lidarq/sensors.hpp"
 #include "lidarq/simulate.hpp"
 
@@ -23,7 +24,7 @@ namespace lidarq::cli {
 namespace {
 
 struct SimulateOptions {
-  std::string sensor = "hdl64";
+  std::string sensor = kDefaultSensor;  // the one default, as for every command
   std::vector<std::string> noise;
   uint64_t seed = 1;
   std::string out;
@@ -71,11 +72,11 @@ Status write_labels(const std::string& path, const std::vector<uint32_t>& labels
 }
 
 // The frame noise is added to: the preset's synthetic scene, or --input.
-Result<PointCloud> base_frame(const SimulateOptions& o, const SensorPreset& preset) {
+Result<PointCloud> base_frame(const SimulateOptions& o, const FrameSetup& setup) {
   if (o.input.empty()) {
     SensorModel sensor;
-    sensor.intensity_max = preset.intensity_max;
-    return simulate_frame(preset.geometry, SceneParams{}, sensor, o.seed);
+    sensor.intensity_max = setup.intensity_max;
+    return simulate_frame(setup.geometry, SceneParams{}, sensor, o.seed);
   }
   auto frame = read_frame(o.input);
   if (!frame) return frame.error();
@@ -86,8 +87,10 @@ Result<PointCloud> base_frame(const SimulateOptions& o, const SensorPreset& pres
 }
 
 int run_simulate(const SimulateOptions& o) {
-  auto preset = sensor_preset(o.sensor);
-  if (!preset) return usage_error(preset.error().message);
+  SetupRequest request;
+  request.flags.sensor = o.sensor;
+  auto setup = make_frame_setup(request);
+  if (!setup) return usage_error(setup.error().message);
   std::vector<NoiseSpec> specs;
   for (const auto& text : o.noise) {
     auto spec = parse_noise_spec(text);
@@ -97,15 +100,15 @@ int run_simulate(const SimulateOptions& o) {
   auto format = output_format(o);
   if (!format) return usage_error(format.error().message);
 
-  auto cloud = base_frame(o, *preset);
+  auto cloud = base_frame(o, *setup);
   if (!cloud) {
     std::cerr << "lidarq: " << cloud.error().message << "\n";
     return kExitFailed;
   }
   PointCloud frame = std::move(cloud).value();
   NoiseContext context;
-  context.geometry = preset->geometry;
-  context.intensity_max = preset->intensity_max;
+  context.geometry = setup->geometry;
+  context.intensity_max = setup->intensity_max;
   for (std::size_t i = 0; i < specs.size(); ++i) {
     // A stream per position, so "--noise rain --noise emi" does not reuse one sequence twice.
     context.seed = o.seed * 1000003u + i + 1;
