@@ -144,7 +144,7 @@ const FrameSetup& default_frame_setup();
 /// Checks that the setup's cells divide its image grid.
 Status check_grid(const FrameSetup& setup);
 
-/// The setup as one JSON object (snake_case keys, documented in docs/METRIC.md "Records"):
+/// The setup as one JSON object (snake_case keys, documented in docs/METRIC.md section 7):
 /// sensor, beams, rows, cols, fov_up, fov_down, az_min, az_max, cell, weights, intensity,
 /// gamma_ref (null: multiplier off), k, empty_cells, rows_from, fields ("auto" when by file
 /// name), plus elevations (the beam table) when the beams are a table. Records carry it as
