@@ -23,13 +23,17 @@ target_include_directories(lidarq
 target_link_libraries(lidarq
   PUBLIC Threads::Threads
   PRIVATE Vulkan::Vulkan fmt::fmt "$<BUILD_INTERFACE:Eigen3::Eigen>"
-          "$<BUILD_INTERFACE:lidarq_shaders>")
+          "$<BUILD_INTERFACE:nlohmann_json::nlohmann_json>" "$<BUILD_INTERFACE:lidarq_shaders>")
 lidarq_warnings(lidarq -Wpedantic)
 # An instrumented library needs the sanitizer runtimes wherever it is linked (the installed
 # package included), not only in this build, where add_link_options gives them.
 if(LIDARQ_SANITIZE)
   target_link_options(lidarq INTERFACE -fsanitize=address,undefined)
 endif()
+# lidarq_version() and every record's "lidarq_version": the project version of CMakeLists.txt
+# (on the one file that needs it, so a version bump recompiles only that file).
+set_source_files_properties("${CMAKE_CURRENT_SOURCE_DIR}/core/frame_setup.cpp"
+  PROPERTIES COMPILE_DEFINITIONS "LIDARQ_VERSION=\"${PROJECT_VERSION}\"")
 
 # The cpu backend's float GEMMs run about 2.7x faster with AVX2 and FMA than with x86-64's SSE2
 # baseline. Only where the build host runs them (tests and benchmarks run where they are

@@ -174,7 +174,7 @@ TEST_P(BackendsAgree, CraftedCases) {
   const std::string backend = GetParam();
   auto log = std::make_shared<ValidationLog>();
   {
-    auto scorer = test::make_checked_scorer(backend, log);
+    auto scorer = test::make_checked_scorer(parse_backend(backend).value(), log);
     ASSERT_TRUE(scorer);
     auto reference = make_reference_scorer();
     for (const Case& c : cases()) {
@@ -247,7 +247,7 @@ TEST(BackendsAgree, KittiFrameWithNaNIntensities) {
   auto log = std::make_shared<ValidationLog>();
   {
     for (const char* backend : {"reference", "cpu", "vulkan"}) {
-      auto scorer = test::make_checked_scorer(backend, log);
+      auto scorer = test::make_checked_scorer(parse_backend(backend).value(), log);
       ASSERT_TRUE(scorer);
       auto got = scorer->score(*image, config);
       ASSERT_TRUE(got.ok()) << got.error().message;
@@ -383,7 +383,7 @@ TEST(CpuBandWeights, TallCellScoresLikeTheReference) {
   const RangeImage image = sparse_image(16384, 2, 5);
   const MetricConfig config = cells(16384, 1);
   auto want = make_reference_scorer()->score(image, config);
-  auto cpu = test::make_checked_scorer("cpu", nullptr);
+  auto cpu = test::make_checked_scorer(Backend::cpu, nullptr);
   ASSERT_TRUE(cpu);
   auto got = cpu->score(image, config);
   ASSERT_TRUE(want.ok() && got.ok());

@@ -106,9 +106,10 @@ TEST_F(NoVulkan, TheMonitorStartsOnCpuAndItsFirstReportSaysWhy) {
   for (Backend requested : {Backend::automatic, Backend::vulkan}) {
     SCOPED_TRACE(to_string(requested));
     MonitorOptions o;
-    o.geometry.rows = 16;
-    o.geometry.cols = 128;
-    o.metric = small_cells();
+    o.setup.geometry.rows = 16;
+    o.setup.geometry.cols = 128;
+    o.setup.geometry.row_elevation_deg.clear();  // uniform rows for this small grid
+    o.setup.metric = small_cells();
     o.backend = requested;
     o.backpressure = Backpressure::block;
     auto made = Monitor::create(o);
