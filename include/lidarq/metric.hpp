@@ -27,7 +27,10 @@ enum class IntensityMode {
   directional,  // K * I for I < 0, I / K for I >= 0: a dim cell always moves toward anomalous
 };
 
-/// Everything that defines a score besides the image itself.
+/// Everything that defines a score besides the image itself. The member defaults are the
+/// metric's own, for calling a Scorer directly; no entry point uses the cell's: each takes its
+/// configuration from a FrameSetup (frame_setup.hpp), whose cell is the sensor preset's
+/// (hdl64's 4x64 by default).
 struct MetricConfig {
   int cell_rows = 8;   // a: pixels per cell vertically
   int cell_cols = 64;  // b: pixels per cell horizontally
