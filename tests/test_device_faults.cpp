@@ -25,19 +25,7 @@ namespace {
 
 using vk::FaultPoint;
 
-RangeImage test_image() {
-  ImageGeometry g;
-  g.rows = 16;
-  g.cols = 128;
-  RangeImage im = RangeImage::empty(g);
-  std::mt19937 rng(7);
-  std::uniform_real_distribution<float> r(2.0f, 60.0f), s(0.0f, 1.0f);
-  for (std::size_t i = 0; i < im.range.size(); ++i) {
-    im.range[i] = i % 11 == 0 ? 0.0f : r(rng);
-    im.intensity[i] = s(rng);
-  }
-  return im;
-}
+RangeImage test_image() { return test::random_image(16, 128, 7, 11); }
 
 class DeviceFaults : public ::testing::Test {
  protected:

@@ -18,26 +18,8 @@ bool contains(const std::string& s, const std::string& part) {
   return s.find(part) != std::string::npos;
 }
 
-RangeImage image(unsigned seed) {
-  ImageGeometry g;
-  g.rows = 8;
-  g.cols = 64;
-  RangeImage im = RangeImage::empty(g);
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> r(2.0f, 60.0f), s(0.0f, 1.0f);
-  for (std::size_t i = 0; i < im.range.size(); ++i) {
-    im.range[i] = r(rng);
-    im.intensity[i] = s(rng);
-  }
-  return im;
-}
-
-MetricConfig config() {
-  MetricConfig c;
-  c.cell_rows = 8;
-  c.cell_cols = 32;
-  return c;
-}
+RangeImage image(unsigned seed) { return test::random_image(8, 64, seed); }
+MetricConfig config() { return test::cells_of(8, 32); }
 
 // A fake device: two frames in flight (scored by cpu at start), the call numbered `fail_at`
 // (starts and collects counted together, from 0) fails with `code`.

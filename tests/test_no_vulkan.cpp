@@ -20,31 +20,13 @@ namespace lidarq {
 namespace {
 
 namespace fs = std::filesystem;
+
+RangeImage test_image() { return test::random_image(16, 128, 3, 7); }
+MetricConfig small_cells() { return test::cells_of(8, 32); }
 using namespace std::chrono_literals;
 
 bool contains(const std::string& s, const std::string& part) {
   return s.find(part) != std::string::npos;
-}
-
-RangeImage test_image() {
-  ImageGeometry g;
-  g.rows = 16;
-  g.cols = 128;
-  RangeImage im = RangeImage::empty(g);
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<float> r(2.0f, 60.0f), s(0.0f, 1.0f);
-  for (std::size_t i = 0; i < im.range.size(); ++i) {
-    im.range[i] = i % 7 == 0 ? 0.0f : r(rng);
-    im.intensity[i] = s(rng);
-  }
-  return im;
-}
-
-MetricConfig small_cells() {
-  MetricConfig c;
-  c.cell_rows = 8;
-  c.cell_cols = 32;
-  return c;
 }
 
 class NoVulkan : public ::testing::Test {

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <sstream>
 
 namespace fs = std::filesystem;
@@ -20,6 +21,27 @@ std::string data_path(const std::string& relative) {
 }
 
 bool have_data() { return fs::is_directory(data_path("")); }
+
+RangeImage random_image(int rows, int cols, unsigned seed, int hole_every) {
+  ImageGeometry g;
+  g.rows = rows;
+  g.cols = cols;
+  RangeImage im = RangeImage::empty(g);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> r(2.0f, 60.0f), s(0.0f, 1.0f);
+  for (std::size_t i = 0; i < im.range.size(); ++i) {
+    im.range[i] = hole_every > 0 && i % hole_every == 0 ? 0.0f : r(rng);
+    im.intensity[i] = s(rng);
+  }
+  return im;
+}
+
+MetricConfig cells_of(int a, int b) {
+  MetricConfig c;
+  c.cell_rows = a;
+  c.cell_cols = b;
+  return c;
+}
 
 std::unique_ptr<Scorer> make_checked_scorer(Backend backend,
                                             const std::shared_ptr<ValidationLog>& log) {

@@ -7,6 +7,7 @@
 #include <memory>
 #include <string>
 
+#include "lidarq/range_image.hpp"
 #include "lidarq/scorer.hpp"
 #include "lidarq/validation_log.hpp"
 
@@ -25,6 +26,12 @@ bool have_data();
 /// A scorer of `backend` whose Vulkan instance (if any) reports into `log` (validation on).
 std::unique_ptr<Scorer> make_checked_scorer(Backend backend,
                                             const std::shared_ptr<ValidationLog>& log);
+
+/// A rows x cols image of random ranges (2-60 m) and intensities (0-1), the same for a seed;
+/// with `hole_every` > 0 every hole_every-th pixel has no return.
+RangeImage random_image(int rows, int cols, unsigned seed, int hole_every = 0);
+/// A metric configuration with a x b cells, every other setting its default.
+MetricConfig cells_of(int a, int b);
 
 /// Fails the current test with every message in the log.
 void expect_no_validation_messages(const ValidationLog& log);
