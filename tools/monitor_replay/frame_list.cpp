@@ -11,6 +11,8 @@
 
 #include <fmt/format.h>
 
+#include "lidarq/quote_bytes.hpp"
+
 namespace lidarq::replay {
 
 namespace fs = std::filesystem;
@@ -46,9 +48,10 @@ Result<std::map<std::string, double>> read_timestamps(const std::string& path) {
     double t = 0.0;
     if (!(s >> frame_key >> name >> time_key >> t) || frame_key != "Frame:" || time_key != "Time:")
       return fail(Errc::parse, fmt::format("{}:{}: expected 'Frame: NAME Time: SECONDS', got '{}'",
-                                           path, line_no, line));
+                                           quote_bytes(path), line_no, quote_bytes(line, kQuotedBytes)));
     if (!out.emplace(name, t).second)
-      return fail(Errc::parse, fmt::format("{}:{}: frame {} listed twice", path, line_no, name));
+      return fail(Errc::parse, fmt::format("{}:{}: frame {} listed twice", quote_bytes(path),
+                                           line_no, quote_bytes(name, kQuotedBytes)));
   }
   return out;
 }
@@ -89,14 +92,14 @@ Result<std::vector<TimedFrame>> list_frames(const std::string& dir, const std::s
   for (auto& f : frames) {
     auto it = times->find(f.name);
     if (it == times->end())
-      return fail(Errc::parse, fmt::format("{}: no timestamp for frame {} in {}", f.path, f.name,
-                                           ts_path));
+      return fail(Errc::parse, fmt::format("{}: no timestamp for frame {} in {}", quote_bytes(f.path),
+                                           quote_bytes(f.name), quote_bytes(ts_path)));
     f.timestamp = it->second;
   }
   for (std::size_t i = 1; i < frames.size(); ++i)
     if (frames[i].timestamp < frames[i - 1].timestamp)
-      return fail(Errc::parse, fmt::format("{}: frame {} is timed before frame {}", ts_path,
-                                           frames[i].name, frames[i - 1].name));
+      return fail(Errc::parse, fmt::format("{}: frame {} is timed before frame {}", quote_bytes(ts_path),
+                                           quote_bytes(frames[i].name), quote_bytes(frames[i - 1].name)));
   return frames;
 }
 

@@ -14,6 +14,7 @@
 #include "lidarq/frame_setup.hpp"
 #include "lidarq/io.hpp"
 #include "lidarq/monitor.hpp"
+#include "lidarq/quote_bytes.hpp"
 #include "setup_cli.hpp"
 
 namespace {
@@ -65,7 +66,7 @@ class Printer {
   void print(const MonitorReport& r) {
     stats_.add(r);
     const auto& f = frames_[index_of_sequence_[r.sequence]];
-    if (!r.warning.empty()) std::cerr << kName << ": frame " << f.name << ": " << r.warning << '\n';
+    if (!r.warning.empty()) std::cerr << kName << ": frame " << quote_bytes(f.name) << ": " << r.warning << '\n';
     if (verbose_)
       std::cout << fmt::format(
           "frame {} t={:.3f} score={} state={} backend={} latency_ms={:.2f} scoring_ms={:.2f} "
@@ -154,7 +155,7 @@ int run(CLI::App& app, Options& o) {
     auto frame = read_frame(f.path, setup);
     if (!frame) {
       ++unreadable;
-      std::cerr << kName << ": " << f.path << ": " << frame.error().message << '\n';
+      std::cerr << kName << ": " << quote_bytes(f.path) << ": " << frame.error().message << '\n';
       continue;
     }
     if (!o.fast) {
@@ -169,7 +170,7 @@ int run(CLI::App& app, Options& o) {
         [&](auto&& v) { return mon.submit(std::move(v), f.timestamp); }, std::move(frame).value());
     if (!ok) {
       ++unreadable;
-      std::cerr << kName << ": " << f.path << ": " << ok.error().message << '\n';
+      std::cerr << kName << ": " << quote_bytes(f.path) << ": " << ok.error().message << '\n';
     }
     drain();
   }
