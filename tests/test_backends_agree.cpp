@@ -159,6 +159,10 @@ std::vector<Case> cases() {
   //    times in rows x columns (one past lavapipe's 65,535): I came back as 8.00, not 6.46.
   out.push_back({"8192x2 cells", [] { return sparse_image(8192, 4, 7); }, cells(8192, 2, 0.3),
                  FrameStatus::ok, nullptr});
+  // The audit's own case: 16384 x 2 with one 16384 x 1 cell per column gave I = 23.9 on
+  //    Vulkan against 4.84 from the reference.
+  out.push_back({"16384x1 cells", [] { return sparse_image(16384, 2, 5); }, cells(16384, 1, 0.3),
+                 FrameStatus::ok, nullptr});
   out.push_back({"2x8200 cell: beyond the lane kernels", [] { return sparse_image(2, 8200, 5); },
                  cells(2, 8200, 0.3), FrameStatus::ok, nullptr});
   // A cell whose workgroup kernels would loop past the budget too: refused on lavapipe.

@@ -177,6 +177,7 @@ TEST(CliScore, TheOneDefaultIsTheHdl64Preset) {
   const json e = records(missing.out).at(0);
   EXPECT_EQ(e["status"], "error");
   EXPECT_EQ(e["setup"]["gamma_ref"], 3.0);
+  EXPECT_EQ(e["backend_choice"]["requested"], "reference") << e.dump();  // and the backend
   // --help says what the default is.
   auto help = run_cli("score --help");
   EXPECT_NE(help.out.find("`lidarq score FILE` is `lidarq score --sensor hdl64 FILE`"),

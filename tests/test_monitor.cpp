@@ -965,5 +965,20 @@ TEST(MonitorReplay, BadInputIsOneLineAndANonZeroExit) {
   EXPECT_NE(r.err.find("exit threshold"), std::string::npos) << r.err;
 }
 
+// A frame the monitor refuses (its grid does not fit the cells) takes no sequence number, so
+// the report of the next frame is printed under that frame's own name.
+TEST(MonitorReplay, AFrameTheMonitorRefusesDoesNotShiftTheNames) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(test::temp_dir()) / "refused_frame_drive";
+  fs::create_directories(dir);
+  ASSERT_TRUE(write_npy((dir / "a_bad.npy").string(), test::random_image(30, 2048, 1)).ok());
+  ASSERT_TRUE(write_npy((dir / "b_good.npy").string(), test::random_image(64, 2048, 2)).ok());
+  auto r = run_replay("'" + dir.string() + "' --backend cpu --as-fast-as-possible --verbose");
+  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  EXPECT_NE(r.err.find("a_bad.npy"), std::string::npos) << r.err;
+  EXPECT_NE(r.out.find("frame b_good "), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("frame a_bad "), std::string::npos) << r.out;
+}
+
 }  // namespace
 }  // namespace lidarq

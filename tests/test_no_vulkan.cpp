@@ -176,7 +176,9 @@ TEST_F(NoVulkan, ScanAskedForVulkanWarnsOnceAndRunsOnCpu) {
   ASSERT_NE(first, std::string::npos) << r.err;
   EXPECT_EQ(r.err.find("warning", first + 1), std::string::npos) << "more than once: " << r.err;
   EXPECT_TRUE(contains(r.err, "no_device")) << r.err;
-  for (const auto& rec : records_of(r.out)) {
+  const auto records = records_of(r.out);
+  ASSERT_EQ(records.size(), 2u) << r.out;
+  for (const auto& rec : records) {
     EXPECT_EQ(rec["backend"], "cpu") << rec.dump();
     EXPECT_EQ(rec["backend_choice"]["requested"], "vulkan") << rec.dump();
   }

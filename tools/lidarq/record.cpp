@@ -10,6 +10,11 @@ Json number_or_null(double value) { return std::isfinite(value) ? Json(value) : 
 
 namespace {
 
+void add_backend_choice(Json& record, const BackendChoice& choice) {
+  record["backend_choice"] = {{"requested", to_string(choice.requested)},
+                              {"reason", choice.reason}};
+}
+
 Json numbers_or_nulls(const std::vector<double>& values) {
   Json out = Json::array();
   for (double v : values) out.push_back(number_or_null(v));
@@ -35,9 +40,7 @@ Json frame_record(const std::string& source, const FrameScore& frame, const Poin
   r["points_dropped"] = {{"out_of_fov", counts.out_of_fov}, {"invalid", counts.invalid}};
   r["backend"] = to_string(context.backend);
   r["device"] = context.device;
-  if (context.choice)
-    r["backend_choice"] = {{"requested", to_string(context.choice->requested)},
-                           {"reason", context.choice->reason}};
+  if (context.choice) add_backend_choice(r, *context.choice);
   if (config.gamma_ref)
     r["intensity_multiplier"] = {
         {"gamma_ref", *config.gamma_ref}, {"scale", config.k}, {"mode", to_string(config.intensity)}};
@@ -55,12 +58,14 @@ Json frame_record(const std::string& source, const FrameScore& frame, const Poin
   return r;
 }
 
-Json error_record(const std::string& source, const Error& error, const Json* setup) {
+Json error_record(const std::string& source, const Error& error, const Json* setup,
+                  const BackendChoice* choice) {
   Json r;
   r["source"] = source;
   r["status"] = "error";
   r["error"] = quote_bytes(error.message);  // UTF-8 for the JSON, whatever a path in it holds
   r["error_code"] = errc_name(error.code);
+  if (choice) add_backend_choice(r, *choice);
   if (setup) add_provenance(r, *setup);
   return r;
 }

@@ -37,9 +37,11 @@ struct ScoreContext {
 Json frame_record(const std::string& source, const FrameScore& frame, const PointCounts& counts,
                   const ScoreContext& context);
 
-/// {"source", "status": "error", "error", "error_code", "setup"?, "lidarq_version"?} for a
-/// frame that could not be scored (the setup and version when `setup` is given).
-Json error_record(const std::string& source, const Error& error, const Json* setup = nullptr);
+/// {"source", "status": "error", "error", "error_code", "backend_choice"?, "setup"?,
+/// "lidarq_version"?} for a frame that could not be scored (what --backend became when
+/// `choice` is given, the setup and version when `setup` is).
+Json error_record(const std::string& source, const Error& error, const Json* setup = nullptr,
+                  const BackendChoice* choice = nullptr);
 
 /// Adds "setup" and "lidarq_version" to a record.
 void add_provenance(Json& record, const Json& setup);

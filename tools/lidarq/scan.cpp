@@ -271,7 +271,8 @@ int run_scan(ScanOptions& o) {
       if (!body) std::cerr << "lidarq: " << body.error().message << '\n';
       Json record = sequence_record(
           *next->input,
-          body ? *body : error_record(next->input->path, body.error(), &plan.setup_json));
+          body ? *body : error_record(next->input->path, body.error(), &plan.setup_json,
+                                    &scorer.choice()));
       if (auto ok = journal.append(record); !ok) return fail_run(ok.error());
       records.push_back(std::move(record));
       progress.frame_done();

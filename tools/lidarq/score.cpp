@@ -102,7 +102,8 @@ int run_score(ScoreOptions& o) {
         ++failed;
         std::cerr << "lidarq: " << record.error().message << '\n';
       }
-      auto ok = sink.write(dump(record ? *record : error_record(path, record.error(), &batch.setup_json)));
+      auto ok = sink.write(dump(record ? *record : error_record(path, record.error(), &batch.setup_json,
+                                                                 &scorer.choice())));
       if (!ok) {
         std::cerr << "lidarq: " << ok.error().message << '\n';
         return static_cast<int>(kExitFailed);

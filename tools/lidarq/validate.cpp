@@ -105,6 +105,7 @@ Json comparison_json(const std::string& path, const Comparison& c, const FrameSc
 int run_validate(ValidateOptions& o) {
   auto setup = resolve_frame_inputs(o.inputs, o.files, GridCheck::per_frame);
   if (!setup) return usage_error(setup.error().message);
+  const Json setup_record = setup_json(*setup);  // what made the frames, for error entries
   if (o.tolerance_moran < 0 || o.tolerance_score < 0)
     return usage_error("--tolerance-moran and --tolerance-score must be >= 0");
   // No fallback: a device that fails must show, not be replaced by the host it is checked
@@ -127,7 +128,7 @@ int run_validate(ValidateOptions& o) {
         if (!ref) {
           ++errors;
           std::cerr << "lidarq: " << ref.error().with_context(path).message << '\n';
-          if (o.json) frames.push_back(error_record(path, ref.error()));
+          if (o.json) frames.push_back(error_record(path, ref.error(), &setup_record));
           continue;
         }
         const Comparison c = compare(*dev, *ref, setup->metric, o);

@@ -71,11 +71,12 @@ class Printer {
       std::cout << fmt::format(
           "frame {} t={:.3f} score={} state={} backend={} latency_ms={:.2f} scoring_ms={:.2f} "
           "projection_ms={:.2f}\n",
-          f.name, r.timestamp, score_text(r), to_string(r.state),
+          quote_bytes(f.name), r.timestamp, score_text(r), to_string(r.state),
           r.backend ? to_string(*r.backend) : "none", ms(r.latency), ms(r.scoring), ms(r.projection));
     if (r.state_changed)
       std::cout << fmt::format("state {} -> {} at frame {} t={:.3f} score={}\n",
-                               to_string(r.previous), to_string(r.state), f.name, r.timestamp,
+                               to_string(r.previous), to_string(r.state), quote_bytes(f.name),
+                               r.timestamp,
                                score_text(r));
     std::cout.flush();
   }
@@ -165,9 +166,11 @@ int run(CLI::App& app, Options& o) {
       while (Clock::now() < due)
         if (auto r = mon.wait_for(due - Clock::now())) printer.print(*r);
     }
-    printer.submitted(i);
     Status ok = std::visit(
         [&](auto&& v) { return mon.submit(std::move(v), f.timestamp); }, std::move(frame).value());
+    // Only an accepted frame takes a sequence number; reports are printed on this thread, after
+    // this, so the frame is known by the time its report comes.
+    if (ok) printer.submitted(i);
     if (!ok) {
       ++unreadable;
       std::cerr << kName << ": " << quote_bytes(f.path) << ": " << ok.error().message << '\n';
