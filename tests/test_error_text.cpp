@@ -321,8 +321,10 @@ TEST(ErrorText, CliSaysWhatIsWrongWithTheFileOnOneCleanLine) {
   // A binary file named .csv: its second line is bytes no text has (the first, all
   // non-numbers, would pass as a header line).
   const std::string blob = (dir / "blob\xff.csv").string();
-  put(blob, std::string("\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR,\xff\xfe\x1b[2J\x9b,\x01\x02\n", 30) +
-                "\xc3\x28\x01,\xff,\x80\x81\n");
+  // Its NUL bytes count: the length is the literal's, not strlen's.
+  static constexpr char kPngHead[] =
+      "\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR,\xff\xfe\x1b[2J\x9b,\x01\x02\n";
+  put(blob, std::string(kPngHead, sizeof kPngHead - 1) + "\xc3\x28\x01,\xff,\x80\x81\n");
   struct Case {
     std::string path, shown, problem;
   };
