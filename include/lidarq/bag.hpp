@@ -1,0 +1,14 @@
+#pragma once
+// ROS recordings (ROS 1 .bag, ROS 2 MCAP, rosbag2 SQLite) and the sensor_msgs/PointCloud2
+// messages in them, read without a ROS installation.
+
+#include <string>
+
+namespace lidarq {
+
+/// How ROS recordings are read (CLI: --topic).
+struct BagOptions {
+  std::string topic;  // empty: the only PointCloud2 topic (several: an error listing them)
+};
+
+}  // namespace lidarq
