@@ -11,6 +11,11 @@ packages=(
   libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev libfmt-dev liblzf-dev libpng-dev libtomlplusplus-dev
   clang libclang-rt-14-dev   # libFuzzer targets (tools/fuzz.sh)
+  libpcap0.8-dev             # Velodyne and Ouster packet captures
+  libbz2-dev liblz4-dev libzstd-dev libsqlite3-dev  # ROS bag chunks, MCAP, rosbag2 SQLite
+  python3-rosbag             # the tests write ROS 1 bags with ROS's own writer
+  pybind11-dev python3-pybind11 python3-numpy python3-pytest  # the Python module and its tests
+  python3-dask python3-distributed python3-tqdm python3-pandas  # the fleet job
 )
 missing=()
 for p in "${packages[@]}"; do
