@@ -37,6 +37,9 @@ TEST(FrameSource, PlainFileIsOneFrameEqualToReadFrame) {
   EXPECT_EQ(got.x[1], -3.f);
   EXPECT_EQ(got.intensity[0], 0.25f);
   EXPECT_FALSE((*source)->next().has_value()) << "a plain file holds one frame";
+  auto summary = (*source)->summary_json();
+  ASSERT_TRUE(summary.ok());
+  EXPECT_EQ(*summary, "{\"kind\": \"frame-file\"}");
   fs::remove_all(dir);
 }
 

@@ -19,6 +19,13 @@
 
 namespace lidarq {
 
+/// Something wrong with an input that did not stop it being scored. Records list them as
+/// "warnings": [{"kind", "message"}]; the CLI prints one stderr line per kind per run.
+struct FrameWarning {
+  std::string kind;     // snake_case, stable: "partial_rotation", "missing_packets", ...
+  std::string message;  // one line, for people
+};
+
 /// One frame of a source, with what the record says about where it came from.
 struct SourceFrame {
   Frame frame;                      // points, or a sensor-native range image (captures)
@@ -28,9 +35,9 @@ struct SourceFrame {
   /// "completeness", "topic", "frame_id"); "{}" for none. Made by the source, merged into the
   /// record as it is, so every entry point (CLI, replay, Python) reports the same fields.
   std::string record_fields = "{}";
-  /// One line each: what is wrong with this frame that did not stop it being scored (a partial
-  /// rotation, missing packets). The record lists them under "warnings".
-  std::vector<std::string> warnings;
+  /// What is wrong with this frame that did not stop it being scored (a partial rotation,
+  /// missing packets): the record lists them under "warnings".
+  std::vector<FrameWarning> warnings;
 };
 
 /// A frame that could not be read: its index, and why. The source goes on with the next frame
@@ -62,6 +69,10 @@ class FrameSource {
   /// Skips frames until frame_index `index` is next (render --frame K, resume). The default
   /// reads and drops them; a source with an index may seek.
   virtual Status skip_to(int64_t index);
+  /// What `lidarq info` prints about the whole input, as a JSON object text: at least "kind";
+  /// bags add topics, types, counts and time range, captures sensors, ports and frames. The
+  /// default is {"kind": kind()}. May read the file's index (not the frames).
+  virtual Result<std::string> summary_json();
 };
 
 /// True for names that hold many frames and are read only through open_frame_source

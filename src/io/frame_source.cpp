@@ -63,6 +63,10 @@ Status FrameSource::skip_to(int64_t index) {
   return {};
 }
 
+Result<std::string> FrameSource::summary_json() {
+  return fmt::format("{{\"kind\": \"{}\"}}", kind());
+}
+
 bool is_container_file(const std::string& path) {
   const std::string ext = lower_extension(path);
   if (ext == ".pcap" || ext == ".pcapng" || ext == ".bag" || ext == ".mcap" || ext == ".db3") {
