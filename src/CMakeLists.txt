@@ -63,3 +63,15 @@ if(NOT TARGET lidarq::lzf)
   message(FATAL_ERROR "liblzf not found (Debian: liblzf-dev)")
 endif()
 target_link_libraries(lidarq PRIVATE lidarq::lzf)
+
+# The ROS recordings (src/io/ros): bz2 and lz4 chunks of ROS 1 bags, zstd and lz4 chunks of
+# MCAP and its CRC-32 (zlib), rosbag2's SQLite storage. Debian: libbz2-dev liblz4-dev
+# libzstd-dev zlib1g-dev libsqlite3-dev.
+find_package(BZip2 REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIDARQ_LZ4 REQUIRED IMPORTED_TARGET GLOBAL liblz4)
+pkg_check_modules(LIDARQ_ZSTD REQUIRED IMPORTED_TARGET GLOBAL libzstd)
+target_link_libraries(lidarq PRIVATE BZip2::BZip2 ZLIB::ZLIB SQLite::SQLite3
+                                     PkgConfig::LIDARQ_LZ4 PkgConfig::LIDARQ_ZSTD)

@@ -9,6 +9,9 @@ namespace lidarq {
 /// How ROS recordings are read (CLI: --topic).
 struct BagOptions {
   std::string topic;  // empty: the only PointCloud2 topic (several: an error listing them)
+  /// Opens a recording whose topic cannot be picked (none, or several PointCloud2 topics and
+  /// no `topic`) as a source of no frames, for its summary_json (`lidarq info`).
+  bool summary_only = false;
 };
 
 }  // namespace lidarq

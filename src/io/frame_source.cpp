@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "io/ros/open_bag.hpp"
 #include "lidarq/frame_source.hpp"
 
 namespace lidarq {
@@ -80,7 +81,7 @@ bool is_container_file(const std::string& path) {
 Result<std::unique_ptr<FrameSource>> open_frame_source(const std::string& path,
                                                        const FrameSetup& setup,
                                                        const SourceOptions& options) {
-  (void)options;  // the container readers take theirs from here as they land
+  if (auto bag = ros::open_bag_source(path, options.bag)) return std::move(*bag);
   if (is_container_file(path)) {
     return fail(Errc::unsupported,
                 fmt::format("{}: this build does not read {} files yet", quote_bytes(path),

@@ -1,0 +1,185 @@
+// BagFrameSource: topic selection, PointCloud2 decoding and the records' provenance for every
+// ROS container.
+
+#include "io/ros/bag_source.hpp"
+
+#include <algorithm>
+#include <utility>
+
+#include <fmt/format.h>
+
+namespace lidarq::ros {
+
+namespace {
+
+std::string topic_list(const std::vector<BagTopic>& topics, bool only_clouds) {
+  std::string out;
+  for (const auto& t : topics) {
+    if (only_clouds && !is_pointcloud2_type(t.type)) continue;
+    if (!out.empty()) out += ", ";
+    out += fmt::format("{} ({}, {} messages)", quote_bytes(t.name), quote_bytes(t.type),
+                       t.messages);
+  }
+  return out.empty() ? "none" : out;
+}
+
+Result<BagTopic> pick_topic(const std::vector<BagTopic>& topics, const std::string& wanted) {
+  if (!wanted.empty()) {
+    for (const auto& t : topics) {
+      if (t.name != wanted) continue;
+      if (!is_pointcloud2_type(t.type))
+        return fail(Errc::invalid_argument,
+                    fmt::format("topic {} is {}, not sensor_msgs/PointCloud2", quote_bytes(wanted),
+                                quote_bytes(t.type)));
+      return t;
+    }
+    return fail(Errc::invalid_argument, fmt::format("no topic {} (topics: {})",
+                                                    quote_bytes(wanted), topic_list(topics, false)));
+  }
+  std::vector<const BagTopic*> clouds;
+  for (const auto& t : topics)
+    if (is_pointcloud2_type(t.type)) clouds.push_back(&t);
+  if (clouds.empty())
+    return fail(Errc::invalid_argument, fmt::format("no sensor_msgs/PointCloud2 topic (topics: {})",
+                                                    topic_list(topics, false)));
+  if (clouds.size() > 1)
+    return fail(Errc::invalid_argument,
+                fmt::format("{} PointCloud2 topics, pick one with --topic: {}", clouds.size(),
+                            topic_list(topics, true)));
+  return *clouds.front();
+}
+
+/// Times as integer nanoseconds: exact, where seconds in a double would lose the last digits.
+std::string time_json(const std::optional<int64_t>& ns) {
+  return ns ? std::to_string(*ns) : std::string("null");
+}
+
+class BagFrameSource final : public FrameSource {
+ public:
+  BagFrameSource(std::unique_ptr<MessageReader> reader, std::string path,
+                 std::vector<BagTopic> topics, std::optional<BagTopic> topic)
+      : reader_(std::move(reader)),
+        path_(std::move(path)),
+        topics_(std::move(topics)),
+        done_(!topic),
+        topic_(topic.value_or(BagTopic{})) {}
+
+  std::optional<Result<SourceFrame>> next() override {
+    if (done_) return std::nullopt;
+    auto msg = reader_->next();
+    if (!msg) {
+      const bool fatal = reader_->fatal();
+      if (fatal) done_ = true;
+      std::string fields = topic_fields();
+      if (fatal) {
+        fields.pop_back();
+        fields += fmt::format(", \"stopped_at_byte\": {}}}", reader_->position());
+      }
+      return error(msg.error(), fatal, std::move(fields));
+    }
+    if (!msg->has_value()) {
+      done_ = true;
+      return std::nullopt;
+    }
+    const int64_t index = index_++;
+    auto cloud_msg = parse_pointcloud2((*msg)->data, topic_.encoding);
+    Result<PointCloud> cloud = cloud_msg ? decode_pointcloud2(*cloud_msg) : cloud_msg.error();
+    if (!cloud) return error(cloud.error(), false, topic_fields(), index);
+    SourceFrame out;
+    out.frame = std::move(cloud).value();
+    out.frame_index = index;
+    const int64_t ns = cloud_msg->stamp_ns();
+    out.timestamp = static_cast<double>(cloud_msg->stamp_sec) + cloud_msg->stamp_nsec * 1e-9;
+    // The double loses nanoseconds at epoch times: stamp_ns keeps them exactly.
+    out.record_fields = fmt::format(R"({{"topic": {}, "frame_id": {}, "stamp_ns": {}}})",
+                                    json_string(topic_.name), json_string(cloud_msg->frame_id), ns);
+    return Result<SourceFrame>(std::move(out));
+  }
+
+  const std::optional<SourceError>& last_error() const override { return error_; }
+  std::string kind() const override { return reader_->kind(); }
+
+  Result<std::string> summary_json() override {
+    std::string topics;
+    int64_t total = 0;
+    std::optional<int64_t> start, end;
+    for (const auto& t : topics_) {
+      if (!topics.empty()) topics += ", ";
+      topics += fmt::format(R"({{"topic": {}, "type": {}, "messages": {}, "start_ns": {}, "end_ns": {}}})",
+                            json_string(t.name), json_string(t.type), t.messages,
+                            time_json(t.start_ns), time_json(t.end_ns));
+      total += t.messages;
+      if (t.start_ns) start = start ? std::min(*start, *t.start_ns) : *t.start_ns;
+      if (t.end_ns) end = end ? std::max(*end, *t.end_ns) : *t.end_ns;
+    }
+    std::string duration = "null";
+    if (start && end) duration = time_json(*end - *start);
+    std::string extra = reader_->summary_members();
+    if (!extra.empty()) extra = ", " + extra;
+    return fmt::format(
+        R"({{"kind": {}, "path": {}, "topic": {}, "messages": {}, "start_ns": {}, "end_ns": {}, )"
+        R"("duration_ns": {}{}, "topics": [{}]}})",
+        json_string(kind()), json_string(path_), topic_.name.empty() ? "null" : json_string(topic_.name), total,
+        time_json(start),
+        time_json(end), duration, extra, topics);
+  }
+
+ private:
+  std::string topic_fields() const {
+    return fmt::format(R"({{"topic": {}}})", json_string(topic_.name));
+  }
+
+  Result<SourceFrame> error(const Error& e, bool fatal, std::string fields,
+                            std::optional<int64_t> index = std::nullopt) {
+    const int64_t at = index.value_or(index_);
+    Error out = e;
+    out.message = fmt::format("{}: topic {}: message {}: {}", quote_bytes(path_),
+                              quote_bytes(topic_.name), at, e.message);
+    error_ = SourceError{at, out, fatal, std::move(fields)};
+    return out;
+  }
+
+  std::unique_ptr<MessageReader> reader_;
+  std::string path_;
+  std::vector<BagTopic> topics_;
+  bool done_;  // set from the start when no topic was picked (summary only)
+  BagTopic topic_;
+  int64_t index_ = 0;
+  std::optional<SourceError> error_;
+};
+
+}  // namespace
+
+std::string json_string(std::string_view s) {
+  const std::string q = quote_bytes(std::string(s));
+  std::string out = "\"";
+  for (unsigned char c : q) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += static_cast<char>(c);
+    } else if (c < 0x20) {
+      out += fmt::format("\\u{:04x}", c);
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  return out + "\"";
+}
+
+Result<std::unique_ptr<FrameSource>> make_bag_source(std::unique_ptr<MessageReader> reader,
+                                                     const std::string& path,
+                                                     const BagOptions& options) {
+  auto topics = reader->topics();
+  if (!topics) return topics.error().with_context(path);
+  auto topic = pick_topic(*topics, options.topic);
+  if (!topic && options.summary_only) {
+    return std::unique_ptr<FrameSource>(std::make_unique<BagFrameSource>(
+        std::move(reader), path, std::move(topics).value(), std::nullopt));
+  }
+  if (!topic) return topic.error().with_context(path);
+  if (auto selected = reader->select(*topic); !selected) return selected.error().with_context(path);
+  return std::unique_ptr<FrameSource>(std::make_unique<BagFrameSource>(
+      std::move(reader), path, std::move(topics).value(), std::move(topic).value()));
+}
+
+}  // namespace lidarq::ros

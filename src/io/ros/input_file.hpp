@@ -1,0 +1,34 @@
+#pragma once
+// A file read by offset (pread), so the container readers hold only the record or chunk they
+// are on, never the file: a 10 GB bag is read in the memory of its largest chunk.
+
+#include <cstdint>
+#include <string>
+
+#include "lidarq/result.hpp"
+
+namespace lidarq::ros {
+
+class InputFile {
+ public:
+  InputFile() = default;
+  InputFile(const InputFile&) = delete;
+  InputFile& operator=(const InputFile&) = delete;
+  InputFile(InputFile&& other) noexcept;
+  InputFile& operator=(InputFile&& other) noexcept;
+  ~InputFile();
+
+  /// Opens `path` for reading; errors say what the system said.
+  static Result<InputFile> open(const std::string& path);
+
+  uint64_t size() const { return size_; }
+  /// Reads exactly n bytes at `offset` into `out` (resized); an error past the end says
+  /// "truncated" and where.
+  Status read_at(uint64_t offset, uint64_t n, std::string& out) const;
+
+ private:
+  int fd_ = -1;
+  uint64_t size_ = 0;
+};
+
+}  // namespace lidarq::ros

@@ -1,0 +1,431 @@
+// The MCAP reader. Every record is `uint8 opcode, uint64 length, content`; strings are
+// `uint32 length, bytes`, maps `uint32 byte length, entries`.
+
+#include "io/ros/mcap.hpp"
+
+#include <algorithm>
+#include <map>
+#include <set>
+#include <utility>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "io/ros/byte_cursor.hpp"
+#include "io/ros/decompress.hpp"
+#include "io/ros/input_file.hpp"
+
+namespace lidarq::ros {
+
+namespace {
+
+enum Op : uint8_t {
+  kHeader = 0x01,
+  kFooter = 0x02,
+  kSchema = 0x03,
+  kChannel = 0x04,
+  kMessage = 0x05,
+  kChunk = 0x06,
+  kChunkIndex = 0x08,
+  kStatistics = 0x0B,
+  kDataEnd = 0x0F,
+};
+
+constexpr uint64_t kFooterRecord = 1 + 8 + 8 + 8 + 4;
+// The summary is read whole: a 10 GB file's is a few hundred kilobytes.
+constexpr uint64_t kMaxSummary = uint64_t{64} << 20;
+
+std::string_view string_field(ByteCursor& c) {
+  const uint32_t n = c.u32();
+  return c.bytes(n);
+}
+
+struct Channel {
+  std::string topic, encoding;
+  uint16_t schema = 0;
+};
+
+struct Stats {
+  int64_t messages = 0;
+  std::optional<int64_t> start, end;
+  void add(int64_t n, int64_t t0, int64_t t1) {
+    messages += n;
+    start = start ? std::min(*start, t0) : t0;
+    end = end ? std::max(*end, t1) : t1;
+  }
+};
+
+class McapReader final : public MessageReader {
+ public:
+  explicit McapReader(InputFile file) : file_(std::move(file)) {}
+
+  Status open() {
+    std::string magic;
+    LIDARQ_TRY(file_.read_at(0, kMcapMagic.size(), magic));
+    if (magic != kMcapMagic) return fail(Errc::parse, "not an MCAP file (no MCAP magic)");
+    summary_ = read_summary();
+    if (!summary_) {
+      schemas_.clear();
+      channels_.clear();
+      stats_.clear();
+      chunk_channels_.clear();
+      scan();
+    }
+    return {};
+  }
+
+  std::string kind() const override { return "mcap"; }
+
+  Result<std::vector<BagTopic>> topics() override {
+    std::map<std::string, BagTopic> by_name;
+    for (const auto& [id, c] : channels_) {
+      auto& t = by_name[c.topic];
+      t.name = c.topic;
+      auto s = schemas_.find(c.schema);
+      t.type = s != schemas_.end() ? s->second : "";
+      t.encoding = c.encoding == "ros1" ? MessageEncoding::ros1 : MessageEncoding::cdr;
+      auto st = stats_.find(id);
+      if (st == stats_.end()) continue;
+      t.messages += st->second.messages;
+      if (st->second.start)
+        t.start_ns = t.start_ns ? std::min(*t.start_ns, *st->second.start) : *st->second.start;
+      if (st->second.end) t.end_ns = t.end_ns ? std::max(*t.end_ns, *st->second.end) : *st->second.end;
+    }
+    std::vector<BagTopic> out;
+    for (auto& [name, t] : by_name) out.push_back(std::move(t));
+    return out;
+  }
+
+  Status select(const BagTopic& topic) override {
+    selected_.clear();
+    for (const auto& [id, c] : channels_) {
+      if (c.topic != topic.name) continue;
+      if (c.encoding != "cdr" && c.encoding != "ros1")
+        return fail(Errc::unsupported,
+                    fmt::format("topic {} has message encoding '{}' (lidarq reads cdr and ros1)",
+                                quote_bytes(topic.name), quote_bytes(c.encoding)));
+      selected_.insert(id);
+    }
+    topic_ = topic.name;
+    pos_ = kMcapMagic.size();
+    chunk_.clear();
+    chunk_off_ = 0;
+    return {};
+  }
+
+  Result<std::optional<BagMessage>> next() override {
+    fatal_ = false;
+    while (true) {
+      if (chunk_off_ < chunk_.size()) {
+        auto msg = next_record_in(chunk_, chunk_off_);
+        if (!msg) {
+          chunk_.clear();
+          chunk_off_ = 0;
+          return msg.error();
+        }
+        if (*msg) return msg;
+        continue;
+      }
+      if (done_reading_ || pos_ >= file_.size()) return std::optional<BagMessage>();
+      const uint64_t at = pos_;
+      uint8_t op = 0;
+      uint64_t len = 0;
+      if (auto st = record_head(at, op, len); !st) return fatal_error(st.error(), at);
+      const uint64_t content = at + 9;
+      pos_ = content + len;
+      if (op == kDataEnd || op == kFooter) {
+        done_reading_ = true;
+        return std::optional<BagMessage>();
+      }
+      if (op == kMessage) {
+        if (len < 22) return fatal_error(fail(Errc::parse, "message record shorter than 22 bytes"), at);
+        if (auto st = file_.read_at(content, 2, record_); !st) return fatal_error(st.error(), at);
+        if (!selected_.count(ByteCursor(record_).u16())) continue;
+        if (auto st = file_.read_at(content, len, record_); !st) return fatal_error(st.error(), at);
+        std::size_t off = 0;
+        return message_of(record_, off, len);
+      }
+      if (op == kSchema || op == kChannel) {
+        if (auto st = file_.read_at(content, len, record_); !st) return fatal_error(st.error(), at);
+        ByteCursor c(record_);
+        define(op, c);
+        continue;
+      }
+      if (op == kChunk) {
+        if (summary_ && !chunk_has_topic(at)) continue;
+        if (len > kMaxChunkBytes)
+          return fail(Errc::parse, fmt::format("chunk at byte {} claims {} bytes", at, len));
+        if (auto st = file_.read_at(content, len, record_); !st) return fatal_error(st.error(), at);
+        if (auto st = load_chunk(record_); !st)
+          return fail(st.error().code, fmt::format("chunk at byte {}: {}", at, st.error().message));
+      }
+    }
+  }
+
+  bool fatal() const override { return fatal_; }
+  uint64_t position() const override { return pos_; }
+
+  std::string summary_members() override {
+    std::string compression;
+    for (const auto& c : compressions_)
+      compression += (compression.empty() ? "" : ", ") + json_string(c);
+    return fmt::format(R"("summary": {}, "chunks": {}, "compression": [{}], "bytes": {})",
+                       summary_ ? "true" : "false", chunk_count_, compression, file_.size());
+  }
+
+ private:
+  Status record_head(uint64_t at, uint8_t& op, uint64_t& len) {
+    LIDARQ_TRY(file_.read_at(at, 9, head_));
+    ByteCursor c(head_);
+    op = c.u8();
+    len = c.u64();
+    if (len > file_.size() - at - 9)
+      return fail(Errc::parse, fmt::format("truncated: the record at byte {} ({} bytes) ends past "
+                                           "the end of the file ({} bytes)", at, len, file_.size()));
+    return {};
+  }
+
+  Error fatal_error(const Error& e, uint64_t at) {
+    fatal_ = true;
+    pos_ = at;
+    done_reading_ = true;
+    return fail(e.code, fmt::format("record at byte {}: {}", at, e.message));
+  }
+
+  /// Records a schema or channel definition.
+  void define(uint8_t op, ByteCursor& c) {
+    if (op == kSchema) {
+      const uint16_t id = c.u16();
+      std::string_view name = string_field(c);
+      if (c.ok() && id != 0) schemas_[id] = std::string(name);
+    } else {
+      Channel ch;
+      const uint16_t id = c.u16();
+      ch.schema = c.u16();
+      ch.topic = std::string(string_field(c));
+      ch.encoding = std::string(string_field(c));
+      if (!c.ok()) return;
+      if (!topic_.empty() && ch.topic == topic_ && (ch.encoding == "cdr" || ch.encoding == "ros1"))
+        selected_.insert(id);
+      channels_[id] = std::move(ch);
+    }
+  }
+
+  /// A message record's content (at `off` in `bytes`, `len` long) if its channel is selected.
+  Result<std::optional<BagMessage>> message_of(std::string_view bytes, std::size_t off, uint64_t len) {
+    ByteCursor c(bytes.substr(off, len));
+    const uint16_t channel = c.u16();
+    c.u32();  // sequence
+    const uint64_t log_time = c.u64();
+    c.u64();  // publish_time
+    if (!c.ok()) return fail(Errc::parse, "message record shorter than 22 bytes");
+    if (!selected_.count(channel)) return std::optional<BagMessage>();
+    return std::optional<BagMessage>(BagMessage{static_cast<int64_t>(log_time), c.rest()});
+  }
+
+  /// The next record of a decompressed chunk: a message of the topic, or nothing.
+  Result<std::optional<BagMessage>> next_record_in(std::string_view bytes, std::size_t& off) {
+    ByteCursor c(bytes.substr(off));
+    const uint8_t op = c.u8();
+    const uint64_t len = c.u64();
+    if (!c.ok() || len > c.left())
+      return fail(Errc::parse, "a record inside a chunk passes the chunk's end");
+    const std::size_t content = off + 9;
+    off = content + len;
+    if (op == kMessage) return message_of(bytes, content, len);
+    if (op == kSchema || op == kChannel) {
+      ByteCursor d(bytes.substr(content, len));
+      define(op, d);
+    }
+    return std::optional<BagMessage>();
+  }
+
+  /// Checks and decompresses a chunk record's content into chunk_.
+  Status load_chunk(std::string_view content) {
+    ByteCursor c(content);
+    c.u64();  // message_start_time
+    c.u64();  // message_end_time
+    const uint64_t size = c.u64();
+    const uint32_t crc = c.u32();
+    const std::string method(string_field(c));
+    const uint64_t n = c.u64();
+    std::string_view records = c.bytes(n);
+    if (!c.ok()) return fail(Errc::parse, "chunk record shorter than its fields say");
+    compressions_.insert(method.empty() ? "none" : method);
+    chunk_off_ = 0;
+    LIDARQ_TRY(decompress(method, records, size, chunk_));
+    if (crc != 0 && crc32(chunk_) != crc) {
+      chunk_.clear();
+      return fail(Errc::parse, fmt::format("CRC {:08x} of the uncompressed records is not the "
+                                           "chunk's {:08x}", crc32(chunk_), crc));
+    }
+    return {};
+  }
+
+  bool chunk_has_topic(uint64_t at) const {
+    auto it = chunk_channels_.find(at);
+    if (it == chunk_channels_.end()) return true;
+    return std::any_of(it->second.begin(), it->second.end(),
+                       [&](uint16_t c) { return selected_.count(c) > 0; });
+  }
+
+  /// Reads the footer and summary section; false when there is none, it does not pass its CRC
+  /// or it has no statistics (then the data section is scanned).
+  bool read_summary() {
+    const uint64_t size = file_.size();
+    if (size < 2 * kMcapMagic.size() + kFooterRecord) return false;
+    const uint64_t footer = size - kMcapMagic.size() - kFooterRecord;
+    std::string bytes;
+    if (!file_.read_at(footer, kFooterRecord + kMcapMagic.size(), bytes)) return false;
+    ByteCursor f(bytes);
+    if (f.u8() != kFooter || f.u64() != 20) return false;
+    const uint64_t start = f.u64();
+    f.u64();  // summary_offset_start
+    const uint32_t crc = f.u32();
+    if (bytes.substr(kFooterRecord) != kMcapMagic) return false;
+    if (start == 0 || start < kMcapMagic.size() || start > footer || footer - start > kMaxSummary)
+      return false;
+    std::string summary;
+    if (!file_.read_at(start, footer - start, summary)) return false;
+    if (crc != 0 && crc32(std::string_view(bytes).substr(0, 1 + 8 + 8 + 8), crc32(summary)) != crc) {
+      summary_crc_failed_ = true;
+      return false;
+    }
+    bool have_stats = false;
+    ByteCursor c(summary);
+    while (c.left() > 0) {
+      const uint8_t op = c.u8();
+      const uint64_t len = c.u64();
+      if (!c.ok() || len > c.left()) return false;
+      ByteCursor r(c.bytes(len));
+      if (op == kSchema || op == kChannel) define(op, r);
+      if (op == kStatistics) have_stats = read_statistics(r);
+      if (op == kChunkIndex && !read_chunk_index(r)) return false;
+    }
+    return have_stats;
+  }
+
+  bool read_statistics(ByteCursor& r) {
+    r.u64();  // message_count
+    r.u16();  // schema_count
+    r.u32();  // channel_count
+    r.u32();  // attachment_count
+    r.u32();  // metadata_count
+    chunk_count_ = r.u32();
+    const auto t0 = static_cast<int64_t>(r.u64());
+    const auto t1 = static_cast<int64_t>(r.u64());
+    const uint32_t n = r.u32();
+    ByteCursor m(r.bytes(n));
+    while (r.ok() && m.left() > 0) {
+      const uint16_t ch = m.u16();
+      const uint64_t count = m.u64();
+      if (!m.ok()) return false;
+      stats_[ch].messages += static_cast<int64_t>(count);
+    }
+    // Per topic, the time range of the chunks that hold it (chunk indexes); else the file's.
+    for (auto& [ch, s] : stats_) {
+      if (!s.start) s.start = t0;
+      if (!s.end) s.end = t1;
+    }
+    return r.ok();
+  }
+
+  bool read_chunk_index(ByteCursor& r) {
+    const auto t0 = static_cast<int64_t>(r.u64());
+    const auto t1 = static_cast<int64_t>(r.u64());
+    const uint64_t offset = r.u64();
+    r.u64();  // chunk_length
+    const uint32_t n = r.u32();
+    ByteCursor m(r.bytes(n));
+    r.u64();  // message_index_length
+    const std::string_view method = string_field(r);
+    if (!r.ok()) return false;
+    compressions_.insert(method.empty() ? "none" : std::string(method));
+    auto& channels = chunk_channels_[offset];
+    while (m.left() > 0) {
+      const uint16_t ch = m.u16();
+      m.u64();
+      if (!m.ok()) return false;
+      channels.insert(ch);
+      auto& s = stats_[ch];
+      s.start = s.start ? std::min(*s.start, t0) : t0;
+      s.end = s.end ? std::max(*s.end, t1) : t1;
+    }
+    return true;
+  }
+
+  /// Without a usable summary: every record, chunks decompressed, for definitions and counts.
+  /// A cut or corrupt tail ends the scan; reading the messages reports it.
+  void scan() {
+    uint64_t pos = kMcapMagic.size();
+    while (pos < file_.size()) {
+      uint8_t op = 0;
+      uint64_t len = 0;
+      if (!record_head(pos, op, len)) return;
+      const uint64_t content = pos + 9;
+      pos = content + len;
+      if (op == kDataEnd || op == kFooter) return;
+      if (op != kSchema && op != kChannel && op != kMessage && op != kChunk) continue;
+      if (op == kChunk && len > kMaxChunkBytes) continue;
+      if (!file_.read_at(content, len, record_)) return;
+      if (op == kChunk) {
+        ++chunk_count_;
+        if (!load_chunk(record_)) continue;
+        std::size_t off = 0;
+        while (off < chunk_.size()) {
+          ByteCursor c(std::string_view(chunk_).substr(off));
+          const uint8_t iop = c.u8();
+          const uint64_t ilen = c.u64();
+          if (!c.ok() || ilen > c.left()) break;
+          ByteCursor d(std::string_view(chunk_).substr(off + 9, ilen));
+          off += 9 + ilen;
+          count_or_define(iop, d);
+        }
+        chunk_.clear();
+        chunk_off_ = 0;
+      } else {
+        ByteCursor d(record_);
+        count_or_define(op, d);
+      }
+    }
+  }
+
+  void count_or_define(uint8_t op, ByteCursor& d) {
+    if (op == kSchema || op == kChannel) define(op, d);
+    if (op != kMessage) return;
+    const uint16_t ch = d.u16();
+    d.u32();
+    const auto t = static_cast<int64_t>(d.u64());
+    if (d.ok()) stats_[ch].add(1, t, t);
+  }
+
+  InputFile file_;
+  bool summary_ = false;
+  bool summary_crc_failed_ = false;
+  std::map<uint16_t, std::string> schemas_;
+  std::map<uint16_t, Channel> channels_;
+  std::map<uint16_t, Stats> stats_;
+  std::map<uint64_t, std::set<uint16_t>> chunk_channels_;
+  std::set<std::string> compressions_;
+  int64_t chunk_count_ = 0;
+
+  std::string topic_;
+  std::set<uint16_t> selected_;
+  uint64_t pos_ = 0;
+  bool done_reading_ = false;
+  bool fatal_ = false;
+  std::string head_, record_, chunk_;
+  std::size_t chunk_off_ = 0;
+};
+
+}  // namespace
+
+Result<std::unique_ptr<MessageReader>> open_mcap(const std::string& path) {
+  auto file = InputFile::open(path);
+  if (!file) return file.error();
+  auto reader = std::make_unique<McapReader>(std::move(file).value());
+  LIDARQ_TRY(reader->open());
+  return std::unique_ptr<MessageReader>(std::move(reader));
+}
+
+}  // namespace lidarq::ros

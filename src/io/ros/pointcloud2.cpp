@@ -1,0 +1,231 @@
+// sensor_msgs/PointCloud2 in both serializations (ROS 1: packed little-endian; ROS 2: CDR with
+// its 4-byte encapsulation header and natural alignment), and the field decoding shared by
+// every container.
+
+#include "io/ros/pointcloud2.hpp"
+
+#include <array>
+#include <limits>
+#include <optional>
+
+#include <fmt/format.h>
+
+#include "io/ros/byte_cursor.hpp"
+#include "io/scalar.hpp"
+
+namespace lidarq::ros {
+
+namespace {
+
+// A corrupt length must not make us allocate: no real cloud has more fields than this.
+constexpr uint32_t kMaxFields = 1024;
+constexpr uint32_t kMaxName = 4096;
+
+std::optional<io::Scalar> scalar_of(uint8_t datatype) {
+  switch (datatype) {
+    case 1: return io::Scalar::i8;
+    case 2: return io::Scalar::u8;
+    case 3: return io::Scalar::i16;
+    case 4: return io::Scalar::u16;
+    case 5: return io::Scalar::i32;
+    case 6: return io::Scalar::u32;
+    case 7: return io::Scalar::f32;
+    case 8: return io::Scalar::f64;
+    default: return std::nullopt;
+  }
+}
+
+/// A ROS 1 string: uint32 length, bytes.
+std::string ros1_string(ByteCursor& c) {
+  const uint32_t n = c.u32();
+  if (n > c.left()) {
+    c.skip(n);
+    return {};
+  }
+  return std::string(c.bytes(n));
+}
+
+/// A CDR string: aligned uint32 length counting the NUL, the bytes, the NUL.
+std::string cdr_string(ByteCursor& c, std::size_t origin) {
+  c.align(4, origin);
+  const uint32_t n = c.u32();
+  if (n > c.left()) {
+    c.skip(n);
+    return {};
+  }
+  std::string_view s = c.bytes(n);
+  if (!s.empty() && s.back() == '\0') s.remove_suffix(1);
+  return std::string(s);
+}
+
+Result<PointCloud2Msg> parse_ros1(std::string_view bytes) {
+  ByteCursor c(bytes);
+  PointCloud2Msg m;
+  c.u32();  // seq
+  m.stamp_sec = c.u32();
+  m.stamp_nsec = c.u32();
+  m.frame_id = ros1_string(c);
+  m.height = c.u32();
+  m.width = c.u32();
+  const uint32_t nfields = c.u32();
+  if (!c.ok()) return fail(Errc::parse, "PointCloud2 message ends inside its header");
+  if (nfields > kMaxFields || nfields > c.left() / 13)
+    return fail(Errc::parse, fmt::format("PointCloud2 claims {} fields", nfields));
+  m.fields.resize(nfields);
+  for (auto& f : m.fields) {
+    f.name = ros1_string(c);
+    f.offset = c.u32();
+    f.datatype = c.u8();
+    f.count = c.u32();
+  }
+  m.is_bigendian = c.u8() != 0;
+  m.point_step = c.u32();
+  m.row_step = c.u32();
+  const uint32_t ndata = c.u32();
+  m.data = c.bytes(ndata);
+  m.is_dense = c.u8() != 0;
+  if (!c.ok()) return fail(Errc::parse, "PointCloud2 message is shorter than its lengths say");
+  return m;
+}
+
+Result<PointCloud2Msg> parse_cdr(std::string_view bytes) {
+  if (bytes.size() < 4) return fail(Errc::parse, "CDR message shorter than its 4-byte header");
+  const auto kind = static_cast<uint8_t>(bytes[1]);
+  if (bytes[0] != 0 || kind > 1)
+    return fail(Errc::parse, fmt::format("CDR encapsulation {:#04x}{:02x} is not CDR_BE/CDR_LE",
+                                         static_cast<uint8_t>(bytes[0]), kind));
+  ByteCursor c(bytes, kind == 0);
+  c.skip(4);
+  const std::size_t o = 4;  // alignment counts from after the encapsulation header
+  PointCloud2Msg m;
+  m.stamp_sec = c.i32();
+  m.stamp_nsec = c.u32();
+  m.frame_id = cdr_string(c, o);
+  c.align(4, o);
+  m.height = c.u32();
+  m.width = c.u32();
+  const uint32_t nfields = c.u32();
+  if (!c.ok()) return fail(Errc::parse, "PointCloud2 message ends inside its header");
+  if (nfields > kMaxFields || nfields > c.left() / 13)
+    return fail(Errc::parse, fmt::format("PointCloud2 claims {} fields", nfields));
+  m.fields.resize(nfields);
+  for (auto& f : m.fields) {
+    f.name = cdr_string(c, o);
+    c.align(4, o);
+    f.offset = c.u32();
+    f.datatype = c.u8();
+    c.align(4, o);
+    f.count = c.u32();
+  }
+  m.is_bigendian = c.u8() != 0;
+  c.align(4, o);
+  m.point_step = c.u32();
+  m.row_step = c.u32();
+  const uint32_t ndata = c.u32();
+  m.data = c.bytes(ndata);
+  m.is_dense = c.u8() != 0;
+  if (!c.ok()) return fail(Errc::parse, "PointCloud2 message is shorter than its lengths say");
+  for (const auto& f : m.fields)
+    if (f.name.size() > kMaxName) return fail(Errc::parse, "PointCloud2 field name too long");
+  return m;
+}
+
+/// A field the decoder reads: where it is in a point and how to load it.
+struct Slot {
+  uint32_t offset = 0;
+  io::Scalar type = io::Scalar::f32;
+  bool present = false;
+};
+
+/// The first field of `names` that the message has.
+template <std::size_t N>
+Result<Slot> find_slot(const PointCloud2Msg& m, const std::array<std::string_view, N>& names) {
+  for (std::string_view want : names) {
+    for (const auto& f : m.fields) {
+      if (f.name != want) continue;
+      auto t = scalar_of(f.datatype);
+      if (!t) return fail(Errc::parse, fmt::format("field '{}' has unknown datatype {}",
+                                                   quote_bytes(f.name), f.datatype));
+      return Slot{f.offset, *t, true};
+    }
+  }
+  return Slot{};
+}
+
+}  // namespace
+
+bool is_pointcloud2_type(std::string_view type) {
+  return type == "sensor_msgs/PointCloud2" || type == "sensor_msgs/msg/PointCloud2";
+}
+
+Result<PointCloud2Msg> parse_pointcloud2(std::string_view bytes, MessageEncoding encoding) {
+  return encoding == MessageEncoding::ros1 ? parse_ros1(bytes) : parse_cdr(bytes);
+}
+
+Result<PointCloud> decode_pointcloud2(const PointCloud2Msg& m) {
+  // Every field is checked, read or not: a layout that lies about one cannot be trusted.
+  for (const auto& f : m.fields) {
+    auto t = scalar_of(f.datatype);
+    if (!t)
+      return fail(Errc::parse, fmt::format("field '{}' has unknown datatype {}",
+                                           quote_bytes(f.name), f.datatype));
+    const uint64_t end = uint64_t{f.offset} + uint64_t{io::size_of(*t)} * std::max(f.count, 1u);
+    if (end > m.point_step)
+      return fail(Errc::parse,
+                  fmt::format("field '{}' (offset {}, {} x {} bytes) passes point_step {}",
+                              quote_bytes(f.name), f.offset, std::max(f.count, 1u),
+                              io::size_of(*t), m.point_step));
+  }
+  const uint64_t row_bytes = uint64_t{m.width} * m.point_step;
+  if (m.height > 0 && m.width > 0 && row_bytes > m.row_step)
+    return fail(Errc::parse, fmt::format("row_step {} is less than width {} x point_step {}",
+                                         m.row_step, m.width, m.point_step));
+  const uint64_t need = uint64_t{m.row_step} * m.height;
+  if (m.data.size() < need)
+    return fail(Errc::parse,
+                fmt::format("data is {} bytes, shorter than row_step {} x height {} = {}",
+                            m.data.size(), m.row_step, m.height, need));
+
+  auto x = find_slot(m, std::array<std::string_view, 1>{"x"});
+  auto y = find_slot(m, std::array<std::string_view, 1>{"y"});
+  auto z = find_slot(m, std::array<std::string_view, 1>{"z"});
+  auto in = find_slot(m, std::array<std::string_view, 3>{"intensity", "reflectivity", "i"});
+  auto ring = find_slot(m, std::array<std::string_view, 3>{"ring", "channel", "laser_id"});
+  for (auto* s : {&x, &y, &z, &in, &ring})
+    if (!*s) return s->error();
+  if (!x->present || !y->present || !z->present)
+    return fail(Errc::parse, "PointCloud2 has no x, y and z fields");
+
+  const std::size_t n = static_cast<std::size_t>(m.width) * m.height;
+  const bool organized = m.height > 1;
+  const bool has_ring = ring->present || (organized && m.height <= 65536);
+  PointCloud cloud;
+  cloud.x.resize(n);
+  cloud.y.resize(n);
+  cloud.z.resize(n);
+  cloud.intensity.resize(n);
+  if (has_ring) cloud.ring.resize(n);
+  const bool swap = m.is_bigendian;  // the host is little-endian (scalar.hpp)
+  std::size_t k = 0;
+  for (uint32_t row = 0; row < m.height; ++row) {
+    const char* p = m.data.data() + static_cast<std::size_t>(row) * m.row_step;
+    for (uint32_t col = 0; col < m.width; ++col, ++k, p += m.point_step) {
+      cloud.x[k] = io::load_float(p + x->offset, x->type, swap);
+      cloud.y[k] = io::load_float(p + y->offset, y->type, swap);
+      cloud.z[k] = io::load_float(p + z->offset, z->type, swap);
+      cloud.intensity[k] = in->present ? io::load_float(p + in->offset, in->type, swap) : 0.0f;
+      if (!has_ring) continue;
+      if (ring->present) {
+        const double r = io::load_double(p + ring->offset, ring->type, swap);
+        if (!(r >= 0 && r <= std::numeric_limits<uint16_t>::max()))
+          return fail(Errc::parse, fmt::format("point {}: ring {} is not in [0, 65535]", k, r));
+        cloud.ring[k] = static_cast<uint16_t>(r);
+      } else {
+        cloud.ring[k] = static_cast<uint16_t>(row);
+      }
+    }
+  }
+  return cloud;
+}
+
+}  // namespace lidarq::ros

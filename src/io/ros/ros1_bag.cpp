@@ -1,0 +1,411 @@
+// The ROS 1 bag reader. Records are `uint32 header_len, header, uint32 data_len, data`; a
+// header is a list of `uint32 len, name=value` fields, `op` saying which record it is.
+
+#include "io/ros/ros1_bag.hpp"
+
+#include <algorithm>
+#include <map>
+#include <set>
+#include <utility>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "io/ros/byte_cursor.hpp"
+#include "io/ros/decompress.hpp"
+#include "io/ros/input_file.hpp"
+
+namespace lidarq::ros {
+
+namespace {
+
+constexpr std::string_view kMagic = "#ROSBAG V2.0\n";
+constexpr uint32_t kMaxHeader = 1u << 20;  // headers are a few hundred bytes
+
+enum Op : uint8_t {
+  kMessage = 0x02,
+  kBagHeader = 0x03,
+  kIndexData = 0x04,
+  kChunk = 0x05,
+  kChunkInfo = 0x06,
+  kConnection = 0x07
+};
+
+/// The name=value fields of a record header.
+class HeaderFields {
+ public:
+  static Result<HeaderFields> parse(std::string_view bytes) {
+    HeaderFields h;
+    ByteCursor c(bytes);
+    while (c.left() > 0) {
+      const uint32_t n = c.u32();
+      std::string_view field = c.bytes(n);
+      if (!c.ok()) return fail(Errc::parse, "record header field passes the header's end");
+      const auto eq = field.find('=');
+      if (eq == std::string_view::npos) return fail(Errc::parse, "record header field without '='");
+      h.fields_.emplace_back(field.substr(0, eq), field.substr(eq + 1));
+    }
+    return h;
+  }
+  std::optional<std::string_view> get(std::string_view name) const {
+    for (const auto& [k, v] : fields_)
+      if (k == name) return v;
+    return std::nullopt;
+  }
+  template <class T>
+  std::optional<T> number(std::string_view name) const {
+    auto v = get(name);
+    if (!v || v->size() != sizeof(T)) return std::nullopt;
+    ByteCursor c(*v);
+    if constexpr (sizeof(T) == 1) return static_cast<T>(c.u8());
+    if constexpr (sizeof(T) == 4) return static_cast<T>(c.u32());
+    if constexpr (sizeof(T) == 8) return static_cast<T>(c.u64());
+  }
+  std::optional<uint8_t> op() const { return number<uint8_t>("op"); }
+
+ private:
+  std::vector<std::pair<std::string_view, std::string_view>> fields_;
+};
+
+/// A ROS time field (uint32 sec, uint32 nsec) in nanoseconds.
+int64_t ros_time_ns(uint64_t packed) {
+  return static_cast<int64_t>(packed & 0xffffffffu) * 1000000000LL +
+         static_cast<int64_t>(packed >> 32);
+}
+
+struct Connection {
+  std::string topic, type;
+};
+
+struct TopicStats {
+  int64_t messages = 0;
+  std::optional<int64_t> start, end;
+  void add(int64_t n, int64_t t0, int64_t t1) {
+    messages += n;
+    start = start ? std::min(*start, t0) : t0;
+    end = end ? std::max(*end, t1) : t1;
+  }
+};
+
+class Ros1Reader final : public MessageReader {
+ public:
+  explicit Ros1Reader(InputFile file) : file_(std::move(file)) {}
+
+  Status open() {
+    std::string magic;
+    LIDARQ_TRY(file_.read_at(0, kMagic.size(), magic));
+    if (magic != kMagic) return fail(Errc::parse, "not a ROS 1 bag (no \"#ROSBAG V2.0\" line)");
+    Record head;
+    LIDARQ_TRY(read_top(kMagic.size(), head));
+    auto h = HeaderFields::parse(head.header);
+    if (!h) return h.error();
+    if (h->op() != kBagHeader) return fail(Errc::parse, "the first record is not a bag header");
+    data_start_ = head.end;
+    const uint64_t index_pos = h->number<uint64_t>("index_pos").value_or(0);
+    if (index_pos >= data_start_ && index_pos < file_.size()) indexed_ = read_index(index_pos);
+    data_end_ = indexed_ ? index_pos : file_.size();
+    if (!indexed_) {
+      conns_.clear();
+      stats_.clear();
+      scan();
+    }
+    return {};
+  }
+
+  std::string kind() const override { return "ros1-bag"; }
+
+  Result<std::vector<BagTopic>> topics() override {
+    std::map<std::string, BagTopic> by_name;
+    for (const auto& [id, c] : conns_) {
+      auto& t = by_name[c.topic];
+      t.name = c.topic;
+      t.type = c.type;
+      t.encoding = MessageEncoding::ros1;
+      auto s = stats_.find(id);
+      if (s == stats_.end()) continue;
+      t.messages += s->second.messages;
+      if (s->second.start) t.start_ns = t.start_ns ? std::min(*t.start_ns, *s->second.start) : *s->second.start;
+      if (s->second.end) t.end_ns = t.end_ns ? std::max(*t.end_ns, *s->second.end) : *s->second.end;
+    }
+    std::vector<BagTopic> out;
+    for (auto& [name, t] : by_name) out.push_back(std::move(t));
+    return out;
+  }
+
+  Status select(const BagTopic& topic) override {
+    selected_.clear();
+    for (const auto& [id, c] : conns_)
+      if (c.topic == topic.name) selected_.insert(id);
+    topic_ = topic.name;
+    pos_ = data_start_;
+    chunk_.clear();
+    chunk_off_ = 0;
+    fatal_ = false;
+    return {};
+  }
+
+  Result<std::optional<BagMessage>> next() override {
+    fatal_ = false;
+    while (true) {
+      if (chunk_off_ < chunk_.size()) {
+        auto msg = next_in_chunk();
+        if (!msg) return msg.error();
+        if (*msg) return msg;
+        continue;
+      }
+      if (pos_ >= data_end_) return std::optional<BagMessage>();
+      Record r;
+      if (auto st = read_top(pos_, r); !st) {
+        fatal_ = true;
+        return st.error();
+      }
+      const uint64_t at = pos_;
+      pos_ = r.end;
+      auto h = HeaderFields::parse(r.header);
+      if (!h) return fatal_error(h.error(), at);
+      const auto op = h->op();
+      if (op == kConnection) {
+        add_connection(*h, r, at);
+      } else if (op == kChunk) {
+        if (indexed_ && !chunk_has_topic(at)) continue;
+        auto st = load_chunk(*h, r, at);
+        if (!st) return st.error();  // this chunk is lost; the next one is read
+      } else if (op == kMessage) {
+        auto conn = h->number<uint32_t>("conn");
+        if (!conn || !selected_.count(*conn)) continue;
+        if (auto st = file_.read_at(r.data_pos, r.data_len, message_); !st) {
+          return fatal_error(st.error(), at);
+        }
+        return std::optional<BagMessage>(
+            BagMessage{ros_time_ns(h->number<uint64_t>("time").value_or(0)), message_});
+      }
+    }
+  }
+
+  bool fatal() const override { return fatal_; }
+  uint64_t position() const override { return pos_; }
+
+  std::string summary_members() override {
+    std::string compression;
+    for (const auto& c : compressions_) compression += (compression.empty() ? "" : ", ") + json_string(c);
+    return fmt::format(R"("indexed": {}, "chunks": {}, "compression": [{}], "bytes": {})",
+                       indexed_ ? "true" : "false", chunk_count_, compression, file_.size());
+  }
+
+ private:
+  /// A record's header bytes and where its data is.
+  struct Record {
+    std::string header;
+    uint64_t data_pos = 0;
+    uint32_t data_len = 0;
+    uint64_t end = 0;
+  };
+
+  Status read_top(uint64_t pos, Record& r) {
+    std::string len;
+    LIDARQ_TRY(file_.read_at(pos, 4, len));
+    const uint32_t header_len = ByteCursor(len).u32();
+    if (header_len > kMaxHeader)
+      return fail(Errc::parse, fmt::format("record at byte {} has a {}-byte header", pos, header_len));
+    LIDARQ_TRY(file_.read_at(pos + 4, header_len, r.header));
+    LIDARQ_TRY(file_.read_at(pos + 4 + header_len, 4, len));
+    r.data_len = ByteCursor(len).u32();
+    r.data_pos = pos + 8 + header_len;
+    r.end = r.data_pos + r.data_len;
+    if (r.end > file_.size())
+      return fail(Errc::parse, fmt::format("truncated: the record at byte {} ends past the end "
+                                           "of the file ({} bytes)", pos, file_.size()));
+    return {};
+  }
+
+  Error fatal_error(const Error& e, uint64_t at) {
+    fatal_ = true;
+    pos_ = at;
+    return fail(e.code, fmt::format("record at byte {}: {}", at, e.message));
+  }
+
+  void add_connection(const HeaderFields& h, const Record& r, uint64_t at) {
+    std::string data;
+    if (!file_.read_at(r.data_pos, r.data_len, data)) return;
+    add_connection(h, data);
+    (void)at;
+  }
+  void add_connection(const HeaderFields& h, std::string_view data) {
+    auto conn = h.number<uint32_t>("conn");
+    auto topic = h.get("topic");
+    auto fields = HeaderFields::parse(data);
+    if (!conn || !topic || !fields) return;
+    auto type = fields->get("type");
+    auto& c = conns_[*conn];
+    c.topic = std::string(*topic);
+    c.type = type ? std::string(*type) : "";
+    if (!topic_.empty() && c.topic == topic_) selected_.insert(*conn);
+  }
+
+  /// Reads the connections and chunk infos after index_pos; false if they are not readable.
+  bool read_index(uint64_t pos) {
+    while (pos < file_.size()) {
+      Record r;
+      if (!read_top(pos, r)) return false;
+      auto h = HeaderFields::parse(r.header);
+      if (!h) return false;
+      std::string data;
+      if (!file_.read_at(r.data_pos, r.data_len, data)) return false;
+      if (h->op() == kConnection) {
+        add_connection(*h, data);
+      } else if (h->op() == kChunkInfo) {
+        const auto chunk_pos = h->number<uint64_t>("chunk_pos");
+        const auto t0 = ros_time_ns(h->number<uint64_t>("start_time").value_or(0));
+        const auto t1 = ros_time_ns(h->number<uint64_t>("end_time").value_or(0));
+        const auto count = h->number<uint32_t>("count").value_or(0);
+        if (!chunk_pos) return false;
+        ByteCursor c(data);
+        auto& conns = chunk_conns_[*chunk_pos];
+        for (uint32_t i = 0; i < count && c.ok(); ++i) {
+          const uint32_t conn = c.u32();
+          const uint32_t n = c.u32();
+          if (!c.ok()) return false;
+          conns.insert(conn);
+          stats_[conn].add(n, t0, t1);
+        }
+        ++chunk_count_;
+      }
+      pos = r.end;
+    }
+    // The compression of each chunk is in the chunk's own header: read the first one's.
+    if (!chunk_conns_.empty()) {
+      Record r;
+      if (read_top(chunk_conns_.begin()->first, r)) {
+        if (auto h = HeaderFields::parse(r.header); h && h->get("compression"))
+          compressions_.insert(std::string(*h->get("compression")));
+      }
+    }
+    return true;
+  }
+
+  /// Without an index: every record, chunks decompressed, for the connections and counts. A
+  /// cut or corrupt tail ends the scan; reading the messages reports it.
+  void scan() {
+    uint64_t pos = data_start_;
+    while (pos < data_end_) {
+      Record r;
+      if (!read_top(pos, r)) return;
+      auto h = HeaderFields::parse(r.header);
+      if (!h) return;
+      pos = r.end;
+      if (h->op() == kConnection) {
+        add_connection(*h, r, pos);
+      } else if (h->op() == kMessage) {
+        count_message(*h);
+      } else if (h->op() == kChunk) {
+        ++chunk_count_;
+        if (!load_chunk(*h, r, pos)) continue;
+        while (chunk_off_ < chunk_.size()) {
+          auto inner = inner_record();
+          if (!inner) break;
+          const auto op = inner->first.op();
+          if (op == kConnection) add_connection(inner->first, inner->second);
+          if (op == kMessage) count_message(inner->first);
+        }
+        chunk_.clear();
+        chunk_off_ = 0;
+      }
+    }
+  }
+
+  void count_message(const HeaderFields& h) {
+    auto conn = h.number<uint32_t>("conn");
+    if (!conn) return;
+    const int64_t t = ros_time_ns(h.number<uint64_t>("time").value_or(0));
+    stats_[*conn].add(1, t, t);
+  }
+
+  bool chunk_has_topic(uint64_t pos) const {
+    auto it = chunk_conns_.find(pos);
+    if (it == chunk_conns_.end()) return true;  // not in the index: read it to be sure
+    return std::any_of(it->second.begin(), it->second.end(),
+                       [&](uint32_t c) { return selected_.count(c) > 0; });
+  }
+
+  Status load_chunk(const HeaderFields& h, const Record& r, uint64_t at) {
+    chunk_.clear();
+    chunk_off_ = 0;
+    const std::string method(h.get("compression").value_or("none"));
+    compressions_.insert(method);
+    const auto size = h.number<uint32_t>("size");
+    Status st = size ? file_.read_at(r.data_pos, r.data_len, compressed_)
+                     : fail(Errc::parse, "chunk header has no size");
+    if (st) st = decompress(method, compressed_, size.value_or(0), chunk_);
+    if (!st) {
+      chunk_.clear();
+      return fail(st.error().code, fmt::format("chunk at byte {}: {}", at, st.error().message));
+    }
+    return {};
+  }
+
+  /// The next record inside the chunk: its header and its data.
+  Result<std::pair<HeaderFields, std::string_view>> inner_record() {
+    ByteCursor c(std::string_view(chunk_).substr(chunk_off_));
+    const uint32_t hl = c.u32();
+    std::string_view header = c.bytes(hl);
+    const uint32_t dl = c.u32();
+    std::string_view data = c.bytes(dl);
+    if (!c.ok()) {
+      chunk_off_ = chunk_.size();
+      return fail(Errc::parse, "a record inside a chunk passes the chunk's end");
+    }
+    chunk_off_ += c.pos();
+    auto h = HeaderFields::parse(header);
+    if (!h) {
+      chunk_off_ = chunk_.size();
+      return h.error();
+    }
+    return std::make_pair(std::move(h).value(), data);
+  }
+
+  Result<std::optional<BagMessage>> next_in_chunk() {
+    auto inner = inner_record();
+    if (!inner) {
+      chunk_.clear();
+      chunk_off_ = 0;
+      return fail(Errc::parse, fmt::format("chunk before byte {}: {}", pos_, inner.error().message));
+    }
+    const auto op = inner->first.op();
+    if (op == kConnection) add_connection(inner->first, inner->second);
+    if (op != kMessage) return std::optional<BagMessage>();
+    auto conn = inner->first.number<uint32_t>("conn");
+    if (!conn || !selected_.count(*conn)) return std::optional<BagMessage>();
+    return std::optional<BagMessage>(
+        BagMessage{ros_time_ns(inner->first.number<uint64_t>("time").value_or(0)), inner->second});
+  }
+
+  InputFile file_;
+  uint64_t data_start_ = 0, data_end_ = 0;
+  bool indexed_ = false;
+  std::map<uint32_t, Connection> conns_;
+  std::map<uint32_t, TopicStats> stats_;
+  std::map<uint64_t, std::set<uint32_t>> chunk_conns_;
+  std::set<std::string> compressions_;
+  int64_t chunk_count_ = 0;
+
+  std::string topic_;
+  std::set<uint32_t> selected_;
+  uint64_t pos_ = 0;
+  std::string compressed_, chunk_, message_;
+  std::size_t chunk_off_ = 0;
+  bool fatal_ = false;
+};
+
+}  // namespace
+
+bool is_ros1_bag(std::string_view head) { return head.substr(0, kMagic.size()) == kMagic; }
+
+Result<std::unique_ptr<MessageReader>> open_ros1_bag(const std::string& path) {
+  auto file = InputFile::open(path);
+  if (!file) return file.error();
+  auto reader = std::make_unique<Ros1Reader>(std::move(file).value());
+  LIDARQ_TRY(reader->open());
+  return std::unique_ptr<MessageReader>(std::move(reader));
+}
+
+}  // namespace lidarq::ros
