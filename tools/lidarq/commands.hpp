@@ -19,6 +19,8 @@ Command add_render_command(CLI::App& parent);
 Command add_calibrate_command(CLI::App& parent);
 /// `lidarq devices`: the Vulkan devices, their limits and which is picked (devices.cpp).
 Command add_devices_command(CLI::App& parent);
+/// `lidarq info FILE...`: a bag's topics, counts and time range; any source's summary (info.cpp).
+Command add_info_command(CLI::App& parent);
 /// `lidarq validate`: Vulkan scores against the reference, with a verdict (validate.cpp).
 Command add_validate_command(CLI::App& parent);
 

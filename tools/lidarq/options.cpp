@@ -40,6 +40,9 @@ void add_backend_options(CLI::App& app, BackendOptions& o) {
 
 void add_frame_input_options(CLI::App& app, FrameInputOptions& o) {
   add_setup_options(app, o.setup);
+  app.add_option("--topic", o.bag.topic,
+                 "PointCloud2 topic of a bag (default: its only one; with several, the error "
+                 "lists them)");
 }
 
 void add_scoring_options(CLI::App& app, ScoringOptions& o) {

@@ -11,6 +11,7 @@
 #include <optional>
 #include <string>
 
+#include "lidarq/bag.hpp"
 #include "lidarq/result.hpp"
 #include "lidarq/fallback_scorer.hpp"
 #include "lidarq/scorer.hpp"
@@ -48,6 +49,7 @@ void add_backend_options(CLI::App& app, BackendOptions& options);
 /// alone.
 struct FrameInputOptions {
   SetupCli setup;
+  BagOptions bag;  // --topic: the SourceOptions::bag of the run's open_frame_source
 };
 /// Adds --config and the setup options.
 void add_frame_input_options(CLI::App& app, FrameInputOptions& options);
