@@ -11,6 +11,14 @@ target_compile_definitions(lidarq_test_support PUBLIC
   LIDARQ_DATA_DIR="${LIDARQ_DATA_DIR}"
   LIDARQ_CLI="$<TARGET_FILE:lidarq_cli>")
 target_link_libraries(lidarq_test_support PUBLIC lidarq GTest::gtest)
+# The ROS recordings' test writers (support/ros_writers.*): MCAP chunks, CRCs, rosbag2's
+# SQLite, and python3-rosbag for ROS 1 bags.
+find_package(ZLIB REQUIRED)
+find_package(SQLite3 REQUIRED)
+target_link_libraries(lidarq_test_support PUBLIC fmt::fmt ZLIB::ZLIB SQLite::SQLite3
+                                                 PkgConfig::LIDARQ_LZ4 PkgConfig::LIDARQ_ZSTD)
+target_compile_definitions(lidarq_test_support PUBLIC
+  LIDARQ_ROS1_WRITER="${CMAKE_CURRENT_SOURCE_DIR}/support/write_ros1_bag.py")
 
 set(LIDARQ_TEST_ENV
   "VK_DRIVER_FILES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json"

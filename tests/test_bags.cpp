@@ -1,0 +1,622 @@
+// ROS recordings read through open_frame_source: PointCloud2 of any layout in both
+// serializations, ROS 1 bags written by python3-rosbag, MCAP and rosbag2 SQLite written by the
+// spec-following writers of support/ros_writers, bad input of each kind, and `lidarq info`.
+
+#include <gtest/gtest.h>
+
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <variant>
+
+#include <fmt/format.h>
+
+#include "io/ros/pointcloud2.hpp"
+#include "lidarq/frame_setup.hpp"
+#include "lidarq/frame_source.hpp"
+#include "lidarq/scorer.hpp"
+#include "support/ros_writers.hpp"
+#include "support/test_env.hpp"
+
+namespace lidarq {
+namespace {
+
+namespace fs = std::filesystem;
+using ros::MessageEncoding;
+
+template <class T>
+void put(std::string& out, T v, bool big = false) {
+  char b[sizeof v];
+  std::memcpy(b, &v, sizeof v);
+  if (big) std::reverse(b, b + sizeof v);
+  out.append(b, sizeof v);
+}
+
+Result<PointCloud> decode(const test::Cloud2& m, MessageEncoding e) {
+  const std::string bytes = e == MessageEncoding::cdr ? test::serialize_cdr(m) : test::serialize_ros1(m);
+  auto msg = ros::parse_pointcloud2(bytes, e);
+  if (!msg) return msg.error();
+  return ros::decode_pointcloud2(*msg);
+}
+
+constexpr MessageEncoding kEncodings[] = {MessageEncoding::ros1, MessageEncoding::cdr};
+
+// ---------------------------------------------------------------- PointCloud2 decoding
+
+TEST(PointCloud2, EveryDatatypeInEitherByteOrderWithPadding) {
+  // x of each of the eight datatypes; y, z float32; the points padded to 24 bytes.
+  const uint8_t types[] = {1, 2, 3, 4, 5, 6, 7, 8};
+  const double values[] = {-7, 200, -3000, 60000, -100000, 4000000, 1.5, -2.25};
+  for (bool big : {false, true}) {
+    for (int t = 0; t < 8; ++t) {
+      test::Cloud2 m;
+      m.width = 2;
+      m.point_step = 24;
+      m.row_step = 48;
+      m.is_bigendian = big;
+      m.fields = {{"y", 0, 7, 1}, {"z", 4, 7, 1}, {"x", 8, types[t], 1}};
+      for (int p = 0; p < 2; ++p) {
+        std::string point;
+        put<float>(point, 1.0f + p, big);
+        put<float>(point, -0.5f, big);
+        const double v = values[t];
+        switch (types[t]) {
+          case 1: put<int8_t>(point, static_cast<int8_t>(v), big); break;
+          case 2: put<uint8_t>(point, static_cast<uint8_t>(v), big); break;
+          case 3: put<int16_t>(point, static_cast<int16_t>(v), big); break;
+          case 4: put<uint16_t>(point, static_cast<uint16_t>(v), big); break;
+          case 5: put<int32_t>(point, static_cast<int32_t>(v), big); break;
+          case 6: put<uint32_t>(point, static_cast<uint32_t>(v), big); break;
+          case 7: put<float>(point, static_cast<float>(v), big); break;
+          case 8: put<double>(point, v, big); break;
+        }
+        point.resize(24, '\x5a');
+        m.data += point;
+      }
+      for (auto e : kEncodings) {
+        auto cloud = decode(m, e);
+        ASSERT_TRUE(cloud.ok()) << cloud.error().message;
+        ASSERT_EQ(cloud->size(), 2u);
+        EXPECT_EQ(cloud->x[1], static_cast<float>(values[t])) << "datatype " << int(types[t]);
+        EXPECT_EQ(cloud->y[1], 2.0f);
+        EXPECT_EQ(cloud->z[0], -0.5f);
+        EXPECT_EQ(cloud->intensity[0], 0.0f) << "no intensity field: 0";
+        EXPECT_FALSE(cloud->has_ring());
+      }
+    }
+  }
+}
+
+TEST(PointCloud2, OrganizedCloudGivesRowsAsRingsAndSkipsRowPadding) {
+  test::Cloud2 m;
+  m.height = 3;
+  m.width = 2;
+  m.point_step = 16;
+  m.row_step = 40;  // 8 bytes of padding after each row
+  m.fields = {{"x", 0, 7, 1}, {"y", 4, 7, 1}, {"z", 8, 7, 1}, {"reflectivity", 12, 4, 1}};
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 2; ++c) {
+      put<float>(m.data, 10.0f * r + c);
+      put<float>(m.data, 0.0f);
+      put<float>(m.data, 1.0f);
+      put<uint16_t>(m.data, static_cast<uint16_t>(100 * r + c));
+      put<uint16_t>(m.data, 0);
+    }
+    m.data.append(8, '\x7f');
+  }
+  for (auto e : kEncodings) {
+    auto cloud = decode(m, e);
+    ASSERT_TRUE(cloud.ok()) << cloud.error().message;
+    ASSERT_EQ(cloud->size(), 6u);
+    ASSERT_TRUE(cloud->has_ring());
+    EXPECT_EQ(cloud->x[5], 21.0f);
+    EXPECT_EQ(cloud->intensity[3], 101.0f) << "reflectivity is the intensity";
+    EXPECT_EQ(cloud->ring[0], 0);
+    EXPECT_EQ(cloud->ring[3], 1);
+    EXPECT_EQ(cloud->ring[5], 2);
+  }
+}
+
+TEST(PointCloud2, FieldNamesOfRealDrivers) {
+  // Ouster: intensity and reflectivity both (intensity wins), ring uint16; Hesai/others:
+  // `i` and `laser_id`/`channel` of small integer types.
+  struct Case {
+    std::vector<test::Cloud2::Field> fields;
+    float intensity;
+    uint16_t ring;
+  };
+  const std::vector<Case> cases = {
+      {{{"x", 0, 7}, {"y", 4, 7}, {"z", 8, 7}, {"reflectivity", 12, 2}, {"intensity", 13, 2}, {"ring", 14, 4}}, 9, 0x0807},
+      {{{"x", 0, 7}, {"y", 4, 7}, {"z", 8, 7}, {"i", 13, 2}, {"laser_id", 12, 2}}, 9, 8},
+      {{{"x", 0, 7}, {"y", 4, 7}, {"z", 8, 7}, {"intensity", 13, 2}, {"channel", 14, 4}}, 9, 0x0807},
+  };
+  for (const auto& c : cases) {
+    test::Cloud2 m;
+    m.width = 1;
+    m.point_step = 16;
+    m.row_step = 16;
+    m.fields = c.fields;
+    put<float>(m.data, 1.f);
+    put<float>(m.data, 2.f);
+    put<float>(m.data, 3.f);
+    m.data += std::string("\x08\x09\x07\x08", 4);
+    for (auto e : kEncodings) {
+      auto cloud = decode(m, e);
+      ASSERT_TRUE(cloud.ok()) << cloud.error().message;
+      EXPECT_EQ(cloud->intensity[0], c.intensity);
+      ASSERT_TRUE(cloud->has_ring());
+      EXPECT_EQ(cloud->ring[0], c.ring);
+    }
+  }
+}
+
+TEST(PointCloud2, BadLayoutsAreOneLineErrorsSayingWhat) {
+  auto base = [] {
+    test::Cloud2 m;
+    m.width = 2;
+    m.point_step = 12;
+    m.row_step = 24;
+    m.fields = {{"x", 0, 7}, {"y", 4, 7}, {"z", 8, 7}};
+    m.data.assign(24, '\0');
+    return m;
+  };
+  struct Case {
+    test::Cloud2 m;
+    std::string says;
+  };
+  std::vector<Case> cases;
+  cases.push_back({base(), ""});
+  cases.back().m.data.resize(23);
+  cases.back().says = "shorter than row_step 24 x height 1";
+  cases.push_back({base(), "passes point_step 12"});
+  cases.back().m.fields[2].offset = 9;
+  cases.push_back({base(), "unknown datatype 9"});
+  cases.back().m.fields[1].datatype = 9;
+  cases.push_back({base(), "no x, y and z"});
+  cases.back().m.fields.pop_back();
+  for (const auto& c : cases) {
+    for (auto e : kEncodings) {
+      auto cloud = decode(c.m, e);
+      ASSERT_FALSE(cloud.ok()) << c.says;
+      EXPECT_NE(cloud.error().message.find(c.says), std::string::npos) << cloud.error().message;
+      EXPECT_EQ(cloud.error().message.find('\n'), std::string::npos);
+    }
+  }
+  // A message cut short is an error of its own, in either serialization.
+  for (auto e : kEncodings) {
+    test::Cloud2 m = base();
+    std::string bytes = e == MessageEncoding::cdr ? test::serialize_cdr(m) : test::serialize_ros1(m);
+    for (std::size_t n = 0; n < bytes.size(); n += 7)
+      EXPECT_FALSE(ros::parse_pointcloud2(std::string_view(bytes).substr(0, n), e).ok()) << n;
+  }
+}
+
+TEST(PointCloud2, CdrBytesAreTheSpecLayout) {
+  // DDS-XTypes CDR v1, little-endian: encapsulation 00 01 00 00; int32 sec, uint32 nanosec;
+  // string = uint32 length counting the NUL, bytes, NUL; then each value aligned to its size
+  // counted from after the encapsulation header.
+  test::Cloud2 m;
+  m.sec = 5;
+  m.nsec = 6;
+  m.frame_id = "ab";
+  m.height = 1;
+  m.width = 1;
+  m.fields = {{"x", 0, 7, 1}};
+  m.point_step = 4;
+  m.row_step = 4;
+  m.data = std::string("\x01\x02\x03\x04", 4);
+  const char kWant[] =
+      "\x00\x01\x00\x00"           // CDR_LE
+      "\x05\x00\x00\x00"           // sec
+      "\x06\x00\x00\x00"           // nanosec
+      "\x03\x00\x00\x00" "ab\0"    // frame_id
+      "\x00"                       // pad to 4
+      "\x01\x00\x00\x00"           // height
+      "\x01\x00\x00\x00"           // width
+      "\x01\x00\x00\x00"           // 1 field
+      "\x02\x00\x00\x00" "x\0"     // name
+      "\x00\x00"                   // pad to 4
+      "\x00\x00\x00\x00"           // offset
+      "\x07"                       // datatype FLOAT32
+      "\x00\x00\x00"               // pad to 4
+      "\x01\x00\x00\x00"           // count
+      "\x00"                       // is_bigendian
+      "\x00\x00\x00"               // pad to 4
+      "\x04\x00\x00\x00"           // point_step
+      "\x04\x00\x00\x00"           // row_step
+      "\x04\x00\x00\x00" "\x01\x02\x03\x04"  // data
+      "\x01";                      // is_dense
+  const std::string want(kWant, sizeof kWant - 1);
+  EXPECT_EQ(test::serialize_cdr(m), want);
+  auto msg = ros::parse_pointcloud2(want, MessageEncoding::cdr);
+  ASSERT_TRUE(msg.ok()) << msg.error().message;
+  EXPECT_EQ(msg->frame_id, "ab");
+  EXPECT_EQ(msg->stamp_ns(), 5000000006);
+  EXPECT_EQ(msg->data, std::string_view("\x01\x02\x03\x04", 4));
+}
+
+TEST(Mcap, RecordBytesAreTheSpecLayout) {
+  // mcap.dev/spec: opcode uint8, length uint64, then the fields; strings uint32 length + bytes.
+  EXPECT_EQ(test::McapWriter::header_record("ros2", "x"),
+            std::string("\x01" "\x0d\x00\x00\x00\x00\x00\x00\x00"
+                        "\x04\x00\x00\x00" "ros2" "\x01\x00\x00\x00" "x", 22));
+  EXPECT_EQ(test::McapWriter::message_record(3, 9, 0x0102030405060708ull, 1, "hi"),
+            std::string("\x05" "\x18\x00\x00\x00\x00\x00\x00\x00"
+                        "\x03\x00" "\x09\x00\x00\x00"
+                        "\x08\x07\x06\x05\x04\x03\x02\x01"
+                        "\x01\x00\x00\x00\x00\x00\x00\x00" "hi", 33));
+  test::McapWriter w({.chunked = false, .compression = "", .summary = false});
+  const std::string file = w.finish();
+  EXPECT_EQ(file.substr(0, 8), std::string("\x89MCAP0\r\n", 8));
+  EXPECT_EQ(file.substr(file.size() - 8), std::string("\x89MCAP0\r\n", 8));
+  // Footer: opcode 0x02, length 20, summary_start 0 (no summary), summary_offset_start, crc.
+  EXPECT_EQ(file.substr(file.size() - 37, 9), std::string("\x02\x14\0\0\0\0\0\0\0", 9));
+}
+
+// ---------------------------------------------------------------- real frames in bags
+
+struct Frames {
+  std::vector<std::string> bins;
+  std::vector<PointCloud> clouds;
+};
+
+const Frames& kitti_frames() {
+  static const Frames frames = [] {
+    Frames f;
+    for (const char* name : {"000000.bin", "000001.bin", "000002.bin"}) {
+      f.bins.push_back(test::data_path(std::string("kitti_hdl64/") + name));
+      auto c = read_bin(f.bins.back(), BinFields::xyzi);
+      if (c) f.clouds.push_back(std::move(c).value());
+    }
+    return f;
+  }();
+  return frames;
+}
+
+constexpr int64_t kStamp0 = 1317000000LL * 1000000000LL + 123456789;  // nanoseconds kept
+int64_t stamp_of(int i) { return kStamp0 + i * 100000000LL; }
+
+/// The frames as PointCloud2 messages on /points, with a std_msgs/String on /chatter between.
+std::vector<test::BagRecord> records_of(const Frames& f, MessageEncoding e, std::size_t n = 3) {
+  std::vector<test::BagRecord> out;
+  for (std::size_t i = 0; i < n && i < f.clouds.size(); ++i) {
+    const int64_t t = stamp_of(static_cast<int>(i));
+    auto m = test::cloud2_of(f.clouds[i], static_cast<int32_t>(t / 1000000000), t % 1000000000);
+    if (e == MessageEncoding::cdr) {
+      out.push_back({"/points", "sensor_msgs/msg/PointCloud2", t, test::serialize_cdr(m)});
+      out.push_back({"/chatter", "std_msgs/msg/String", t + 1, std::string("\0\1\0\0\3\0\0\0hi\0", 11)});
+    } else {
+      out.push_back({"/points", "sensor_msgs/PointCloud2", t, test::serialize_ros1(m)});
+      out.push_back({"/chatter", "std_msgs/String", t + 1, std::string("\2\0\0\0hi", 6)});
+    }
+  }
+  return out;
+}
+
+std::string write_mcap(const std::string& name, const std::vector<test::BagRecord>& records,
+                       test::McapWriter::Options options) {
+  test::McapWriter w(options);
+  std::map<std::string, uint16_t> channels;
+  for (const auto& r : records)
+    if (!channels.count(r.topic)) channels[r.topic] = w.add_channel(r.topic, r.type);
+  for (const auto& r : records) w.add_message(channels[r.topic], static_cast<uint64_t>(r.time_ns), r.data);
+  const std::string path = test::fixture(name);
+  std::ofstream(path, std::ios::binary) << w.finish();
+  return path;
+}
+
+FrameScore score_of(const PointCloud& cloud, Scorer& scorer) {
+  auto image = frame_image(cloud, default_frame_setup());
+  EXPECT_TRUE(image.ok());
+  auto score = scorer.score(image->image, default_frame_setup().metric);
+  EXPECT_TRUE(score.ok());
+  return score.ok() ? *score : FrameScore{};
+}
+
+/// Reads every frame of the bag and checks each against its .bin: the same points, the same
+/// score, the header stamp, topic and frame_id in the record.
+void expect_frames_are_the_bins(const std::string& path, const std::string& kind,
+                                std::size_t n = 3, const SourceOptions& options = {}) {
+  SCOPED_TRACE(path);
+  const Frames& f = kitti_frames();
+  auto source = open_frame_source(path, default_frame_setup(), options);
+  ASSERT_TRUE(source.ok()) << source.error().message;
+  EXPECT_EQ((*source)->kind(), kind);
+  auto scorer = make_scorer(Backend::cpu);
+  ASSERT_TRUE(scorer.ok());
+  std::size_t i = 0;
+  while (auto frame = (*source)->next()) {
+    ASSERT_TRUE(frame->ok()) << frame->error().message;
+    ASSERT_LT(i, n);
+    const auto& got = std::get<PointCloud>((*frame)->frame);
+    const auto& want = f.clouds[i];
+    EXPECT_EQ((*frame)->frame_index, static_cast<int64_t>(i));
+    ASSERT_EQ(got.size(), want.size());
+    EXPECT_EQ(got.x, want.x);
+    EXPECT_EQ(got.z, want.z);
+    EXPECT_EQ(got.intensity, want.intensity);
+    static std::map<std::size_t, FrameScore> bin_scores;  // the .bins are scored once
+    if (!bin_scores.count(i)) bin_scores[i] = score_of(want, **scorer);
+    const FrameScore a = score_of(got, **scorer), &b = bin_scores[i];
+    ASSERT_TRUE(a.score.has_value());
+    EXPECT_EQ(a.score, b.score);
+    EXPECT_EQ(a.moran.size(), b.moran.size());
+    ASSERT_TRUE((*frame)->timestamp.has_value());
+    EXPECT_NEAR(*(*frame)->timestamp, stamp_of(static_cast<int>(i)) * 1e-9, 1e-6);
+    EXPECT_EQ((*frame)->record_fields,
+              fmt::format(R"({{"topic": "/points", "frame_id": "velodyne", "stamp_ns": {}}})",
+                          stamp_of(static_cast<int>(i))));
+    ++i;
+  }
+  EXPECT_EQ(i, n);
+  EXPECT_FALSE((*source)->last_error().has_value());
+}
+
+TEST(Mcap, FramesScoreAsTheirBinsWithAndWithoutSummaryAndChunks) {
+  LIDARQ_REQUIRE_DATA();
+  const auto records = records_of(kitti_frames(), MessageEncoding::cdr);
+  expect_frames_are_the_bins(write_mcap("zstd.mcap", records, {}), "mcap");
+  expect_frames_are_the_bins(
+      write_mcap("lz4.mcap", records, {.compression = "lz4", .summary = false, .messages_per_chunk = 3}),
+      "mcap");
+  const std::string plain = write_mcap("plain.mcap", records, {.chunked = false, .compression = "", .summary = false});
+  expect_frames_are_the_bins(plain, "mcap");
+
+  auto source = open_frame_source(test::fixture("zstd.mcap"), default_frame_setup());
+  ASSERT_TRUE(source.ok());
+  auto summary = (*source)->summary_json();
+  ASSERT_TRUE(summary.ok());
+  EXPECT_NE(summary->find(R"("summary": true, "chunks": 3, "compression": ["zstd"])"), std::string::npos) << *summary;
+  EXPECT_NE(summary->find(R"({"topic": "/points", "type": "sensor_msgs/msg/PointCloud2", "messages": 3, "start_ns": 1317000000123456789, "end_ns": 1317000000323456790})"),
+            std::string::npos) << *summary;
+  EXPECT_NE(summary->find(R"("messages": 6)"), std::string::npos) << *summary;
+  auto scanned = open_frame_source(plain, default_frame_setup());
+  ASSERT_TRUE(scanned.ok());
+  EXPECT_NE((*scanned)->summary_json()->find(R"("topic": "/chatter", "type": "std_msgs/msg/String", "messages": 3)"),
+            std::string::npos) << "a file without a summary is scanned for its counts";
+}
+
+TEST(Mcap, BadChunkIsAnErrorNamingFileTopicAndIndexAndTheOthersAreRead) {
+  LIDARQ_REQUIRE_DATA();
+  const auto records = records_of(kitti_frames(), MessageEncoding::cdr);
+  // Uncompressed chunks of one frame each: flip a byte of the second chunk's points, so only
+  // its CRC says so.
+  std::string path = write_mcap("badcrc.mcap", records, {.compression = "", .messages_per_chunk = 2});
+  std::string bytes;
+  {
+    std::ifstream in(path, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  std::size_t second = bytes.find(std::string("\x06", 1), bytes.size() / 3);
+  ASSERT_NE(second, std::string::npos);
+  bytes[second + 4000] ^= 0x40;
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+
+  auto source = open_frame_source(path, default_frame_setup());
+  ASSERT_TRUE(source.ok()) << source.error().message;
+  int frames = 0, errors = 0;
+  while (auto frame = (*source)->next()) {
+    if (frame->ok()) {
+      ++frames;
+      continue;
+    }
+    ++errors;
+    const std::string& msg = frame->error().message;
+    EXPECT_NE(msg.find(path), std::string::npos) << msg;
+    EXPECT_NE(msg.find("topic /points: message 1: chunk at byte"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("CRC"), std::string::npos) << msg;
+    ASSERT_TRUE((*source)->last_error().has_value());
+    EXPECT_FALSE((*source)->last_error()->fatal);
+  }
+  EXPECT_EQ(errors, 1);
+  EXPECT_EQ(frames, 2) << "the frames before and after the bad chunk are read";
+}
+
+TEST(Mcap, TruncatedFileReadsTheMessagesBeforeTheCutAndSaysWhereItStopped) {
+  LIDARQ_REQUIRE_DATA();
+  const auto records = records_of(kitti_frames(), MessageEncoding::cdr, 2);
+  std::string path = write_mcap("cut.mcap", records, {.chunked = false, .compression = "", .summary = false});
+  fs::resize_file(path, fs::file_size(path) * 3 / 4);
+  auto source = open_frame_source(path, default_frame_setup());
+  ASSERT_TRUE(source.ok()) << source.error().message;
+  auto first = (*source)->next();
+  ASSERT_TRUE(first && first->ok());
+  auto second = (*source)->next();
+  ASSERT_TRUE(second && !second->ok());
+  EXPECT_NE(second->error().message.find("topic /points: message 1: record at byte"), std::string::npos)
+      << second->error().message;
+  EXPECT_NE(second->error().message.find("truncated"), std::string::npos);
+  ASSERT_TRUE((*source)->last_error()->fatal);
+  EXPECT_NE((*source)->last_error()->record_fields.find("\"stopped_at_byte\": "), std::string::npos);
+  EXPECT_FALSE((*source)->next().has_value());
+}
+
+TEST(Mcap, SeveralCloudTopicsNeedTopicAndTheErrorListsThem) {
+  LIDARQ_REQUIRE_DATA();
+  auto records = records_of(kitti_frames(), MessageEncoding::cdr, 2);
+  auto second = records.front();
+  second.topic = "/points_front";
+  records.push_back(second);
+  const std::string path = write_mcap("two.mcap", records, {});
+  auto source = open_frame_source(path, default_frame_setup());
+  ASSERT_FALSE(source.ok());
+  EXPECT_NE(source.error().message.find(
+                "2 PointCloud2 topics, pick one with --topic: /points (sensor_msgs/msg/PointCloud2, 2 "
+                "messages), /points_front (sensor_msgs/msg/PointCloud2, 1 messages)"),
+            std::string::npos)
+      << source.error().message;
+  SourceOptions o;
+  o.bag.topic = "/points_front";
+  auto picked = open_frame_source(path, default_frame_setup(), o);
+  ASSERT_TRUE(picked.ok()) << picked.error().message;
+  auto f = (*picked)->next();
+  ASSERT_TRUE(f && f->ok());
+  EXPECT_NE((*f)->record_fields.find("/points_front"), std::string::npos);
+  EXPECT_FALSE((*picked)->next().has_value());
+  o.bag.topic = "/chatter";
+  auto wrong = open_frame_source(path, default_frame_setup(), o);
+  ASSERT_FALSE(wrong.ok());
+  EXPECT_NE(wrong.error().message.find("topic /chatter is std_msgs/msg/String"), std::string::npos);
+}
+
+TEST(Rosbag2Sqlite, FramesScoreAsTheirBinsFromTheFolderAndTheDb3) {
+  LIDARQ_REQUIRE_DATA();
+  const fs::path dir = fs::path(test::temp_dir()) / "rosbag2_run";
+  fs::create_directories(dir);
+  const std::string db = (dir / "run_0.db3").string();
+  ASSERT_TRUE(test::write_rosbag2_sqlite(db, records_of(kitti_frames(), MessageEncoding::cdr)).ok());
+  expect_frames_are_the_bins(dir.string(), "rosbag2-sqlite");
+  expect_frames_are_the_bins(db, "rosbag2-sqlite");
+  auto source = open_frame_source(db, default_frame_setup());
+  ASSERT_TRUE(source.ok());
+  EXPECT_NE((*source)->summary_json()->find(
+                R"({"topic": "/points", "type": "sensor_msgs/msg/PointCloud2", "messages": 3, "start_ns": 1317000000123456789, "end_ns": 1317000000323456789})"),
+            std::string::npos)
+      << *(*source)->summary_json();
+}
+
+std::string read_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+/// run_<compression>.bag of the three frames, written once per process (ctest runs each test
+/// in its own: a test writes only the bag it reads).
+std::string ros1_fixture(const std::string& compression) {
+  static std::map<std::string, bool> written;
+  const std::string path = test::fixture("run_" + compression + ".bag");
+  if (!written.count(compression)) {
+    auto st = test::write_ros1_bags({{path, compression}},
+                                    records_of(kitti_frames(), MessageEncoding::ros1));
+    EXPECT_TRUE(st.ok()) << st.error().message;
+    written[compression] = st.ok();
+  }
+  return written[compression] ? path : std::string();
+}
+
+class Ros1Compression : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(Ros1Compression, FramesScoreAsTheirBins) {
+  LIDARQ_REQUIRE_DATA();
+  const std::string compression = GetParam();
+  const std::string path = ros1_fixture(compression);
+  ASSERT_FALSE(path.empty());
+  expect_frames_are_the_bins(path, "ros1-bag");
+  auto source = open_frame_source(path, default_frame_setup());
+  ASSERT_TRUE(source.ok());
+  auto summary = (*source)->summary_json();
+  EXPECT_NE(summary->find(fmt::format(R"("indexed": true, "chunks": 4, "compression": ["{}"])", compression)),
+            std::string::npos) << *summary;
+  EXPECT_NE(summary->find(R"({"topic": "/points", "type": "sensor_msgs/PointCloud2", "messages": 3)"),
+            std::string::npos) << *summary;
+}
+
+INSTANTIATE_TEST_SUITE_P(Ros1Bag, Ros1Compression, ::testing::Values("none", "bz2", "lz4"));
+
+TEST(Ros1Bag, UnindexedBagIsScanned) {
+  LIDARQ_REQUIRE_DATA();
+  const std::string path = ros1_fixture("lz4");
+  ASSERT_FALSE(path.empty());
+  // A bag that was never closed: index_pos 0 in the bag header and no index section.
+  std::string bytes = read_bytes(path);
+  const std::size_t at = bytes.find("index_pos=");
+  ASSERT_NE(at, std::string::npos);
+  uint64_t index_pos = 0;
+  std::memcpy(&index_pos, bytes.data() + at + 10, 8);
+  std::memset(bytes.data() + at + 10, 0, 8);
+  bytes.resize(index_pos);
+  const std::string open_bag = test::fixture("unindexed.bag");
+  std::ofstream(open_bag, std::ios::binary) << bytes;
+  expect_frames_are_the_bins(open_bag, "ros1-bag");
+  auto source = open_frame_source(open_bag, default_frame_setup());
+  ASSERT_TRUE(source.ok());
+  EXPECT_NE((*source)->summary_json()->find(R"("indexed": false)"), std::string::npos);
+  EXPECT_NE((*source)->summary_json()->find(R"("/chatter", "type": "std_msgs/String", "messages": 3)"),
+            std::string::npos) << *(*source)->summary_json();
+}
+
+TEST(Ros1Bag, ChunkThatDoesNotDecompressIsAnErrorAndTheOthersAreRead) {
+  LIDARQ_REQUIRE_DATA();
+  const std::string good = ros1_fixture("bz2");
+  ASSERT_FALSE(good.empty());
+  const std::string path = test::fixture("bad_bz2.bag");
+  std::string bytes = read_bytes(good);
+  // The second chunk's compressed bytes spoilt: that message is an error, the others read.
+  std::size_t chunk = bytes.find("compression=bz2");
+  chunk = bytes.find("compression=bz2", chunk + 1);
+  ASSERT_NE(chunk, std::string::npos);
+  for (int k = 0; k < 64; ++k) bytes[chunk + 200 + k] = static_cast<char>(k * 37);
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+  {
+    auto source = open_frame_source(path, default_frame_setup());
+    ASSERT_TRUE(source.ok()) << source.error().message;
+    std::vector<std::string> seen;
+    while (auto f = (*source)->next())
+      seen.push_back(f->ok() ? std::to_string((*f)->frame_index) : f->error().message);
+    ASSERT_EQ(seen.size(), 3u);
+    EXPECT_EQ(seen[0], "0");
+    EXPECT_NE(seen[1].find("topic /points: message 1: chunk at byte"), std::string::npos) << seen[1];
+    EXPECT_NE(seen[1].find("bz2 chunk does not decompress"), std::string::npos) << seen[1];
+    EXPECT_EQ(seen[2], "1") << "the frame after the lost chunk is read";
+  }
+}
+
+TEST(Ros1Bag, TruncatedBagReadsTheMessagesBeforeTheCutAndSaysWhereItStopped) {
+  LIDARQ_REQUIRE_DATA();
+  const std::string good = ros1_fixture("none");
+  ASSERT_FALSE(good.empty());
+  // Cut inside the third chunk (an unindexed bag then: its index is gone).
+  std::string bytes = read_bytes(good);
+  std::size_t third = 0;
+  for (int k = 0; k < 3; ++k) third = bytes.find("compression=none", third + 1);
+  ASSERT_NE(third, std::string::npos);
+  bytes.resize(third + 1000);
+  const std::string cut = test::fixture("cut.bag");
+  std::ofstream(cut, std::ios::binary) << bytes;
+  auto source = open_frame_source(cut, default_frame_setup());
+  ASSERT_TRUE(source.ok()) << source.error().message;
+  int frames = 0;
+  std::optional<std::string> stopped;
+  while (auto f = (*source)->next()) {
+    if (f->ok()) ++frames;
+    else stopped = f->error().message;
+  }
+  EXPECT_EQ(frames, 2);
+  ASSERT_TRUE(stopped.has_value());
+  EXPECT_NE(stopped->find("topic /points: message 2: truncated: the record at byte"), std::string::npos) << *stopped;
+  EXPECT_NE(stopped->find("truncated"), std::string::npos) << *stopped;
+  EXPECT_TRUE((*source)->last_error()->fatal);
+}
+
+TEST(Info, ListsTopicsTypesCountsAndTimeRange) {
+  LIDARQ_REQUIRE_DATA();
+  auto records = records_of(kitti_frames(), MessageEncoding::cdr, 2);
+  auto extra = records.front();
+  extra.topic = "/points_front";
+  records.push_back(extra);
+  const std::string path = write_mcap("info.mcap", records, {});
+  auto text = test::run_cli("info " + path);
+  ASSERT_EQ(text.exit_code, 0) << text.err;
+  EXPECT_NE(text.out.find("kind: mcap"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("start: 1317000000.123456789"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("/points_front sensor_msgs/msg/PointCloud2 1"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("/chatter      std_msgs/msg/String         2        1317000000.123456789"),
+            std::string::npos) << text.out;
+  auto json = test::run_cli("info --json --topic /points " + path);
+  ASSERT_EQ(json.exit_code, 0) << json.err;
+  EXPECT_EQ(json.out.rfind(R"({"kind": "mcap", "path": ")", 0), 0u) << json.out;
+  EXPECT_NE(json.out.find(R"("topic": "/points", "messages": 5)"), std::string::npos) << json.out;
+  auto bad = test::run_cli("info " + test::data_path("kitti_hdl64/000000.bin") + " /nonexistent.bag");
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.out.find("kind: frame-file"), std::string::npos) << bad.out;
+  EXPECT_NE(bad.err.find("/nonexistent.bag: cannot open"), std::string::npos) << bad.err;
+}
+
+}  // namespace
+}  // namespace lidarq
