@@ -10,10 +10,13 @@
 #include <string>
 #include <vector>
 
+#include <fmt/format.h>
+
 #include "io/file_bytes.hpp"
 #include "lidarq/io.hpp"
 #include "lidarq/pcd.hpp"
 #include "lidarq/ply.hpp"
+#include "support/ros_writers.hpp"
 
 namespace {
 
@@ -43,7 +46,8 @@ int main(int argc, char** argv) {
   }
   namespace fs = std::filesystem;
   const fs::path root = argv[1];
-  for (const char* t : {"pcd", "ply", "bin", "csv", "npy", "label", "elevations", "metric"})
+  for (const char* t : {"pcd", "ply", "bin", "csv", "npy", "label", "elevations", "metric",
+                        "pointcloud2", "ros1_bag", "mcap", "rosbag2"})
     fs::create_directories(root / t);
   auto at = [&](const char* target, const std::string& name) { return (root / target / name).string(); };
   int bad = 0;
@@ -89,6 +93,33 @@ int main(int argc, char** argv) {
       m.append(reinterpret_cast<const char*>(&r), 4).append(reinterpret_cast<const char*>(&s), 4);
     }
     bad += check(io::write_file(at("metric", "flags" + std::to_string(flags)), m));
+  }
+  // ROS recordings of a small cloud (with rings: a uint16 field), by the tests' writers.
+  for (bool rings : {false, true}) {
+    const auto m = test::cloud2_of(small_cloud(rings), 7, 8);
+    const std::string tag = rings ? "_ring" : "";
+    bad += check(io::write_file(at("pointcloud2", "ros1" + tag), "\x00" + test::serialize_ros1(m)));
+    bad += check(io::write_file(at("pointcloud2", "cdr" + tag), "\x01" + test::serialize_cdr(m)));
+    const std::vector<test::BagRecord> ros1 = {
+        {"/points", "sensor_msgs/PointCloud2", 7000000008, test::serialize_ros1(m)},
+        {"/chatter", "std_msgs/String", 7000000009, std::string("\2\0\0\0hi", 6)}};
+    bad += check(io::write_file(at("ros1_bag", "unindexed" + tag + ".bag"), test::unindexed_ros1_bag(ros1)));
+    const std::vector<test::BagRecord> cdr = {
+        {"/points", "sensor_msgs/msg/PointCloud2", 7000000008, test::serialize_cdr(m)},
+        {"/chatter", "std_msgs/msg/String", 7000000009, std::string("\0\1\0\0\3\0\0\0hi\0", 11)}};
+    for (const char* c : {"", "zstd", "lz4"}) {
+      for (bool summary : {false, true}) {
+        test::McapWriter w({.chunked = c[0] != 0 || summary, .compression = c, .summary = summary});
+        const uint16_t p = w.add_channel("/points", "sensor_msgs/msg/PointCloud2");
+        const uint16_t q = w.add_channel("/chatter", "std_msgs/msg/String");
+        w.add_message(p, 1, cdr[0].data);
+        w.add_message(q, 2, cdr[1].data);
+        bad += check(io::write_file(
+            at("mcap", fmt::format("{}{}{}.mcap", c[0] ? c : "none", summary ? "_summary" : "", tag)),
+            w.finish()));
+      }
+    }
+    bad += check(test::write_rosbag2_sqlite(at("rosbag2", "run" + tag + ".db3"), cdr));
   }
   return bad == 0 ? 0 : 1;
 }

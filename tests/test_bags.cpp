@@ -620,3 +620,29 @@ TEST(Info, ListsTopicsTypesCountsAndTimeRange) {
 
 }  // namespace
 }  // namespace lidarq
+
+namespace lidarq {
+namespace {
+
+TEST(Ros1Bag, HandWrittenBagOfTheFormatSpecIsRead) {
+  // The format 2.0 records written field by field (support/ros_writers), not by rosbag: the
+  // reader follows the spec, not one writer's habits (no index, no padding, no conn_count).
+  PointCloud c;
+  for (int i = 0; i < 5; ++i) c.push_back(1.0f + i, 2.0f, -1.0f, 0.5f * i);
+  const auto m = test::cloud2_of(c, 3, 4);
+  const std::string path = test::fixture("hand.bag");
+  std::ofstream(path, std::ios::binary) << test::unindexed_ros1_bag(
+      {{"/points", "sensor_msgs/PointCloud2", 3000000004, test::serialize_ros1(m)},
+       {"/chatter", "std_msgs/String", 3000000005, std::string("\2\0\0\0hi", 6)}});
+  auto source = open_frame_source(path, default_frame_setup());
+  ASSERT_TRUE(source.ok()) << source.error().message;
+  auto f = (*source)->next();
+  ASSERT_TRUE(f && f->ok()) << (f ? f->error().message : "");
+  EXPECT_EQ(std::get<PointCloud>((*f)->frame).x, c.x);
+  EXPECT_EQ(std::get<PointCloud>((*f)->frame).intensity, c.intensity);
+  EXPECT_EQ((*f)->timestamp, 3.000000004);
+  EXPECT_FALSE((*source)->next().has_value());
+}
+
+}  // namespace
+}  // namespace lidarq

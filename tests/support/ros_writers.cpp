@@ -348,6 +348,69 @@ Status write_rosbag2_sqlite(const std::string& path, const std::vector<BagRecord
   return meta ? Status{} : fail(Errc::io, "cannot write metadata.yaml");
 }
 
+namespace {
+
+/// A ROS 1 header field: uint32 length, name=value.
+void put_field(std::string& h, std::string_view name, std::string_view value) {
+  put<uint32_t>(h, static_cast<uint32_t>(name.size() + 1 + value.size()));
+  h.append(name).append("=").append(value);
+}
+
+template <class T>
+std::string raw(T v) {
+  std::string s;
+  put(s, v);
+  return s;
+}
+
+void put_record(std::string& out, const std::string& header, const std::string& data) {
+  put<uint32_t>(out, static_cast<uint32_t>(header.size()));
+  out += header;
+  put<uint32_t>(out, static_cast<uint32_t>(data.size()));
+  out += data;
+}
+
+}  // namespace
+
+std::string unindexed_ros1_bag(const std::vector<BagRecord>& records) {
+  std::string bag = "#ROSBAG V2.0\n";
+  std::string h;
+  put_field(h, "op", raw<uint8_t>(0x03));
+  put_field(h, "index_pos", raw<uint64_t>(0));
+  put_field(h, "conn_count", raw<uint32_t>(0));
+  put_field(h, "chunk_count", raw<uint32_t>(1));
+  put_record(bag, h, std::string());
+  std::map<std::string, uint32_t> conns;
+  std::string chunk;
+  for (const auto& r : records) {
+    if (!conns.count(r.topic)) {
+      const auto id = static_cast<uint32_t>(conns.size());
+      conns[r.topic] = id;
+      std::string ch, cd;
+      put_field(ch, "op", raw<uint8_t>(0x07));
+      put_field(ch, "conn", raw(id));
+      put_field(ch, "topic", r.topic);
+      put_field(cd, "topic", r.topic);
+      put_field(cd, "type", r.type);
+      put_field(cd, "md5sum", "*");
+      put_record(chunk, ch, cd);
+    }
+    std::string mh;
+    put_field(mh, "op", raw<uint8_t>(0x02));
+    put_field(mh, "conn", raw(conns[r.topic]));
+    const uint64_t t = (static_cast<uint64_t>(r.time_ns % 1000000000) << 32) |
+                       static_cast<uint64_t>(r.time_ns / 1000000000);
+    put_field(mh, "time", raw(t));
+    put_record(chunk, mh, r.data);
+  }
+  std::string ch;
+  put_field(ch, "op", raw<uint8_t>(0x05));
+  put_field(ch, "compression", "none");
+  put_field(ch, "size", raw(static_cast<uint32_t>(chunk.size())));
+  put_record(bag, ch, chunk);
+  return bag;
+}
+
 Status write_ros1_bags(const std::vector<std::pair<std::string, std::string>>& bags,
                        const std::vector<BagRecord>& records) {
   const std::string& path = bags.front().first;

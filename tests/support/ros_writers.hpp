@@ -97,6 +97,10 @@ struct BagRecord {
 /// metadata.yaml beside it naming it.
 Status write_rosbag2_sqlite(const std::string& path, const std::vector<BagRecord>& records);
 
+/// A small ROS 1 bag as a recorder leaves it when killed: bag header with index_pos 0, one
+/// uncompressed chunk of connection and message records, no index (fuzz seeds, tests).
+std::string unindexed_ros1_bag(const std::vector<BagRecord>& records);
+
 /// ROS 1 bags written by python3-rosbag, one per (path, chunk compression "none", "bz2" or
 /// "lz4"), each holding all the records; their data in ROS 1 serialization, types
 /// "sensor_msgs/PointCloud2" or "std_msgs/String".

@@ -46,6 +46,10 @@ Status InputFile::read_at(uint64_t offset, uint64_t n, std::string& out) const {
   if (offset > size_ || n > size_ - offset)
     return fail(Errc::parse, fmt::format("truncated: {} bytes at byte {} pass the end ({} bytes)",
                                          n, offset, size_));
+  // No record of a recording needs more; a corrupt length must not exhaust memory.
+  if (n > kMaxRead)
+    return fail(Errc::parse, fmt::format("a {}-byte record at byte {} is larger than lidarq reads "
+                                         "({} bytes)", n, offset, kMaxRead));
   out.resize(n);
   uint64_t done = 0;
   while (done < n) {

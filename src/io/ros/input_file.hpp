@@ -9,6 +9,9 @@
 
 namespace lidarq::ros {
 
+/// The most read_at reads at once (a chunk, a message): 1 GiB.
+inline constexpr uint64_t kMaxRead = uint64_t{1} << 30;
+
 class InputFile {
  public:
   InputFile() = default;

@@ -367,7 +367,9 @@ class McapReader final : public MessageReader {
       if (op == kDataEnd || op == kFooter) return;
       if (op != kSchema && op != kChannel && op != kMessage && op != kChunk) continue;
       if (op == kChunk && len > kMaxChunkBytes) continue;
-      if (!file_.read_at(content, len, record_)) return;
+      // Of a message only its channel and times: its data may be gigabytes.
+      const uint64_t need = op == kMessage ? std::min<uint64_t>(len, 22) : len;
+      if (!file_.read_at(content, need, record_)) return;
       if (op == kChunk) {
         ++chunk_count_;
         if (!load_chunk(record_)) continue;
