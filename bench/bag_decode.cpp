@@ -1,0 +1,119 @@
+// decode/bag-<format>: a ROS recording of ten 64-beam clouds (KITTI HDL-64 frame 000000,
+// ~120k points, float32 x y z intensity) opened and read to the end through open_frame_source,
+// every message decoded into a PointCloud. The rate is in frames per second; the target
+// is 50x the recorded 10 Hz, 500 frames/s. Self-registering (no edit to main.cpp): the bags are
+// written to a temp folder on the case's first run, by the tests' spec-following writers (ROS 1
+// bags by python3-rosbag, skipped where it is not installed).
+
+#include <benchmark/benchmark.h>
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <string>
+
+#include "lidarq/frame_setup.hpp"
+#include "lidarq/frame_source.hpp"
+#include "support/ros_writers.hpp"
+
+namespace lidarq::bench {
+namespace {
+
+constexpr int kMessages = 10;
+
+std::filesystem::path bag_dir() {
+  static const std::filesystem::path dir = [] {
+    auto d = std::filesystem::temp_directory_path() /
+             ("lidarq-bench-bags-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(d);
+    return d;
+  }();
+  return dir;
+}
+
+/// Removes the folder at exit; holds its own copy of the path, as bag_dir's static may be
+/// destroyed first.
+struct Cleanup {
+  std::filesystem::path dir;
+  ~Cleanup() {
+    std::error_code ec;
+    std::filesystem::remove_all(dir, ec);
+  }
+};
+
+/// The recording of `format`, written once; empty when it cannot be (no data, no rosbag).
+std::string bag(const std::string& format) {
+  static const Cleanup cleanup{bag_dir()};
+  static std::map<std::string, std::string> made;
+  if (made.count(format)) return made[format];
+  std::string& path = made[format];
+  auto cloud = read_bin(std::string(LIDARQ_DATA_DIR) + "/kitti_hdl64/000000.bin", BinFields::xyzi);
+  if (!cloud) return path;
+  const bool ros1 = format.rfind("ros1", 0) == 0;
+  std::vector<test::BagRecord> records;
+  for (int i = 0; i < kMessages; ++i) {
+    const auto m = test::cloud2_of(*cloud, 1317000000 + i / 10, 100000000u * (i % 10));
+    const int64_t t = 1317000000LL * 1000000000LL + i * 100000000LL;
+    records.push_back(ros1 ? test::BagRecord{"/points", "sensor_msgs/PointCloud2", t, test::serialize_ros1(m)}
+                           : test::BagRecord{"/points", "sensor_msgs/msg/PointCloud2", t, test::serialize_cdr(m)});
+  }
+  const std::string out = (bag_dir() / (format + (ros1 ? ".bag" : format == "rosbag2-sqlite" ? ".db3" : ".mcap"))).string();
+  if (ros1) {
+    if (!test::write_ros1_bags({{out, format.substr(5)}}, records)) return path;
+  } else if (format == "rosbag2-sqlite") {
+    if (!test::write_rosbag2_sqlite(out, records)) return path;
+  } else {
+    const std::string compression = format.substr(5);  // mcap-zstd, mcap-lz4, mcap-none
+    test::McapWriter w({.compression = compression == "none" ? "" : compression, .messages_per_chunk = 1});
+    const uint16_t ch = w.add_channel("/points", "sensor_msgs/msg/PointCloud2");
+    for (const auto& r : records) w.add_message(ch, static_cast<uint64_t>(r.time_ns), r.data);
+    std::ofstream(out, std::ios::binary) << w.finish();
+  }
+  path = out;
+  return path;
+}
+
+void decode_bag(benchmark::State& state, const std::string& format) {
+  const std::string path = bag(format);
+  if (path.empty()) {
+    state.SkipWithError("cannot write the recording (no data folder or no python3-rosbag)");
+    return;
+  }
+  int64_t frames = 0;
+  std::size_t points = 0;
+  for (auto _ : state) {
+    auto source = open_frame_source(path, default_frame_setup());
+    if (!source) {
+      state.SkipWithError(source.error().message.c_str());
+      return;
+    }
+    while (auto f = (*source)->next()) {
+      if (!f->ok()) {
+        state.SkipWithError(f->error().message.c_str());
+        return;
+      }
+      points = std::get<PointCloud>((*f)->frame).size();
+      benchmark::DoNotOptimize(points);
+      ++frames;
+    }
+  }
+  state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
+  state.counters["x_10hz"] =
+      benchmark::Counter(static_cast<double>(frames) / 10.0, benchmark::Counter::kIsRate);
+  state.counters["points"] = static_cast<double>(points);
+  state.SetBytesProcessed(static_cast<int64_t>(std::filesystem::file_size(path)) * state.iterations());
+}
+
+const bool registered = [] {
+  for (const char* f : {"ros1-none", "ros1-lz4", "ros1-bz2", "mcap-none", "mcap-lz4", "mcap-zstd",
+                        "rosbag2-sqlite"})
+    benchmark::RegisterBenchmark((std::string("decode/bag-") + f).c_str(),
+                                 [f](benchmark::State& s) { decode_bag(s, f); })
+        ->Unit(benchmark::kMillisecond);
+  return true;
+}();
+
+}  // namespace
+}  // namespace lidarq::bench
