@@ -437,13 +437,18 @@ TEST(Mcap, TruncatedFileReadsTheMessagesBeforeTheCutAndSaysWhereItStopped) {
   EXPECT_FALSE((*source)->next().has_value());
 }
 
-TEST(Mcap, SeveralCloudTopicsNeedTopicAndTheErrorListsThem) {
-  LIDARQ_REQUIRE_DATA();
+/// Two frames on /points, and the first again on /points_front: two PointCloud2 topics.
+std::string two_cloud_topics_mcap(const std::string& name) {
   auto records = records_of(kitti_frames(), MessageEncoding::cdr, 2);
   auto second = records.front();
   second.topic = "/points_front";
   records.push_back(second);
-  const std::string path = write_mcap("two.mcap", records, {});
+  return write_mcap(name, records, {});
+}
+
+TEST(Mcap, SeveralCloudTopicsNeedTopicAndTheErrorListsThem) {
+  LIDARQ_REQUIRE_DATA();
+  const std::string path = two_cloud_topics_mcap("two.mcap");
   auto source = open_frame_source(path, default_frame_setup());
   ASSERT_FALSE(source.ok());
   EXPECT_NE(source.error().message.find(
@@ -596,11 +601,7 @@ TEST(Ros1Bag, TruncatedBagReadsTheMessagesBeforeTheCutAndSaysWhereItStopped) {
 
 TEST(Info, ListsTopicsTypesCountsAndTimeRange) {
   LIDARQ_REQUIRE_DATA();
-  auto records = records_of(kitti_frames(), MessageEncoding::cdr, 2);
-  auto extra = records.front();
-  extra.topic = "/points_front";
-  records.push_back(extra);
-  const std::string path = write_mcap("info.mcap", records, {});
+  const std::string path = two_cloud_topics_mcap("info.mcap");
   auto text = test::run_cli("info " + path);
   ASSERT_EQ(text.exit_code, 0) << text.err;
   EXPECT_NE(text.out.find("kind: mcap"), std::string::npos) << text.out;

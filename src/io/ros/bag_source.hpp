@@ -3,9 +3,12 @@
 // one topic in file order), and one BagFrameSource turns any of them into frames: it picks the
 // topic, decodes each PointCloud2 and says where every frame and every error came from.
 
+#include <algorithm>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -23,6 +26,60 @@ struct BagTopic {
   int64_t messages = 0;
   std::optional<int64_t> start_ns, end_ns;  // receive (log) times, when known
 };
+
+/// The messages of one connection (ROS 1) or channel (MCAP): how many, and the first and last
+/// receive time, from an index or a scan.
+struct MessageStats {
+  int64_t messages = 0;
+  std::optional<int64_t> start, end;
+  /// Adds n messages received between t0 and t1.
+  void add(int64_t n, int64_t t0, int64_t t1) {
+    messages += n;
+    widen(t0, t1);
+  }
+  /// Widens the time range to [t0, t1].
+  void widen(int64_t t0, int64_t t1) {
+    start = start ? std::min(*start, t0) : t0;
+    end = end ? std::max(*end, t1) : t1;
+  }
+};
+
+/// The topics of a recording whose connections or channels are `defs` (id -> topic, type,
+/// encoding) with `stats` per id; connections of one topic are summed. Sorted by name.
+struct TopicDef {
+  std::string topic, type;
+  MessageEncoding encoding = MessageEncoding::ros1;
+};
+template <class Id>
+std::vector<BagTopic> merge_topics(const std::map<Id, TopicDef>& defs,
+                                   const std::map<Id, MessageStats>& stats) {
+  std::map<std::string, BagTopic> by_name;
+  for (const auto& [id, d] : defs) {
+    auto& t = by_name[d.topic];
+    t.name = d.topic;
+    t.type = d.type;
+    t.encoding = d.encoding;
+    auto s = stats.find(id);
+    if (s == stats.end()) continue;
+    t.messages += s->second.messages;
+    if (s->second.start) t.start_ns = t.start_ns ? std::min(*t.start_ns, *s->second.start) : *s->second.start;
+    if (s->second.end) t.end_ns = t.end_ns ? std::max(*t.end_ns, *s->second.end) : *s->second.end;
+  }
+  std::vector<BagTopic> out;
+  for (auto& [name, t] : by_name) out.push_back(std::move(t));
+  return out;
+}
+
+/// Whether the chunk at `offset` may hold a message of `selected`: by the index's list of the
+/// chunk's connections, and true for a chunk the index does not list (read it to be sure).
+template <class Id>
+bool chunk_may_hold(const std::map<uint64_t, std::set<Id>>& chunks, uint64_t offset,
+                    const std::set<Id>& selected) {
+  auto it = chunks.find(offset);
+  if (it == chunks.end()) return true;
+  return std::any_of(it->second.begin(), it->second.end(),
+                     [&](Id c) { return selected.count(c) > 0; });
+}
 
 /// A message of the selected topic; `data` lives until the next call.
 struct BagMessage {

@@ -45,16 +45,6 @@ struct Channel {
   uint16_t schema = 0;
 };
 
-struct Stats {
-  int64_t messages = 0;
-  std::optional<int64_t> start, end;
-  void add(int64_t n, int64_t t0, int64_t t1) {
-    messages += n;
-    start = start ? std::min(*start, t0) : t0;
-    end = end ? std::max(*end, t1) : t1;
-  }
-};
-
 class McapReader final : public MessageReader {
  public:
   explicit McapReader(InputFile file) : file_(std::move(file)) {}
@@ -77,23 +67,13 @@ class McapReader final : public MessageReader {
   std::string kind() const override { return "mcap"; }
 
   Result<std::vector<BagTopic>> topics() override {
-    std::map<std::string, BagTopic> by_name;
+    std::map<uint16_t, TopicDef> defs;
     for (const auto& [id, c] : channels_) {
-      auto& t = by_name[c.topic];
-      t.name = c.topic;
-      auto s = schemas_.find(c.schema);
-      t.type = s != schemas_.end() ? s->second : "";
-      t.encoding = c.encoding == "ros1" ? MessageEncoding::ros1 : MessageEncoding::cdr;
-      auto st = stats_.find(id);
-      if (st == stats_.end()) continue;
-      t.messages += st->second.messages;
-      if (st->second.start)
-        t.start_ns = t.start_ns ? std::min(*t.start_ns, *st->second.start) : *st->second.start;
-      if (st->second.end) t.end_ns = t.end_ns ? std::max(*t.end_ns, *st->second.end) : *st->second.end;
+      auto schema = schemas_.find(c.schema);
+      defs[id] = TopicDef{c.topic, schema != schemas_.end() ? schema->second : "",
+                          c.encoding == "ros1" ? MessageEncoding::ros1 : MessageEncoding::cdr};
     }
-    std::vector<BagTopic> out;
-    for (auto& [name, t] : by_name) out.push_back(std::move(t));
-    return out;
+    return merge_topics(defs, stats_);
   }
 
   Status select(const BagTopic& topic) override {
@@ -152,7 +132,7 @@ class McapReader final : public MessageReader {
         continue;
       }
       if (op == kChunk) {
-        if (summary_ && !chunk_has_topic(at)) continue;
+        if (summary_ && !chunk_may_hold(chunk_channels_, at, selected_)) continue;
         if (len > kMaxChunkBytes)
           return fail(Errc::parse, fmt::format("chunk at byte {} claims {} bytes", at, len));
         if (auto st = file_.read_at(content, len, record_); !st) return fatal_error(st.error(), at);
@@ -262,13 +242,6 @@ class McapReader final : public MessageReader {
     return {};
   }
 
-  bool chunk_has_topic(uint64_t at) const {
-    auto it = chunk_channels_.find(at);
-    if (it == chunk_channels_.end()) return true;
-    return std::any_of(it->second.begin(), it->second.end(),
-                       [&](uint16_t c) { return selected_.count(c) > 0; });
-  }
-
   /// Reads the footer and summary section; false when there is none, it does not pass its CRC
   /// or it has no statistics (then the data section is scanned).
   bool read_summary() {
@@ -347,9 +320,7 @@ class McapReader final : public MessageReader {
       m.u64();
       if (!m.ok()) return false;
       channels.insert(ch);
-      auto& s = stats_[ch];
-      s.start = s.start ? std::min(*s.start, t0) : t0;
-      s.end = s.end ? std::max(*s.end, t1) : t1;
+      stats_[ch].widen(t0, t1);
     }
     return true;
   }
@@ -406,7 +377,7 @@ class McapReader final : public MessageReader {
   bool summary_crc_failed_ = false;
   std::map<uint16_t, std::string> schemas_;
   std::map<uint16_t, Channel> channels_;
-  std::map<uint16_t, Stats> stats_;
+  std::map<uint16_t, MessageStats> stats_;
   std::map<uint64_t, std::set<uint16_t>> chunk_channels_;
   std::set<std::string> compressions_;
   int64_t chunk_count_ = 0;

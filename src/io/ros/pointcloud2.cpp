@@ -19,7 +19,6 @@ namespace {
 
 // A corrupt length must not make us allocate: no real cloud has more fields than this.
 constexpr uint32_t kMaxFields = 1024;
-constexpr uint32_t kMaxName = 4096;
 
 std::optional<io::Scalar> scalar_of(uint8_t datatype) {
   switch (datatype) {
@@ -58,13 +57,20 @@ std::string cdr_string(ByteCursor& c, std::size_t origin) {
   return std::string(s);
 }
 
-Result<PointCloud2Msg> parse_ros1(std::string_view bytes) {
-  ByteCursor c(bytes);
+/// The message's fields in order. The serializations differ only in ROS 1's header `seq`, in
+/// CDR's strings (a counted NUL) and in CDR's alignment of each value to its size, counted
+/// from `origin` (after the encapsulation header).
+Result<PointCloud2Msg> parse_fields(ByteCursor& c, bool cdr, std::size_t origin) {
+  auto align = [&](std::size_t n) {
+    if (cdr) c.align(n, origin);
+  };
+  auto string = [&] { return cdr ? cdr_string(c, origin) : ros1_string(c); };
   PointCloud2Msg m;
-  c.u32();  // seq
-  m.stamp_sec = c.u32();
+  if (!cdr) c.u32();  // seq
+  m.stamp_sec = cdr ? int64_t{c.i32()} : int64_t{c.u32()};
   m.stamp_nsec = c.u32();
-  m.frame_id = ros1_string(c);
+  m.frame_id = string();
+  align(4);
   m.height = c.u32();
   m.width = c.u32();
   const uint32_t nfields = c.u32();
@@ -73,12 +79,15 @@ Result<PointCloud2Msg> parse_ros1(std::string_view bytes) {
     return fail(Errc::parse, fmt::format("PointCloud2 claims {} fields", nfields));
   m.fields.resize(nfields);
   for (auto& f : m.fields) {
-    f.name = ros1_string(c);
+    f.name = string();
+    align(4);
     f.offset = c.u32();
     f.datatype = c.u8();
+    align(4);
     f.count = c.u32();
   }
   m.is_bigendian = c.u8() != 0;
+  align(4);
   m.point_step = c.u32();
   m.row_step = c.u32();
   const uint32_t ndata = c.u32();
@@ -96,38 +105,7 @@ Result<PointCloud2Msg> parse_cdr(std::string_view bytes) {
                                          static_cast<uint8_t>(bytes[0]), kind));
   ByteCursor c(bytes, kind == 0);
   c.skip(4);
-  const std::size_t o = 4;  // alignment counts from after the encapsulation header
-  PointCloud2Msg m;
-  m.stamp_sec = c.i32();
-  m.stamp_nsec = c.u32();
-  m.frame_id = cdr_string(c, o);
-  c.align(4, o);
-  m.height = c.u32();
-  m.width = c.u32();
-  const uint32_t nfields = c.u32();
-  if (!c.ok()) return fail(Errc::parse, "PointCloud2 message ends inside its header");
-  if (nfields > kMaxFields || nfields > c.left() / 13)
-    return fail(Errc::parse, fmt::format("PointCloud2 claims {} fields", nfields));
-  m.fields.resize(nfields);
-  for (auto& f : m.fields) {
-    f.name = cdr_string(c, o);
-    c.align(4, o);
-    f.offset = c.u32();
-    f.datatype = c.u8();
-    c.align(4, o);
-    f.count = c.u32();
-  }
-  m.is_bigendian = c.u8() != 0;
-  c.align(4, o);
-  m.point_step = c.u32();
-  m.row_step = c.u32();
-  const uint32_t ndata = c.u32();
-  m.data = c.bytes(ndata);
-  m.is_dense = c.u8() != 0;
-  if (!c.ok()) return fail(Errc::parse, "PointCloud2 message is shorter than its lengths say");
-  for (const auto& f : m.fields)
-    if (f.name.size() > kMaxName) return fail(Errc::parse, "PointCloud2 field name too long");
-  return m;
+  return parse_fields(c, true, 4);
 }
 
 /// A field the decoder reads: where it is in a point and how to load it.
@@ -159,7 +137,9 @@ bool is_pointcloud2_type(std::string_view type) {
 }
 
 Result<PointCloud2Msg> parse_pointcloud2(std::string_view bytes, MessageEncoding encoding) {
-  return encoding == MessageEncoding::ros1 ? parse_ros1(bytes) : parse_cdr(bytes);
+  if (encoding == MessageEncoding::cdr) return parse_cdr(bytes);
+  ByteCursor c(bytes);
+  return parse_fields(c, false, 0);
 }
 
 Result<PointCloud> decode_pointcloud2(const PointCloud2Msg& m) {

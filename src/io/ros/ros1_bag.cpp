@@ -73,20 +73,6 @@ int64_t ros_time_ns(uint64_t packed) {
          static_cast<int64_t>(packed >> 32);
 }
 
-struct Connection {
-  std::string topic, type;
-};
-
-struct TopicStats {
-  int64_t messages = 0;
-  std::optional<int64_t> start, end;
-  void add(int64_t n, int64_t t0, int64_t t1) {
-    messages += n;
-    start = start ? std::min(*start, t0) : t0;
-    end = end ? std::max(*end, t1) : t1;
-  }
-};
-
 class Ros1Reader final : public MessageReader {
  public:
   explicit Ros1Reader(InputFile file) : file_(std::move(file)) {}
@@ -114,23 +100,7 @@ class Ros1Reader final : public MessageReader {
 
   std::string kind() const override { return "ros1-bag"; }
 
-  Result<std::vector<BagTopic>> topics() override {
-    std::map<std::string, BagTopic> by_name;
-    for (const auto& [id, c] : conns_) {
-      auto& t = by_name[c.topic];
-      t.name = c.topic;
-      t.type = c.type;
-      t.encoding = MessageEncoding::ros1;
-      auto s = stats_.find(id);
-      if (s == stats_.end()) continue;
-      t.messages += s->second.messages;
-      if (s->second.start) t.start_ns = t.start_ns ? std::min(*t.start_ns, *s->second.start) : *s->second.start;
-      if (s->second.end) t.end_ns = t.end_ns ? std::max(*t.end_ns, *s->second.end) : *s->second.end;
-    }
-    std::vector<BagTopic> out;
-    for (auto& [name, t] : by_name) out.push_back(std::move(t));
-    return out;
-  }
+  Result<std::vector<BagTopic>> topics() override { return merge_topics(conns_, stats_); }
 
   Status select(const BagTopic& topic) override {
     selected_.clear();
@@ -167,7 +137,7 @@ class Ros1Reader final : public MessageReader {
       if (op == kConnection) {
         add_connection(*h, r, at);
       } else if (op == kChunk) {
-        if (indexed_ && !chunk_has_topic(at)) continue;
+        if (indexed_ && !chunk_may_hold(chunk_conns_, at, selected_)) continue;
         auto st = load_chunk(*h, r, at);
         if (!st) return st.error();  // this chunk is lost; the next one is read
       } else if (op == kMessage) {
@@ -239,6 +209,7 @@ class Ros1Reader final : public MessageReader {
     auto& c = conns_[*conn];
     c.topic = std::string(*topic);
     c.type = type ? std::string(*type) : "";
+    c.encoding = MessageEncoding::ros1;
     if (!topic_.empty() && c.topic == topic_) selected_.insert(*conn);
   }
 
@@ -320,13 +291,6 @@ class Ros1Reader final : public MessageReader {
     stats_[*conn].add(1, t, t);
   }
 
-  bool chunk_has_topic(uint64_t pos) const {
-    auto it = chunk_conns_.find(pos);
-    if (it == chunk_conns_.end()) return true;  // not in the index: read it to be sure
-    return std::any_of(it->second.begin(), it->second.end(),
-                       [&](uint32_t c) { return selected_.count(c) > 0; });
-  }
-
   Status load_chunk(const HeaderFields& h, const Record& r, uint64_t at) {
     chunk_.clear();
     chunk_off_ = 0;
@@ -382,8 +346,8 @@ class Ros1Reader final : public MessageReader {
   InputFile file_;
   uint64_t data_start_ = 0, data_end_ = 0;
   bool indexed_ = false;
-  std::map<uint32_t, Connection> conns_;
-  std::map<uint32_t, TopicStats> stats_;
+  std::map<uint32_t, TopicDef> conns_;
+  std::map<uint32_t, MessageStats> stats_;
   std::map<uint64_t, std::set<uint32_t>> chunk_conns_;
   std::set<std::string> compressions_;
   int64_t chunk_count_ = 0;
