@@ -31,7 +31,7 @@
 namespace lidarq {
 namespace {
 
-constexpr int kFrames = 12;
+constexpr int kFrames = 6;
 constexpr uint64_t kHole = uint64_t{8} << 30;  // 8 GiB of another topic's message
 
 /// This process's mapped address space in bytes (VmSize).
@@ -73,7 +73,7 @@ std::string write_sparse_mcap(const PointCloud& cloud) {
 
 TEST(BagMemory, ABagLargerThanTheAddressSpaceCapIsReadToTheEnd) {
   LIDARQ_REQUIRE_DATA();
-  auto cloud = read_bin(test::data_path("kitti_hdl64/000000.bin"), BinFields::xyzi);
+  auto cloud = read_bin(test::data_path("kitti_fov_crop/000008.bin"), BinFields::xyzi);
   ASSERT_TRUE(cloud.ok());
   const std::string path = write_sparse_mcap(*cloud);
 #ifdef LIDARQ_TEST_ASAN

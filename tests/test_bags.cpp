@@ -266,13 +266,18 @@ struct Frames {
   std::vector<PointCloud> clouds;
 };
 
-const Frames& kitti_frames() {
+/// Three small real frames of three sensors (the tests stay fast; decode/bag-* reads 64-beam
+/// clouds): a KITTI crop (x y z intensity), a nuScenes frame (with rings: a uint16 `ring`
+/// field in the bags) and a RADIATE frame (CSV).
+const Frames& test_frames() {
   static const Frames frames = [] {
     Frames f;
-    for (const char* name : {"000000.bin", "000001.bin", "000002.bin"}) {
-      f.bins.push_back(test::data_path(std::string("kitti_hdl64/") + name));
-      auto c = read_bin(f.bins.back(), BinFields::xyzi);
-      if (c) f.clouds.push_back(std::move(c).value());
+    for (const char* name : {"kitti_fov_crop/000008.bin",
+                             "nuscenes_hdl32/n015-2018-07-24-11-22-45+0800__LIDAR_TOP__1532402927647951.pcd.bin",
+                             "radiate_fog_hdl32/velo_lidar/000018.csv"}) {
+      f.bins.push_back(test::data_path(name));
+      auto c = read_frame(f.bins.back());
+      if (c && std::holds_alternative<PointCloud>(*c)) f.clouds.push_back(std::get<PointCloud>(std::move(c).value()));
     }
     return f;
   }();
@@ -324,7 +329,7 @@ FrameScore score_of(const PointCloud& cloud, Scorer& scorer) {
 void expect_frames_are_the_bins(const std::string& path, const std::string& kind,
                                 std::size_t n = 3, const SourceOptions& options = {}) {
   SCOPED_TRACE(path);
-  const Frames& f = kitti_frames();
+  const Frames& f = test_frames();
   auto source = open_frame_source(path, default_frame_setup(), options);
   ASSERT_TRUE(source.ok()) << source.error().message;
   EXPECT_EQ((*source)->kind(), kind);
@@ -341,6 +346,7 @@ void expect_frames_are_the_bins(const std::string& path, const std::string& kind
     EXPECT_EQ(got.x, want.x);
     EXPECT_EQ(got.z, want.z);
     EXPECT_EQ(got.intensity, want.intensity);
+    EXPECT_EQ(got.ring, want.ring);
     static std::map<std::size_t, FrameScore> bin_scores;  // the .bins are scored once
     if (!bin_scores.count(i)) bin_scores[i] = score_of(want, **scorer);
     const FrameScore a = score_of(got, **scorer), &b = bin_scores[i];
@@ -360,7 +366,7 @@ void expect_frames_are_the_bins(const std::string& path, const std::string& kind
 
 TEST(Mcap, FramesScoreAsTheirBinsWithAndWithoutSummaryAndChunks) {
   LIDARQ_REQUIRE_DATA();
-  const auto records = records_of(kitti_frames(), MessageEncoding::cdr);
+  const auto records = records_of(test_frames(), MessageEncoding::cdr);
   expect_frames_are_the_bins(write_mcap("zstd.mcap", records, {}), "mcap");
   expect_frames_are_the_bins(
       write_mcap("lz4.mcap", records, {.compression = "lz4", .summary = false, .messages_per_chunk = 3}),
@@ -384,7 +390,7 @@ TEST(Mcap, FramesScoreAsTheirBinsWithAndWithoutSummaryAndChunks) {
 
 TEST(Mcap, BadChunkIsAnErrorNamingFileTopicAndIndexAndTheOthersAreRead) {
   LIDARQ_REQUIRE_DATA();
-  const auto records = records_of(kitti_frames(), MessageEncoding::cdr);
+  const auto records = records_of(test_frames(), MessageEncoding::cdr);
   // Uncompressed chunks of one frame each: flip a byte of the second chunk's points, so only
   // its CRC says so.
   std::string path = write_mcap("badcrc.mcap", records, {.compression = "", .messages_per_chunk = 2});
@@ -420,7 +426,7 @@ TEST(Mcap, BadChunkIsAnErrorNamingFileTopicAndIndexAndTheOthersAreRead) {
 
 TEST(Mcap, TruncatedFileReadsTheMessagesBeforeTheCutAndSaysWhereItStopped) {
   LIDARQ_REQUIRE_DATA();
-  const auto records = records_of(kitti_frames(), MessageEncoding::cdr, 2);
+  const auto records = records_of(test_frames(), MessageEncoding::cdr, 2);
   std::string path = write_mcap("cut.mcap", records, {.chunked = false, .compression = "", .summary = false});
   fs::resize_file(path, fs::file_size(path) * 3 / 4);
   auto source = open_frame_source(path, default_frame_setup());
@@ -439,7 +445,7 @@ TEST(Mcap, TruncatedFileReadsTheMessagesBeforeTheCutAndSaysWhereItStopped) {
 
 /// Two frames on /points, and the first again on /points_front: two PointCloud2 topics.
 std::string two_cloud_topics_mcap(const std::string& name) {
-  auto records = records_of(kitti_frames(), MessageEncoding::cdr, 2);
+  auto records = records_of(test_frames(), MessageEncoding::cdr, 2);
   auto second = records.front();
   second.topic = "/points_front";
   records.push_back(second);
@@ -475,7 +481,7 @@ TEST(Rosbag2Sqlite, FramesScoreAsTheirBinsFromTheFolderAndTheDb3) {
   const fs::path dir = fs::path(test::temp_dir()) / "rosbag2_run";
   fs::create_directories(dir);
   const std::string db = (dir / "run_0.db3").string();
-  ASSERT_TRUE(test::write_rosbag2_sqlite(db, records_of(kitti_frames(), MessageEncoding::cdr)).ok());
+  ASSERT_TRUE(test::write_rosbag2_sqlite(db, records_of(test_frames(), MessageEncoding::cdr)).ok());
   expect_frames_are_the_bins(dir.string(), "rosbag2-sqlite");
   expect_frames_are_the_bins(db, "rosbag2-sqlite");
   auto source = open_frame_source(db, default_frame_setup());
@@ -498,7 +504,7 @@ std::string ros1_fixture(const std::string& compression) {
   const std::string path = test::fixture("run_" + compression + ".bag");
   if (!written.count(compression)) {
     auto st = test::write_ros1_bags({{path, compression}},
-                                    records_of(kitti_frames(), MessageEncoding::ros1));
+                                    records_of(test_frames(), MessageEncoding::ros1));
     EXPECT_TRUE(st.ok()) << st.error().message;
     written[compression] = st.ok();
   }

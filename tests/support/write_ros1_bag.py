@@ -54,7 +54,9 @@ def main():
     with open(manifest) as lines:
         messages = [line.rstrip("\n").split("\t") for line in lines]
     for out, compression in zip(outs[::2], outs[1::2]):
-        with rosbag.Bag(out, "w", compression=compression) as bag:
+        # A small chunk threshold: each cloud closes its chunk, as 2 MB clouds do at rosbag's
+        # default 768 KiB, with the small test frames.
+        with rosbag.Bag(out, "w", compression=compression, chunk_threshold=64 * 1024) as bag:
             for topic, type_name, time_ns, path in messages:
                 pytype = TYPES[type_name]
                 with open(path, "rb") as f:
