@@ -38,6 +38,11 @@ void put(std::string& out, T v, bool big = false) {
   out.append(b, sizeof v);
 }
 
+std::string read_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
 Result<PointCloud> decode(const test::Cloud2& m, MessageEncoding e) {
   const std::string bytes = e == MessageEncoding::cdr ? test::serialize_cdr(m) : test::serialize_ros1(m);
   auto msg = ros::parse_pointcloud2(bytes, e);
@@ -424,6 +429,24 @@ TEST(Mcap, BadChunkIsAnErrorNamingFileTopicAndIndexAndTheOthersAreRead) {
   EXPECT_EQ(frames, 2) << "the frames before and after the bad chunk are read";
 }
 
+TEST(Mcap, SummaryThatFailsItsCrcIsNotTrustedAndTheFileIsScanned) {
+  LIDARQ_REQUIRE_DATA();
+  std::string path = write_mcap("badsummary.mcap", records_of(test_frames(), MessageEncoding::cdr), {});
+  std::string bytes = read_bytes(path);
+  // The Statistics record's message_count: the summary's CRC no longer holds.
+  // (opcode 0x0b, length 66: 46 bytes of fields and two channels' counts).
+  const std::size_t stats = bytes.rfind(std::string("\x0b\x42\0\0\0\0\0\0\0", 9));
+  ASSERT_NE(stats, std::string::npos);
+  bytes[stats + 9] ^= 0x7f;
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+  auto source = open_frame_source(path, default_frame_setup());
+  ASSERT_TRUE(source.ok()) << source.error().message;
+  auto summary = (*source)->summary_json();
+  EXPECT_NE(summary->find(R"("summary": false, "summary_crc_mismatch": true)"), std::string::npos) << *summary;
+  EXPECT_NE(summary->find(R"("messages": 6)"), std::string::npos) << "counts from the scan: " << *summary;
+  expect_frames_are_the_bins(path, "mcap");
+}
+
 TEST(Mcap, TruncatedFileReadsTheMessagesBeforeTheCutAndSaysWhereItStopped) {
   LIDARQ_REQUIRE_DATA();
   const auto records = records_of(test_frames(), MessageEncoding::cdr, 2);
@@ -492,10 +515,6 @@ TEST(Rosbag2Sqlite, FramesScoreAsTheirBinsFromTheFolderAndTheDb3) {
       << *(*source)->summary_json();
 }
 
-std::string read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
 
 /// run_<compression>.bag of the three frames, written once per process (ctest runs each test
 /// in its own: a test writes only the bag it reads).

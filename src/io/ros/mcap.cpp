@@ -149,8 +149,11 @@ class McapReader final : public MessageReader {
     std::string compression;
     for (const auto& c : compressions_)
       compression += (compression.empty() ? "" : ", ") + json_string(c);
-    return fmt::format(R"("summary": {}, "chunks": {}, "compression": [{}], "bytes": {})",
-                       summary_ ? "true" : "false", chunk_count_, compression, file_.size());
+    // A summary that fails its CRC is not trusted: the counts come from a scan, and info says so.
+    return fmt::format(R"("summary": {}, {}"chunks": {}, "compression": [{}], "bytes": {})",
+                       summary_ ? "true" : "false",
+                       summary_crc_failed_ ? R"("summary_crc_mismatch": true, )" : "", chunk_count_,
+                       compression, file_.size());
   }
 
  private:
