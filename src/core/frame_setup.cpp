@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 
+#include "lidarq/calibration.hpp"
 #include "lidarq/sensors.hpp"
 
 #ifndef LIDARQ_VERSION
@@ -25,6 +26,7 @@ Result<SetupOptions> config_options(const SetupRequest& request) {
   if (!file) return file.error();
   const auto& caller = request.caller_keys;
   for (const auto& [key, values] : file->entries) {
+    if (is_calibration_key(key)) continue;  // read_calibration's
     if (!is_setup_option(key)) {
       if (key != "config" && std::find(caller.begin(), caller.end(), key) != caller.end()) continue;
       return fail(Errc::invalid_argument,

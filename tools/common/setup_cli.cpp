@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include "lidarq/calibration.hpp"
 #include "lidarq/quote_bytes.hpp"
 #include "lidarq/sensors.hpp"
 
@@ -130,7 +131,7 @@ Status apply_config_file(CLI::App& app, const std::string& path) {
   auto file = read_config_file(path);
   if (!file) return file.error();
   for (const auto& [key, values] : file->entries) {
-    if (is_setup_option(key) || key == "config" || key == "help") continue;
+    if (is_setup_option(key) || is_calibration_key(key) || key == "config" || key == "help") continue;
     CLI::Option* opt = app.get_option_no_throw("--" + key);
     if (!opt)
       return fail(Errc::invalid_argument,
