@@ -156,7 +156,7 @@ TEST(Render, IntensityColouringAndBadInputs) {
 TEST(Calibrate, KittiGivesAGammaRefInsideTheDataAndAConfigScoreAccepts) {
   LIDARQ_REQUIRE_DATA();
   const std::string toml = scratch("calib.toml");
-  auto r = run_cli("calibrate --sensor hdl64 --json --out " + q(toml) + " " + kitti_frames());
+  auto r = run_cli("calibrate --sensor hdl64 --fpr none --json --out " + q(toml) + " " + kitti_frames());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json j = json::parse(r.out);
   ASSERT_EQ(j["frames"].size(), 6u);
@@ -184,11 +184,11 @@ TEST(Calibrate, KittiGivesAGammaRefInsideTheDataAndAConfigScoreAccepts) {
   EXPECT_NE(a["score"], b["score"]);
 
   const std::string jsonc = scratch("calib.json");
-  ASSERT_EQ(run_cli("calibrate --sensor hdl64 --out " + q(jsonc) + " " + kitti_frames()).exit_code, 0);
+  ASSERT_EQ(run_cli("calibrate --sensor hdl64 --fpr none --out " + q(jsonc) + " " + kitti_frames()).exit_code, 0);
   auto cfg = run_cli("score --backend reference --config " + q(jsonc) + " " + frame);
   ASSERT_EQ(cfg.exit_code, 0) << cfg.err;
   EXPECT_TRUE(json::parse(cfg.out)["intensity_multiplier"].is_object());
-  EXPECT_EQ(run_cli("calibrate --out " + q(scratch("c.ini")) + " " + frame).exit_code, 1);
+  EXPECT_EQ(run_cli("calibrate --fpr none --out " + q(scratch("c.ini")) + " " + frame).exit_code, 1);
 }
 
 TEST(Devices, LavapipeIsListedAndPicked) {

@@ -907,7 +907,7 @@ TEST(MonitorReplay, ReplaysTheConfigThatCalibrateWrites) {
   const std::string drive = "'" + test::data_path("radiate_fog_hdl32") + "'";
   const std::string frames = test::data_path("radiate_fog_hdl32/velo_lidar");
   const std::string config = (fs::path(test::temp_dir()) / "replay_calibrated.toml").string();
-  auto c = test::run_cli("calibrate --sensor hdl32 --rows-from ring --out '" + config + "' '" +
+  auto c = test::run_cli("calibrate --sensor hdl32 --rows-from ring --fpr none --out '" + config + "' '" +
                          frames + "/000020.csv' '" + frames + "/000021.csv'");
   ASSERT_EQ(c.exit_code, 0) << c.err;
   std::ifstream in(config);

@@ -19,6 +19,7 @@
 #include <optional>
 #include <string>
 
+#include "lidarq/calibration.hpp"
 #include "lidarq/frame_setup.hpp"
 #include "lidarq/metric.hpp"
 #include "lidarq/point_cloud.hpp"
@@ -40,6 +41,11 @@ enum class HealthState {
 };
 /// The state's name as reports and the replay tool print it.
 const char* to_string(HealthState s);
+/// The state as a ROS DiagnosticStatus level: nominal OK; degraded ERROR (D_enter frames below
+/// T_enter, the calibration's ERROR threshold when the thresholds come from one); fault ERROR;
+/// no_returns and unknown (nothing scored yet) STALE.
+DiagnosticLevel diagnostic_level(HealthState s);
+
 
 /// The thresholds and debounce counts of the state machine. Scores are the metric's frame
 /// scores (low = anomalous); counts are in scored frames, not in time. The default thresholds
@@ -54,6 +60,9 @@ struct HealthThresholds {
   int no_returns_frames = 2;   // consecutive no_returns frames to enter no_returns
   int returns_frames = 2;      // consecutive frames with returns to leave no_returns
 };
+/// Debounce thresholds from a verdict rule: T_enter its ERROR threshold, T_exit its WARN
+/// threshold (or the ERROR one when it has none); the counts of `base`.
+HealthThresholds thresholds_of(const VerdictRule& rule, HealthThresholds base = {});
 /// Checks counts >= 1, finite thresholds and T_exit >= T_enter.
 Status validate(const HealthThresholds& thresholds);
 
@@ -110,6 +119,10 @@ struct MonitorReport {
   /// scored (then state is fault). One line.
   std::string warning;
   std::optional<Error> error;  // why the frame could not be scored (state fault)
+  /// This frame's verdict (lidarq/calibration.hpp) when MonitorOptions::verdicts is set:
+  /// threshold, anomalous, percentile, level. The debounced state's level is
+  /// diagnostic_level(state).
+  std::optional<Verdict> verdict;
   std::chrono::nanoseconds latency{0};     // submit() -> report ready
   std::chrono::nanoseconds projection{0};  // projecting the cloud (0 for range images)
   std::chrono::nanoseconds scoring{0};     // the scorer's calls for this frame, rescoring included
@@ -129,6 +142,9 @@ enum class Backpressure {
 /// How to build a monitor.
 struct MonitorOptions {
   HealthThresholds thresholds;
+  /// How each frame is judged for its report's verdict (e.g. a calibration's rule); none: no
+  /// verdicts. thresholds_of(rule) gives matching debounce thresholds.
+  std::optional<VerdictRule> verdicts;
   /// How frames become images and are scored (lidarq/frame_setup.hpp): the grid point clouds
   /// are projected onto, rows from elevations or rings, the metric's configuration. Range
   /// images bring their own geometry. The default is the hdl64 preset's, as everywhere.

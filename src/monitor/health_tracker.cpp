@@ -19,6 +19,23 @@ const char* to_string(HealthState s) {
   return "?";
 }
 
+DiagnosticLevel diagnostic_level(HealthState s) {
+  switch (s) {
+    case HealthState::nominal: return DiagnosticLevel::ok;
+    case HealthState::degraded:
+    case HealthState::fault: return DiagnosticLevel::error;
+    case HealthState::unknown:
+    case HealthState::no_returns: return DiagnosticLevel::stale;
+  }
+  return DiagnosticLevel::stale;
+}
+
+HealthThresholds thresholds_of(const VerdictRule& rule, HealthThresholds base) {
+  base.enter_below = rule.error_below;
+  base.exit_above = rule.warn_below.value_or(rule.error_below);
+  return base;
+}
+
 Status validate(const HealthThresholds& t) {
   if (!std::isfinite(t.enter_below) || !std::isfinite(t.exit_above))
     return fail(Errc::invalid_argument, "monitor thresholds must be finite");

@@ -216,6 +216,8 @@ struct Monitor::Impl {
       r.warning = r.warning.empty() ? startup_warning : startup_warning + "; " + r.warning;
       startup_warning.clear();
     }
+    if (options.verdicts)
+      r.verdict = r.status ? verdict(*options.verdicts, *r.status, r.score) : judge_failure(*options.verdicts);
     r.previous = tracker.state();
     r.state = tracker.update(evidence);
     r.state_changed = r.state != r.previous;

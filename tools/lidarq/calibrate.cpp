@@ -1,6 +1,8 @@
-// `lidarq calibrate`: the reference intensity γ_ref from frames the user knows are nominal,
-// by robust statistics of their mean intensities, written as a config file that score and
-// scan read with --config.
+// `lidarq calibrate`: what "normal" is for one sensor, from frames the user knows are nominal:
+// the reference intensity γ_ref (robust statistics of their mean intensities), then their
+// scores under it (the nominal distribution) and thresholds at chosen false-alarm rates
+// (lidarq/calibration.hpp), written as a config file that score, scan and the replay read
+// with --config.
 
 #include <fmt/format.h>
 
@@ -13,6 +15,7 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "lidarq/calibration.hpp"
 #include "frame_loader.hpp"
 
 namespace lidarq::cli {
@@ -22,6 +25,7 @@ namespace {
 struct CalibrateOptions {
   FrameInputOptions inputs;
   std::string out;
+  std::string fpr = "0.01,0.05";
   bool json = false;
   std::vector<std::string> files;
 };
@@ -32,12 +36,7 @@ struct Summary {
   double median = NAN, mad = NAN, p5 = NAN, p25 = NAN, p75 = NAN, p95 = NAN, min = NAN, max = NAN;
 };
 
-double percentile(const std::vector<double>& sorted, double p) {
-  const double pos = p / 100.0 * static_cast<double>(sorted.size() - 1);
-  const auto i = static_cast<std::size_t>(std::floor(pos));
-  const std::size_t j = std::min(i + 1, sorted.size() - 1);
-  return sorted[i] + (pos - static_cast<double>(i)) * (sorted[j] - sorted[i]);
-}
+double percentile(const std::vector<double>& sorted, double p) { return percentile_of_sorted(sorted, p); }
 
 Summary summarize(std::vector<double> v) {
   Summary s;
@@ -68,6 +67,52 @@ std::string summary_text(const Summary& s) {
                      s.median, s.mad, s.p5, s.p25, s.p75, s.p95, s.n, s.min, s.max);
 }
 
+// --fpr: "none", or rates separated by commas.
+Result<std::vector<double>> parse_fprs(const std::string& text) {
+  std::vector<double> out;
+  if (text == "none") return out;
+  std::size_t at = 0;
+  while (at <= text.size()) {
+    const std::size_t comma = std::min(text.find(',', at), text.size());
+    const std::string item = text.substr(at, comma - at);
+    char* end = nullptr;
+    const double v = std::strtod(item.c_str(), &end);
+    if (item.empty() || end != item.c_str() + item.size() || !(v > 0 && v < 1))
+      return fail(Errc::invalid_argument,
+                  fmt::format("--fpr {}: '{}' is not a false-alarm rate between 0 and 1 (or "
+                              "'none')", text, item));
+    out.push_back(v);
+    at = comma + 1;
+  }
+  return out;
+}
+
+Json calibration_json(const Calibration& c) {
+  Json t = Json::array();
+  for (std::size_t i = 0; i < c.fpr.size(); ++i) t.push_back({{"fpr", c.fpr[i]}, {"threshold", c.thresholds[i]}});
+  return Json{{"model", c.model}, {"serial", c.serial.empty() ? Json(nullptr) : Json(c.serial)},
+              {"frames", c.frames}, {"median", c.median}, {"mad", c.mad},
+              {"p1", c.quantiles[1]}, {"p5", c.quantiles[5]}, {"p25", c.quantiles[25]},
+              {"p75", c.quantiles[75]}, {"p95", c.quantiles[95]}, {"thresholds", t}};
+}
+
+std::string calibration_text(const Calibration& c) {
+  std::string out = fmt::format(
+      "nominal score (gamma-ref on): median {:.4g}  MAD {:.4g}  p1 {:.4g}  p5 {:.4g}  p95 {:.4g}  "
+      "(n={}, {:.4g}..{:.4g})\n",
+      c.median, c.mad, c.quantiles[1], c.quantiles[5], c.quantiles[95], c.frames,
+      c.quantiles.front(), c.quantiles.back());
+  for (std::size_t i = 0; i < c.fpr.size(); ++i)
+    out += fmt::format("threshold at false-alarm rate {}: {:.6g} (level {} below it)\n", c.fpr[i],
+                       c.thresholds[i], i == 0 ? "2 ERROR" : "1 WARN");
+  return out;
+}
+
+// The unit the frames come from. Only the setup's sensor is known for files; a capture's
+// source names its model and serial (its record_fields), which take over here once frames
+// come through a FrameSource.
+void set_identity(Calibration& c, const FrameSetup& setup) { c.model = setup.sensor; }
+
 bool is_number(const std::string& s) {
   char* end = nullptr;
   std::strtod(s.c_str(), &end);
@@ -92,20 +137,40 @@ Result<std::vector<std::pair<std::string, std::string>>> carried(const FrameInpu
   return option_texts(o);
 }
 
-Status write_config(const std::string& path, const std::vector<std::pair<std::string, std::string>>& keys,
-                    const std::string& comment) {
+using Entries = std::vector<std::pair<std::string, std::vector<std::string>>>;
+
+// A value as TOML/JSON text: numbers as they are, anything else quoted (JSON quoting is valid
+// TOML).
+Json value_json(const std::string& v) { return is_number(v) ? Json::parse(v) : Json(v); }
+
+Status write_config(const std::string& path, const Entries& keys, const std::string& comment) {
   const bool json = path.size() >= 5 && path.compare(path.size() - 5, 5, ".json") == 0;
   const bool toml = path.size() >= 5 && path.compare(path.size() - 5, 5, ".toml") == 0;
   if (!json && !toml) return fail(Errc::invalid_argument, path + ": --out must end .toml or .json");
   std::string text;
   if (json) {
     Json j = Json::object();
-    for (const auto& [k, v] : keys) j[k] = is_number(v) ? Json::parse(v) : Json(v);
+    for (const auto& [k, v] : keys) {
+      if (v.size() == 1) {  // a list of one reads back the same
+        j[k] = value_json(v[0]);
+      } else {
+        Json a = Json::array();
+        for (const auto& x : v) a.push_back(value_json(x));
+        j[k] = std::move(a);
+      }
+    }
     text = j.dump(2) + "\n";
   } else {
     text = comment;
-    for (const auto& [k, v] : keys)
-      text += k + " = " + (is_number(v) ? v : Json(v).dump()) + "\n";  // JSON quoting is valid TOML
+    for (const auto& [k, v] : keys) {
+      if (v.size() == 1) {  // a list of one reads back the same
+        text += k + " = " + value_json(v[0]).dump() + "\n";
+      } else {
+        std::string list;
+        for (const auto& x : v) list += (list.empty() ? "" : ", ") + value_json(x).dump();
+        text += k + " = [" + list + "]\n";
+      }
+    }
   }
   // Write beside and rename, so a failed write never leaves half a config.
   const std::string tmp = path + ".tmp";
@@ -126,9 +191,12 @@ Status write_config(const std::string& path, const std::vector<std::pair<std::st
 int run_calibrate(CalibrateOptions& o) {
   auto setup = resolve_frame_inputs(o.inputs, o.files, GridCheck::per_frame);
   if (!setup) return usage_error(setup.error().message);
+  auto fprs = parse_fprs(o.fpr);
+  if (!fprs) return usage_error(fprs.error().message);
   // The reference scorer's per-cell mean intensities are exactly what K compares with γ_ref.
   auto scorer = make_reference_scorer();
   std::vector<double> frame_means, cell_means;
+  std::vector<FrameScore> scored_frames;  // rescored under the γ_ref found, for the distribution
   Json frames = Json::array();
   int errors = 0;
   for (const auto& path : o.files) {
@@ -155,6 +223,7 @@ int run_calibrate(CalibrateOptions& o) {
     for (double m : scored->mean_intensity)
       if (std::isfinite(m)) cells.push_back(m);
     cell_means.insert(cell_means.end(), cells.begin(), cells.end());
+    scored_frames.push_back(std::move(scored).value());
     const Summary cs = summarize(cells);
     frames.push_back({{"source", path}, {"mean_intensity", frame_means.back()}, {"pixels", n},
                       {"cells_occupied", cells.size()}, {"cell_mean_median", cs.median}});
@@ -163,30 +232,55 @@ int run_calibrate(CalibrateOptions& o) {
   const Summary fs = summarize(frame_means), cs = summarize(cell_means);
   // γ_ref is compared with each cell's mean (K is per cell), so it is the median cell mean.
   const double gamma_ref = cs.median;
+  // The nominal scores under the config this run writes: the setup with this γ_ref.
+  MetricConfig calibrated = setup->metric;
+  calibrated.gamma_ref = gamma_ref;
+  std::vector<double> scores;
+  for (std::size_t i = 0; i < scored_frames.size(); ++i) {
+    const std::optional<double> score = rescore(scored_frames[i], calibrated);
+    frames[i]["score"] = score ? number_or_null(*score) : Json(nullptr);
+    if (score) scores.push_back(*score);
+  }
+  auto calibration = calibrate_scores(scores, *fprs);
+  if (calibration) set_identity(*calibration, *setup);
   const std::string comment = fmt::format(
       "# lidarq calibrate: reference intensity from {} nominal frames\n"
       "# frame mean intensity: {}\n# cell mean intensity:  {}\n"
       "# gamma-ref = median of the cell mean intensities (K compares each cell's mean with it)\n",
       fs.n, summary_text(fs), summary_text(cs));
   if (o.json) {
-    std::cout << Json{{"frames", frames}, {"frame_mean_intensity", summary_json(fs)},
-                      {"cell_mean_intensity", summary_json(cs)}, {"gamma_ref", gamma_ref}}
-                     .dump(2)
-              << '\n';
+    Json j{{"frames", frames}, {"frame_mean_intensity", summary_json(fs)},
+           {"cell_mean_intensity", summary_json(cs)}, {"gamma_ref", gamma_ref}};
+    j["calibration"] = calibration ? calibration_json(*calibration) : Json(nullptr);
+    std::cout << j.dump(2) << '\n';
   } else {
     for (const auto& f : frames)
-      fmt::print("{}: mean intensity {:.4g} over {} pixels, median cell mean {:.4g} over {} cells\n",
+      fmt::print("{}: mean intensity {:.4g} over {} pixels, median cell mean {:.4g} over {} cells, "
+                 "score {}\n",
                  f["source"].get<std::string>(), f["mean_intensity"].get<double>(),
                  f["pixels"].get<std::size_t>(), f["cell_mean_median"].get<double>(),
-                 f["cells_occupied"].get<std::size_t>());
+                 f["cells_occupied"].get<std::size_t>(), f["score"].dump());
     fmt::print("frame mean intensity: {}\ncell mean intensity:  {}\nsuggested gamma-ref = {:.6g} "
                "(median cell mean intensity)\n",
                summary_text(fs), summary_text(cs), gamma_ref);
+    if (calibration) std::cout << calibration_text(*calibration);
   }
+  // Too few frames for a rate: the statistics above are still shown, but no config is written,
+  // since its thresholds would claim a false-alarm rate the frames cannot support.
+  if (!calibration)
+    return failed("calibrate: " + calibration.error().message +
+                  "; give more nominal frames, a larger --fpr, or --fpr none for gamma-ref alone");
   if (!o.out.empty()) {
     auto keys = carried(o.inputs, *setup, gamma_ref);
     if (!keys) return failed(keys.error().message);
-    if (auto ok = write_config(o.out, *keys, comment); !ok) return failed(ok.error().message);
+    Entries entries;
+    for (auto& [k, v] : *keys) entries.push_back({k, {v}});
+    for (auto& e : calibration_entries(*calibration)) entries.push_back(std::move(e));
+    const std::string note = fmt::format(
+        "# {}# calibration-* keys: the nominal score distribution (quantiles: p0..p100)\n"
+        "# and thresholds at false-alarm rates calibration-fpr; score/scan/replay judge frames by them\n",
+        calibration_text(*calibration).substr(0, calibration_text(*calibration).find('\n') + 1));
+    if (auto ok = write_config(o.out, entries, comment + note); !ok) return failed(ok.error().message);
     if (!o.json) fmt::print("wrote {}\n", o.out);
   }
   return errors ? kExitFailed : kExitOk;
@@ -197,19 +291,33 @@ int run_calibrate(CalibrateOptions& o) {
 Command add_calibrate_command(CLI::App& parent) {
   auto o = std::make_shared<CalibrateOptions>();
   CLI::App* app = parent.add_subcommand(
-      "calibrate", "Reference intensity (gamma-ref) from nominal frames, as a config file");
+      "calibrate",
+      "What is normal for a sensor, from nominal frames: gamma-ref, the nominal score "
+      "distribution and thresholds at --fpr, as a config file");
   add_frame_input_options(*app, o->inputs);
   app->add_option("--out", o->out,
                   "Write a config (.toml or .json) for score/scan/lidarq-monitor-replay "
                   "--config: gamma-ref, the sensor and cell in force, and the frame options "
                   "given here")
       ->group("Output");
+  app->add_option("--fpr", o->fpr,
+                  "False-alarm rates to set thresholds at, comma-separated (the share of nominal "
+                  "frames flagged; each needs 1/rate frames), or 'none' for gamma-ref alone")
+      ->capture_default_str()
+      ->group("Output");
   app->add_flag("--json", o->json, "Print the statistics as JSON")->group("Output");
   app->add_option("FILE", o->files, "Nominal frames (clear weather, working sensor)")->required();
   app->footer("Statistics: per frame the mean intensity of pixels with a return and each "
               "cell's mean; across frames median, MAD, p5/p25/p75/p95 of both. gamma-ref is "
-              "the median cell mean. Exit status: 0 ok, 1 a file failed (the others are still "
-              "used), 2 bad options.");
+              "the median cell mean. Then each frame's score under that gamma-ref: their "
+              "median, MAD and percentiles, and per --fpr rate the threshold that many "
+              "nominal frames score below (with n frames, the floor(rate*n)+1-th lowest "
+              "score). The config (--out) holds the setup, gamma-ref and these (calibration-* "
+              "keys: model, frames, median, mad, quantiles p0..p100, fpr, thresholds); score, "
+              "scan and lidarq-monitor-replay --config then judge each frame: level 2 ERROR "
+              "below the smallest rate's threshold, 1 WARN below the largest's. Exit status: "
+              "0 ok, 1 a file failed (the others are still used) or too few frames for a "
+              "rate (nothing written), 2 bad options.");
   return {app, [o] { return run_calibrate(*o); }};
 }
 

@@ -21,6 +21,7 @@
 #include "scan_prefetch.hpp"
 #include "scan_progress.hpp"
 #include "scan_report.hpp"
+#include "verdict_record.hpp"
 
 namespace lidarq::cli {
 
@@ -46,7 +47,9 @@ struct ScanOptions {
 
 constexpr const char* kFooter = R"(Records: one JSON object per line and per frame, as `lidarq score` writes them, with
 "index" (the frame's position in the whole sequence, before --every) and "timestamp" (with
---timestamps) after "source". Without --output they go to stdout.
+--timestamps) after "source". Without --output they go to stdout. With --threshold or a
+calibration in --config (`lidarq calibrate --out`), each record has the verdict fields of
+`lidarq score --help` and the summary counts frames per level.
 
 Nothing lost: each record is appended to --output with one write as soon as it is scored (a
 sync to disk at most once a second), so a run killed at any point keeps every finished
@@ -109,7 +112,8 @@ struct Plan {
   FrameSetup setup;
   Json setup_json;  // every record's "setup"; --resume checks the file's against it
   std::vector<ScanInput> sequence;
-  std::optional<double> threshold;
+  std::optional<double> threshold;          // the verdicts' (ERROR) threshold, when known
+  std::optional<VerdictRule> verdicts;      // --threshold, or --config's calibration
 };
 
 // The record of one frame: source, index, timestamp, then the rest as `lidarq score` has it.
@@ -136,6 +140,7 @@ Result<Json> score_frame(Prefetched& p, const Plan& plan, FallbackScorer& scorer
                            {&config, scored.backend, scored.device, &scorer.choice(), cells,
                             &plan.setup_json});
   if (frame.cloud) add_label_counts(body, *frame.cloud);
+  add_verdict(body, plan.verdicts, &*scored.score);
   return body;
 }
 
@@ -166,7 +171,12 @@ Result<Plan> make_plan(ScanOptions& o) {
   if (!setup) return setup.error();
   plan.setup = std::move(setup).value();
   plan.setup_json = setup_json(plan.setup);
-  if (given(*o.scoring.setup.app, "--threshold")) plan.threshold = o.threshold;
+  std::optional<double> threshold;
+  if (given(*o.scoring.setup.app, "--threshold")) threshold = o.threshold;
+  auto verdicts = resolve_verdict_rule(o.scoring, threshold, plan.setup);
+  if (!verdicts) return verdicts.error();
+  plan.verdicts = std::move(verdicts).value();
+  if (plan.verdicts) plan.threshold = plan.verdicts->error_below;
   return plan;
 }
 
@@ -268,11 +278,13 @@ int run_scan(ScanOptions& o) {
       auto body = score_frame(*next, plan, scorer, o.cells);
       scoring += Clock::now() - t1;
       ++scored;
-      if (!body) std::cerr << "lidarq: " << body.error().message << '\n';
-      Json record = sequence_record(
-          *next->input,
-          body ? *body : error_record(next->input->path, body.error(), &plan.setup_json,
-                                    &scorer.choice()));
+      if (!body) {
+        std::cerr << "lidarq: " << body.error().message << '\n';
+        Json error = error_record(next->input->path, body.error(), &plan.setup_json, &scorer.choice());
+        add_verdict(error, plan.verdicts, nullptr);
+        body = std::move(error);
+      }
+      Json record = sequence_record(*next->input, *body);
       if (auto ok = journal.append(record); !ok) return fail_run(ok.error());
       records.push_back(std::move(record));
       progress.frame_done();
@@ -334,7 +346,8 @@ Command add_scan_command(CLI::App& parent) {
   app->add_option("--timeline", o->timeline, "The score over the sequence as a plot (.png or .svg)")
       ->group(out);
   app->add_option("--threshold", o->threshold,
-                  "List the frames scoring below T in the summary and draw it on the timeline")
+                  "Judge each frame (anomalous below T, level 2 ERROR; overrides the calibration "
+                  "of --config), list the frames below T in the summary, draw T on the timeline")
       ->group(out);
   app->add_flag("--cells", o->cells, "Include the per-cell arrays in each record")->group(out);
   app->add_option("INPUT", o->inputs,

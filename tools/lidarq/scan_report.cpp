@@ -6,6 +6,8 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include "lidarq/calibration.hpp"
+
 namespace lidarq::cli {
 
 namespace {
@@ -32,6 +34,28 @@ bool has_score(const Json& r) {
   return r.value("status", "") == "ok" && r.contains("score") && r["score"].is_number();
 }
 
+// "levels": {"OK", "WARN", "ERROR", "STALE"} and "anomalous": the verdicts' counts, when the
+// records have verdicts (a threshold was known).
+void add_level_counts(Json& summary, const std::vector<Json>& records) {
+  int levels[4] = {0, 0, 0, 0};
+  int anomalous = 0;
+  bool any = false;
+  for (const auto& r : records) {
+    auto it = r.find("level");
+    if (it == r.end() || !it->is_number_integer()) continue;
+    const int l = it->get<int>();
+    if (l < 0 || l > 3) continue;
+    any = true;
+    ++levels[l];
+    anomalous += r.contains("anomalous") && r["anomalous"].is_boolean() && r["anomalous"].get<bool>();
+  }
+  if (!any) return;
+  Json counts = Json::object();
+  for (int l = 0; l < 4; ++l) counts[to_string(static_cast<DiagnosticLevel>(l))] = levels[l];
+  summary["levels"] = std::move(counts);
+  summary["anomalous"] = anomalous;
+}
+
 }  // namespace
 
 std::vector<Json> by_index(std::vector<Json> records) {
@@ -55,6 +79,7 @@ Json summarize(const std::vector<Json>& records, std::optional<double> threshold
   }
   s["status"] = std::move(status);
   s["backends"] = std::move(backends);
+  add_level_counts(s, records);
   if (threshold) {
     s["threshold"] = *threshold;
     Json below = Json::array();
@@ -77,6 +102,12 @@ std::string summary_text(const Json& s) {
   for (const auto& [name, n] : s["status"].items()) counts.push_back(fmt::format("{} {}", name, n.get<int>()));
   std::string out = fmt::format("lidarq: scan: {} frames: {}\n", s["frames"].get<std::size_t>(),
                                 fmt::join(counts, ", "));
+  if (s.contains("levels")) {
+    std::vector<std::string> levels;
+    for (const auto& [name, n] : s["levels"].items()) levels.push_back(fmt::format("{} {}", n.get<int>(), name));
+    out += fmt::format("lidarq: scan: levels: {}; {} anomalous\n", fmt::join(levels, ", "),
+                       s["anomalous"].get<int>());
+  }
   if (s.contains("threshold")) {
     const auto& below = s["below_threshold"];
     out += fmt::format("lidarq: scan: {} frames score below {}", below.size(),

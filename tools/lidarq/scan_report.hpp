@@ -15,7 +15,8 @@ namespace lidarq::cli {
 /// The records sorted by their "index" (the sequence order).
 std::vector<Json> by_index(std::vector<Json> records);
 
-/// {"frames", "status": {name: count}, "backends": {name: count}, "threshold"?,
+/// {"frames", "status": {name: count}, "backends": {name: count}, "levels"?: {"OK", "WARN",
+///  "ERROR", "STALE": count} and "anomalous"? (records with verdicts), "threshold"?,
 ///  "below_threshold": [{"index", "source", "score", "timestamp"?}]}.
 Json summarize(const std::vector<Json>& records, std::optional<double> threshold);
 

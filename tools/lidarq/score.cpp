@@ -9,6 +9,7 @@
 #include "frame_loader.hpp"
 #include "output.hpp"
 #include "record.hpp"
+#include "verdict_record.hpp"
 
 namespace lidarq::cli {
 
@@ -18,6 +19,7 @@ struct ScoreOptions {
   ScoringOptions scoring;
   bool cells = false;
   std::string output;
+  std::optional<double> threshold;
   std::vector<std::string> files;
 };
 
@@ -32,6 +34,11 @@ written to FILE.tmp and renamed when the batch is done):
    "lidarq_version", "cells" (with --cells: "n", "moran", "multiplier" (K),
    "mean_intensity", row-major, null for empty cells), "labels" (with --labels: points per
    class, {"<class>": count})}
+With a threshold (--threshold T, or the calibration `lidarq calibrate --out` wrote into
+--config) every record also says "threshold", "warn_threshold" (a calibration with two
+rates), "anomalous" (score below the threshold), "percentile" and "z_score" (where it falls
+among the calibration's nominal scores) and "level" (ROS DiagnosticStatus: 0 OK, 1 WARN below
+the warn threshold, 2 ERROR below the threshold or non-finite, 3 STALE no returns or an error).
 A file that cannot be scored gives {"source", "status": "error", "error", "error_code",
 "setup", "lidarq_version"} and a line "lidarq: <file>: <problem>" on stderr; the other files
 are still scored. Lower scores are more anomalous.
@@ -53,6 +60,7 @@ struct Batch {
   FrameSetup setup;
   Json setup_json;  // every record's "setup"
   bool cells = false;
+  std::optional<VerdictRule> verdicts;
 };
 
 Result<Json> score_file(const std::string& path, const Batch& batch, FallbackScorer& scorer) {
@@ -73,6 +81,7 @@ Result<Json> score_file(const std::string& path, const Batch& batch, FallbackSco
                              {&config, frame_score.backend, frame_score.device, &scorer.choice(),
                               batch.cells, &batch.setup_json});
   if (frame->cloud) add_label_counts(record, *frame->cloud);
+  add_verdict(record, batch.verdicts, &*scored);
   return record;
 }
 
@@ -88,6 +97,9 @@ int run_score(ScoreOptions& o) {
   batch.setup = std::move(setup).value();
   batch.setup_json = setup_json(batch.setup);
   batch.cells = o.cells;
+  auto verdicts = resolve_verdict_rule(o.scoring, o.threshold, batch.setup);
+  if (!verdicts) return usage_error(verdicts.error().message);
+  batch.verdicts = std::move(verdicts).value();
 
   JsonlSink sink;
   if (auto ok = sink.open(o.output); !ok) {
@@ -101,9 +113,11 @@ int run_score(ScoreOptions& o) {
       if (!record) {
         ++failed;
         std::cerr << "lidarq: " << record.error().message << '\n';
+        Json error = error_record(path, record.error(), &batch.setup_json, &scorer.choice());
+        add_verdict(error, batch.verdicts, nullptr);
+        record = std::move(error);
       }
-      auto ok = sink.write(dump(record ? *record : error_record(path, record.error(), &batch.setup_json,
-                                                                 &scorer.choice())));
+      auto ok = sink.write(dump(*record));
       if (!ok) {
         std::cerr << "lidarq: " << ok.error().message << '\n';
         return static_cast<int>(kExitFailed);
@@ -127,6 +141,10 @@ Command add_score_command(CLI::App& parent) {
   app->add_flag("--cells", o->cells, "Include the per-cell arrays in each record")
       ->group("Output");
   app->add_option("--output", o->output, "Write the JSON Lines to FILE instead of stdout")
+      ->group("Output");
+  app->add_option("--threshold", o->threshold,
+                  "Judge each frame: anomalous below T, level 2 (ERROR); overrides the "
+                  "calibration of --config")
       ->group("Output");
   app->add_option("FILE", o->files, "Frames to score (.bin, .pcd.bin, .csv, .txt, .pcd, .ply, .npy)")
       ->required();

@@ -16,6 +16,7 @@
 #include "lidarq/monitor.hpp"
 #include "lidarq/quote_bytes.hpp"
 #include "setup_cli.hpp"
+#include "verdict_cli.hpp"
 
 namespace {
 
@@ -36,6 +37,7 @@ struct Options {
   bool fast = false;
   bool verbose = false;
   HealthThresholds thresholds;
+  std::optional<double> threshold;  // --threshold: the verdicts' ERROR threshold
 };
 
 double ms(std::chrono::nanoseconds d) { return std::chrono::duration<double, std::milli>(d).count(); }
@@ -43,6 +45,18 @@ double ms(std::chrono::nanoseconds d) { return std::chrono::duration<double, std
 std::string score_text(const MonitorReport& r) {
   if (r.score) return fmt::format("{:.4f}", *r.score);
   return r.status ? to_string(*r.status) : "error";
+}
+
+// " level=N (NAME)" of the state, then the frame's verdict when there is one.
+std::string level_text(const MonitorReport& r) {
+  const DiagnosticLevel state = diagnostic_level(r.state);
+  std::string out = fmt::format(" level={} ({})", static_cast<int>(state), to_string(state));
+  if (!r.verdict) return out;
+  const Verdict& v = *r.verdict;
+  out += fmt::format(" frame_level={} threshold={:.4f}", static_cast<int>(v.level), v.threshold);
+  if (v.anomalous) out += fmt::format(" anomalous={}", *v.anomalous);
+  if (v.percentile) out += fmt::format(" percentile={:.1f}", *v.percentile);
+  return out;
 }
 
 // Latency summary over the reports seen.
@@ -70,14 +84,14 @@ class Printer {
     if (verbose_)
       std::cout << fmt::format(
           "frame {} t={:.3f} score={} state={} backend={} latency_ms={:.2f} scoring_ms={:.2f} "
-          "projection_ms={:.2f}\n",
+          "projection_ms={:.2f}{}\n",
           quote_bytes(f.name), r.timestamp, score_text(r), to_string(r.state),
-          r.backend ? to_string(*r.backend) : "none", ms(r.latency), ms(r.scoring), ms(r.projection));
+          r.backend ? to_string(*r.backend) : "none", ms(r.latency), ms(r.scoring), ms(r.projection),
+          level_text(r));
     if (r.state_changed)
-      std::cout << fmt::format("state {} -> {} at frame {} t={:.3f} score={}\n",
+      std::cout << fmt::format("state {} -> {} at frame {} t={:.3f} score={}{}\n",
                                to_string(r.previous), to_string(r.state), quote_bytes(f.name),
-                               r.timestamp,
-                               score_text(r));
+                               r.timestamp, score_text(r), level_text(r));
     std::cout.flush();
   }
   const Stats& stats() const { return stats_; }
@@ -103,6 +117,16 @@ Result<MonitorOptions> monitor_options(CLI::App& app, const Options& o) {
   LIDARQ_TRY(check_grid(*setup));
   MonitorOptions m;
   m.thresholds = o.thresholds;
+  std::string warning;
+  auto rule = cli::verdict_rule_of(o.setup.config, o.threshold, *setup, &warning);
+  if (!rule) return rule.error();
+  if (!warning.empty()) std::cerr << kName << ": warning: " << warning << '\n';
+  m.verdicts = std::move(rule).value();
+  // A calibration (or --threshold) sets the debounce thresholds unless they are given.
+  if (m.verdicts && !cli::given(app, "--enter-below") && !cli::given(app, "--exit-above")) {
+    m.thresholds = thresholds_of(*m.verdicts, o.thresholds);
+    LIDARQ_TRY(validate(m.thresholds));
+  }
   m.setup = std::move(setup).value();
   auto backend = parse_backend(o.backend);
   if (!backend) return backend.error().with_context("--backend");
@@ -202,8 +226,11 @@ int main(int argc, char** argv) {
   app.footer(
       "DIR holds frame files (.bin .csv .npy .pcd .ply, or --ext; replayed in name order), or is a "
       "RADIATE sequence (DIR/velo_lidar/*.csv with DIR/velo_lidar.txt timestamps).\n"
-      "Prints 'state A -> B at frame NAME t=T score=S' per change, a line per frame with "
-      "--verbose, and a summary.\nExit status: 0 every frame scored, 1 a frame unreadable or "
+      "Prints 'state A -> B at frame NAME t=T score=S level=L (NAME)' per change (L: the new "
+      "state's ROS DiagnosticStatus level: nominal 0 OK, degraded and fault 2 ERROR, "
+      "no_returns 3 STALE; with a threshold or a calibration in --config also the frame's "
+      "frame_level, threshold, anomalous, percentile), a line per frame with --verbose, and a "
+      "summary.\nExit status: 0 every frame scored, 1 a frame unreadable or "
       "unscorable or no scorer, 2 bad options or input directory.\n"
       "Frame options as `lidarq scan` takes them, --config included (the output of `lidarq "
       "calibrate --out` replays): command line > --config FILE > --sensor preset > the "
@@ -223,8 +250,14 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--fallback", o.fallback, "Backend after a device failure, or 'none'")
       ->capture_default_str();
-  app.add_option("--enter-below", o.thresholds.enter_below, "T_enter")->capture_default_str();
-  app.add_option("--exit-above", o.thresholds.exit_above, "T_exit (>= T_enter)")
+  app.add_option("--threshold", o.threshold,
+                 "Judge each frame: anomalous below T (level 2 ERROR); overrides the "
+                 "calibration of --config. Sets T_enter = T_exit = T unless they are given");
+  app.add_option("--enter-below", o.thresholds.enter_below,
+                 "T_enter (default with a calibration in --config: its ERROR threshold)")
+      ->capture_default_str();
+  app.add_option("--exit-above", o.thresholds.exit_above,
+                 "T_exit (>= T_enter; with a calibration: its WARN threshold)")
       ->capture_default_str();
   app.add_option("--enter-frames", o.thresholds.enter_frames,
                  "D_enter: consecutive low frames to enter degraded")
