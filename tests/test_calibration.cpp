@@ -34,17 +34,16 @@ TEST(Calibration, ThresholdIsTheOrderStatisticThatFlagsAtMostTheRate) {
   struct Case {
     int n;
     double fpr;
-    int kth;  // 1-based rank of the threshold among the sorted scores
+    int kth;  // k + 1: the threshold lies midway between the k-th and (k+1)-th smallest
   };
-  // k = floor(fpr * n) nominal frames below, so the threshold is the (k+1)-th smallest.
+  // k = floor(fpr * n) nominal frames below it.
   for (const Case c : {Case{20, 0.05, 2}, Case{100, 0.01, 2}, Case{100, 0.05, 6}, Case{23, 0.1, 3},
                        Case{29, 0.05, 2}, Case{1000, 0.01, 11}}) {
     const auto scores = shuffled_scores(c.n, static_cast<unsigned>(c.n));
     auto t = threshold_at_fpr(scores, c.fpr);
     ASSERT_TRUE(t.ok()) << t.error().message;
-    EXPECT_NEAR(*t, 0.001 * c.kth, 1e-12) << "n=" << c.n << " fpr=" << c.fpr;
+    EXPECT_NEAR(*t, 0.001 * (c.kth - 0.5), 1e-12) << "n=" << c.n << " fpr=" << c.fpr;
     EXPECT_LE(fraction_below(scores, *t), c.fpr + 1e-12);
-    // The next lower order statistic would flag more than the rate allows... or exactly k-1.
     EXPECT_NEAR(fraction_below(scores, *t), (c.kth - 1) / static_cast<double>(c.n), 1e-12);
   }
 }
@@ -85,7 +84,7 @@ TEST(Calibration, DistributionMedianMadQuantilesAndThresholds) {
   EXPECT_DOUBLE_EQ(c->quantiles[50], 5.5);
   EXPECT_TRUE(std::is_sorted(c->quantiles.begin(), c->quantiles.end()));
   ASSERT_EQ(c->fpr, (std::vector<double>{0.1, 0.2}));  // sorted, duplicates merged
-  EXPECT_EQ(c->thresholds, (std::vector<double>{2, 3}));
+  EXPECT_EQ(c->thresholds, (std::vector<double>{1.5, 2.5}));
   // Non-finite scores are not nominal frames.
   auto f = calibrate_scores({NAN, 1.0, INFINITY, 2.0}, {});
   ASSERT_TRUE(f.ok());
@@ -115,14 +114,14 @@ TEST(Calibration, VerdictLevelsFollowTheDocumentedRule) {
   auto made = make_verdict_rule(*c, std::nullopt);
   ASSERT_TRUE(made.ok() && made->has_value());
   const VerdictRule rule = **made;
-  EXPECT_DOUBLE_EQ(rule.error_below, 0.002);  // floor(0.01 * 100) + 1 = 2nd smallest
+  EXPECT_DOUBLE_EQ(rule.error_below, 0.0015);  // floor(0.01 * 100) = 1 below: 1st..2nd smallest
   ASSERT_TRUE(rule.warn_below);
-  EXPECT_DOUBLE_EQ(*rule.warn_below, 0.006);  // floor(0.05 * 100) + 1 = 6th smallest
+  EXPECT_DOUBLE_EQ(*rule.warn_below, 0.0055);  // floor(0.05 * 100) = 5 below: 5th..6th
 
-  const Verdict low = verdict(rule, FrameStatus::ok, 0.0015);
+  const Verdict low = verdict(rule, FrameStatus::ok, 0.0012);
   EXPECT_EQ(low.anomalous, true);
   EXPECT_EQ(low.level, DiagnosticLevel::error);
-  EXPECT_DOUBLE_EQ(low.threshold, 0.002);
+  EXPECT_DOUBLE_EQ(low.threshold, 0.0015);
   ASSERT_TRUE(low.percentile);
   EXPECT_LT(*low.percentile, 1.0);
   const Verdict warn = verdict(rule, FrameStatus::ok, 0.004);
@@ -132,7 +131,7 @@ TEST(Calibration, VerdictLevelsFollowTheDocumentedRule) {
   EXPECT_EQ(fine.anomalous, false);
   EXPECT_EQ(fine.level, DiagnosticLevel::ok);
   EXPECT_NEAR(*fine.percentile, 49.0 / 99.0 * 100.0, 1e-6);  // 0.05 is the 50th of 100 scores
-  EXPECT_EQ(verdict(rule, FrameStatus::ok, 0.002).level, DiagnosticLevel::warn);  // not below
+  EXPECT_EQ(verdict(rule, FrameStatus::ok, 0.0015).level, DiagnosticLevel::warn);  // not below
   const Verdict blocked = verdict(rule, FrameStatus::no_returns, std::nullopt);
   EXPECT_EQ(blocked.level, DiagnosticLevel::stale);
   EXPECT_FALSE(blocked.anomalous);

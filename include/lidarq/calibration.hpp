@@ -52,10 +52,12 @@ double percentile_of_sorted(const std::vector<double>& sorted, double p);
 /// at least one in 1/fpr falls below it, ceil(1/fpr) (100 for 0.01, 20 for 0.05).
 std::size_t frames_needed(double fpr);
 
-/// The threshold at false-alarm rate `fpr` of nominal scores: with n scores, k = floor(fpr*n),
-/// the (k+1)-th smallest, so that exactly the k lowest (k/n <= fpr) score below it (fewer on
-/// ties). An error saying how many frames are needed when n < frames_needed(fpr), or for an
-/// fpr outside (0, 1).
+/// The threshold at false-alarm rate `fpr` of nominal scores: with n scores sorted ascending
+/// and k = floor(fpr*n), midway between the k-th and the (k+1)-th smallest, so that exactly
+/// the k lowest (k/n <= fpr) score below it (fewer on ties). Midway, not on the (k+1)-th: a
+/// threshold equal to a nominal frame's score would flip that frame on a backend that agrees
+/// with the reference to 1e-6. An error saying how many frames are needed when
+/// n < frames_needed(fpr), or for an fpr outside (0, 1).
 Result<double> threshold_at_fpr(std::vector<double> scores, double fpr);
 
 /// The distribution of nominal scores (finite ones) and a threshold at each rate. Errors: no

@@ -49,7 +49,7 @@ Result<double> threshold_at_fpr(std::vector<double> scores, double fpr) {
                             fpr, frames_needed(fpr), frames_needed(fpr), scores.size()));
   std::sort(scores.begin(), scores.end());
   const auto k = static_cast<std::size_t>(std::floor(fpr * static_cast<double>(scores.size()) + kCountSlack));
-  return scores[k];
+  return (scores[k - 1] + scores[k]) / 2;
 }
 
 Result<Calibration> calibrate_scores(std::vector<double> scores, std::vector<double> fprs) {
