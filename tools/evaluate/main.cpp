@@ -94,15 +94,21 @@ procedure is the one this tool runs:
    alongside, wires, dense trees) against it.
 )";
 
+constexpr const char* kCrossHeading = "\n## 8. Across sensors: nominal scores, thresholds and verdicts\n\n";
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"lidarq-evaluate: regenerates docs/EVALUATION.md and its plots"};
   std::string data = "../shared/data", out = "docs";
   bool quick = false;
+  bool cross_only = false;
   app.add_option("--data", data, "The real-data folder (../shared/data)")->check(CLI::ExistingDirectory);
   app.add_option("--out", out, "Where EVALUATION.md and images/ go (docs)");
   app.add_flag("--quick", quick, "Fewer seeds, severities and real frames: a smoke run");
+  app.add_flag("--only-cross-sensor", cross_only,
+               "Recompute section 8 alone (its noisy frames drawn by itself) and put it into the "
+               "existing EVALUATION.md in place of the old one");
   CLI11_PARSE(app, argc, argv);
 
   const auto t0 = std::chrono::steady_clock::now();
@@ -120,6 +126,35 @@ int main(int argc, char** argv) {
     std::cerr << "lidarq-evaluate: " << ok.error().message << "\n";
     return 1;
   }
+  const std::filesystem::path path = study.out / "EVALUATION.md";
+  const std::filesystem::path tmp = study.out / "EVALUATION.md.tmp";
+  auto write = [&](const std::string& md) {
+    {
+      std::ofstream f(tmp);
+      f << md;
+      if (!f) {
+        std::cerr << "lidarq-evaluate: " << tmp.string() << ": write failed\n";
+        return 1;
+      }
+    }
+    std::filesystem::rename(tmp, path);
+    return 0;
+  };
+  if (cross_only) {
+    std::ifstream in(path);
+    std::string md((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const auto footer = md.rfind("\n---\n");
+    if (!in.good() && md.empty()) {
+      std::cerr << "lidarq-evaluate: " << path.string() << ": cannot read (run without --only-cross-sensor first)\n";
+      return 1;
+    }
+    std::cerr << "cross-sensor calibrations...\n";
+    const std::string cross = kCrossHeading + cross_sensor(study);
+    const auto old = md.find(kCrossHeading);
+    const std::size_t cut = footer == std::string::npos ? md.size() : footer;
+    md = md.substr(0, old == std::string::npos ? cut : old) + cross + md.substr(cut);
+    return write(md);
+  }
   std::cerr << "scoring the sweeps...\n";
   if (auto ok = collect(study); !ok) {
     std::cerr << "lidarq-evaluate: " << ok.error().message << "\n";
@@ -133,6 +168,8 @@ int main(int argc, char** argv) {
   const std::string sweeps = severity_sweeps(study);
   const std::string detection = detection_quality(study);
   const std::string fps = false_positives(study);
+  std::cerr << "cross-sensor calibrations...\n";
+  const std::string cross = cross_sensor(study);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
@@ -144,21 +181,12 @@ int main(int argc, char** argv) {
   md += "\n## 5. Known false-positive sources\n\n" + fps;
   md += "\n## 6. Defaults\n\n" + defaults;
   md += kProcedure;
+  md += kCrossHeading + cross;
   md += fmt::format("\n---\n{} frames scored in {:.0f} s{}.\n", study.evals.size(), seconds,
                     quick ? " (--quick: a smoke run, not the published numbers)" : "");
   for (const auto& line : study.log) md += "\n- " + line;
 
-  const std::filesystem::path path = study.out / "EVALUATION.md";
-  const std::filesystem::path tmp = study.out / "EVALUATION.md.tmp";
-  {
-    std::ofstream f(tmp);
-    f << md;
-    if (!f) {
-      std::cerr << "lidarq-evaluate: " << tmp.string() << ": write failed\n";
-      return 1;
-    }
-  }
-  std::filesystem::rename(tmp, path);
+  if (write(md) != 0) return 1;
   std::cerr << fmt::format("wrote {} ({} frames, {:.0f} s)\n", path.string(), study.evals.size(), seconds);
   return 0;
 }

@@ -138,6 +138,7 @@ std::string detection_quality(Study& study);     // detection.cpp
 std::string false_positives(Study& study);       // detection.cpp
 std::string real_snow(Study& study);             // real_weather.cpp
 std::string real_fog(Study& study);              // real_weather.cpp
+std::string cross_sensor(Study& study);          // cross_sensor.cpp
 
 /// Writes docs/images/<file> and returns its markdown link; a failure becomes a line of the
 /// report saying so, not an abort (the tables are the evidence, the pictures a view of them).
