@@ -5,13 +5,20 @@ target_include_directories(lidarq_setup_cli PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/
 target_link_libraries(lidarq_setup_cli PUBLIC lidarq CLI11::CLI11 PRIVATE fmt::fmt)
 lidarq_warnings(lidarq_setup_cli)
 
-# The `lidarq` command: tools/lidarq/main.cpp dispatches to one file per subcommand.
+# The `lidarq` command: tools/lidarq/main.cpp dispatches to one file per subcommand. Everything
+# but main.cpp is a static library, so the Python module (python/) builds its records, reads
+# scan's inputs and appends to scan's journal with the very same code: a field added to a record
+# appears in Python without an edit there.
 file(GLOB LIDARQ_CLI_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/lidarq/*.cpp")
-add_executable(lidarq_cli ${LIDARQ_CLI_SOURCES})
+list(REMOVE_ITEM LIDARQ_CLI_SOURCES "${CMAKE_CURRENT_SOURCE_DIR}/lidarq/main.cpp")
+add_library(lidarq_cli_lib STATIC ${LIDARQ_CLI_SOURCES})
+target_include_directories(lidarq_cli_lib PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/lidarq")
+target_compile_definitions(lidarq_cli_lib PRIVATE LIDARQ_DATA_DIR="${LIDARQ_DATA_DIR}")
+target_link_libraries(lidarq_cli_lib PUBLIC lidarq lidarq_setup_cli CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
+lidarq_warnings(lidarq_cli_lib)
+add_executable(lidarq_cli "${CMAKE_CURRENT_SOURCE_DIR}/lidarq/main.cpp")
 set_target_properties(lidarq_cli PROPERTIES OUTPUT_NAME lidarq RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}")
-target_include_directories(lidarq_cli PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/lidarq")
-target_compile_definitions(lidarq_cli PRIVATE LIDARQ_DATA_DIR="${LIDARQ_DATA_DIR}")
-target_link_libraries(lidarq_cli PRIVATE lidarq lidarq_setup_cli CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
+target_link_libraries(lidarq_cli PRIVATE lidarq_cli_lib)
 lidarq_warnings(lidarq_cli)
 
 # `lidarq-monitor-replay`: a recorded drive through lidarq::Monitor at its real rate

@@ -9,6 +9,9 @@ namespace lidarq::cli {
 Command add_score_command(CLI::App& parent);
 /// `lidarq scan DIR|FILE... [options]`: a sequence scored resumably into JSON Lines (scan.cpp).
 Command add_scan_command(CLI::App& parent);
+/// `lidarq merge OUT PART...`: scan outputs run in parts joined, de-duplicated, in order
+/// (merge.cpp).
+Command add_merge_command(CLI::App& parent);
 /// `lidarq demo`: the real frames of the data folder (or synthetic ones) in a table (demo.cpp).
 Command add_demo_command(CLI::App& parent);
 /// `lidarq simulate`: a labelled synthetic frame with noise models applied (simulate.cpp).

@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   // Not require_subcommand(): CLI11 would then answer "a subcommand is required" to a
   // misspelt one instead of naming it.
   const std::vector<Command> commands = {add_score_command(app), add_scan_command(app),
+                                         add_merge_command(app),
                                          add_demo_command(app),
                                          add_simulate_command(app),
                                          add_render_command(app), add_calibrate_command(app),

@@ -20,6 +20,8 @@
 #include "scan_journal.hpp"
 #include "scan_prefetch.hpp"
 #include "scan_progress.hpp"
+#include "scan_record.hpp"
+#include "scan_shard.hpp"
 #include "scan_report.hpp"
 
 namespace lidarq::cli {
@@ -32,6 +34,7 @@ struct ScanOptions {
   std::string files_from;
   bool recursive = false;
   int every = 1;
+  std::string shard;  // --shard I/N: empty for the whole sequence
   std::string timestamps;
   std::string output;
   bool resume = false;
@@ -112,17 +115,6 @@ struct Plan {
   std::optional<double> threshold;
 };
 
-// The record of one frame: source, index, timestamp, then the rest as `lidarq score` has it.
-Json sequence_record(const ScanInput& input, const Json& body) {
-  Json r;
-  r["source"] = input.path;
-  r["index"] = input.index;
-  if (input.timestamp) r["timestamp"] = *input.timestamp;
-  for (const auto& [key, value] : body.items())
-    if (key != "source") r[key] = value;
-  return r;
-}
-
 Result<Json> score_frame(Prefetched& p, const Plan& plan, FallbackScorer& scorer, bool cells) {
   if (!p.frame) return p.frame.error();
   const MetricConfig& config = plan.setup.metric;
@@ -162,6 +154,11 @@ Result<Plan> make_plan(ScanOptions& o) {
   auto sequence = make_sequence(*paths, times, o.every);
   if (!sequence) return sequence.error();
   plan.sequence = std::move(sequence).value();
+  if (!o.shard.empty()) {
+    auto shard = parse_shard(o.shard);
+    if (!shard) return shard.error();
+    plan.sequence = shard_of(plan.sequence, *shard);
+  }
   auto setup = resolve_scoring_options(o.scoring, *paths);
   if (!setup) return setup.error();
   plan.setup = std::move(setup).value();
@@ -183,39 +180,6 @@ Status write_reports(const ScanOptions& o, const Plan& plan, const std::vector<J
     LIDARQ_TRY(plot::write_plot(o.timeline, timeline(records, plan.threshold, title)));
   }
   return {};
-}
-
-// --resume's check: every record already in `path` was made under this run's setup. A record
-// without one (an older lidarq) cannot be compared, so it is refused too: appending to it
-// could mix incomparable scores, and --force or another --output is the user's choice.
-ScanJournal::Check same_setup(const std::string& path, const Json& setup) {
-  return [path, setup](const std::vector<Json>& records) -> Status {
-    for (std::size_t i = 0; i < records.size(); ++i) {
-      const Json& r = records[i];
-      if (!r.contains("setup") || !r["setup"].is_object())
-        return fail(Errc::invalid_argument,
-                    fmt::format("{}: line {}: the record has no \"setup\" (written by a lidarq "
-                                "older than {}?), so its settings cannot be checked; not "
-                                "resuming into it (the file is untouched): --force starts "
-                                "again, or choose another --output",
-                                path, i + 1, lidarq_version()));
-      const Json& was = r["setup"];
-      if (was == setup) continue;
-      std::vector<std::string> differ;
-      for (const auto& [key, now] : setup.items()) {
-        const Json old = was.contains(key) ? was[key] : Json("(absent)");
-        if (old != now) differ.push_back(fmt::format("{} {} there, {} here", key, old.dump(), now.dump()));
-      }
-      for (const auto& [key, old] : was.items())
-        if (!setup.contains(key)) differ.push_back(fmt::format("{} {} there, absent here", key, old.dump()));
-      return fail(Errc::invalid_argument,
-                  fmt::format("{}: line {}: made with other settings ({}); not resuming into it "
-                              "(the file is untouched): resume with the same options, or "
-                              "--force to start again",
-                              path, i + 1, fmt::join(differ, "; ")));
-    }
-    return {};
-  };
 }
 
 int fail_run(const Error& e) {
@@ -318,6 +282,10 @@ Command add_scan_command(CLI::App& parent) {
                   "Timestamps of the frames, one per line in sequence order (the last number of "
                   "a line, so RADIATE's velo_lidar.txt works as it is)")
       ->group(in);
+  app->add_option("--shard", o->shard,
+                  "Only part I of N of the sequence (inputs I, I+N, ...; I from 0): N machines "
+                  "scan it together, `lidarq merge` joins their outputs")
+      ->type_name("I/N")->group(in);
   app->add_option("--queue", o->queue,
                   "Frames read and projected ahead of the scorer (0: no reader thread)")
       ->capture_default_str()->group(in);
