@@ -23,9 +23,10 @@ int row_of_elevation(double el, const ImageGeometry& g);
 int col_of_azimuth(double az, const ImageGeometry& g);
 
 /// Projects every point; `row_of(i, el)` gives point i's row (el is its elevation in degrees),
-/// kOutOfFov or kInvalid. The geometry must be valid.
-template <class RowOf>
-RangeImage project_points(const PointCloud& cloud, const ImageGeometry& geometry, RowOf row_of,
+/// kOutOfFov or kInvalid. The geometry must be valid. `Cloud` is a PointCloud, or anything with
+/// its size() and indexable x, y, z, intensity (point_rows.cpp reads NumPy rows in place).
+template <class Cloud, class RowOf>
+RangeImage project_points(const Cloud& cloud, const ImageGeometry& geometry, RowOf row_of,
                           ProjectionStats* stats) {
   RangeImage image = RangeImage::empty(geometry);
   ProjectionStats s;
