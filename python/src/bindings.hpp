@@ -1,0 +1,80 @@
+#pragma once
+// What the files of the lidarq._lidarq module share: JSON records as Python objects, library
+// errors as Python exceptions, NumPy arrays as the library's inputs, and the frame type that
+// lidarq.frames() yields and a Scorer scores.
+
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "lidarq/frame_source.hpp"
+#include "lidarq/point_rows.hpp"
+#include "lidarq/result.hpp"
+#include "record.hpp"
+
+namespace lidarq::python {
+
+namespace py = pybind11;
+using cli::Json;
+
+/// A JSON value as the Python value json.loads would give (dicts keep the record's key order).
+py::object to_python(const Json& value);
+/// A Python value (dict, list, str, number, bool, None) as JSON; TypeError for anything else.
+Json from_python(py::handle value);
+
+/// Creates the exception classes (lidarq.Error and its subclasses) in module `m`.
+void add_exceptions(py::module_& m);
+/// Raises the Python exception of an Error: its message unchanged, its code as `.code`.
+[[noreturn]] void raise_error(const Error& error);
+/// The value of a Result, or raise_error.
+template <class T>
+T value_or_raise(Result<T> result) {
+  if (!result) raise_error(result.error());
+  return std::move(result).value();
+}
+inline void check(const Status& status) {
+  if (!status) raise_error(status.error());
+}
+
+/// Points from Python, read where they lie when they can be (float32, C order), else from a
+/// float32 copy (the conversion rule of lidarq.score's docstring). Keeps the array alive.
+struct PointsArg {
+  py::array array;  // what the rows point into
+  PointRows rows;
+  bool copied = false;
+};
+/// Checks and, where the rule says so, converts `points`; ValueError for what it refuses.
+PointsArg points_arg(py::handle points);
+
+/// A range image from Python: (M, N) range and intensity under the rule for points.
+RangeImage image_arg(py::handle range, py::handle intensity, const FrameSetup& setup);
+
+/// One frame of an input, as lidarq.frames() yields it.
+struct PyFrame {
+  std::string source;  // the input's path
+  std::string kind;    // the source's kind ("frame-file", "velodyne-pcap", ...)
+  SourceFrame frame;
+};
+
+/// The record members a frame of a container adds after "source" (frame_index, timestamp,
+/// the source's record_fields, warnings); none for a plain frame file, whose records are
+/// `lidarq score`'s.
+Json frame_fields(const PyFrame& frame);
+
+/// Registers lidarq._lidarq.Scorer (scorer.cpp).
+void add_scorer(py::module_& m);
+/// Registers lidarq._lidarq.Frame and frames() (frames.cpp).
+void add_frames(py::module_& m);
+/// Registers the fleet job's helpers: its plan, scan's journal and summary (fleet_support.cpp).
+void add_fleet_support(py::module_& m);
+
+/// The setup of keyword options (name, text as set_option reads it), a config file and an
+/// elevation table: make_frame_setup's, the grid checked.
+FrameSetup setup_of(const std::vector<std::pair<std::string, std::string>>& options,
+                    const std::string& config,
+                    const std::optional<std::vector<double>>& elevation_table);
+
+}  // namespace lidarq::python
