@@ -19,6 +19,7 @@ def _scorer(job: dict) -> "_lidarq.Scorer":
     if cache is None:
         cache = _local.scorers = {}
     if key not in cache:
+        _lidarq.keep_frame_buffers_in_heap()
         cache[key] = _lidarq.Scorer(job["backend"], job["device"], "", job["threads"],
                                     [tuple(o) for o in job["options"]], job["elevation_table"])
     return cache[key]

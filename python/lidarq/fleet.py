@@ -117,23 +117,26 @@ def run(plan: dict) -> int:
         return future
 
     pending: dict = {}
-    stream = as_completed([submit(c) for c in _chunks(todo, plan["files_per_task"])])
+    # with_results: Dask fetches each result as its task ends, in the background, rather than
+    # one round trip per task from this loop (which made the job ~2x slower than its workers).
+    stream = as_completed([submit(c) for c in _chunks(todo, plan["files_per_task"])],
+                          with_results=True, raise_errors=False)
     interrupted = False
     try:
-        for future in stream:
+        for future, result in stream:
             chunk = pending.pop(future)
-            try:
-                lines = future.result()
-            except KilledWorker as e:
-                if len(chunk) > 1:  # find the input that kills workers: one task each
-                    for item in chunk:
-                        stream.add(submit([item]))
-                    continue
-                lines = [_lidarq.error_line(p, i, t, f"every worker that scored it died ({e})",
+            if isinstance(result, KilledWorker) and len(chunk) > 1:
+                for item in chunk:  # find the input that kills workers: one task each
+                    stream.add(submit([item]))
+                continue
+            if isinstance(result, KilledWorker):
+                lines = [_lidarq.error_line(p, i, t, f"every worker that scored it died ({result})",
                                             plan["setup_json"]) for p, i, t in chunk]
-            except Exception as e:  # the task itself failed (no scorer on that worker, ...)
-                lines = [_lidarq.error_line(p, i, t, f"{type(e).__name__}: {e}",
+            elif isinstance(result, BaseException):  # the task failed (no scorer there, ...)
+                lines = [_lidarq.error_line(p, i, t, f"{type(result).__name__}: {result}",
                                             plan["setup_json"]) for p, i, t in chunk]
+            else:
+                lines = result
             for line in lines:
                 record = json.loads(line)
                 key = _key(record)

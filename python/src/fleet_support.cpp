@@ -2,6 +2,8 @@
 // frame options (parsed by the CLI's own option code, --config included) and the sequence they
 // name, scan's journal (one append per record, --resume's checks), and scan's summary.
 
+#include <malloc.h>
+
 #include <pybind11/stl.h>
 
 #include <fmt/format.h>
@@ -215,6 +217,14 @@ void add_fleet_support(py::module_& m) {
         "lidarq scan's inputs: a directory's frame files sorted by name, files as they are.");
   m.def("is_container_file", &is_container_file, py::arg("path"),
         "True for inputs that hold many frames (captures, bags).");
+  // Dask's nanny starts workers with MALLOC_TRIM_THRESHOLD_=65536, so glibc hands every
+  // frame's megabyte buffers back to the kernel and faults them in again for the next: KITTI
+  // on 2 threads, 50 ms a frame instead of 18. The same thresholds as lidarq scan's
+  // keep_frame_buffers_in_heap (scan.cpp) keep them in the heap.
+  m.def("keep_frame_buffers_in_heap", [] {
+    mallopt(M_MMAP_THRESHOLD, 64 << 20);
+    mallopt(M_TRIM_THRESHOLD, 128 << 20);
+  }, "Keeps frame-sized buffers in the heap between frames (what a fleet worker does first).");
   m.def("setup_option_names", &setup_option_names,
         "The setup options' names as the CLI spells them (\"fov-up\"), keyword arguments with _.");
 }
