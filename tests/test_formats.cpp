@@ -109,11 +109,11 @@ std::vector<Encoding> encodings() {
   for (auto e : {PcdEncoding::ascii, PcdEncoding::binary, PcdEncoding::binary_compressed})
     out.push_back({std::string("pcd-") + to_string(e),
                    [e](const std::string& p, const PointCloud& c) { return write_pcd(p, c, e); },
-                   read_pcd, e == PcdEncoding::ascii});
+                   [](const std::string& p) { return read_pcd(p); }, e == PcdEncoding::ascii});
   for (auto e : {PlyEncoding::ascii, PlyEncoding::binary_little_endian, PlyEncoding::binary_big_endian})
     out.push_back({std::string("ply-") + to_string(e),
                    [e](const std::string& p, const PointCloud& c) { return write_ply(p, c, e); },
-                   read_ply, e == PlyEncoding::ascii});
+                   [](const std::string& p) { return read_ply(p); }, e == PlyEncoding::ascii});
   return out;
 }
 
@@ -342,8 +342,8 @@ TEST(Pcd, MalformedInputsGiveOneLineErrors) {
           {"version", "VERSION 0.8\n", "header line 1: unsupported VERSION '0.8'"},
           {"no_x", pcd_header("y z intensity", "4 4 4", "F F F", "1 1 1", 1, "ascii"),
            "no field 'x'"},
-          {"two_intensities", pcd_header("x y z i intensity", "4 4 4 4 4", "F F F F F", "1 1 1 1 1", 1, "ascii"),
-           "fields 'i' and 'intensity' both give intensity"},
+          {"two_x", pcd_header("x y z x", "4 4 4 4", "F F F F", "1 1 1 1", 1, "ascii"),
+           "fields 'x' and 'x' both give x"},
           {"binary_truncated", xyzi_header("binary", 1000) + std::string(15984, '\0'),
            "data truncated at byte"},
           {"absurd_binary", huge + "binary\n" + std::string(1000, '\0'),

@@ -266,8 +266,8 @@ TEST(CsvReader, MalformedLinesNameTheLineAndTheProblem) {
   };
   const Case cases[] = {
       {"1,2,3,4\n1,2,3,4\n\n1,2,3\n", "4: expected 4 numbers like line 1, got 3"},
-      {"# c\n1,2,3\n", "2: expected 4 or 5 numbers, got 3"},
-      {"1,2,3,4,5,6\n", "1: expected 4 or 5 numbers, got 6"},
+      {"# c\n1,2\n", "2: expected 3, 4 or 5 numbers, got 2"},
+      {"1,2,3,4,5,6\n", "1: expected 3, 4 or 5 numbers, got 6"},
       {"1,2,3,4\n1,2,x3,4\n", "2: field 3 'x3' is not a number"},
       {"1,2,3,4\n1,2,,4\n", "2: field 3 is empty"},
       {"1,2,3,4,\n", "1: field 5 is empty"},

@@ -4,6 +4,7 @@
 #include <optional>
 #include <string>
 #include <variant>
+#include <vector>
 
 #include "lidarq/point_cloud.hpp"
 #include "lidarq/range_image.hpp"
@@ -23,6 +24,9 @@ struct ReadOptions {
   /// writes 5 floats, and 20-byte records read as 16-byte ones would pass the size check for
   /// 4 in 5 files and give garbage points. The CLI clears it when --fields is given.
   bool pcd_bin_is_xyzir = true;
+  /// The PCD/PLY field read as intensity (--intensity-field); empty: the first of
+  /// intensity_field_names() the file has.
+  std::string intensity_field;
   /// Geometry given to `.npy` range images: their rows and cols come from the array, the
   /// angles from here.
   ImageGeometry image_geometry;
@@ -31,9 +35,14 @@ struct ReadOptions {
 /// A frame as read: points, or an already projected range image (.npy).
 using Frame = std::variant<PointCloud, RangeImage>;
 
+/// The field names read as intensity when --intensity-field names none, in order of preference
+/// (matched case-insensitively): intensity, reflectance, reflectivity, remission,
+/// scalar_Intensity (CloudCompare), signal (Ouster), i.
+const std::vector<std::string>& intensity_field_names();
+
 /// Reads KITTI-style float32 records (4 or 5 floats per point).
 Result<PointCloud> read_bin(const std::string& path, BinFields fields);
-/// Reads `x,y,z,intensity[,ring]` text lines (comma or whitespace separated, '#' comments).
+/// Reads `x,y,z[,intensity[,ring]]` text lines (3 numbers: no intensity field, 0 filled) (comma or whitespace separated, '#' comments).
 Result<PointCloud> read_csv(const std::string& path);
 /// Reads a NumPy (M, N, 2) float32/float64 array of (range, intensity).
 Result<RangeImage> read_npy_range_image(const std::string& path, const ImageGeometry& angles);

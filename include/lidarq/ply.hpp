@@ -12,9 +12,13 @@ enum class PlyEncoding { ascii, binary_little_endian, binary_big_endian };
 
 /// Reads the `vertex` element of a PLY file (format ascii, binary_little_endian or
 /// binary_big_endian 1.0). Properties of any scalar type, by either naming (char..double,
-/// int8..float64); x, y, z required, intensity (or reflectance, i) and ring optional, others
+/// int8..float64); x, y, z required, intensity (intensity_field_names()) and ring optional, others
 /// skipped, list properties included. Elements before `vertex` are skipped, those after it
 /// (faces) not read. Errors name the file and the header line or byte.
+/// `intensity_field` names the field that fills intensity (--intensity-field); empty picks the
+/// first of intensity_field_names() the file has. Without one the cloud's has_intensity_field
+/// is false and its intensities 0.
+Result<PointCloud> read_ply(const std::string& path, const std::string& intensity_field);
 Result<PointCloud> read_ply(const std::string& path);
 
 /// Writes one `vertex` element: float x y z intensity (and ushort ring when the cloud has rings).

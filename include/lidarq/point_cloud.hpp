@@ -14,6 +14,10 @@ struct PointCloud {
   std::vector<float> x, y, z, intensity;
   std::vector<uint16_t> ring;
   std::vector<uint32_t> label;
+  /// False when the file had no intensity field (an x-y-z PCD, PLY or CSV): the readers then
+  /// fill intensity with 0, and the input checks (input_checks.hpp) say so instead of scoring
+  /// the zeros as if the sensor had measured them.
+  bool has_intensity_field = true;
 
   std::size_t size() const { return x.size(); }
   bool has_ring() const { return !ring.empty(); }

@@ -2,7 +2,8 @@
 //
 // Decisions: fields are separated by commas or whitespace (or both, "1, 2"); '#' starts a
 // comment, to the end of the line; blank lines are skipped; the first non-comment line may be a
-// header of names (no token a number). Every data line has the count of the first, 4 or 5.
+// header of names (no token a number). Every data line has the count of the first, 3 (x y z:
+// no intensity field, so the cloud says so and holds 0), 4 or 5.
 // "nan" and "inf" are read as values, like the binary formats carry them: projection drops and
 // counts such points as invalid rather than the reader refusing the frame. A ring must be a
 // finite integer in [0, 65535].
@@ -93,9 +94,9 @@ Result<PointCloud> read_csv(const std::string& file_path) {
       }
     }
     if (fields == 0) {
-      if (values.size() != 4 && values.size() != 5)
+      if (values.size() < 3 || values.size() > 5)
         return fail(Errc::parse,
-                    fmt::format("{}: expected 4 or 5 numbers, got {}", where(), values.size()));
+                    fmt::format("{}: expected 3, 4 or 5 numbers, got {}", where(), values.size()));
       fields = values.size();
       first_data_line = line_no;
     } else if (values.size() != fields) {
@@ -103,13 +104,15 @@ Result<PointCloud> read_csv(const std::string& file_path) {
                                            where(), fields, first_data_line, values.size()));
     }
     cloud.push_back(static_cast<float>(values[0]), static_cast<float>(values[1]),
-                    static_cast<float>(values[2]), static_cast<float>(values[3]));
+                    static_cast<float>(values[2]),
+                    fields == 3 ? 0.0f : static_cast<float>(values[3]));
     if (fields == 5) {
       auto ring = io::ring_from_number(values[4]);
       if (!ring) return ring.error().with_context(where());
       cloud.ring.push_back(*ring);
     }
   }
+  cloud.has_intensity_field = fields != 3;
   return cloud;
 }
 

@@ -79,7 +79,8 @@ std::optional<Scalar> scalar_of(char type, uint64_t size) {
 
 class HeaderParser {
  public:
-  HeaderParser(const std::string& path, std::string_view bytes) : path_(path), bytes_(bytes) {}
+  HeaderParser(const std::string& path, std::string_view bytes, const std::string& intensity_field)
+      : path_(path), bytes_(bytes), intensity_field_(intensity_field) {}
 
   Result<Header> parse();
 
@@ -92,6 +93,7 @@ class HeaderParser {
 
   const std::string& path_;
   std::string_view bytes_;
+  const std::string& intensity_field_;
 };
 
 Result<uint64_t> HeaderParser::single_count(const std::vector<std::string_view>& words,
@@ -221,6 +223,9 @@ Result<Header> HeaderParser::parse() {
   if (h.point_bytes > kMaxPointBytes)
     return at_line(sizes_line, fmt::format("a point record of {} bytes is more than the {} this "
                                            "reader allows", h.point_bytes, kMaxPointBytes));
+  if (auto ok = io::pick_intensity(channels, field_names, intensity_field_); !ok)
+    return ok.error().with_context(fmt::format("{}: header line {}", path_, fields_line));
+  for (std::size_t k = 0; k < channels.size(); ++k) h.fields[k].channel = channels[k];
   if (auto ok = io::check_channels(channels, field_names); !ok)
     return ok.error().with_context(fmt::format("{}: header line {}", path_, fields_line));
 
@@ -240,7 +245,10 @@ Result<PointCloud> read_records(const Header& h, const char* data, bool field_ma
   const std::size_t n = h.points;
   const bool has_ring = std::any_of(h.fields.begin(), h.fields.end(),
                                     [](const Field& f) { return f.channel == Channel::ring; });
-  io::CloudFiller filler(n, has_ring);
+  const bool has_intensity = std::any_of(h.fields.begin(), h.fields.end(), [](const Field& f) {
+    return f.channel == Channel::intensity;
+  });
+  io::CloudFiller filler(n, has_ring, has_intensity);
   std::size_t block = 0;  // field-major: where this field's values start
   for (const Field& f : h.fields) {
     if (f.channel != Channel::none) {
@@ -265,7 +273,10 @@ Result<PointCloud> read_ascii(const Header& h, std::string_view bytes, const std
                             "values", path, avail, h.data_start, h.points, h.values_per_point));
   const bool has_ring = std::any_of(h.fields.begin(), h.fields.end(),
                                     [](const Field& f) { return f.channel == Channel::ring; });
-  io::CloudFiller filler(h.points, has_ring);
+  const bool has_intensity = std::any_of(h.fields.begin(), h.fields.end(), [](const Field& f) {
+    return f.channel == Channel::intensity;
+  });
+  io::CloudFiller filler(h.points, has_ring, has_intensity);
   io::TextCursor cursor(bytes, h.data_start, h.data_line);
   for (std::size_t i = 0; i < h.points; ++i) {
     for (const Field& f : h.fields) {
@@ -302,12 +313,12 @@ const char* to_string(PcdEncoding encoding) {
   return "?";
 }
 
-Result<PointCloud> read_pcd(const std::string& file_path) {
+Result<PointCloud> read_pcd(const std::string& file_path, const std::string& intensity_field) {
   auto file = io::read_file(file_path);
   if (!file) return file.error();
   const std::string_view bytes = *file;
   const std::string path = quote_bytes(file_path);  // as every message below shows it
-  auto header = HeaderParser(path, bytes).parse();
+  auto header = HeaderParser(path, bytes, intensity_field).parse();
   if (!header) return header.error();
   const Header& h = *header;
   if (h.encoding == PcdEncoding::ascii) return read_ascii(h, bytes, path);
@@ -351,5 +362,7 @@ Result<PointCloud> read_pcd(const std::string& file_path) {
   }
   return read_records(h, raw.data(), true, path);
 }
+
+Result<PointCloud> read_pcd(const std::string& path) { return read_pcd(path, std::string()); }
 
 }  // namespace lidarq

@@ -66,7 +66,8 @@ std::optional<Scalar> scalar_named(std::string_view s) {
   return std::nullopt;
 }
 
-Result<Header> parse_header(const std::string& path, std::string_view bytes) {
+Result<Header> parse_header(const std::string& path, std::string_view bytes,
+                            const std::string& intensity_field) {
   auto at_line = [&](std::size_t line, const std::string& what) {
     return fail(Errc::parse, fmt::format("{}: header line {}: {}", path, line, what));
   };
@@ -143,9 +144,17 @@ Result<Header> parse_header(const std::string& path, std::string_view bytes) {
     channels.push_back(p.channel);
     names.push_back(p.name);
   }
+  if (auto ok = io::pick_intensity(channels, names, intensity_field); !ok)
+    return ok.error().with_context(fmt::format("{}: header line {}: element vertex", path, vertex->line));
+  for (std::size_t k = 0; k < channels.size(); ++k) vertex->properties[k].channel = channels[k];
   if (auto ok = io::check_channels(channels, names); !ok)
     return ok.error().with_context(fmt::format("{}: header line {}: element vertex", path, vertex->line));
   return h;
+}
+
+bool has_intensity(const Element& e) {
+  return std::any_of(e.properties.begin(), e.properties.end(),
+                     [](const Property& p) { return p.channel == Channel::intensity; });
 }
 
 bool has_ring(const Element& e) {
@@ -236,7 +245,7 @@ Result<PointCloud> read_binary(const Header& h, std::string_view bytes, const st
     return fail(Errc::parse, fmt::format("{}: data truncated at byte {}: {} vertices x at least {} "
                                          "bytes need {} bytes from byte {}", path, bytes.size(),
                                          v.count, size, v.count * size, rows.pos()));
-  io::CloudFiller filler(v.count, has_ring(v));
+  io::CloudFiller filler(v.count, has_ring(v), has_intensity(v));
   for (uint64_t i = 0; i < v.count; ++i) {
     auto put = [&](std::size_t k, const char* p) -> Status {
       const Property& prop = v.properties[k];
@@ -298,7 +307,7 @@ Result<PointCloud> read_ascii(const Header& h, std::string_view bytes, const std
     return fail(Errc::parse, fmt::format("{}: data truncated: {} bytes from byte {} cannot hold {} "
                                          "vertices of {} values", path, text.remaining(),
                                          text.pos(), v.count, min_row(v, false)));
-  io::CloudFiller filler(v.count, has_ring(v));
+  io::CloudFiller filler(v.count, has_ring(v), has_intensity(v));
   for (uint64_t i = 0; i < v.count; ++i) {
     auto put = [&](std::size_t k, std::string_view token, double value) -> Status {
       const Property& prop = v.properties[k];
@@ -323,15 +332,17 @@ const char* to_string(PlyEncoding encoding) {
   return "?";
 }
 
-Result<PointCloud> read_ply(const std::string& file_path) {
+Result<PointCloud> read_ply(const std::string& file_path, const std::string& intensity_field) {
   auto file = io::read_file(file_path);
   if (!file) return file.error();
   const std::string_view bytes = *file;
   const std::string path = quote_bytes(file_path);  // as every message below shows it
-  auto header = parse_header(path, bytes);
+  auto header = parse_header(path, bytes, intensity_field);
   if (!header) return header.error();
   if (header->encoding == PlyEncoding::ascii) return read_ascii(*header, bytes, path);
   return read_binary(*header, bytes, path);
 }
+
+Result<PointCloud> read_ply(const std::string& path) { return read_ply(path, std::string()); }
 
 }  // namespace lidarq

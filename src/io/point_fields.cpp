@@ -1,11 +1,14 @@
 #include "io/point_fields.hpp"
 
 #include <array>
+#include <cctype>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "io/file_bytes.hpp"
 #include "io/text_cursor.hpp"
+#include "lidarq/io.hpp"
 #include "lidarq/quote_bytes.hpp"
 
 namespace lidarq::io {
@@ -21,6 +24,55 @@ Channel channel_of(std::string_view name) {
   if (name == "intensity" || name == "reflectance" || name == "i") return Channel::intensity;
   if (name == "ring") return Channel::ring;
   return Channel::none;
+}
+
+}  // namespace lidarq::io
+
+namespace lidarq {
+
+const std::vector<std::string>& intensity_field_names() {
+  static const std::vector<std::string> names = {"intensity", "reflectance", "reflectivity",
+                                                 "remission", "scalar_Intensity", "signal", "i"};
+  return names;
+}
+
+}  // namespace lidarq
+
+namespace lidarq::io {
+
+Status pick_intensity(std::vector<Channel>& channels, const std::vector<std::string>& names,
+                      const std::string& wanted) {
+  auto lower = [](std::string_view t) {
+    std::string out(t);
+    for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return out;
+  };
+  std::size_t best = names.size();
+  std::size_t best_rank = intensity_field_names().size();
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    if (channels[k] == Channel::intensity) channels[k] = Channel::none;
+    if (channels[k] != Channel::none) continue;
+    if (!wanted.empty()) {
+      if (names[k] == wanted || (best == names.size() && lower(names[k]) == lower(wanted)))
+        best = k;
+      continue;
+    }
+    const auto& known = intensity_field_names();
+    for (std::size_t r = 0; r < best_rank; ++r)
+      if (lower(names[k]) == lower(known[r])) {
+        best = k;
+        best_rank = r;
+      }
+  }
+  if (best < names.size()) {
+    channels[best] = Channel::intensity;
+    return {};
+  }
+  if (wanted.empty()) return {};
+  return fail(Errc::parse, fmt::format("no field '{}' (--intensity-field); the fields are {}",
+                                       quote_bytes(wanted, kQuotedBytes),
+                                       quote_bytes(fmt::format("{}", fmt::join(names, ", ")),
+                                                   kQuotedBytes)));
 }
 
 Status check_channels(const std::vector<Channel>& channels, const std::vector<std::string>& names) {
@@ -40,7 +92,8 @@ Status check_channels(const std::vector<Channel>& channels, const std::vector<st
   return {};
 }
 
-CloudFiller::CloudFiller(std::size_t n, bool has_ring) {
+CloudFiller::CloudFiller(std::size_t n, bool has_ring, bool has_intensity) {
+  cloud_.has_intensity_field = has_intensity;
   cloud_.x.resize(n);
   cloud_.y.resize(n);
   cloud_.z.resize(n);

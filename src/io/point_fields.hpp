@@ -19,6 +19,13 @@ enum class Channel : uint8_t { none, x, y, z, intensity, ring };
 /// other name is read past (none).
 Channel channel_of(std::string_view name);
 
+/// Chooses the one field that fills intensity, before check_channels. `wanted` (--intensity-field)
+/// names it exactly (an error listing the fields when there is none); empty picks the first of
+/// intensity_field_names() the file has, case-insensitively, so a file with both `intensity`
+/// and `reflectivity` (Ouster) is read rather than refused. Every other field is read past.
+Status pick_intensity(std::vector<Channel>& channels, const std::vector<std::string>& names,
+                      const std::string& wanted);
+
 /// Checks the channels of a file's fields, in field order (`names` their names): x, y and z
 /// present, no channel given twice. The message names the field, without a location.
 Status check_channels(const std::vector<Channel>& channels, const std::vector<std::string>& names);
@@ -27,7 +34,8 @@ Status check_channels(const std::vector<Channel>& channels, const std::vector<st
 /// cloud keeps PointCloud's invariant of one intensity per point.
 class CloudFiller {
  public:
-  CloudFiller(std::size_t n, bool has_ring);
+  /// `has_intensity` false: the file has no intensity field (the cloud says so, values 0).
+  CloudFiller(std::size_t n, bool has_ring, bool has_intensity = true);
 
   /// Stores the value at p (a field of type t) as point i's channel c.
   Status put(Channel c, std::size_t i, const char* p, Scalar t, bool swap) {

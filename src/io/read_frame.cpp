@@ -40,8 +40,8 @@ Result<Frame> read_frame(const std::string& path, const ReadOptions& options) {
   }
   if (ends_with(path, ".csv") || ends_with(path, ".txt")) return as_frame(read_csv(path));
   if (ends_with(path, ".npy")) return as_frame(read_npy_range_image(path, options.image_geometry));
-  if (ends_with(path, ".pcd")) return as_frame(read_pcd(path));
-  if (ends_with(path, ".ply")) return as_frame(read_ply(path));
+  if (ends_with(path, ".pcd")) return as_frame(read_pcd(path, options.intensity_field));
+  if (ends_with(path, ".ply")) return as_frame(read_ply(path, options.intensity_field));
   const std::string ext = std::filesystem::path(path).extension().string();
   return fail(Errc::unsupported,
               fmt::format("{}: unsupported file type {} (expected .bin, .pcd.bin, .csv, .txt, "
