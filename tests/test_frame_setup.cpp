@@ -176,7 +176,8 @@ TEST(FrameSetup, OneOptionTableForFlagsFilesAndKeywords) {
        {std::pair{"sensor", "os1-64"}, {"rows", "64"}, {"cols", "1024"}, {"fov-up", "0.1"},
         {"fov-down", "-1e-3"}, {"az-min", "-90"}, {"az-max", "90"}, {"rows-from", "ring"},
         {"labels", "false"}, {"fields", "xyzi"}, {"cell", "8x32"}, {"weights", "uniform"},
-        {"gamma-ref", "0.3"}, {"k", "2"}, {"empty-cells", "zero"}, {"intensity", "paper"}})
+        {"gamma-ref", "0.3"}, {"k", "2"}, {"empty-cells", "zero"}, {"intensity", "paper"},
+        {"intensity-field", "reflectivity"}, {"extrinsic", "0.1 -0.2 1.9 1 -2 90"}})
     ASSERT_TRUE(set_option(all, name, value)) << name;
   const auto texts = option_texts(all);
   EXPECT_EQ(texts.size(), setup_option_names().size() - 1);  // all but elevations

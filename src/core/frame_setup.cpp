@@ -132,6 +132,9 @@ Result<FrameSetup> resolve(const SetupOptions& o) {
   s.read.pcd_bin_is_xyzir = !o.fields;
   s.read.image_geometry = g;
   s.labels = o.labels.value_or(false);
+  s.intensity_field = o.intensity_field.value_or("");
+  s.read.intensity_field = s.intensity_field;
+  s.extrinsic = o.extrinsic;
 
   MetricConfig& m = s.metric;
   const CellSize cell = o.cell.value_or(CellSize{preset->cell_rows, preset->cell_cols});

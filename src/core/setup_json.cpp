@@ -33,6 +33,9 @@ Json setup_object(const FrameSetup& s) {
   j["rows_from"] = to_string(s.rows_from);
   j["fields"] = s.fields ? to_string(*s.fields) : "auto";
   if (s.beams == "table") j["elevations"] = g.row_elevation_deg;
+  // Only when set, so the records of a setup without them read as before.
+  if (!s.intensity_field.empty()) j["intensity_field"] = s.intensity_field;
+  if (s.extrinsic) j["extrinsic"] = s.extrinsic->matrix;
   return j;
 }
 
@@ -92,6 +95,22 @@ Result<FrameSetup> frame_setup_from_json(const std::string& text) {
   auto fields = text_of(j, "fields");
   if (!fields) return fields.error();
   if (*fields != "auto") LIDARQ_TRY(set_option(o, "fields", *fields));
+  if (j.contains("intensity_field")) {
+    auto v = text_of(j, "intensity_field");
+    if (!v) return v.error();
+    LIDARQ_TRY(set_option(o, "intensity-field", *v));
+  }
+  if (j.contains("extrinsic")) {
+    const Json& e = j["extrinsic"];
+    if (!e.is_array() || e.size() != 16)
+      return fail(Errc::parse, "setup: \"extrinsic\" is not 16 numbers");
+    std::string text;
+    for (const auto& v : e) {
+      if (!v.is_number()) return fail(Errc::parse, "setup: \"extrinsic\" holds a non-number");
+      text += fmt::format("{} ", v.get<double>());
+    }
+    if (auto ok = set_option(o, "extrinsic", text); !ok) return ok.error().with_context("setup");
+  }
   return make_frame_setup(request);
 }
 

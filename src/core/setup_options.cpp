@@ -86,7 +86,8 @@ const std::vector<std::string>& setup_option_names() {
   static const std::vector<std::string> names = {
       "sensor", "elevations", "rows",   "cols",      "fov-up", "fov-down",
       "az-min", "az-max",     "rows-from", "labels", "fields", "cell",
-      "weights", "gamma-ref", "k",      "empty-cells", "intensity"};
+      "weights", "gamma-ref", "k",      "empty-cells", "intensity", "intensity-field",
+      "extrinsic"};
   return names;
 }
 
@@ -117,6 +118,14 @@ Status set_option(SetupOptions& o, const std::string& name, const std::string& v
     return set_named(o.empty_cells, parse_empty_cells(v), name, v, "skip or zero");
   if (name == "intensity")
     return set_named(o.intensity, parse_intensity_mode(v), name, v, "directional or paper");
+  if (name == "intensity-field") {
+    if (v.empty()) return fail(Errc::invalid_argument, "intensity-field is empty");
+    o.intensity_field = v;
+    return {};
+  }
+  if (name == "extrinsic")
+    return set_named(o.extrinsic, parse_extrinsic(v), name, v,
+                     "\"x y z roll pitch yaw\" (m, deg) or a rigid row-major 4x4 matrix");
   return fail(Errc::invalid_argument,
               fmt::format("unknown setup option '{}' (known: {})", name,
                           fmt::join(setup_option_names(), ", ")));
@@ -146,6 +155,8 @@ std::vector<std::pair<std::string, std::string>> option_texts(const SetupOptions
   text("k", o.k, number_text);
   text("empty-cells", o.empty_cells, [](EmptyCells e) { return std::string(to_string(e)); });
   text("intensity", o.intensity, [](IntensityMode m) { return std::string(to_string(m)); });
+  text("intensity-field", o.intensity_field, same);
+  text("extrinsic", o.extrinsic, [](const Extrinsic& e) { return to_text(e); });
   return out;
 }
 
@@ -170,6 +181,8 @@ SetupOptions merge(const SetupOptions& over, const SetupOptions& under) {
   m.k = pick(over.k, under.k);
   m.empty_cells = pick(over.empty_cells, under.empty_cells);
   m.intensity = pick(over.intensity, under.intensity);
+  m.intensity_field = pick(over.intensity_field, under.intensity_field);
+  m.extrinsic = pick(over.extrinsic, under.extrinsic);
   return m;
 }
 

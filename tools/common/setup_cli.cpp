@@ -26,7 +26,8 @@ const char* type_name(const std::string& name) {
       {"az-min", "DEG"},        {"az-max", "DEG"},          {"rows-from", "elevation|ring"},
       {"fields", "xyzi|xyzir"}, {"cell", "AxB"},            {"weights", "NAME"},
       {"gamma-ref", "FLOAT"},   {"k", "FLOAT"},             {"empty-cells", "skip|zero"},
-      {"intensity", "directional|paper"}};
+      {"intensity", "directional|paper"}, {"intensity-field", "NAME"},
+      {"extrinsic", "\"X Y Z ROLL PITCH YAW\"|4x4"}};
   auto it = types.find(name);
   return it == types.end() ? "TEXT" : it->second;
 }
@@ -84,6 +85,13 @@ std::vector<OptionHelp> option_help() {
        fmt::format("directional: K*I for I < 0, I/K for I >= 0 (a dim cell always looks more "
                    "anomalous); paper: K*I as the paper writes it ({})",
                    to_string(d.metric.intensity))},
+      {"intensity-field", frames,
+       "The field read as intensity (PCD, PLY; Ouster captures: signal or reflectivity). "
+       "Default: the first of intensity, reflectance, reflectivity, remission, "
+       "scalar_Intensity, signal, i the file has"},
+      {"extrinsic", frames,
+       "The sensor's pose in the data's frame, \"x y z roll pitch yaw\" (m, deg) or 16 numbers "
+       "of a row-major 4x4: points are moved into the sensor's frame before projection"},
   };
 }
 
