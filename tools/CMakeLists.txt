@@ -1,6 +1,7 @@
 # The frame setup's command-line options (tools/common/), shared by `lidarq` and the replay so
 # both take the same options.
-add_library(lidarq_setup_cli STATIC "${CMAKE_CURRENT_SOURCE_DIR}/common/setup_cli.cpp")
+add_library(lidarq_setup_cli STATIC "${CMAKE_CURRENT_SOURCE_DIR}/common/setup_cli.cpp"
+  "${CMAKE_CURRENT_SOURCE_DIR}/common/warning_log.cpp")
 target_include_directories(lidarq_setup_cli PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/common")
 target_link_libraries(lidarq_setup_cli PUBLIC lidarq CLI11::CLI11 PRIVATE fmt::fmt)
 lidarq_warnings(lidarq_setup_cli)

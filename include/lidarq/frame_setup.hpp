@@ -21,6 +21,8 @@
 #include <utility>
 #include <vector>
 
+#include "lidarq/extrinsic.hpp"
+#include "lidarq/frame_warning.hpp"
 #include "lidarq/geometry.hpp"
 #include "lidarq/io.hpp"
 #include "lidarq/metric.hpp"
@@ -76,11 +78,15 @@ struct SetupOptions {
   std::optional<double> k;
   std::optional<EmptyCells> empty_cells;
   std::optional<IntensityMode> intensity;
+  /// The PCD/PLY field read as intensity (--intensity-field); Ouster captures: signal or
+  /// reflectivity.
+  std::optional<std::string> intensity_field;
+  std::optional<Extrinsic> extrinsic;  // the sensor's pose in the data's frame
 };
 
 /// The option names set_option takes, in --help order: "sensor", "elevations", "rows", "cols",
 /// "fov-up", "fov-down", "az-min", "az-max", "rows-from", "labels", "fields", "cell",
-/// "weights", "gamma-ref", "k", "empty-cells", "intensity".
+/// "weights", "gamma-ref", "k", "empty-cells", "intensity", "intensity-field", "extrinsic".
 const std::vector<std::string>& setup_option_names();
 /// True for a name of setup_option_names().
 bool is_setup_option(const std::string& name);
@@ -128,6 +134,10 @@ struct FrameSetup {
   std::optional<BinFields> fields;  // as requested; unset: by file name
   bool labels = false;
   double intensity_max = 1.0;   // the preset's intensity scale; 0 for a custom sensor
+  /// The field read as intensity, as --intensity-field named it; empty: the input's default.
+  std::string intensity_field;
+  /// Set: points are moved from the data's frame into the sensor's before projection.
+  std::optional<Extrinsic> extrinsic;
   CellSize cell() const { return {metric.cell_rows, metric.cell_cols}; }
 };
 
@@ -159,8 +169,12 @@ struct SetupFrame {
   ProjectionStats stats;  // for range images: points_in = points_used = pixels with a return
   bool projected = true;  // false for range images (their size comes from the array)
   std::optional<PointCloud> cloud;  // the points, when the setup attaches labels
+  /// What the input checks found wrong with the frame (input_checks.hpp): records list them.
+  std::vector<FrameWarning> warnings;
 };
-/// Projects a cloud under the setup (rows from rings when it says so) and checks the grid.
+/// Projects a cloud under the setup (moved into the sensor frame first when it has an
+/// extrinsic; rows from rings when it says so), checks the grid and runs the input checks
+/// (check_input): a cloud without usable intensity is an error when the multiplier is on.
 Result<SetupFrame> frame_image(const PointCloud& cloud, const FrameSetup& setup);
 /// Takes a range image as it is (a .npy frame) and checks the grid against its size.
 Result<SetupFrame> frame_image(RangeImage image, const FrameSetup& setup);

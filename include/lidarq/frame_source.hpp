@@ -19,12 +19,7 @@
 
 namespace lidarq {
 
-/// Something wrong with an input that did not stop it being scored. Records list them as
-/// "warnings": [{"kind", "message"}]; the CLI prints one stderr line per kind per run.
-struct FrameWarning {
-  std::string kind;     // snake_case, stable: "partial_rotation", "missing_packets", ...
-  std::string message;  // one line, for people
-};
+// FrameWarning: lidarq/frame_warning.hpp (through frame_setup.hpp).
 
 /// One frame of a source, with what the record says about where it came from.
 struct SourceFrame {

@@ -6,6 +6,7 @@
 #include <variant>
 
 #include "lidarq/frame_setup.hpp"
+#include "lidarq/input_checks.hpp"
 #include "lidarq/labels.hpp"
 
 namespace lidarq {
@@ -21,13 +22,18 @@ uint64_t pixels_with_returns(const RangeImage& image) {
 
 }  // namespace
 
-Result<SetupFrame> frame_image(const PointCloud& cloud, const FrameSetup& setup) {
+Result<SetupFrame> frame_image(const PointCloud& data_cloud, const FrameSetup& setup) {
+  std::optional<PointCloud> moved;
+  if (setup.extrinsic) moved = to_sensor_frame(data_cloud, *setup.extrinsic);
+  const PointCloud& cloud = moved ? *moved : data_cloud;
+  LIDARQ_TRY(check_intensity(cloud, setup));
   SetupFrame out;
   auto projected = setup.rings ? project(cloud, setup.geometry, *setup.rings, &out.stats)
                                : project(cloud, setup.geometry, &out.stats);
   if (!projected) return projected.error();
   out.image = std::move(projected).value();
   LIDARQ_TRY(validate(setup.metric, out.image.geometry));
+  out.warnings = check_cloud(cloud, setup, out.stats);
   return out;
 }
 

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "lidarq/frame_setup.hpp"
+#include "lidarq/trouble_map.hpp"
 
 namespace lidarq::cli {
 
@@ -68,6 +69,29 @@ Json error_record(const std::string& source, const Error& error, const Json* set
   if (choice) add_backend_choice(r, *choice);
   if (setup) add_provenance(r, *setup);
   return r;
+}
+
+void add_input_findings(Json& record, const SetupFrame& frame, const FrameScore& score,
+                        const MetricConfig& config) {
+  Json warnings = Json::array();
+  for (const FrameWarning& w : frame.warnings)
+    warnings.push_back({{"kind", w.kind}, {"message", quote_bytes(w.message)}});
+  record["warnings"] = std::move(warnings);
+  if (score.n.empty()) return;  // no per-cell values: nothing to locate
+  const TroubleMap m = trouble_map(score, frame.image, config);
+  const std::array<const char*, 3> bands{"ground", "horizon", "sky"};
+  Json by_band = Json::object();
+  for (std::size_t b = 0; b < bands.size(); ++b) by_band[bands[b]] = number_or_null(m.low_by_band[b]);
+  Json low = Json::array(), none = Json::array();
+  for (int s = 0; s < kSectors; ++s) {
+    low.push_back(number_or_null(m.low_by_sector[s]));
+    none.push_back(number_or_null(m.no_return_by_sector[s]));
+  }
+  record["trouble"] = {{"low_cells", m.low_cells},
+                       {"low_by_sector", std::move(low)},
+                       {"low_by_band", std::move(by_band)},
+                       {"no_return_by_sector", std::move(none)},
+                       {"summary", trouble_phrase(m)}};
 }
 
 void add_provenance(Json& record, const Json& setup) {

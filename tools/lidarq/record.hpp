@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "lidarq/backend.hpp"
+#include "lidarq/frame_setup.hpp"
 #include "lidarq/metric.hpp"
 #include "lidarq/result.hpp"
 
@@ -42,6 +43,11 @@ Json frame_record(const std::string& source, const FrameScore& frame, const Poin
 /// `choice` is given, the setup and version when `setup` is).
 Json error_record(const std::string& source, const Error& error, const Json* setup = nullptr,
                   const BackendChoice* choice = nullptr);
+
+/// Adds "warnings" (the input checks' findings, [] for none) and "trouble" (where the low cells
+/// and the pixels without returns are: lidarq/trouble_map.hpp) to a scored frame's record.
+void add_input_findings(Json& record, const SetupFrame& frame, const FrameScore& score,
+                        const MetricConfig& config);
 
 /// Adds "setup" and "lidarq_version" to a record.
 void add_provenance(Json& record, const Json& setup);

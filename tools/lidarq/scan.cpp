@@ -21,6 +21,7 @@
 #include "scan_prefetch.hpp"
 #include "scan_progress.hpp"
 #include "scan_report.hpp"
+#include "warning_log.hpp"
 
 namespace lidarq::cli {
 
@@ -136,6 +137,9 @@ Result<Json> score_frame(Prefetched& p, const Plan& plan, FallbackScorer& scorer
                            {&config, scored.backend, scored.device, &scorer.choice(), cells,
                             &plan.setup_json});
   if (frame.cloud) add_label_counts(body, *frame.cloud);
+  add_input_findings(body, frame, *scored.score, config);
+  static WarningLog warnings;  // one stderr line per kind per run (a run is one process)
+  warnings.note(p.input->path, frame.warnings);
   return body;
 }
 

@@ -9,6 +9,7 @@
 #include "frame_loader.hpp"
 #include "output.hpp"
 #include "record.hpp"
+#include "warning_log.hpp"
 
 namespace lidarq::cli {
 
@@ -31,7 +32,10 @@ written to FILE.tmp and renamed when the batch is done):
    "weights", "intensity", "gamma_ref", "k", "empty_cells", "rows_from", "fields"),
    "lidarq_version", "cells" (with --cells: "n", "moran", "multiplier" (K),
    "mean_intensity", row-major, null for empty cells), "labels" (with --labels: points per
-   class, {"<class>": count})}
+   class, {"<class>": count}), "warnings" ([{"kind", "message"}]: the input checks, also
+   printed on stderr once per kind per run), "trouble" ("low_cells", "low_by_sector" (8),
+   "low_by_band" ({"ground", "horizon", "sky"}), "no_return_by_sector" (8), "summary");
+   docs/METRIC.md sections 9 and 10}
 A file that cannot be scored gives {"source", "status": "error", "error", "error_code",
 "setup", "lidarq_version"} and a line "lidarq: <file>: <problem>" on stderr; the other files
 are still scored. Lower scores are more anomalous.
@@ -53,6 +57,7 @@ struct Batch {
   FrameSetup setup;
   Json setup_json;  // every record's "setup"
   bool cells = false;
+  WarningLog* warnings = nullptr;  // one stderr line per kind per run
 };
 
 Result<Json> score_file(const std::string& path, const Batch& batch, FallbackScorer& scorer) {
@@ -73,6 +78,8 @@ Result<Json> score_file(const std::string& path, const Batch& batch, FallbackSco
                              {&config, frame_score.backend, frame_score.device, &scorer.choice(),
                               batch.cells, &batch.setup_json});
   if (frame->cloud) add_label_counts(record, *frame->cloud);
+  add_input_findings(record, *frame, *scored, config);
+  batch.warnings->note(path, frame->warnings);
   return record;
 }
 
@@ -88,6 +95,8 @@ int run_score(ScoreOptions& o) {
   batch.setup = std::move(setup).value();
   batch.setup_json = setup_json(batch.setup);
   batch.cells = o.cells;
+  WarningLog warnings;
+  batch.warnings = &warnings;
 
   JsonlSink sink;
   if (auto ok = sink.open(o.output); !ok) {

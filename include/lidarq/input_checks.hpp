@@ -1,0 +1,51 @@
+#pragma once
+// Checks that an input is what the setup assumes: a confident score of the wrong data is worse
+// than none. Each finding is a FrameWarning (its kind stable, for records and for printing one
+// stderr line per kind per run); the thresholds are documented in docs/METRIC.md section 9.
+// frame_image runs them on every cloud, so the CLI, the replay and the bindings report the same.
+//
+// Kinds:
+//   no_intensity           the file has no intensity field (read as 0)
+//   constant_intensity     every point has the same intensity (all zero included)
+//   out_of_fov             more than 10 % of the points lie outside the field of view
+//   grid_finer_than_sensor more image columns than the sensor has returns per beam
+//   ring_elevation_spread  a row's (or ring's) elevations spread far more than one beam: several
+//                          beams share a row (wrong --sensor), or points not in the sensor frame
+//   bin_layout             values that look like float64 read as float32, or 5 floats a point
+//                          read as 4
+
+#include <vector>
+
+#include "lidarq/frame_setup.hpp"
+#include "lidarq/frame_warning.hpp"
+#include "lidarq/point_cloud.hpp"
+#include "lidarq/projection.hpp"
+#include "lidarq/result.hpp"
+
+namespace lidarq {
+
+/// What the elevation and azimuth checks measured, for tests and docs/METRIC.md.
+struct BeamStats {
+  /// Median over rows of the median |elevation step| between azimuth-neighbouring points of a
+  /// row, in beam spacings: ~0 when a row holds one beam, ~0.3+ when it holds several.
+  double row_elevation_step = 0;
+  /// Returns per beam over the image's azimuth span, from the median azimuth step of a row.
+  double returns_per_beam = 0;
+  /// With rings: the vertical offset (m) of the points' origin from the sensor's, fitted from
+  /// how each ring's elevation changes with range (median over rings); 0 in the sensor frame.
+  double origin_offset_m = 0;
+  int rows_measured = 0;   // rows with enough points for the two row statistics
+  int rings_measured = 0;  // rings with enough points for the offset
+};
+/// Measures a cloud's beam structure under a geometry (rows by nearest beam elevation).
+BeamStats measure_beams(const PointCloud& cloud, const ImageGeometry& geometry);
+
+/// Every warning for a cloud (in the sensor frame) projected under `setup` with `stats`.
+std::vector<FrameWarning> check_cloud(const PointCloud& cloud, const FrameSetup& setup,
+                                      const ProjectionStats& stats);
+
+/// An error when the intensity term is on (gamma_ref set) and the cloud has no intensity field,
+/// or a constant one that --intensity-field did not name; ok otherwise.
+Status check_intensity(const PointCloud& cloud, const FrameSetup& setup);
+
+}  // namespace lidarq

@@ -1,0 +1,252 @@
+// The input checks of input_checks.hpp. Thresholds (docs/METRIC.md section 9) were set on the
+// real frames of ../shared/data, where none fires, against the wrong inputs of issue 13, where
+// each does by a wide margin:
+//   row_elevation_step: clean KITTI, nuScenes, WADS, RADIATE <= 0.02; hdl32 on an HDL-64E
+//     frame 0.36, hdl64 on WADS 0.52. Warn above 0.1.
+//   returns_per_beam: KITTI 2022, nuScenes 1081, WADS 1800, RADIATE 2120 against their presets'
+//     2048, 1024, 1792, 1024 columns; 4096 columns are 2x KITTI's. Warn above 1.25x.
+//   origin_offset_m (rings only): nuScenes -0.05, RADIATE 0.00; the same frames moved 0.19 m
+//     give 0.14 and 0.19. Warn beyond 0.1 m.
+
+#include "lidarq/input_checks.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include <fmt/format.h>
+
+namespace lidarq {
+
+namespace {
+
+constexpr double kOutOfFovShare = 0.10;
+constexpr double kRowStepLimit = 0.1;     // beam spacings
+constexpr double kFinerGridRatio = 1.25;  // columns / returns per beam
+constexpr double kOffsetLimitM = 0.1;
+constexpr std::size_t kMinPointsPerRow = 50;
+constexpr int kMinRows = 8;
+constexpr double kMinRangeForOffset = 1.5;  // m: nearer points are the vehicle's own
+constexpr double kDeg = 180.0 / std::numbers::pi;
+
+double median(std::vector<double>& v) {
+  if (v.empty()) return 0;
+  auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+// The row of elevation `el` (nearest beam, or uniform rows), -1 outside the field of view.
+int row_of(double el, const ImageGeometry& g) {
+  if (el > g.el_max_deg || el < g.el_min_deg) return -1;
+  const auto& t = g.row_elevation_deg;
+  if (t.empty()) return std::clamp(static_cast<int>((g.el_max_deg - el) / g.delta_el()), 0, g.rows - 1);
+  // t is decreasing: the first entry not above el, or its upper neighbour.
+  auto it = std::lower_bound(t.begin(), t.end(), el, [](double a, double b) { return a > b; });
+  if (it == t.end()) return g.rows - 1;
+  if (it != t.begin() && std::abs(*(it - 1) - el) < std::abs(*it - el)) --it;
+  return static_cast<int>(it - t.begin());
+}
+
+// The spacing of row u's beam from its nearest neighbour.
+double row_spacing(int u, const ImageGeometry& g) {
+  const auto& t = g.row_elevation_deg;
+  if (t.size() < 2) return g.delta_el();
+  double s = 1e9;
+  if (u > 0) s = std::min(s, t[u - 1] - t[u]);
+  if (u + 1 < static_cast<int>(t.size())) s = std::min(s, t[u] - t[u + 1]);
+  return s;
+}
+
+// The vertical offset of the points' origin from each ring's fit el = a + dz cos(a) / range.
+void measure_offset(const PointCloud& c, BeamStats& out) {
+  int rings = 0;
+  for (uint16_t r : c.ring) rings = std::max(rings, r + 1);
+  struct Sums { double n = 0, x = 0, y = 0, xx = 0, xy = 0; };
+  std::vector<Sums> s(static_cast<std::size_t>(rings));
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const double h = std::hypot(c.x[i], c.y[i]);
+    const double range = std::hypot(h, c.z[i]);
+    if (!std::isfinite(range) || range < kMinRangeForOffset) continue;
+    Sums& r = s[c.ring[i]];
+    const double x = 1.0 / range, y = std::atan2(c.z[i], h);
+    r.n += 1; r.x += x; r.y += y; r.xx += x * x; r.xy += x * y;
+  }
+  std::vector<double> dz;
+  for (const Sums& r : s) {
+    if (r.n < kMinPointsPerRow) continue;
+    const double var = r.xx - r.x * r.x / r.n;
+    if (var <= 0) continue;
+    const double b = (r.xy - r.x * r.y / r.n) / var;
+    const double a = (r.y - b * r.x) / r.n;
+    dz.push_back(b / std::cos(a));
+  }
+  out.rings_measured = static_cast<int>(dz.size());
+  out.origin_offset_m = median(dz);
+}
+
+std::string percent(double share) { return fmt::format("{:.1f} %", 100.0 * share); }
+
+// Values that no float32 frame holds: what the low words of float64 values look like.
+bool implausible(float v) {
+  const float a = std::abs(v);
+  return !std::isfinite(v) || a > 1e5f || (a != 0 && a < 1e-12f);
+}
+
+bool small_integer(float v) { return v >= 0 && v <= 255 && v == std::floor(v); }
+
+// 5-float records (nuScenes) read as 4: every 5th float of the stream is a ring (a small
+// integer) while the 4th of each read point is not (x, y, z, intensity and ring in turn).
+bool looks_like_five_floats(const PointCloud& c) {
+  const std::size_t n = c.size();
+  if (c.has_ring() || n < 100) return false;
+  auto value = [&](std::size_t k) {  // float k of the file
+    const std::size_t i = k / 4;
+    switch (k % 4) {
+      case 0: return c.x[i];
+      case 1: return c.y[i];
+      case 2: return c.z[i];
+      default: return c.intensity[i];
+    }
+  };
+  std::size_t rings = 0, records = 0, integral_intensity = 0;
+  for (std::size_t k = 4; k < 4 * n; k += 5, ++records) rings += small_integer(value(k));
+  for (std::size_t i = 0; i < n; ++i) integral_intensity += small_integer(c.intensity[i]);
+  return rings >= 0.99 * static_cast<double>(records) &&
+         integral_intensity < 0.9 * static_cast<double>(n);
+}
+
+void check_layout(const PointCloud& c, std::vector<FrameWarning>& out) {
+  std::size_t bad = 0;
+  for (std::size_t i = 0; i < c.size(); ++i)
+    bad += implausible(c.x[i]) + implausible(c.y[i]) + implausible(c.z[i]) +
+           implausible(c.intensity[i]);
+  const double share = c.size() ? static_cast<double>(bad) / (4.0 * static_cast<double>(c.size())) : 0;
+  if (share > 0.05)
+    out.push_back({"bin_layout",
+                   fmt::format("{} of the values are NaN, beyond 1e5 or nonzero below 1e-12: the "
+                               "file looks like float64 (or another layout) read as float32",
+                               percent(share))});
+  else if (looks_like_five_floats(c))
+    out.push_back({"bin_layout",
+                   "every 5th value is a small integer: the file looks like 5 floats a point "
+                   "(x y z intensity ring, nuScenes) read as 4; use --fields xyzir"});
+}
+
+void check_intensity_values(const PointCloud& c, std::vector<FrameWarning>& out) {
+  if (!c.has_intensity_field) {
+    out.push_back({"no_intensity",
+                   "the file has no intensity field (read as 0); name one with --intensity-field"});
+    return;
+  }
+  if (c.size() == 0) return;
+  const auto [lo, hi] = std::minmax_element(c.intensity.begin(), c.intensity.end());
+  if (*lo == *hi)
+    out.push_back({"constant_intensity",
+                   fmt::format("every point's intensity is {}: the intensity term cannot tell "
+                               "cells apart (wrong --intensity-field?)",
+                               *lo)});
+}
+
+}  // namespace
+
+BeamStats measure_beams(const PointCloud& c, const ImageGeometry& g) {
+  BeamStats out;
+  // Points of each row as (azimuth, elevation), grouped by row with a counting sort.
+  std::vector<int> row(c.size());
+  std::vector<std::size_t> start(static_cast<std::size_t>(g.rows) + 1, 0);
+  std::vector<std::pair<float, float>> az_el(c.size());
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const double h = std::hypot(c.x[i], c.y[i]);
+    const double el = std::atan2(c.z[i], h) * kDeg;
+    row[i] = std::isfinite(el) && h > 0 ? row_of(el, g) : -1;
+    az_el[i] = {static_cast<float>(std::atan2(c.y[i], c.x[i]) * kDeg), static_cast<float>(el)};
+    if (row[i] >= 0) ++start[static_cast<std::size_t>(row[i]) + 1];
+  }
+  for (std::size_t u = 1; u < start.size(); ++u) start[u] += start[u - 1];
+  std::vector<std::pair<float, float>> sorted(start.back());
+  std::vector<std::size_t> next(start.begin(), start.end() - 1);
+  for (std::size_t i = 0; i < c.size(); ++i)
+    if (row[i] >= 0) sorted[next[static_cast<std::size_t>(row[i])]++] = az_el[i];
+
+  std::vector<double> steps, gaps, d_el, d_az;
+  for (int u = 0; u < g.rows; ++u) {
+    auto first = sorted.begin() + static_cast<std::ptrdiff_t>(start[u]);
+    auto last = sorted.begin() + static_cast<std::ptrdiff_t>(start[u + 1]);
+    if (static_cast<std::size_t>(last - first) < kMinPointsPerRow) continue;
+    std::sort(first, last);
+    d_el.clear();
+    d_az.clear();
+    for (auto p = first + 1; p != last; ++p) {
+      d_el.push_back(std::abs(p->second - (p - 1)->second));
+      if (const double d = p->first - (p - 1)->first; d > 1e-6) d_az.push_back(d);
+    }
+    steps.push_back(median(d_el) / row_spacing(u, g));
+    if (!d_az.empty()) gaps.push_back(median(d_az));
+  }
+  out.rows_measured = static_cast<int>(steps.size());
+  out.row_elevation_step = median(steps);
+  const double gap = median(gaps);
+  out.returns_per_beam = gap > 0 ? (g.az_max_deg - g.az_min_deg) / gap : 0;
+  if (c.has_ring()) measure_offset(c, out);
+  return out;
+}
+
+std::vector<FrameWarning> check_cloud(const PointCloud& c, const FrameSetup& setup,
+                                      const ProjectionStats& stats) {
+  std::vector<FrameWarning> out;
+  check_intensity_values(c, out);
+  check_layout(c, out);
+  const ImageGeometry& g = setup.geometry;
+  if (stats.points_in > 0) {
+    const double share = static_cast<double>(stats.out_of_fov) / static_cast<double>(stats.points_in);
+    if (share > kOutOfFovShare)
+      out.push_back({"out_of_fov",
+                     fmt::format("{} of the points lie outside the field of view (elevation {} to "
+                                 "{}, azimuth {} to {} deg): wrong --sensor, or points not in the "
+                                 "sensor's frame (--extrinsic)?",
+                                 percent(share), g.el_min_deg, g.el_max_deg, g.az_min_deg,
+                                 g.az_max_deg)});
+  }
+  const BeamStats b = measure_beams(c, g);
+  if (b.rows_measured >= kMinRows) {
+    if (b.returns_per_beam > 0 && g.cols > kFinerGridRatio * b.returns_per_beam)
+      out.push_back({"grid_finer_than_sensor",
+                     fmt::format("{} image columns but about {:.0f} returns per beam: pixels "
+                                 "between returns stay empty; use --cols {:.0f} or fewer",
+                                 g.cols, b.returns_per_beam, b.returns_per_beam)});
+    if (b.row_elevation_step > kRowStepLimit)
+      out.push_back({"ring_elevation_spread",
+                     fmt::format("neighbouring points of a row differ in elevation by {:.2f} of "
+                                 "its beam spacing: several beams share each row (a sensor with "
+                                 "more beams than --sensor {}?)",
+                                 b.row_elevation_step, setup.sensor)});
+  }
+  if (b.rings_measured >= kMinRows && std::abs(b.origin_offset_m) > kOffsetLimitM)
+    out.push_back({"ring_elevation_spread",
+                   fmt::format("each ring's elevation changes with range as if the points' "
+                               "origin were {:.2f} m {} the sensor's: points not in the sensor's "
+                               "frame (--extrinsic \"0 0 {:.2f} 0 0 0\")?",
+                               std::abs(b.origin_offset_m), b.origin_offset_m > 0 ? "below" : "above",
+                               b.origin_offset_m)});
+  return out;
+}
+
+Status check_intensity(const PointCloud& c, const FrameSetup& setup) {
+  if (!setup.metric.gamma_ref) return {};
+  if (!c.has_intensity_field)
+    return fail(Errc::invalid_argument,
+                "no intensity field, and the intensity multiplier (--gamma-ref) needs one: name "
+                "it with --intensity-field, or leave --gamma-ref out");
+  if (!setup.intensity_field.empty() || c.size() == 0) return {};
+  const auto [lo, hi] = std::minmax_element(c.intensity.begin(), c.intensity.end());
+  if (*lo == *hi)
+    return fail(Errc::invalid_argument,
+                fmt::format("every point's intensity is {}, and the intensity multiplier "
+                            "(--gamma-ref) needs measured ones: name the field with "
+                            "--intensity-field, or leave --gamma-ref out",
+                            *lo));
+  return {};
+}
+
+}  // namespace lidarq

@@ -1,0 +1,139 @@
+// The trouble map of trouble_map.hpp and the phrase a state change carries.
+
+#include "lidarq/trouble_map.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include <fmt/format.h>
+
+namespace lidarq {
+
+namespace {
+
+// A sector or band stands out when its share is at least this and this many times the frame's.
+constexpr double kStandOutShare = 0.3;
+constexpr double kStandOutRatio = 1.5;
+constexpr double kBlockedShare = 0.95;  // no returns in nearly every pixel of the sector
+
+int sector_of(double azimuth_deg) {
+  const double a = std::fmod(azimuth_deg + 22.5 + 720.0, 360.0);
+  return std::clamp(static_cast<int>(a / 45.0), 0, kSectors - 1);
+}
+
+Band band_of(double elevation_deg) {
+  if (elevation_deg < kHorizonBelowDeg) return Band::ground;
+  if (elevation_deg > kHorizonAboveDeg) return Band::sky;
+  return Band::horizon;
+}
+
+double share(int part, int whole) { return whole > 0 ? static_cast<double>(part) / whole : NAN; }
+
+// "sector 3", "sectors 2-4", "sectors 1, 5-6": the flagged sectors as runs (8 wraps to 1).
+std::string sector_list(const std::array<bool, kSectors>& on) {
+  std::vector<std::pair<int, int>> runs;
+  int start = 0;  // a sector that is off, so no run wraps past it
+  while (start < kSectors && on[start]) ++start;
+  if (start == kSectors) return "all sectors";
+  for (int k = 1; k <= kSectors; ++k) {
+    const int s = (start + k) % kSectors;
+    if (!on[s]) continue;
+    // A run stops at sector 8: "5-8, 1" reads better than "5-1".
+    if (!runs.empty() && runs.back().second + 1 == s) runs.back().second = s;
+    else runs.emplace_back(s, s);
+  }
+  std::string out;
+  int count = 0;
+  for (auto [a, b] : runs) {
+    if (!out.empty()) out += ", ";
+    out += a == b ? fmt::format("{}", a + 1) : fmt::format("{}-{}", a + 1, b + 1);
+    count += b - a + 1;
+  }
+  return (count == 1 ? "sector " : "sectors ") + out;
+}
+
+}  // namespace
+
+const char* to_string(Band band) {
+  switch (band) {
+    case Band::ground: return "ground";
+    case Band::horizon: return "horizon";
+    case Band::sky: return "sky";
+  }
+  return "?";
+}
+
+TroubleMap trouble_map(const FrameScore& f, const RangeImage& image, const MetricConfig& config) {
+  TroubleMap m;
+  const ImageGeometry& g = image.geometry;
+  const GridShape& grid = f.grid;
+  std::array<int, kSectors> low_s{}, occ_s{}, empty_s{}, pix_s{};
+  std::array<int, 3> low_b{}, occ_b{};
+  for (int cu = 0; cu < grid.rows; ++cu) {
+    double el = 0;
+    for (int r = 0; r < grid.cell_rows; ++r) el += g.row_angle(cu * grid.cell_rows + r);
+    const auto band = static_cast<std::size_t>(band_of(el / grid.cell_rows));
+    for (int cv = 0; cv < grid.cols; ++cv) {
+      const std::size_t c = static_cast<std::size_t>(cu) * grid.cols + cv;
+      const double centre = g.az_max_deg - (cv + 0.5) * grid.cell_cols * g.delta_az();
+      const auto sector = static_cast<std::size_t>(sector_of(centre));
+      if (c < f.n.size() && f.n[c] > 0) {
+        const double term = combine(f.moran[c], f.multiplier[c], config.intensity);
+        const bool low = std::isfinite(term) && term < kLowCellTerm;
+        ++occ_s[sector];
+        ++occ_b[band];
+        low_s[sector] += low;
+        low_b[band] += low;
+        m.low_cells += low;
+        ++m.occupied_cells;
+      }
+    }
+  }
+  for (int u = 0; u < g.rows; ++u)
+    for (int v = 0; v < g.cols; ++v) {
+      const auto sector = static_cast<std::size_t>(sector_of(g.col_angle(v)));
+      ++pix_s[sector];
+      empty_s[sector] += !(image.range_at(u, v) > 0);
+    }
+  for (int s = 0; s < kSectors; ++s) {
+    m.low_by_sector[s] = share(low_s[s], occ_s[s]);
+    m.no_return_by_sector[s] = share(empty_s[s], pix_s[s]);
+  }
+  for (int b = 0; b < 3; ++b) m.low_by_band[b] = share(low_b[b], occ_b[b]);
+  return m;
+}
+
+std::string trouble_phrase(const TroubleMap& m) {
+  std::vector<std::string> parts;
+  const double overall = share(m.low_cells, m.occupied_cells);
+  auto stands_out = [&](double s) {
+    return std::isfinite(s) && s >= kStandOutShare &&
+           (s >= kStandOutRatio * overall || overall >= kStandOutShare);
+  };
+  std::array<bool, kSectors> low{}, blocked{};
+  bool any_low = false, any_blocked = false;
+  for (int s = 0; s < kSectors; ++s) {
+    low[s] = stands_out(m.low_by_sector[s]);
+    blocked[s] = std::isfinite(m.no_return_by_sector[s]) && m.no_return_by_sector[s] >= kBlockedShare;
+    any_low |= low[s];
+    any_blocked |= blocked[s];
+  }
+  if (any_low) {
+    std::string text = "rain-like scatter in " + sector_list(low);
+    int worst = -1;
+    for (int b = 0; b < 3; ++b)
+      if (stands_out(m.low_by_band[b]) && (worst < 0 || m.low_by_band[b] > m.low_by_band[worst]))
+        worst = b;
+    if (worst >= 0) text += fmt::format(", {} band", to_string(static_cast<Band>(worst)));
+    parts.push_back(text);
+  }
+  const bool all_blocked = std::all_of(blocked.begin(), blocked.end(), [](bool b) { return b; });
+  if (any_blocked && !all_blocked)
+    parts.push_back("no returns in " + sector_list(blocked) + " (blocked window?)");
+  std::string out;
+  for (const auto& p : parts) out += (out.empty() ? "" : "; ") + p;
+  return out;
+}
+
+}  // namespace lidarq

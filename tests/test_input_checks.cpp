@@ -1,0 +1,265 @@
+// The input checks (warnings), --intensity-field, --extrinsic and the trouble map: each wrong
+// input of issue 13 warns, and the clean real frames of ../shared/data do not.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+
+#include "lidarq/extrinsic.hpp"
+#include "lidarq/frame_setup.hpp"
+#include "lidarq/input_checks.hpp"
+#include "lidarq/pcd.hpp"
+#include "lidarq/trouble_map.hpp"
+#include "support/test_env.hpp"
+
+namespace lidarq {
+namespace {
+
+using test::data_path;
+using test::fixture;
+
+const char* kNuscenes = "nuscenes_hdl32/n015-2018-07-24-11-22-45+0800__LIDAR_TOP__1532402927647951.pcd.bin";
+
+FrameSetup setup_of(std::vector<std::pair<std::string, std::string>> options) {
+  SetupRequest r;
+  for (const auto& [name, value] : options) EXPECT_TRUE(set_option(r.flags, name, value)) << name;
+  auto s = make_frame_setup(r);
+  EXPECT_TRUE(s) << s.error().message;
+  return s ? *s : FrameSetup{};
+}
+
+std::vector<std::string> kinds_of(const std::string& path, const FrameSetup& setup) {
+  auto f = load_frame(path, setup);
+  EXPECT_TRUE(f) << f.error().message;
+  std::vector<std::string> kinds;
+  if (f)
+    for (const auto& w : f->warnings) kinds.push_back(w.kind);
+  return kinds;
+}
+
+bool has(const std::vector<std::string>& kinds, const std::string& kind) {
+  return std::find(kinds.begin(), kinds.end(), kind) != kinds.end();
+}
+
+PointCloud cloud_of(const std::string& path, const FrameSetup& setup = default_frame_setup()) {
+  auto f = read_frame(path, setup);
+  EXPECT_TRUE(f) << f.error().message;
+  return f ? std::get<PointCloud>(*f) : PointCloud{};
+}
+
+TEST(InputChecks, CleanRealFramesUnderTheirPresetsWarnNothing) {
+  LIDARQ_REQUIRE_DATA();
+  const std::pair<const char*, const char*> frames[] = {
+      {"kitti_hdl64/000000.bin", "hdl64"},        {"kitti_fov_crop/000008.bin", "hdl64"},
+      {kNuscenes, "hdl32"},                       {"wads_snow_sample/sample.bin", "wads"},
+      {"radiate_fog_hdl32/velo_lidar/000018.csv", "hdl32"}};
+  for (const auto& [file, sensor] : frames) {
+    SCOPED_TRACE(file);
+    EXPECT_EQ(kinds_of(data_path(file), setup_of({{"sensor", sensor}})), std::vector<std::string>{});
+  }
+}
+
+TEST(InputChecks, WrongPresetAndTooFineGridWarn) {
+  LIDARQ_REQUIRE_DATA();
+  const std::string kitti = data_path("kitti_hdl64/000000.bin");
+  // hdl32 on an HDL-64E frame: two or three beams share each row.
+  EXPECT_EQ(kinds_of(kitti, setup_of({{"sensor", "hdl32"}})),
+            std::vector<std::string>{"ring_elevation_spread"});
+  EXPECT_EQ(kinds_of(data_path("wads_snow_sample/sample.bin"), setup_of({{"sensor", "hdl64"}})),
+            std::vector<std::string>{"ring_elevation_spread"});
+  // 4096 columns on a sensor with about 2000 firings a turn.
+  EXPECT_EQ(kinds_of(kitti, setup_of({{"cols", "4096"}, {"sensor", "hdl64"}})),
+            std::vector<std::string>{"grid_finer_than_sensor"});
+  const BeamStats b = measure_beams(cloud_of(kitti), default_frame_setup().geometry);
+  EXPECT_NEAR(b.returns_per_beam, 2022, 40);
+  EXPECT_LT(b.row_elevation_step, 0.05);
+}
+
+TEST(InputChecks, BinFilesOfAnotherLayoutWarn) {
+  LIDARQ_REQUIRE_DATA();
+  // KITTI saved as float64, read as float32.
+  const PointCloud kitti = cloud_of(data_path("kitti_hdl64/000000.bin"));
+  const std::string f64 = fixture("float64.bin");
+  {
+    std::ofstream out(f64, std::ios::binary);
+    for (std::size_t i = 0; i < kitti.size(); ++i)
+      for (double v : {double(kitti.x[i]), double(kitti.y[i]), double(kitti.z[i]), double(kitti.intensity[i])})
+        out.write(reinterpret_cast<const char*>(&v), sizeof v);
+  }
+  const auto k64 = kinds_of(f64, default_frame_setup());
+  EXPECT_TRUE(has(k64, "bin_layout"));
+  EXPECT_TRUE(has(k64, "out_of_fov"));
+  // nuScenes' 5 floats a point, renamed .bin (34,688 points: 20 x 34,688 is a multiple of 16).
+  const std::string five = fixture("nuscenes.bin");
+  {
+    std::ifstream in(data_path(kNuscenes), std::ios::binary);
+    std::ofstream out(five, std::ios::binary);
+    out << in.rdbuf();
+  }
+  EXPECT_TRUE(has(kinds_of(five, setup_of({{"sensor", "hdl32"}})), "bin_layout"));
+}
+
+TEST(InputChecks, PointsBelowTheSensorOriginWarnAndExtrinsicMovesThemBack) {
+  LIDARQ_REQUIRE_DATA();
+  PointCloud cloud = cloud_of(data_path("radiate_fog_hdl32/velo_lidar/000018.csv"));
+  ASSERT_TRUE(cloud.has_ring());
+  FrameSetup hdl32 = setup_of({{"sensor", "hdl32"}});
+  EXPECT_NEAR(measure_beams(cloud, hdl32.geometry).origin_offset_m, 0.0, 0.01);
+  for (float& z : cloud.z) z += 0.19f;  // stored in a frame 0.19 m below the optical centre
+  const BeamStats moved = measure_beams(cloud, hdl32.geometry);
+  EXPECT_NEAR(moved.origin_offset_m, 0.19, 0.01);
+  auto f = frame_image(cloud, hdl32);
+  ASSERT_TRUE(f);
+  ASSERT_FALSE(f->warnings.empty());
+  EXPECT_EQ(f->warnings.back().kind, "ring_elevation_spread");
+  EXPECT_NE(f->warnings.back().message.find("0.19 m below"), std::string::npos) << f->warnings.back().message;
+  // The sensor's pose in that frame puts the points back.
+  FrameSetup fixed = setup_of({{"sensor", "hdl32"}, {"extrinsic", "0 0 0.19 0 0 0"}});
+  auto g = frame_image(cloud, fixed);
+  ASSERT_TRUE(g);
+  EXPECT_TRUE(g->warnings.empty()) << g->warnings.front().message;
+}
+
+TEST(InputChecks, MissingOrConstantIntensityWarnsAndFailsWithTheMultiplier) {
+  PointCloud c;
+  for (int i = 0; i < 400; ++i) c.push_back(10.0f * std::cos(i * 0.0157f), 10.0f * std::sin(i * 0.0157f), -1.0f, 0.0f);
+  const std::string csv = fixture("xyz.csv");
+  {
+    std::ofstream out(csv);
+    for (std::size_t i = 0; i < c.size(); ++i) out << c.x[i] << ',' << c.y[i] << ',' << c.z[i] << '\n';
+  }
+  auto xyz = read_csv(csv);
+  ASSERT_TRUE(xyz) << xyz.error().message;
+  EXPECT_FALSE(xyz->has_intensity_field);
+  EXPECT_EQ(kinds_of(csv, default_frame_setup()), std::vector<std::string>{"no_intensity"});
+  auto on = load_frame(csv, setup_of({{"gamma-ref", "0.3"}}));
+  ASSERT_FALSE(on);
+  EXPECT_NE(on.error().message.find("no intensity field"), std::string::npos) << on.error().message;
+  // A constant intensity: a warning without the multiplier, an error with it.
+  EXPECT_EQ(check_cloud(c, default_frame_setup(), {}).front().kind, "constant_intensity");
+  EXPECT_FALSE(check_intensity(c, setup_of({{"gamma-ref", "0.3"}})));
+  EXPECT_TRUE(check_intensity(c, setup_of({{"gamma-ref", "0.3"}, {"intensity-field", "i"}})));
+}
+
+std::string pcd_with(const std::string& fields, const std::string& name) {
+  // FIELDS x y z <fields...>, one point 1 2 3 then the values 10, 20, ...
+  std::string types, sizes, counts, values;
+  const int n = 4 + static_cast<int>(std::count(fields.begin(), fields.end(), ' '));
+  for (int k = 0; k < n; ++k) {
+    types += " F";
+    sizes += " 4";
+    counts += " 1";
+  }
+  for (int k = 3; k < n; ++k) values += " " + std::to_string(10 * (k - 2));
+  const std::string path = fixture(name);
+  std::ofstream(path) << "FIELDS x y z " << fields << "\nSIZE" << sizes << "\nTYPE" << types
+                      << "\nCOUNT" << counts << "\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n1 2 3"
+                      << values << "\n";
+  return path;
+}
+
+TEST(IntensityField, CommonNamesAreReadAndNamedOnesChosen) {
+  auto cc = read_pcd(pcd_with("scalar_Intensity", "cc.pcd"));
+  ASSERT_TRUE(cc) << cc.error().message;
+  EXPECT_TRUE(cc->has_intensity_field);
+  EXPECT_EQ(cc->intensity[0], 10.0f);
+  // Ouster's fields: intensity is preferred, --intensity-field picks another.
+  const std::string ouster = pcd_with("reflectivity intensity ambient", "ouster.pcd");
+  EXPECT_EQ(read_pcd(ouster)->intensity[0], 20.0f);
+  EXPECT_EQ(read_pcd(ouster, "reflectivity")->intensity[0], 10.0f);
+  EXPECT_EQ(read_pcd(ouster, "ambient")->intensity[0], 30.0f);
+  auto missing = read_pcd(ouster, "signal");
+  ASSERT_FALSE(missing);
+  EXPECT_NE(missing.error().message.find("no field 'signal' (--intensity-field)"), std::string::npos)
+      << missing.error().message;
+  auto none = read_pcd(pcd_with("normal_x", "xyz.pcd"));
+  ASSERT_TRUE(none);
+  EXPECT_FALSE(none->has_intensity_field);
+  EXPECT_EQ(none->intensity[0], 0.0f);
+  // The setup option reaches the reader and the record's setup.
+  const FrameSetup s = setup_of({{"intensity-field", "ambient"}});
+  EXPECT_EQ(std::get<PointCloud>(*read_frame(ouster, s)).intensity[0], 30.0f);
+  EXPECT_NE(to_json(s).find("\"intensity_field\":\"ambient\""), std::string::npos);
+  EXPECT_EQ(frame_setup_from_json(to_json(s))->intensity_field, "ambient");
+}
+
+TEST(Extrinsic, PoseAndMatrixAgreeAndMovePointsIntoTheSensorFrame) {
+  auto pose = parse_extrinsic("1 2 0.5 0 0 90");
+  ASSERT_TRUE(pose);
+  auto matrix = parse_extrinsic("0,-1,0,1, 1,0,0,2, 0,0,1,0.5, 0,0,0,1");
+  ASSERT_TRUE(matrix);
+  for (int i = 0; i < 16; ++i) EXPECT_NEAR(pose->matrix[i], matrix->matrix[i], 1e-12) << i;
+  EXPECT_FALSE(parse_extrinsic("1 2 3"));
+  EXPECT_FALSE(parse_extrinsic("2 0 0 0  0 1 0 0  0 0 1 0  0 0 0 1"));  // not a rotation
+  EXPECT_EQ(parse_extrinsic(to_text(*pose)), pose);
+  // The sensor sits at (1, 2, 0.5) facing +y: a point 3 m ahead of it is at (1, 5, 0.5).
+  PointCloud c;
+  c.push_back(1, 5, 0.5f, 7);
+  const PointCloud s = to_sensor_frame(c, *pose);
+  EXPECT_NEAR(s.x[0], 3, 1e-6);
+  EXPECT_NEAR(s.y[0], 0, 1e-6);
+  EXPECT_NEAR(s.z[0], 0, 1e-6);
+  EXPECT_EQ(s.intensity[0], 7);
+  const FrameSetup setup = setup_of({{"extrinsic", "1 2 0.5 0 0 90"}});
+  ASSERT_TRUE(setup.extrinsic);
+  EXPECT_EQ(frame_setup_from_json(to_json(setup))->extrinsic, setup.extrinsic);
+}
+
+TEST(InputChecks, TheCliListsWarningsInEveryRecordAndPrintsEachKindOnce) {
+  const std::string csv = fixture("cli_xyz.csv");
+  {
+    std::ofstream out(csv);
+    for (int i = 0; i < 2000; ++i) out << 10 * std::cos(i * 0.00314) << ',' << 10 * std::sin(i * 0.00314) << ",-1\n";
+  }
+  const auto r = test::run_cli("score " + csv + " " + csv);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::size_t records = 0, listed = 0;
+  for (std::size_t p = 0; (p = r.out.find("\"source\"", p)) != std::string::npos; ++p) ++records;
+  for (std::size_t p = 0; (p = r.out.find("\"kind\":\"no_intensity\"", p)) != std::string::npos; ++p) ++listed;
+  EXPECT_EQ(records, 2u);
+  EXPECT_EQ(listed, 2u);
+  EXPECT_NE(r.out.find("\"trouble\":{"), std::string::npos);
+  std::size_t lines = 0;
+  for (std::size_t p = 0; (p = r.err.find("[no_intensity; once per run]", p)) != std::string::npos; ++p) ++lines;
+  EXPECT_EQ(lines, 1u) << r.err;
+}
+
+// A 4 x 64 image of 4 x 8 cells over azimuths 157.5 .. -202.5: cell column k is centred on
+// 135 - 45 k degrees, sector 4 - k (mod 8), one cell column per sector.
+TEST(TroubleMap, LowCellsAndBlockedSectorsAreLocated) {
+  ImageGeometry g;
+  g.rows = 4;
+  g.cols = 64;
+  g.el_max_deg = -4;  // every row in the ground band
+  g.el_min_deg = -12;
+  g.az_max_deg = 157.5;
+  g.az_min_deg = -202.5;
+  RangeImage image = RangeImage::empty(g);
+  for (auto& r : image.range) r = 5;
+  FrameScore f;
+  f.grid = {1, 8, 4, 8};
+  f.n.assign(8, 32);
+  f.moran.assign(8, 0.7);
+  f.multiplier.assign(8, 1.0);
+  const MetricConfig config;
+  for (int k : {0, 1, 2}) f.moran[k] = 0.05;  // sectors 4, 3, 2
+  TroubleMap m = trouble_map(f, image, config);
+  EXPECT_EQ(m.occupied_cells, 8);
+  EXPECT_EQ(m.low_cells, 3);
+  EXPECT_EQ(m.low_by_sector[1], 1.0);
+  EXPECT_EQ(m.low_by_sector[0], 0.0);
+  EXPECT_EQ(trouble_phrase(m), "rain-like scatter in sectors 2-4, ground band");
+  // No returns behind the sensor (cell column 7, -180 degrees: sector 5).
+  for (int u = 0; u < 4; ++u)
+    for (int v = 56; v < 64; ++v) image.range[u * 64 + v] = 0;
+  f.moran.assign(8, 0.7);
+  m = trouble_map(f, image, config);
+  EXPECT_EQ(m.no_return_by_sector[4], 1.0);
+  EXPECT_EQ(m.no_return_by_sector[0], 0.0);
+  EXPECT_EQ(trouble_phrase(m), "no returns in sector 5 (blocked window?)");
+}
+
+}  // namespace
+}  // namespace lidarq
