@@ -20,6 +20,7 @@
 #include <string>
 
 #include "lidarq/frame_setup.hpp"
+#include "lidarq/frame_warning.hpp"
 #include "lidarq/metric.hpp"
 #include "lidarq/point_cloud.hpp"
 #include "lidarq/projection.hpp"
@@ -110,6 +111,11 @@ struct MonitorReport {
   /// scored (then state is fault). One line.
   std::string warning;
   std::optional<Error> error;  // why the frame could not be scored (state fault)
+  /// The input checks' findings for the frame (input_checks.hpp), as records list them.
+  std::vector<FrameWarning> warnings;
+  /// Where the trouble is (trouble_phrase: "rain-like scatter in sectors 2-4, ground band"),
+  /// for the message of a state change; "" when nothing stands out or the frame was not scored.
+  std::string trouble;
   std::chrono::nanoseconds latency{0};     // submit() -> report ready
   std::chrono::nanoseconds projection{0};  // projecting the cloud (0 for range images)
   std::chrono::nanoseconds scoring{0};     // the scorer's calls for this frame, rescoring included

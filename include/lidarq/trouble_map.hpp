@@ -36,6 +36,12 @@ struct TroubleMap {
 
 /// The map of a scored frame and the image it scored (the same grid).
 TroubleMap trouble_map(const FrameScore& frame, const RangeImage& image, const MetricConfig& config);
+/// The share of pixels without a return per sector: the part of the map that needs the image,
+/// for callers that hand the image on before the score comes back (the Monitor).
+std::array<double, kSectors> no_return_by_sector(const RangeImage& image);
+/// The map from the score, the image's geometry and its no_return_by_sector.
+TroubleMap trouble_map(const FrameScore& frame, const ImageGeometry& geometry,
+                       const MetricConfig& config, const std::array<double, kSectors>& no_return);
 
 /// One phrase for a state change: "rain-like scatter in sectors 2-4, ground band", "no returns
 /// in sector 5 (blocked window?)", both joined by "; ", or "" when no sector or band stands out.

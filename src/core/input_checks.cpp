@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
 
 #include <fmt/format.h>
 
@@ -133,19 +134,25 @@ void check_layout(const PointCloud& c, std::vector<FrameWarning>& out) {
                    "(x y z intensity ring, nuScenes) read as 4; use --fields xyzir"});
 }
 
+// The one intensity every point has, if they all have the same.
+std::optional<float> constant_intensity(const PointCloud& c) {
+  if (c.size() == 0) return std::nullopt;
+  const auto [lo, hi] = std::minmax_element(c.intensity.begin(), c.intensity.end());
+  if (*lo == *hi) return *lo;
+  return std::nullopt;
+}
+
 void check_intensity_values(const PointCloud& c, std::vector<FrameWarning>& out) {
   if (!c.has_intensity_field) {
     out.push_back({"no_intensity",
                    "the file has no intensity field (read as 0); name one with --intensity-field"});
     return;
   }
-  if (c.size() == 0) return;
-  const auto [lo, hi] = std::minmax_element(c.intensity.begin(), c.intensity.end());
-  if (*lo == *hi)
+  if (auto value = constant_intensity(c))
     out.push_back({"constant_intensity",
                    fmt::format("every point's intensity is {}: the intensity term cannot tell "
                                "cells apart (wrong --intensity-field?)",
-                               *lo)});
+                               *value)});
 }
 
 }  // namespace
@@ -238,14 +245,13 @@ Status check_intensity(const PointCloud& c, const FrameSetup& setup) {
     return fail(Errc::invalid_argument,
                 "no intensity field, and the intensity multiplier (--gamma-ref) needs one: name "
                 "it with --intensity-field, or leave --gamma-ref out");
-  if (!setup.intensity_field.empty() || c.size() == 0) return {};
-  const auto [lo, hi] = std::minmax_element(c.intensity.begin(), c.intensity.end());
-  if (*lo == *hi)
+  if (!setup.intensity_field.empty()) return {};
+  if (auto value = constant_intensity(c))
     return fail(Errc::invalid_argument,
                 fmt::format("every point's intensity is {}, and the intensity multiplier "
                             "(--gamma-ref) needs measured ones: name the field with "
                             "--intensity-field, or leave --gamma-ref out",
-                            *lo));
+                            *value));
   return {};
 }
 

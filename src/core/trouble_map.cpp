@@ -65,10 +65,27 @@ const char* to_string(Band band) {
 }
 
 TroubleMap trouble_map(const FrameScore& f, const RangeImage& image, const MetricConfig& config) {
-  TroubleMap m;
+  return trouble_map(f, image.geometry, config, no_return_by_sector(image));
+}
+
+std::array<double, kSectors> no_return_by_sector(const RangeImage& image) {
   const ImageGeometry& g = image.geometry;
+  std::array<int, kSectors> empty_s{}, pix_s{};
+  for (int v = 0; v < g.cols; ++v) {
+    const auto sector = static_cast<std::size_t>(sector_of(g.col_angle(v)));
+    pix_s[sector] += g.rows;
+    for (int u = 0; u < g.rows; ++u) empty_s[sector] += !(image.range_at(u, v) > 0);
+  }
+  std::array<double, kSectors> out{};
+  for (int s = 0; s < kSectors; ++s) out[s] = share(empty_s[s], pix_s[s]);
+  return out;
+}
+
+TroubleMap trouble_map(const FrameScore& f, const ImageGeometry& g, const MetricConfig& config,
+                       const std::array<double, kSectors>& no_return) {
+  TroubleMap m;
   const GridShape& grid = f.grid;
-  std::array<int, kSectors> low_s{}, occ_s{}, empty_s{}, pix_s{};
+  std::array<int, kSectors> low_s{}, occ_s{};
   std::array<int, 3> low_b{}, occ_b{};
   for (int cu = 0; cu < grid.rows; ++cu) {
     double el = 0;
@@ -90,16 +107,8 @@ TroubleMap trouble_map(const FrameScore& f, const RangeImage& image, const Metri
       }
     }
   }
-  for (int u = 0; u < g.rows; ++u)
-    for (int v = 0; v < g.cols; ++v) {
-      const auto sector = static_cast<std::size_t>(sector_of(g.col_angle(v)));
-      ++pix_s[sector];
-      empty_s[sector] += !(image.range_at(u, v) > 0);
-    }
-  for (int s = 0; s < kSectors; ++s) {
-    m.low_by_sector[s] = share(low_s[s], occ_s[s]);
-    m.no_return_by_sector[s] = share(empty_s[s], pix_s[s]);
-  }
+  for (int s = 0; s < kSectors; ++s) m.low_by_sector[s] = share(low_s[s], occ_s[s]);
+  m.no_return_by_sector = no_return;
   for (int b = 0; b < 3; ++b) m.low_by_band[b] = share(low_b[b], occ_b[b]);
   return m;
 }

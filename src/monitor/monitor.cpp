@@ -5,6 +5,7 @@
 #include "lidarq/monitor.hpp"
 
 #include <algorithm>
+#include <array>
 #include <condition_variable>
 #include <deque>
 #include <mutex>
@@ -13,6 +14,7 @@
 
 #include "core/image_checks.hpp"
 #include "lidarq/fallback_scorer.hpp"
+#include "lidarq/trouble_map.hpp"
 
 namespace lidarq {
 
@@ -30,6 +32,9 @@ struct Job {
   std::optional<Error> error;  // staging or start failed: the frame is reported as fault
   std::optional<Ticket> ticket;          // started on the scorer
   std::chrono::nanoseconds scoring{0};   // time inside the scorer's calls so far
+  std::vector<FrameWarning> warnings;    // the input checks' findings
+  ImageGeometry geometry;                // of the image scored, for the trouble map
+  std::array<double, kSectors> no_return{};  // measured before the image goes to the scorer
 };
 
 // Runs one scorer call, adding its time to `elapsed`.
@@ -127,15 +132,20 @@ struct Monitor::Impl {
   // Projects a cloud; images were checked at submit.
   void stage(Job& job) const {
     auto* cloud = std::get_if<PointCloud>(&job.frame);
-    if (!cloud) return;
-    const auto t0 = Clock::now();
-    auto image = frame_image(*cloud, options.setup);
-    job.projection = Clock::now() - t0;
-    if (!image) {
-      job.error = image.error();
-      return;
+    if (cloud) {
+      const auto t0 = Clock::now();
+      auto image = frame_image(*cloud, options.setup);
+      job.projection = Clock::now() - t0;
+      if (!image) {
+        job.error = image.error();
+        return;
+      }
+      job.warnings = std::move(image->warnings);
+      job.frame = std::move(image->image);
     }
-    job.frame = std::move(image->image);
+    const RangeImage& image = std::get<RangeImage>(job.frame);
+    job.geometry = image.geometry;
+    job.no_return = no_return_by_sector(image);
   }
 
   void staging_loop() {
@@ -181,6 +191,7 @@ struct Monitor::Impl {
     r.sequence = job.sequence;
     r.timestamp = job.timestamp;
     r.projection = job.projection;
+    r.warnings = std::move(job.warnings);
     FrameEvidence evidence{FrameEvidence::Kind::failed, 0.0};
     if (!job.ticket) {
       // A cloud that could not be projected, or (not expected: the loop keeps within
@@ -202,6 +213,9 @@ struct Monitor::Impl {
       if (c.score.ok()) {
         r.status = c.score->status;
         r.score = c.score->score;
+        if (!c.score->n.empty())
+          r.trouble = trouble_phrase(
+              trouble_map(*c.score, job.geometry, options.setup.metric, job.no_return));
       } else {
         r.error = c.score.error();
         if (r.warning.empty()) r.warning = "frame could not be scored: " + c.score.error().message;

@@ -11,6 +11,7 @@
 #include <variant>
 
 #include "frame_list.hpp"
+#include "warning_log.hpp"
 #include "lidarq/frame_setup.hpp"
 #include "lidarq/io.hpp"
 #include "lidarq/monitor.hpp"
@@ -67,6 +68,7 @@ class Printer {
     stats_.add(r);
     const auto& f = frames_[index_of_sequence_[r.sequence]];
     if (!r.warning.empty()) std::cerr << kName << ": frame " << quote_bytes(f.name) << ": " << r.warning << '\n';
+    warnings_.note(f.name, r.warnings);
     if (verbose_)
       std::cout << fmt::format(
           "frame {} t={:.3f} score={} state={} backend={} latency_ms={:.2f} scoring_ms={:.2f} "
@@ -74,10 +76,10 @@ class Printer {
           quote_bytes(f.name), r.timestamp, score_text(r), to_string(r.state),
           r.backend ? to_string(*r.backend) : "none", ms(r.latency), ms(r.scoring), ms(r.projection));
     if (r.state_changed)
-      std::cout << fmt::format("state {} -> {} at frame {} t={:.3f} score={}\n",
+      std::cout << fmt::format("state {} -> {} at frame {} t={:.3f} score={}{}\n",
                                to_string(r.previous), to_string(r.state), quote_bytes(f.name),
-                               r.timestamp,
-                               score_text(r));
+                               r.timestamp, score_text(r),
+                               r.trouble.empty() ? "" : " (" + r.trouble + ")");
     std::cout.flush();
   }
   const Stats& stats() const { return stats_; }
@@ -87,6 +89,7 @@ class Printer {
   bool verbose_;
   std::vector<std::size_t> index_of_sequence_;
   Stats stats_;
+  cli::WarningLog warnings_{kName};  // one stderr line per kind per run
 };
 
 // The monitor's options: the frame setup of the command line (and --config, whose other keys
