@@ -31,6 +31,8 @@ std::string scratch(const std::string& name) { return test::temp_dir() + "/" + n
 
 const std::string kSnow = "wads_snow_sample/sample.bin";
 constexpr int kHeader = 52;  // render's header band (its --help says so)
+constexpr int kFooter = 48;  // its footer (azimuth ticks, colour bar)
+constexpr int kMargin = 56;  // its right margin (elevation ticks)
 constexpr double kThreshold = 0.2;
 
 std::string kitti_frames() {
@@ -59,8 +61,8 @@ TEST(Render, SnowFrameOutlinesExactlyTheLowMoranCellsAndTheyAreSnowy) {
 
   auto im = plot::read_png(png);
   ASSERT_TRUE(im.ok()) << im.error().message;
-  EXPECT_EQ(im->width, geometry.cols);
-  EXPECT_EQ(im->height, kHeader + geometry.rows * scale);
+  EXPECT_EQ(im->width, geometry.cols + kMargin);
+  EXPECT_EQ(im->height, kHeader + geometry.rows * scale + kFooter);
   // A cell is outlined when the middle of its left edge (inside its own bounds, 1 px in from
   // the grid line) is pure red; viridis never gives (255, 0, 0).
   auto red = [&](int x, int y) {
@@ -133,7 +135,7 @@ TEST(Render, IntensityColouringAndBadInputs) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   auto im = plot::read_png(png);
   ASSERT_TRUE(im.ok());
-  EXPECT_EQ(im->height, kHeader + 64 * 4);
+  EXPECT_EQ(im->height, kHeader + 64 * 4 + kFooter);
   // No-return pixels are black: the HDL-64E leaves some pixels empty.
   int black = 0;
   for (int y = kHeader; y < im->height; ++y)

@@ -5,12 +5,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
+
+#include <nlohmann/json.hpp>
 
 #include "lidarq/extrinsic.hpp"
 #include "lidarq/frame_setup.hpp"
 #include "lidarq/input_checks.hpp"
 #include "lidarq/pcd.hpp"
+#include "lidarq/plot.hpp"
 #include "lidarq/trouble_map.hpp"
 #include "support/test_env.hpp"
 
@@ -224,6 +228,67 @@ TEST(InputChecks, TheCliListsWarningsInEveryRecordAndPrintsEachKindOnce) {
   std::size_t lines = 0;
   for (std::size_t p = 0; (p = r.err.find("[no_intensity; once per run]", p)) != std::string::npos; ++p) ++lines;
   EXPECT_EQ(lines, 1u) << r.err;
+}
+
+TEST(Timeline, GapsAtFramesWithoutAScoreAndMarksBelowTheThreshold) {
+  LIDARQ_REQUIRE_DATA();
+  const std::string dir = test::temp_dir() + "/timeline_seq";
+  std::filesystem::create_directories(dir);
+  for (int i : {18, 20, 21}) {
+    const std::string name = "0000" + std::to_string(i) + ".csv";
+    std::filesystem::copy_file(data_path("radiate_fog_hdl32/velo_lidar/" + name), dir + "/" + name,
+                               std::filesystem::copy_options::overwrite_existing);
+  }
+  std::ofstream(dir + "/000019.csv") << "x,y,z,intensity\n";  // a header, no points: no returns
+  const std::string svg = dir + "/t.svg";
+  // 0.6 lies between the fog frames' scores (0.55, 0.63, 0.62): one frame below it.
+  const auto r = test::run_cli("scan " + dir + " --sensor hdl32 --backend cpu --threshold 0.6 --output " +
+                               dir + "/out.jsonl --timeline " + svg);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream in(svg);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto count = [&](const std::string& what) {
+    std::size_t n = 0;
+    for (std::size_t p = 0; (p = text.find(what, p)) != std::string::npos; ++p) ++n;
+    return n;
+  };
+  // Frame 18 alone before the gap (a marker), 20-21 a line; one red marker below 0.6.
+  EXPECT_EQ(count("class=\"series\""), 1u) << text;
+  EXPECT_EQ(count("class=\"marker\""), 2u) << text;
+  // The marker and its legend entry, the threshold line and its label.
+  EXPECT_EQ(count("#d62728"), 4u) << text;
+}
+
+TEST(Render, TermHeatmapColoursEachCellByItsIntensityWeightedTerm) {
+  LIDARQ_REQUIRE_DATA();
+  const std::string frame = data_path("kitti_hdl64/000000.bin");
+  const std::string png = fixture("term.png");
+  const std::string common = " --sensor hdl64 --gamma-ref 0.3 --backend reference ";
+  const auto r = test::run_cli("render " + frame + common + "--color term --scale 1 --out " + png);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto cells = test::run_cli("score --cells" + common + frame);
+  ASSERT_EQ(cells.exit_code, 0) << cells.err;
+  const auto rec = nlohmann::json::parse(cells.out);
+  auto im = plot::read_png(png);
+  ASSERT_TRUE(im) << im.error().message;
+  const int H = rec["grid"]["cols"], a = rec["grid"]["cell_rows"], b = rec["grid"]["cell_cols"];
+  const int header = 52;
+  int checked = 0;
+  for (int i = 4 * H; i < 12 * H; i += 3) {  // pixel (a/2, b/2) of cell i, when it has a return
+    const auto& m = rec["cells"]["moran"][i];
+    if (m.is_null()) continue;
+    const double term = combine(m.get<double>(), rec["cells"]["multiplier"][i].get<double>(),
+                                IntensityMode::directional);
+    const plot::Rgb want = plot::colormap(plot::Colormap::viridis, (term + 1) / 2);
+    const plot::Rgb got = im->at((i % H) * b + b / 2, header + (i / H) * a + a / 2);
+    if (got.r == 0 && got.g == 0 && got.b == 0) continue;  // that pixel has no return
+    if (term < 0.2) continue;                               // an outlined cell
+    EXPECT_EQ(got.r, want.r) << i;
+    EXPECT_EQ(got.g, want.g) << i;
+    EXPECT_EQ(got.b, want.b) << i;
+    ++checked;
+  }
+  EXPECT_GT(checked, 20);
 }
 
 // A 4 x 64 image of 4 x 8 cells over azimuths 157.5 .. -202.5: cell column k is centred on

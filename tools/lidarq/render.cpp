@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <memory>
@@ -17,9 +18,13 @@ namespace lidarq::cli {
 
 namespace {
 
-// The header band above the image: two lines of text at font scale 2.
+// The header band above the image: two lines of text at font scale 2. Below the image a
+// footer of azimuth ticks and the colour bar; right of it a margin of elevation ticks.
 constexpr int kTextScale = 2;
 constexpr int kHeader = 52;
+constexpr int kFooter = 48;
+constexpr int kMargin = 56;
+constexpr int kBarWidth = 256;
 constexpr plot::Rgb kOutline{255, 0, 0};  // viridis has no red, so this is only ever an outline
 constexpr plot::Rgb kGridLine{110, 110, 110};
 constexpr plot::Rgb kHeaderBg{24, 24, 24};
@@ -53,7 +58,50 @@ struct Shade {
     if (by_range) return std::log(std::max(range, 1e-3f) / lo) / std::log(hi / lo);
     return intensity / hi;
   }
+  // The value at bar fraction t, for the colour bar's labels.
+  double value_at(double t) const { return by_range ? lo * std::pow(hi / lo, t) : t * hi; }
 };
+
+// The per-cell term the score averages (combine(I, K): intensity-weighted when the multiplier
+// is on), mapped from [-1, 1] (Moran's I's range) to the colour map.
+double term_shade(double term) { return (term + 1.0) / 2.0; }
+
+// Ticks: azimuth every 45 degrees under the image, elevation every 5 degrees right of it.
+void draw_ticks(plot::Image& pic, const ImageGeometry& g, int scale) {
+  const int y0 = kHeader + g.rows * scale;
+  for (int az = 180; az >= -180; az -= 45) {
+    if (az > g.az_max_deg || az < g.az_min_deg) continue;
+    const int x = static_cast<int>(std::lround((g.az_max_deg - az) / g.delta_az()));
+    plot::draw_line(pic, x, y0, x, y0 + 6, kHeaderText);
+    const std::string label = fmt::format("{}", az);
+    plot::draw_text(pic, std::clamp(x - plot::text_width(label) / 2, 0, pic.width - 1), y0 + 9,
+                    label, kHeaderText);
+  }
+  const int x0 = g.cols;
+  for (int el = 90; el >= -90; el -= 5) {
+    int best = -1;
+    for (int u = 0; u < g.rows; ++u)
+      if (best < 0 || std::abs(g.row_angle(u) - el) < std::abs(g.row_angle(best) - el)) best = u;
+    if (el > g.el_max_deg || el < g.el_min_deg || std::abs(g.row_angle(best) - el) > 1.0) continue;
+    const int y = kHeader + best * scale + scale / 2;
+    plot::draw_line(pic, x0, y, x0 + 6, y, kHeaderText);
+    plot::draw_text(pic, x0 + 9, y - plot::text_height() / 2, fmt::format("{}", el), kHeaderText);
+  }
+  plot::draw_text(pic, x0 + 4, y0 + 9, "az/el", kHeaderText);
+}
+
+// The colour bar at the footer's right, labelled at its ends (and middle).
+void draw_colour_bar(plot::Image& pic, plot::Colormap map, int y, const std::string& what,
+                     const std::array<std::string, 3>& labels) {
+  const int x = std::max(0, pic.width - kMargin - kBarWidth - 8);
+  for (int i = 0; i < kBarWidth; ++i)
+    plot::fill_rect(pic, x + i, y, 1, 12, plot::colormap(map, i / double(kBarWidth - 1)));
+  const int ty = y + 15;
+  plot::draw_text(pic, x, ty, labels[0], kHeaderText);
+  plot::draw_text(pic, x + (kBarWidth - plot::text_width(labels[1])) / 2, ty, labels[1], kHeaderText);
+  plot::draw_text(pic, x + kBarWidth - plot::text_width(labels[2]), ty, labels[2], kHeaderText);
+  plot::draw_text(pic, std::max(0, x - plot::text_width(what) - 8), y + 2, what, kHeaderText);
+}
 
 Shade make_shade(const RangeImage& im, bool by_range) {
   std::vector<float> v;
@@ -84,34 +132,52 @@ int run_render(RenderOptions& o) {
     const RangeImage& im = frame->image;
     const GridShape& g = scored->grid;
     const int s = o.scale;
-    plot::Image pic = plot::Image::filled(im.cols(), kHeader + im.rows() * s, {0, 0, 0});
+    plot::Image pic =
+        plot::Image::filled(im.cols() + kMargin, kHeader + im.rows() * s + kFooter, {0, 0, 0});
     const Shade shade = make_shade(im, o.color == "range");
     const auto map = o.colormap == "turbo" ? plot::Colormap::turbo : plot::Colormap::viridis;
+    const MetricConfig& config = setup->metric;
+    auto term = [&](int r, int c) {
+      const auto i = static_cast<std::size_t>(r * g.cols + c);
+      return combine(scored->moran[i], scored->multiplier[i], config.intensity);
+    };
     for (int u = 0; u < im.rows(); ++u)
       for (int v = 0; v < im.cols(); ++v)
-        if (im.range_at(u, v) > 0)
-          plot::fill_rect(pic, v, kHeader + u * s, 1, s,
-                          plot::colormap(map, shade(im.range_at(u, v), im.intensity_at(u, v))));
+        if (im.range_at(u, v) > 0) {
+          const double t = o.color == "term" ? term_shade(term(u / g.cell_rows, v / g.cell_cols))
+                                             : shade(im.range_at(u, v), im.intensity_at(u, v));
+          plot::fill_rect(pic, v, kHeader + u * s, 1, s, plot::colormap(map, t));
+        }
     const int cell_h = g.cell_rows * s;
+    const int image_bottom = kHeader + im.rows() * s;
     for (int r = 1; r < g.rows; ++r)
-      plot::draw_line(pic, 0, kHeader + r * cell_h, pic.width - 1, kHeader + r * cell_h, kGridLine);
+      plot::draw_line(pic, 0, kHeader + r * cell_h, im.cols() - 1, kHeader + r * cell_h, kGridLine);
     for (int c = 1; c < g.cols; ++c)
-      plot::draw_line(pic, c * g.cell_cols, kHeader, c * g.cell_cols, pic.height - 1, kGridLine);
+      plot::draw_line(pic, c * g.cell_cols, kHeader, c * g.cell_cols, image_bottom - 1, kGridLine);
     int outlined = 0;
     for (int r = 0; r < g.rows; ++r)
       for (int c = 0; c < g.cols; ++c) {
-        const double moran = scored->moran[static_cast<std::size_t>(r * g.cols + c)];
-        if (std::isnan(moran) || !(moran < o.threshold)) continue;  // empty cells: not judged
+        const double value = term(r, c);
+        if (std::isnan(value) || !(value < o.threshold)) continue;  // empty cells: not judged
         ++outlined;
         plot::draw_rect(pic, c * g.cell_cols, kHeader + r * cell_h, g.cell_cols, cell_h, kOutline, 2);
       }
+    plot::fill_rect(pic, 0, image_bottom, pic.width, kFooter, kHeaderBg);
+    plot::fill_rect(pic, im.cols(), kHeader, kMargin, im.rows() * s, kHeaderBg);
+    draw_ticks(pic, im.geometry, s);
+    if (o.color == "term")
+      draw_colour_bar(pic, map, image_bottom + 6, "cell term (I, K-weighted)", {"-1", "0", "1"});
+    else
+      draw_colour_bar(pic, map, image_bottom + 6, o.color == "range" ? "range, m" : "intensity",
+                      {fmt::format("{:.3g}", shade.value_at(0)), fmt::format("{:.3g}", shade.value_at(0.5)),
+                       fmt::format("{:.3g}", shade.value_at(1))});
     const std::string score = scored->score ? fmt::format("{:.4f}", *scored->score)
                                             : std::string("null (") + to_string(scored->status) + ")";
     plot::fill_rect(pic, 0, 0, pic.width, kHeader, kHeaderBg);
     plot::draw_text(pic, 6, 6, fmt::format("{}   score {}   {} {}", std::filesystem::path(o.file).filename().string(),
                                             score, o.color, o.colormap), kHeaderText, kTextScale);
     plot::draw_text(pic, 6, 6 + 22,
-                    fmt::format("I < {:g} outlined: {} of {} occupied cells ({}x{} grid of {}x{})",
+                    fmt::format("term < {:g} outlined: {} of {} occupied cells ({}x{} grid of {}x{})",
                                 o.threshold, outlined, scored->cells_occupied, g.rows, g.cols,
                                 g.cell_rows, g.cell_cols),
                     kHeaderText, kTextScale);
@@ -130,22 +196,27 @@ Command add_render_command(CLI::App& parent) {
       "render", "Draw a frame's range image with its cell grid, low-I cells outlined in red");
   add_scoring_options(*app, o->scoring);
   app->add_option("--out", o->out, "The PNG to write")->required()->group("Output");
-  app->add_option("--color", o->color, "Colour pixels by range (log scale) or intensity")
-      ->check(CLI::IsMember({"range", "intensity"}))
+  app->add_option("--color", o->color,
+                  "Colour pixels by range (log scale), intensity, or term: each cell's term in the "
+                  "score, combine(I, K) (I when the multiplier is off), as a heatmap")
+      ->check(CLI::IsMember({"range", "intensity", "term"}))
       ->group("Output");
   app->add_option("--colormap", o->colormap, "viridis (default) or turbo")
       ->check(CLI::IsMember({"viridis", "turbo"}))
       ->group("Output");
   app->add_option("--threshold", o->threshold,
-                  "Outline the occupied cells whose Moran's I is below this (default 0.2)")
+                  "Outline the occupied cells whose term (combine(I, K); I without --gamma-ref) "
+                  "is below this (default 0.2)")
       ->group("Output");
   app->add_option("--scale", o->scale, "Pixels per image row (default 4)")->group("Output");
   app->add_option("FRAME", o->file, "The frame to draw")->required();
   app->footer(fmt::format(
-      "The picture is COLS pixels wide and {} + ROWS*SCALE tall: a {}-pixel header (file, "
-      "score, counts), then one pixel per column and SCALE per row. No-return pixels are "
-      "black, cell borders grey, outlined cells red (2 px inside the cell).",
-      kHeader, kHeader));
+      "The picture is COLS + {} pixels wide and {} + ROWS*SCALE + {} tall: a {}-pixel header "
+      "(file, score, counts), then one pixel per column and SCALE per row, elevation ticks "
+      "in the {}-pixel margin at the right, azimuth ticks and the colour bar in the {}-pixel "
+      "footer. No-return pixels are black, cell borders grey, outlined cells red (2 px inside "
+      "the cell).",
+      kMargin, kHeader, kFooter, kHeader, kMargin, kFooter));
   return {app, [o] { return run_render(*o); }};
 }
 

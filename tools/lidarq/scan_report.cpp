@@ -111,16 +111,42 @@ plot::LinePlot timeline(const std::vector<Json>& records, std::optional<double> 
   p.title = title;
   p.x_label = timed ? "time since the first frame, s" : "frame index";
   p.y_label = "score (lower = more anomalous)";
-  plot::Series scores;
-  scores.label = "score";
+  const plot::Rgb blue{31, 119, 180}, red{214, 39, 40};
+  // One series per run of scored frames: an error or no-return frame is a gap, not a line
+  // bridging it as if the frames around it were all there was.
+  std::vector<plot::Series> runs(1);
+  plot::Series anomalous{"below threshold", {}, {}, red, true};
+  double lo = kTimelineYMin, hi = kTimelineYMax;
   for (const auto& r : records) {
-    if (!has_score(r)) continue;
-    scores.x.push_back(timed ? r["timestamp"].get<double>() - t0 : r.value("index", 0));
-    scores.y.push_back(r["score"].get<double>());
+    const double x = timed ? r["timestamp"].get<double>() - t0 : r.value("index", 0);
+    if (!has_score(r)) {
+      if (!runs.back().x.empty()) runs.emplace_back();
+      continue;
+    }
+    const double y = r["score"].get<double>();
+    runs.back().x.push_back(x);
+    runs.back().y.push_back(y);
+    lo = std::min(lo, y);
+    hi = std::max(hi, y);
+    const bool flagged = r.contains("anomalous") ? r["anomalous"] == true : threshold && y < *threshold;
+    if (flagged) {
+      anomalous.x.push_back(x);
+      anomalous.y.push_back(y);
+    }
   }
-  scores.markers = scores.x.size() == 1;  // a single frame has no line to draw
-  p.series.push_back(std::move(scores));
-  if (threshold) p.hlines.push_back({*threshold, fmt::format("threshold {}", *threshold), {214, 39, 40}});
+  if (runs.back().x.empty() && runs.size() > 1) runs.pop_back();
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    runs[k].label = k == 0 ? "score" : "";
+    runs[k].color = blue;
+    runs[k].markers = runs[k].x.size() == 1;  // a lone frame has no line to draw
+    p.series.push_back(std::move(runs[k]));
+  }
+  if (!anomalous.x.empty()) p.series.push_back(std::move(anomalous));
+  // The same y range for every timeline, so two runs' plots compare at a glance; widened only
+  // to keep a score outside it in view.
+  p.y_min = lo;
+  p.y_max = hi;
+  if (threshold) p.hlines.push_back({*threshold, fmt::format("threshold {}", *threshold), red});
   return p;
 }
 

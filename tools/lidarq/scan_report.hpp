@@ -26,8 +26,13 @@ std::string summary_text(const Json& summary);
 /// error: one row per record, empty fields where a record has no value.
 std::string records_csv(const std::vector<Json>& records);
 
+/// The y range every timeline shows (widened only for a score outside it).
+inline constexpr double kTimelineYMin = -0.25;
+inline constexpr double kTimelineYMax = 1.0;
+
 /// The score over the sequence (x: seconds since the first frame when every record has a
-/// timestamp, else the frame index), with the threshold as a horizontal line.
+/// timestamp, else the frame index), with the threshold as a horizontal line, frames below it
+/// (or "anomalous": true) marked in red, and a gap at each frame without a score.
 plot::LinePlot timeline(const std::vector<Json>& records, std::optional<double> threshold,
                         const std::string& title);
 
