@@ -189,7 +189,7 @@ TEST(CliScore, SyntheticFrameRecordAndOptions) {
   auto r = run_cli("score --backend reference --gamma-ref 20 --k 0.5 --weights uniform "
                    "--empty-cells zero --cell 16x128 " + quoted(good_bin()));
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_EQ(r.err, "");
+  EXPECT_EQ(test::without_input_warnings(r.err), "");
   auto recs = records(r.out);
   ASSERT_EQ(recs.size(), 1u);
   const json& j = recs[0];
@@ -210,7 +210,7 @@ TEST(CliScore, SyntheticFrameRecordAndOptions) {
 TEST(CliScore, AutoTakesCpuOnLavapipeAndTheRecordSaysWhy) {
   auto r = run_cli("score --cell 16x128 " + quoted(good_bin()));
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_EQ(r.err, "");  // a choice, not a failure: no warning
+  EXPECT_EQ(test::without_input_warnings(r.err), "");  // a choice, not a failure: no warning
   auto recs = records(r.out);
   ASSERT_EQ(recs.size(), 1u);
   EXPECT_EQ(recs[0]["backend"], "cpu");
@@ -335,7 +335,7 @@ TEST(CliScore, OneBadFileAmongSeveralTheOthersAreScored) {
   auto r = run_cli("score --backend reference " + quoted(good_bin()) + " " + quoted(missing) +
                    " " + quoted(good_bin()));
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_EQ(lines(test::without_input_warnings(r.err)), 1) << r.err;
   EXPECT_NE(r.err.find(missing), std::string::npos) << r.err;
   auto recs = records(r.out);
   ASSERT_EQ(recs.size(), 3u) << r.out;

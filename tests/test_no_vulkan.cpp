@@ -155,7 +155,7 @@ TEST_F(NoVulkan, ScanByDefaultRunsOnCpuAndEachRecordSaysWhy) {
   const fs::path dir = frames_dir("novk_auto");
   auto r = test::run_cli("scan '" + dir.string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_FALSE(contains(r.err, "warning")) << r.err;  // auto did not fail: it chose
+  EXPECT_FALSE(contains(test::without_input_warnings(r.err), "warning")) << r.err;  // it chose
   const auto records = records_of(r.out);
   ASSERT_EQ(records.size(), 2u) << r.out;
   for (const auto& rec : records) {
@@ -172,9 +172,10 @@ TEST_F(NoVulkan, ScanAskedForVulkanWarnsOnceAndRunsOnCpu) {
   const fs::path dir = frames_dir("novk_vulkan");
   auto r = test::run_cli("scan '" + dir.string() + "' --backend vulkan");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const auto first = r.err.find("warning");
+  const std::string err = test::without_input_warnings(r.err);
+  const auto first = err.find("warning");
   ASSERT_NE(first, std::string::npos) << r.err;
-  EXPECT_EQ(r.err.find("warning", first + 1), std::string::npos) << "more than once: " << r.err;
+  EXPECT_EQ(err.find("warning", first + 1), std::string::npos) << "more than once: " << r.err;
   EXPECT_TRUE(contains(r.err, "no_device")) << r.err;
   const auto records = records_of(r.out);
   ASSERT_EQ(records.size(), 2u) << r.out;

@@ -83,6 +83,19 @@ CommandResult run_tool(const std::string& tool, const std::string& args) {
   return r;
 }
 
+std::string without_input_warnings(const std::string& err) {
+  std::string out;
+  std::size_t start = 0;
+  while (start < err.size()) {
+    std::size_t end = err.find('\n', start);
+    end = end == std::string::npos ? err.size() : end + 1;
+    const std::string line = err.substr(start, end - start);
+    if (line.find("; once per run]") == std::string::npos) out += line;
+    start = end;
+  }
+  return out;
+}
+
 CommandResult run_cli(const std::string& args) {
   return run_tool(fs::path(LIDARQ_CLI).filename().string(), args);
 }

@@ -47,6 +47,10 @@ CommandResult run_cli(const std::string& args);
 /// The same for another tool built beside `lidarq` ("lidarq-monitor-replay").
 CommandResult run_tool(const std::string& tool, const std::string& args);
 
+/// `err` without the input checks' lines ("...; once per run]"): for tests of other stderr
+/// output on synthetic frames, which the checks rightly find unlike any sensor's.
+std::string without_input_warnings(const std::string& err);
+
 /// This process's own scratch directory under the system temp dir, removed at exit.
 std::string temp_dir();
 /// The path of a fixture file named `name` in temp_dir().

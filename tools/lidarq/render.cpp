@@ -58,7 +58,7 @@ struct Shade {
     if (by_range) return std::log(std::max(range, 1e-3f) / lo) / std::log(hi / lo);
     return intensity / hi;
   }
-  // The value at bar fraction t, for the colour bar's labels.
+  // The value at bar fraction t, for the colour bar's ends.
   double value_at(double t) const { return by_range ? lo * std::pow(hi / lo, t) : t * hi; }
 };
 
@@ -78,29 +78,29 @@ void draw_ticks(plot::Image& pic, const ImageGeometry& g, int scale) {
                     label, kHeaderText);
   }
   const int x0 = g.cols;
+  int last_y = -1000;  // a label closer than a text line to the one above is left out
   for (int el = 90; el >= -90; el -= 5) {
     int best = -1;
     for (int u = 0; u < g.rows; ++u)
       if (best < 0 || std::abs(g.row_angle(u) - el) < std::abs(g.row_angle(best) - el)) best = u;
     if (el > g.el_max_deg || el < g.el_min_deg || std::abs(g.row_angle(best) - el) > 1.0) continue;
     const int y = kHeader + best * scale + scale / 2;
+    if (y - last_y < plot::text_height() + 2) continue;
+    last_y = y;
     plot::draw_line(pic, x0, y, x0 + 6, y, kHeaderText);
     plot::draw_text(pic, x0 + 9, y - plot::text_height() / 2, fmt::format("{}", el), kHeaderText);
   }
-  plot::draw_text(pic, x0 + 4, y0 + 9, "az/el", kHeaderText);
 }
 
-// The colour bar at the footer's right, labelled at its ends (and middle).
+// The colour bar on the footer's second line, at its right: "<what> <low> [bar] <high>".
 void draw_colour_bar(plot::Image& pic, plot::Colormap map, int y, const std::string& what,
-                     const std::array<std::string, 3>& labels) {
-  const int x = std::max(0, pic.width - kMargin - kBarWidth - 8);
+                     const std::string& low, const std::string& high) {
+  const int x = std::max(0, pic.width - kMargin - kBarWidth - plot::text_width(high) - 12);
   for (int i = 0; i < kBarWidth; ++i)
-    plot::fill_rect(pic, x + i, y, 1, 12, plot::colormap(map, i / double(kBarWidth - 1)));
-  const int ty = y + 15;
-  plot::draw_text(pic, x, ty, labels[0], kHeaderText);
-  plot::draw_text(pic, x + (kBarWidth - plot::text_width(labels[1])) / 2, ty, labels[1], kHeaderText);
-  plot::draw_text(pic, x + kBarWidth - plot::text_width(labels[2]), ty, labels[2], kHeaderText);
-  plot::draw_text(pic, std::max(0, x - plot::text_width(what) - 8), y + 2, what, kHeaderText);
+    plot::fill_rect(pic, x + i, y, 1, plot::text_height(), plot::colormap(map, i / double(kBarWidth - 1)));
+  plot::draw_text(pic, x + kBarWidth + 6, y, high, kHeaderText);
+  const std::string left = what + "  " + low;
+  plot::draw_text(pic, std::max(0, x - plot::text_width(left) - 6), y, left, kHeaderText);
 }
 
 Shade make_shade(const RangeImage& im, bool by_range) {
@@ -165,12 +165,12 @@ int run_render(RenderOptions& o) {
     plot::fill_rect(pic, 0, image_bottom, pic.width, kFooter, kHeaderBg);
     plot::fill_rect(pic, im.cols(), kHeader, kMargin, im.rows() * s, kHeaderBg);
     draw_ticks(pic, im.geometry, s);
+    const int bar_y = image_bottom + 26;
     if (o.color == "term")
-      draw_colour_bar(pic, map, image_bottom + 6, "cell term (I, K-weighted)", {"-1", "0", "1"});
+      draw_colour_bar(pic, map, bar_y, "cell term (I, K-weighted)", "-1", "1");
     else
-      draw_colour_bar(pic, map, image_bottom + 6, o.color == "range" ? "range, m" : "intensity",
-                      {fmt::format("{:.3g}", shade.value_at(0)), fmt::format("{:.3g}", shade.value_at(0.5)),
-                       fmt::format("{:.3g}", shade.value_at(1))});
+      draw_colour_bar(pic, map, bar_y, o.color == "range" ? "range, m (log)" : "intensity",
+                      fmt::format("{:.3g}", shade.value_at(0)), fmt::format("{:.3g}", shade.value_at(1)));
     const std::string score = scored->score ? fmt::format("{:.4f}", *scored->score)
                                             : std::string("null (") + to_string(scored->status) + ")";
     plot::fill_rect(pic, 0, 0, pic.width, kHeader, kHeaderBg);
