@@ -26,6 +26,7 @@ constexpr double kRowStepLimit = 0.1;     // beam spacings
 constexpr double kFinerGridRatio = 1.25;  // columns / returns per beam
 constexpr double kOffsetLimitM = 0.1;
 constexpr std::size_t kMinPointsPerRow = 50;
+constexpr std::size_t kMaxRows = 16;  // rows measured for the row statistics
 constexpr int kMinRows = 8;
 constexpr double kMinRangeForOffset = 1.5;  // m: nearer points are the vehicle's own
 constexpr double kDeg = 180.0 / std::numbers::pi;
@@ -66,8 +67,8 @@ void measure_offset(const PointCloud& c, BeamStats& out) {
   struct Sums { double n = 0, x = 0, y = 0, xx = 0, xy = 0; };
   std::vector<Sums> s(static_cast<std::size_t>(rings));
   for (std::size_t i = 0; i < c.size(); ++i) {
-    const double h = std::hypot(c.x[i], c.y[i]);
-    const double range = std::hypot(h, c.z[i]);
+    const double h = std::sqrt(double(c.x[i]) * c.x[i] + double(c.y[i]) * c.y[i]);
+    const double range = std::sqrt(h * h + double(c.z[i]) * c.z[i]);
     if (!std::isfinite(range) || range < kMinRangeForOffset) continue;
     Sums& r = s[c.ring[i]];
     const double x = 1.0 / range, y = std::atan2(c.z[i], h);
@@ -94,6 +95,9 @@ bool implausible(float v) {
   return !std::isfinite(v) || a > 1e5f || (a != 0 && a < 1e-12f);
 }
 
+// The layout tests are shares: about 20,000 points of a frame tell them as well as all.
+std::size_t sample_step(std::size_t n) { return std::max<std::size_t>(1, n / 20000); }
+
 bool small_integer(float v) { return v >= 0 && v <= 255 && v == std::floor(v); }
 
 // 5-float records (nuScenes) read as 4: every 5th float of the stream is a ring (a small
@@ -110,19 +114,20 @@ bool looks_like_five_floats(const PointCloud& c) {
       default: return c.intensity[i];
     }
   };
-  std::size_t rings = 0, records = 0, integral_intensity = 0;
-  for (std::size_t k = 4; k < 4 * n; k += 5, ++records) rings += small_integer(value(k));
-  for (std::size_t i = 0; i < n; ++i) integral_intensity += small_integer(c.intensity[i]);
+  const std::size_t step = sample_step(n);
+  std::size_t rings = 0, records = 0, integral_intensity = 0, points = 0;
+  for (std::size_t k = 4; k < 4 * n; k += 5 * step, ++records) rings += small_integer(value(k));
+  for (std::size_t i = 0; i < n; i += step, ++points) integral_intensity += small_integer(c.intensity[i]);
   return rings >= 0.99 * static_cast<double>(records) &&
-         integral_intensity < 0.9 * static_cast<double>(n);
+         integral_intensity < 0.9 * static_cast<double>(points);
 }
 
 void check_layout(const PointCloud& c, std::vector<FrameWarning>& out) {
-  std::size_t bad = 0;
-  for (std::size_t i = 0; i < c.size(); ++i)
+  std::size_t bad = 0, seen = 0;
+  for (std::size_t i = 0; i < c.size(); i += sample_step(c.size()), ++seen)
     bad += implausible(c.x[i]) + implausible(c.y[i]) + implausible(c.z[i]) +
            implausible(c.intensity[i]);
-  const double share = c.size() ? static_cast<double>(bad) / (4.0 * static_cast<double>(c.size())) : 0;
+  const double share = seen ? static_cast<double>(bad) / (4.0 * static_cast<double>(seen)) : 0;
   if (share > 0.05)
     out.push_back({"bin_layout",
                    fmt::format("{} of the values are NaN, beyond 1e5 or nonzero below 1e-12: the "
@@ -159,28 +164,47 @@ void check_intensity_values(const PointCloud& c, std::vector<FrameWarning>& out)
 
 BeamStats measure_beams(const PointCloud& c, const ImageGeometry& g) {
   BeamStats out;
-  // Points of each row as (azimuth, elevation), grouped by row with a counting sort.
+  // Every point's elevation and row; then, for at most kMaxRows rows spread over those with
+  // enough points, their points as (azimuth, elevation) grouped by row (a counting sort).
+  // Float math and a subset of rows keep this a few milliseconds a frame.
   std::vector<int> row(c.size());
-  std::vector<std::size_t> start(static_cast<std::size_t>(g.rows) + 1, 0);
-  std::vector<std::pair<float, float>> az_el(c.size());
+  std::vector<float> elevation(c.size());
+  std::vector<std::size_t> count(static_cast<std::size_t>(g.rows), 0);
   for (std::size_t i = 0; i < c.size(); ++i) {
-    const double h = std::hypot(c.x[i], c.y[i]);
-    const double el = std::atan2(c.z[i], h) * kDeg;
+    const float h = std::sqrt(c.x[i] * c.x[i] + c.y[i] * c.y[i]);
+    const float el = std::atan2(c.z[i], h) * static_cast<float>(kDeg);
+    elevation[i] = el;
     row[i] = std::isfinite(el) && h > 0 ? row_of(el, g) : -1;
-    az_el[i] = {static_cast<float>(std::atan2(c.y[i], c.x[i]) * kDeg), static_cast<float>(el)};
-    if (row[i] >= 0) ++start[static_cast<std::size_t>(row[i]) + 1];
+    if (row[i] >= 0) ++count[static_cast<std::size_t>(row[i])];
   }
-  for (std::size_t u = 1; u < start.size(); ++u) start[u] += start[u - 1];
+  std::vector<int> full;
+  for (int u = 0; u < g.rows; ++u)
+    if (count[static_cast<std::size_t>(u)] >= kMinPointsPerRow) full.push_back(u);
+  std::vector<int> slot(static_cast<std::size_t>(g.rows), -1);  // row -> measured row
+  const std::size_t measured = std::min(full.size(), kMaxRows);
+  std::vector<std::size_t> start(measured + 1, 0);
+  std::vector<int> measured_row(measured);
+  for (std::size_t k = 0; k < measured; ++k) {
+    const int u = full[k * full.size() / measured];
+    measured_row[k] = u;
+    slot[static_cast<std::size_t>(u)] = static_cast<int>(k);
+    start[k + 1] = start[k] + count[static_cast<std::size_t>(u)];
+  }
   std::vector<std::pair<float, float>> sorted(start.back());
   std::vector<std::size_t> next(start.begin(), start.end() - 1);
-  for (std::size_t i = 0; i < c.size(); ++i)
-    if (row[i] >= 0) sorted[next[static_cast<std::size_t>(row[i])]++] = az_el[i];
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    if (row[i] < 0) continue;
+    const int k = slot[static_cast<std::size_t>(row[i])];
+    if (k < 0) continue;
+    sorted[next[static_cast<std::size_t>(k)]++] = {
+        std::atan2(c.y[i], c.x[i]) * static_cast<float>(kDeg), elevation[i]};
+  }
 
   std::vector<double> steps, gaps, d_el, d_az;
-  for (int u = 0; u < g.rows; ++u) {
-    auto first = sorted.begin() + static_cast<std::ptrdiff_t>(start[u]);
-    auto last = sorted.begin() + static_cast<std::ptrdiff_t>(start[u + 1]);
-    if (static_cast<std::size_t>(last - first) < kMinPointsPerRow) continue;
+  for (std::size_t k = 0; k < measured; ++k) {
+    const int u = measured_row[k];
+    auto first = sorted.begin() + static_cast<std::ptrdiff_t>(start[k]);
+    auto last = sorted.begin() + static_cast<std::ptrdiff_t>(start[k + 1]);
     std::sort(first, last);
     d_el.clear();
     d_az.clear();
