@@ -24,6 +24,7 @@
 #include "scan_shard.hpp"
 #include "scan_report.hpp"
 #include "verdict_record.hpp"
+#include "warning_log.hpp"
 
 namespace lidarq::cli {
 
@@ -133,6 +134,9 @@ Result<Json> score_frame(Prefetched& p, const Plan& plan, FallbackScorer& scorer
                             &plan.setup_json});
   if (frame.cloud) add_label_counts(body, *frame.cloud);
   add_verdict(body, plan.verdicts, &*scored.score);
+  add_input_findings(body, frame, *scored.score, config);
+  static WarningLog warnings;  // one stderr line per kind per run (a run is one process)
+  warnings.note(p.input->path, frame.warnings);
   return body;
 }
 

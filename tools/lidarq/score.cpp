@@ -10,6 +10,7 @@
 #include "output.hpp"
 #include "record.hpp"
 #include "verdict_record.hpp"
+#include "warning_log.hpp"
 
 namespace lidarq::cli {
 
@@ -33,7 +34,10 @@ written to FILE.tmp and renamed when the batch is done):
    "weights", "intensity", "gamma_ref", "k", "empty_cells", "rows_from", "fields"),
    "lidarq_version", "cells" (with --cells: "n", "moran", "multiplier" (K),
    "mean_intensity", row-major, null for empty cells), "labels" (with --labels: points per
-   class, {"<class>": count})}
+   class, {"<class>": count}), "warnings" ([{"kind", "message"}]: the input checks, also
+   printed on stderr once per kind per run), "trouble" ("low_cells", "low_by_sector" (8),
+   "low_by_band" ({"ground", "horizon", "sky"}), "no_return_by_sector" (8), "summary");
+   docs/METRIC.md sections 9 and 10}
 With a threshold (--threshold T, or the calibration `lidarq calibrate --out` wrote into
 --config) every record also says "threshold", "warn_threshold" (a calibration with two
 rates), "anomalous" (score below the threshold), "percentile" and "z_score" (where it falls
@@ -61,6 +65,7 @@ struct Batch {
   Json setup_json;  // every record's "setup"
   bool cells = false;
   std::optional<VerdictRule> verdicts;
+  WarningLog* warnings = nullptr;  // one stderr line per kind per run
 };
 
 Result<Json> score_file(const std::string& path, const Batch& batch, FallbackScorer& scorer) {
@@ -82,6 +87,8 @@ Result<Json> score_file(const std::string& path, const Batch& batch, FallbackSco
                               batch.cells, &batch.setup_json});
   if (frame->cloud) add_label_counts(record, *frame->cloud);
   add_verdict(record, batch.verdicts, &*scored);
+  add_input_findings(record, *frame, *scored, config);
+  batch.warnings->note(path, frame->warnings);
   return record;
 }
 
@@ -100,6 +107,8 @@ int run_score(ScoreOptions& o) {
   auto verdicts = resolve_verdict_rule(o.scoring, o.threshold, batch.setup);
   if (!verdicts) return usage_error(verdicts.error().message);
   batch.verdicts = std::move(verdicts).value();
+  WarningLog warnings;
+  batch.warnings = &warnings;
 
   JsonlSink sink;
   if (auto ok = sink.open(o.output); !ok) {
