@@ -34,6 +34,18 @@ struct Unit {
   std::optional<Calibration> calibration;
 };
 
+/// A unit before calibration: what it is and its scenes.
+Unit make_unit(std::string name, std::string preset, bool by_ring, std::vector<PointCloud> scenes,
+               int rotations) {
+  Unit u;
+  u.name = std::move(name);
+  u.preset = std::move(preset);
+  u.by_ring = by_ring;
+  u.scenes = std::move(scenes);
+  u.rotations = rotations;
+  return u;
+}
+
 // The cloud turned about the vertical axis: the same scene with the sensor facing elsewhere.
 // Its cells cut the scene at other places, which is all the variety one recording can give.
 PointCloud rotated(const PointCloud& c, double deg) {
@@ -156,10 +168,10 @@ std::string cross_sensor(Study& study) {
   auto is_snow = [](uint32_t l) { return l == kFallingSnow || l == kAccumulatedSnow; };
   const PointCloud wads_clear = without(*wads, is_snow);
 
-  units.push_back({"KITTI HDL-64E", "hdl64", false, kitti, study.quick ? 4 : 17});
-  units.push_back({"nuScenes HDL-32E", "hdl32", true, {*nuscenes}, rotations});
-  units.push_back({"WADS 64-beam, snow removed", "wads", false, {wads_clear}, rotations});
-  units.push_back({"WADS 64-beam, snow removed, hdl64 preset (wrong)", "hdl64", false, {wads_clear}, rotations});
+  units.push_back(make_unit("KITTI HDL-64E", "hdl64", false, kitti, study.quick ? 4 : 17));
+  units.push_back(make_unit("nuScenes HDL-32E", "hdl32", true, {*nuscenes}, rotations));
+  units.push_back(make_unit("WADS 64-beam, snow removed", "wads", false, {wads_clear}, rotations));
+  units.push_back(make_unit("WADS 64-beam, snow removed, hdl64 preset (wrong)", "hdl64", false, {wads_clear}, rotations));
   for (auto& u : units)
     if (auto ok = calibrate_unit(study, u); !ok) return u.name + ": " + ok.error().message + "\n";
 
