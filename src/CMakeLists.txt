@@ -63,3 +63,8 @@ if(NOT TARGET lidarq::lzf)
   message(FATAL_ERROR "liblzf not found (Debian: liblzf-dev)")
 endif()
 target_link_libraries(lidarq PRIVATE lidarq::lzf)
+
+# libpcap, for the packet captures of src/io/pcap (Debian: libpcap0.8-dev): pcap and pcapng.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIDARQ_PCAP REQUIRED IMPORTED_TARGET libpcap)
+target_link_libraries(lidarq PRIVATE PkgConfig::LIDARQ_PCAP)

@@ -10,6 +10,8 @@
 
 #include "lidarq/frame_source.hpp"
 
+#include "io/pcap/capture_source.hpp"
+
 namespace lidarq {
 
 namespace {
@@ -80,7 +82,8 @@ bool is_container_file(const std::string& path) {
 Result<std::unique_ptr<FrameSource>> open_frame_source(const std::string& path,
                                                        const FrameSetup& setup,
                                                        const SourceOptions& options) {
-  (void)options;  // the container readers take theirs from here as they land
+  const std::string ext = lower_extension(path);
+  if (ext == ".pcap" || ext == ".pcapng") return pcap::open_capture(path, setup, options.capture);
   if (is_container_file(path)) {
     return fail(Errc::unsupported,
                 fmt::format("{}: this build does not read {} files yet", quote_bytes(path),

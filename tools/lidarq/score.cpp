@@ -9,6 +9,7 @@
 #include "frame_loader.hpp"
 #include "output.hpp"
 #include "record.hpp"
+#include "source_frames.hpp"
 
 namespace lidarq::cli {
 
@@ -16,6 +17,7 @@ namespace {
 
 struct ScoreOptions {
   ScoringOptions scoring;
+  SourceCli sources;
   bool cells = false;
   std::string output;
   std::vector<std::string> files;
@@ -43,7 +45,10 @@ rows of your own ("sensor": "custom"), as does --elevations FILE.
 
 Files: .bin (float32 x y z intensity; .pcd.bin and --fields xyzir add a ring), .csv/.txt
 (x,y,z,intensity[,ring]), .pcd, .ply, .npy ((rows, cols, 2) range and intensity; rows and
-cols come from the array, the angles from the geometry options).
+cols come from the array, the angles from the geometry options), and containers of many
+frames: packet captures (.pcap, .pcapng: Velodyne VLP-16/VLP-32C/HDL-32E, Ouster with its
+metadata JSON), scored as each frame's native image (rows = beams, columns = firings), one
+record per frame with "frame_index", "timestamp", "sensor", "completeness" and "warnings".
 
 Exit status: 0 every file scored (no_returns and non_finite included), 1 a file failed or
 no scorer could be made, 2 bad options, 3 Vulkan validation messages (LIDARQ_VALIDATION=1).)";
@@ -53,11 +58,12 @@ struct Batch {
   FrameSetup setup;
   Json setup_json;  // every record's "setup"
   bool cells = false;
+  SourceOptions sources;
 };
 
-Result<Json> score_file(const std::string& path, const Batch& batch, FallbackScorer& scorer) {
+Result<Json> score_frame(const std::string& path, const Batch& batch, FallbackScorer& scorer,
+                         Result<SetupFrame>& frame) {
   const MetricConfig& config = batch.setup.metric;
-  auto frame = load_frame(path, batch.setup);
   if (!frame) return frame.error();
   const ProjectionStats& stats = frame->stats;
   const PointCounts counts{stats.points_in, stats.points_used, stats.out_of_fov, stats.invalid};
@@ -88,6 +94,9 @@ int run_score(ScoreOptions& o) {
   batch.setup = std::move(setup).value();
   batch.setup_json = setup_json(batch.setup);
   batch.cells = o.cells;
+  auto sources = source_options(o.sources, o.scoring.setup);
+  if (!sources) return usage_error(sources.error().message);
+  batch.sources = std::move(sources).value();
 
   JsonlSink sink;
   if (auto ok = sink.open(o.output); !ok) {
@@ -96,18 +105,25 @@ int run_score(ScoreOptions& o) {
   }
   return run_with_scorer(o.scoring.backend, [&](FallbackScorer& scorer) {
     int failed = 0;
+    bool write_failed = false;
     for (const auto& path : o.files) {
-      auto record = score_file(path, batch, scorer);
-      if (!record) {
-        ++failed;
-        std::cerr << "lidarq: " << record.error().message << '\n';
-      }
-      auto ok = sink.write(dump(record ? *record : error_record(path, record.error(), &batch.setup_json,
-                                                                 &scorer.choice())));
-      if (!ok) {
-        std::cerr << "lidarq: " << ok.error().message << '\n';
-        return static_cast<int>(kExitFailed);
-      }
+      for_each_frame(path, batch.setup, batch.sources, 0, [&](InputFrame& frame) {
+        auto record = score_frame(path, batch, scorer, frame.image);
+        if (!record) {
+          ++failed;
+          std::cerr << "lidarq: " << record.error().message << '\n';
+        }
+        Json out = record ? *record
+                          : error_record(path, record.error(), &batch.setup_json, &scorer.choice());
+        add_source_fields(out, frame);
+        auto ok = sink.write(dump(out));
+        if (!ok) {
+          std::cerr << "lidarq: " << ok.error().message << '\n';
+          write_failed = true;
+        }
+        return !write_failed;
+      });
+      if (write_failed) return static_cast<int>(kExitFailed);
     }
     if (auto ok = sink.commit(); !ok) {
       std::cerr << "lidarq: " << ok.error().message << '\n';
@@ -124,11 +140,12 @@ Command add_score_command(CLI::App& parent) {
   CLI::App* app = parent.add_subcommand("score", "Score LiDAR frames, one JSON line per file");
   app->footer(kFooter);
   add_scoring_options(*app, o->scoring);
+  add_source_options(*app, o->sources);
   app->add_flag("--cells", o->cells, "Include the per-cell arrays in each record")
       ->group("Output");
   app->add_option("--output", o->output, "Write the JSON Lines to FILE instead of stdout")
       ->group("Output");
-  app->add_option("FILE", o->files, "Frames to score (.bin, .pcd.bin, .csv, .txt, .pcd, .ply, .npy)")
+  app->add_option("FILE", o->files, "Frames to score (.bin, .pcd.bin, .csv, .txt, .pcd, .ply, .npy, .pcap, .pcapng)")
       ->required();
   return {app, [o] { return run_score(*o); }};
 }

@@ -1,0 +1,132 @@
+// Ouster metadata JSON, both layouts.
+
+#include "io/ouster/ouster_meta.hpp"
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+namespace lidarq::ouster {
+
+namespace {
+
+using Json = nlohmann::json;
+
+// The first of `paths` (objects to look in, in order) that has `key`.
+const Json* find(const std::vector<const Json*>& in, const char* key) {
+  for (const Json* j : in)
+    if (j && j->is_object() && j->contains(key)) return &(*j)[key];
+  return nullptr;
+}
+
+const Json* member(const Json& j, const char* key) {
+  return j.is_object() && j.contains(key) ? &j[key] : nullptr;
+}
+
+}  // namespace
+
+const char* to_string(Profile p) {
+  switch (p) {
+    case Profile::legacy: return "LEGACY";
+    case Profile::rng19_rfl8_sig16_nir16: return "RNG19_RFL8_SIG16_NIR16";
+    case Profile::rng15_rfl8_nir8: return "RNG15_RFL8_NIR8";
+    case Profile::rng19_rfl8_sig16_nir16_dual: return "RNG19_RFL8_SIG16_NIR16_DUAL";
+  }
+  return "?";
+}
+
+std::size_t Meta::column_bytes() const {
+  const auto b = static_cast<std::size_t>(beams);
+  switch (profile) {
+    case Profile::legacy: return 16 + 12 * b + 4;
+    case Profile::rng19_rfl8_sig16_nir16: return 12 + 12 * b;
+    case Profile::rng15_rfl8_nir8: return 12 + 4 * b;
+    case Profile::rng19_rfl8_sig16_nir16_dual: return 12 + 16 * b;
+  }
+  return 0;
+}
+
+std::size_t Meta::packet_bytes() const {
+  const std::size_t cols = static_cast<std::size_t>(cols_per_packet) * column_bytes();
+  return profile == Profile::legacy ? cols : 32 + cols + 32;
+}
+
+int Meta::window_columns() const {
+  return window_end >= window_start ? window_end - window_start + 1
+                                    : cols - window_start + window_end + 1;
+}
+
+Result<Meta> parse_meta(const std::string& text) {
+  Json j = Json::parse(text, nullptr, false);
+  if (j.is_discarded() || !j.is_object())
+    return fail(Errc::parse, "not Ouster metadata: not a JSON object");
+  const Json* info = member(j, "sensor_info");
+  const Json* format = member(j, "lidar_data_format");
+  if (!format) format = member(j, "data_format");
+  const Json* beams = member(j, "beam_intrinsics");
+  const Json* config = member(j, "config_params");
+  const std::vector<const Json*> top{&j, info, beams, config};
+  Meta m;
+  try {
+    if (const Json* v = find(top, "prod_line")) m.prod_line = v->get<std::string>();
+    if (const Json* v = find(top, "prod_sn")) {
+      m.serial = v->is_string() ? v->get<std::string>() : std::to_string(v->get<uint64_t>());
+    }
+    if (const Json* v = find(top, "initialization_id")) m.init_id = v->get<uint64_t>();
+    const Json* alt = find(top, "beam_altitude_angles");
+    if (!alt || !alt->is_array() || alt->empty())
+      return fail(Errc::parse, "Ouster metadata has no beam_altitude_angles");
+    m.altitude_deg = alt->get<std::vector<double>>();
+    m.beams = static_cast<int>(m.altitude_deg.size());
+    std::string mode = "1024x10";
+    if (const Json* v = find(top, "lidar_mode")) mode = v->get<std::string>();
+    m.cols = std::atoi(mode.c_str());
+    if (format) {
+      if (const Json* v = member(*format, "pixels_per_column")) m.beams = v->get<int>();
+      if (const Json* v = member(*format, "columns_per_frame")) m.cols = v->get<int>();
+      if (const Json* v = member(*format, "columns_per_packet")) m.cols_per_packet = v->get<int>();
+      if (const Json* v = member(*format, "pixel_shift_by_row")) m.pixel_shift = v->get<std::vector<int>>();
+      if (const Json* v = member(*format, "column_window")) {
+        auto w = v->get<std::vector<int>>();
+        if (w.size() == 2) {
+          m.window_start = w[0];
+          m.window_end = w[1];
+        }
+      } else {
+        m.window_end = m.cols - 1;
+      }
+      if (const Json* v = member(*format, "udp_profile_lidar")) {
+        const std::string p = v->get<std::string>();
+        if (p == "LEGACY") m.profile = Profile::legacy;
+        else if (p == "RNG19_RFL8_SIG16_NIR16") m.profile = Profile::rng19_rfl8_sig16_nir16;
+        else if (p == "RNG15_RFL8_NIR8") m.profile = Profile::rng15_rfl8_nir8;
+        else if (p == "RNG19_RFL8_SIG16_NIR16_DUAL") m.profile = Profile::rng19_rfl8_sig16_nir16_dual;
+        else return fail(Errc::unsupported, fmt::format("Ouster packet profile {} is not supported "
+                                                         "(LEGACY, RNG19_RFL8_SIG16_NIR16, "
+                                                         "RNG15_RFL8_NIR8, "
+                                                         "RNG19_RFL8_SIG16_NIR16_DUAL are)", p));
+      }
+    } else {
+      m.window_end = m.cols - 1;
+    }
+    if (const Json* v = find(top, "udp_port_lidar"); v && v->is_number_integer())
+      m.port = v->get<int>();
+  } catch (const Json::exception& e) {
+    return fail(Errc::parse, fmt::format("Ouster metadata has a value of the wrong type ({})",
+                                         e.what()));
+  }
+  if (m.pixel_shift.empty()) m.pixel_shift.assign(static_cast<std::size_t>(m.beams), 0);
+  if (m.beams <= 0 || m.beams > 1024 || static_cast<int>(m.altitude_deg.size()) != m.beams ||
+      static_cast<int>(m.pixel_shift.size()) != m.beams)
+    return fail(Errc::parse, fmt::format("Ouster metadata: {} beams but {} altitude angles and {} "
+                                         "pixel shifts", m.beams, m.altitude_deg.size(),
+                                         m.pixel_shift.size()));
+  if (m.cols <= 0 || m.cols > 8192 || m.cols_per_packet <= 0 || m.cols_per_packet > m.cols)
+    return fail(Errc::parse, fmt::format("Ouster metadata: {} columns per frame, {} per packet",
+                                         m.cols, m.cols_per_packet));
+  if (m.window_start < 0 || m.window_end < 0 || m.window_start >= m.cols || m.window_end >= m.cols)
+    return fail(Errc::parse, fmt::format("Ouster metadata: column window [{}, {}] outside {} "
+                                         "columns", m.window_start, m.window_end, m.cols));
+  return m;
+}
+
+}  // namespace lidarq::ouster

@@ -1,0 +1,108 @@
+// The shared parts of the packet streams, and a decoded frame as a SourceFrame.
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "io/pcap/lidar_stream.hpp"
+#include "io/pcap/stream_support.hpp"
+
+namespace lidarq {
+
+std::optional<ReturnChoice> parse_return_choice(const std::string& s) {
+  if (s == "strongest") return ReturnChoice::strongest;
+  if (s == "last") return ReturnChoice::last;
+  if (s == "nearest") return ReturnChoice::nearest;
+  return std::nullopt;
+}
+
+}  // namespace lidarq
+
+namespace lidarq::pcap {
+
+ImageGeometry geometry_from_elevations(std::span<const double> el, int cols,
+                                       std::vector<int>* row_of_beam) {
+  std::vector<int> order(el.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return el[a] > el[b]; });
+  ImageGeometry g;
+  g.rows = static_cast<int>(el.size());
+  g.cols = cols;
+  g.az_min_deg = -180.0;
+  g.az_max_deg = 180.0;
+  g.row_elevation_deg.resize(el.size());
+  if (row_of_beam) row_of_beam->assign(el.size(), 0);
+  for (std::size_t r = 0; r < order.size(); ++r) {
+    g.row_elevation_deg[r] = el[order[r]];
+    if (row_of_beam) (*row_of_beam)[order[r]] = static_cast<int>(r);
+  }
+  // The field of view reaches half a beam spacing past the outer beams.
+  const auto& t = g.row_elevation_deg;
+  const double top_gap = t.size() > 1 ? t[0] - t[1] : 1.0;
+  const double bottom_gap = t.size() > 1 ? t[t.size() - 2] - t.back() : 1.0;
+  g.el_max_deg = std::min(90.0, t.empty() ? 1.0 : t[0] + top_gap / 2);
+  g.el_min_deg = std::max(-90.0, t.empty() ? -1.0 : t.back() - bottom_gap / 2);
+  return g;
+}
+
+double time_past_hour(double past_hour, double near) {
+  const double hour = std::floor(near / 3600.0) * 3600.0;
+  double t = hour + past_hour;
+  if (t - near > 1800.0) t -= 3600.0;
+  if (near - t > 1800.0) t += 3600.0;
+  return t;
+}
+
+void add_completeness_warnings(CaptureFrame& f) {
+  const Completeness& c = f.completeness;
+  if (!c.partial.empty()) {
+    f.warnings.push_back({"partial_rotation",
+                          fmt::format("the {} rotation of the capture is partial: {} of {} columns",
+                                      c.partial, c.columns_present, c.columns_expected)});
+  } else if (c.columns_present < c.columns_expected) {
+    f.warnings.push_back({"missing_columns", fmt::format("{} of {} columns present",
+                                                         c.columns_present, c.columns_expected)});
+  }
+  if (c.missing_packets > 0)
+    f.warnings.push_back({"missing_packets",
+                          fmt::format("{} packets missing inside the frame", c.missing_packets)});
+  if (c.out_of_order > 0)
+    f.warnings.push_back({"out_of_order_packets",
+                          fmt::format("{} packets arrived out of order", c.out_of_order)});
+  if (c.duplicate > 0)
+    f.warnings.push_back({"duplicate_packets",
+                          fmt::format("{} duplicate packets skipped", c.duplicate)});
+}
+
+SourceFrame to_source_frame(CaptureFrame frame, int64_t index, const SensorIdentity& sensor) {
+  nlohmann::ordered_json fields;
+  nlohmann::ordered_json s;
+  s["vendor"] = sensor.vendor;
+  s["model"] = sensor.model;
+  s["serial"] = sensor.serial.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(sensor.serial);
+  fields["sensor"] = std::move(s);
+  const Completeness& c = frame.completeness;
+  nlohmann::ordered_json comp;
+  comp["packets"] = c.packets;
+  comp["columns_expected"] = c.columns_expected;
+  comp["columns_present"] = c.columns_present;
+  comp["complete"] = c.partial.empty() && c.columns_present >= c.columns_expected &&
+                     c.missing_packets == 0;
+  comp["gaps"] = {{"missing_packets", c.missing_packets},
+                  {"out_of_order", c.out_of_order},
+                  {"duplicate", c.duplicate}};
+  comp["partial_rotation"] = c.partial.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(c.partial);
+  fields["completeness"] = std::move(comp);
+  SourceFrame out;
+  out.frame = std::move(frame.image);
+  out.frame_index = index;
+  out.timestamp = frame.timestamp;
+  out.record_fields = fields.dump();
+  out.warnings = std::move(frame.warnings);
+  return out;
+}
+
+}  // namespace lidarq::pcap

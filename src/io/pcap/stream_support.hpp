@@ -1,0 +1,25 @@
+#pragma once
+// What the Velodyne and Ouster streams share: the image geometry of a beam table, sensor time
+// from a clock that counts past the hour, and the warnings a frame's completeness gives.
+
+#include <span>
+#include <vector>
+
+#include "io/pcap/lidar_stream.hpp"
+
+namespace lidarq::pcap {
+
+/// A full-circle geometry of `cols` columns whose rows are the beams sorted highest first;
+/// `row_of_beam` (if given) gets each beam's row.
+ImageGeometry geometry_from_elevations(std::span<const double> elevation_deg, int cols,
+                                       std::vector<int>* row_of_beam);
+
+/// Seconds since the epoch of a clock reading `past_hour` seconds past some hour, taking the
+/// hour nearest to `near` (the arrival time).
+double time_past_hour(double past_hour, double near);
+
+/// Appends the warnings of `frame.completeness`: partial_rotation, missing_columns,
+/// missing_packets, out_of_order_packets, duplicate_packets.
+void add_completeness_warnings(CaptureFrame& frame);
+
+}  // namespace lidarq::pcap
