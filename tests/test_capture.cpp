@@ -1,0 +1,443 @@
+// Packet captures: real Ouster and Velodyne captures decoded into the native image (frame
+// counts, beam tables from the metadata, destaggering), and Velodyne packets built here from
+// the manuals' layouts, whose decoded pixels are checked against values computed in the test.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "io/pcap/udp_capture.hpp"
+#include "lidarq/frame_source.hpp"
+#include "support/test_env.hpp"
+
+namespace lidarq {
+namespace {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::json;
+
+fs::path scratch(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / "lidarq_test_capture";
+  fs::create_directories(dir);
+  return dir / name;
+}
+
+struct Read {
+  std::vector<SourceFrame> frames;
+  std::optional<Error> error;
+  std::string kind;
+};
+
+Read read_all(const std::string& path, SourceOptions options = {}) {
+  Read out;
+  auto source = open_frame_source(path, default_frame_setup(), options);
+  if (!source) {
+    out.error = source.error();
+    return out;
+  }
+  while (auto f = (*source)->next()) {
+    if (!*f) {
+      out.error = f->error();
+      break;
+    }
+    out.frames.push_back(std::move(**f));
+  }
+  out.kind = (*source)->kind();
+  return out;
+}
+
+const RangeImage& image_of(const SourceFrame& f) { return std::get<RangeImage>(f.frame); }
+Json fields_of(const SourceFrame& f) { return Json::parse(f.record_fields); }
+bool has_warning(const SourceFrame& f, const std::string& kind) {
+  return std::any_of(f.warnings.begin(), f.warnings.end(),
+                     [&](const FrameWarning& w) { return w.kind == kind; });
+}
+
+// ---- Ouster, real captures ------------------------------------------------------------------
+
+std::string ouster_dir() { return test::data_path("ouster_pcaps"); }
+
+TEST(OusterCapture, EveryCaptureGivesItsFramesWithTheMetadataBeams) {
+  if (!fs::is_directory(ouster_dir())) GTEST_SKIP() << "no " << ouster_dir();
+  // capture -> (metadata, frames): six captures, eight full frames.
+  const std::map<std::string, std::pair<std::string, int>> captures = {
+      {"OS-0-128-U1_v2.3.0_1024x10.pcap", {"OS-0-128-U1_v2.3.0_1024x10.json", 1}},
+      {"OS-0-32-U1_v2.2.0_1024x10.pcap", {"OS-0-32-U1_v2.2.0_1024x10.json", 1}},
+      {"OS-1-128_v2.3.0_1024x10_lb_n3.pcap", {"OS-1-128_v2.3.0_1024x10.json", 3}},
+      {"OS-1-32-G_v2.1.1_1024x10.pcap", {"OS-1-32-G_v2.1.1_1024x10.json", 1}},
+      {"OS-2-128-U1_v2.3.0_1024x10.pcap", {"OS-2-128-U1_v2.3.0_1024x10.json", 1}},
+      {"OS-2-32-U0_v2.0.0_1024x10.pcap", {"OS-2-32-U0_v2.0.0_1024x10.json", 1}},
+  };
+  int total = 0;
+  for (const auto& [pcap, expect] : captures) {
+    SCOPED_TRACE(pcap);
+    const Read r = read_all(ouster_dir() + "/" + pcap);
+    ASSERT_FALSE(r.error) << r.error->message;
+    EXPECT_EQ(r.kind, "ouster-pcap");
+    ASSERT_EQ(static_cast<int>(r.frames.size()), expect.second);
+    total += static_cast<int>(r.frames.size());
+    std::ifstream in(ouster_dir() + "/" + expect.first);
+    const Json meta = Json::parse(in);
+    std::vector<double> alt = meta["beam_altitude_angles"].get<std::vector<double>>();
+    std::sort(alt.begin(), alt.end(), std::greater<>());
+    for (std::size_t i = 0; i < r.frames.size(); ++i) {
+      const SourceFrame& f = r.frames[i];
+      EXPECT_EQ(f.frame_index, static_cast<int64_t>(i));
+      const RangeImage& im = image_of(f);
+      EXPECT_EQ(im.rows(), static_cast<int>(alt.size()));
+      EXPECT_EQ(im.cols(), 1024);
+      EXPECT_EQ(im.geometry.row_elevation_deg, alt) << "every row's elevation is its beam's";
+      const Json fields = fields_of(f);
+      EXPECT_EQ(fields["sensor"]["serial"], meta["prod_sn"]);
+      EXPECT_EQ(fields["sensor"]["model"], meta["prod_line"]);
+      EXPECT_EQ(fields["completeness"]["columns_present"], 1024);
+      EXPECT_EQ(fields["completeness"]["packets"], 64);
+      EXPECT_TRUE(f.warnings.empty());
+      const auto returns = std::count_if(im.range.begin(), im.range.end(), [](float v) { return v > 0; });
+      EXPECT_GT(returns, im.range.size() / 4) << "most pixels have a return";
+      EXPECT_TRUE(f.timestamp.has_value());
+    }
+  }
+  EXPECT_EQ(total, 8);
+}
+
+// Mean |range difference| of vertically adjacent pixels that both have a return, reading row u
+// at column v + sign * shift[u] (sign 1 undoes the destaggering).
+double roughness(const RangeImage& im, const std::vector<int>& shift, int sign) {
+  double sum = 0;
+  long n = 0;
+  const int w = im.cols();
+  auto at = [&](int u, int v) {
+    const int s = sign * shift[static_cast<std::size_t>(u)];
+    return im.range_at(u, ((v + s) % w + w) % w);
+  };
+  for (int u = 0; u + 1 < im.rows(); ++u) {
+    for (int v = 0; v < w; ++v) {
+      const float a = at(u, v), b = at(u + 1, v);
+      if (a > 0 && b > 0) {
+        sum += std::abs(a - b);
+        ++n;
+      }
+    }
+  }
+  return sum / static_cast<double>(n);
+}
+
+TEST(OusterCapture, DestaggeredImageIsContinuous) {
+  const std::string pcap = ouster_dir() + "/OS-1-128_v2.3.0_1024x10_lb_n3.pcap";
+  if (!fs::exists(pcap)) GTEST_SKIP() << "no " << pcap;
+  std::ifstream in(ouster_dir() + "/OS-1-128_v2.3.0_1024x10.json");
+  const Json meta = Json::parse(in);
+  const auto shift = meta["data_format"]["pixel_shift_by_row"].get<std::vector<int>>();
+  const Read r = read_all(pcap);
+  ASSERT_FALSE(r.error);
+  ASSERT_FALSE(r.frames.empty());
+  const RangeImage& im = image_of(r.frames[0]);
+  // Undoing the shift (reading column v + shift) gives back the staggered image.
+  const double destaggered = roughness(im, shift, 0);
+  const double staggered = roughness(im, shift, 1);
+  EXPECT_LT(destaggered * 2.0, staggered) << destaggered << " vs " << staggered;
+}
+
+TEST(OusterCapture, FragmentedAndReorderedDatagramsDecodeTheSame) {
+  const std::string pcap = ouster_dir() + "/OS-1-32-G_v2.1.1_1024x10.pcap";
+  if (!fs::exists(pcap)) GTEST_SKIP() << "no " << pcap;
+  auto reader = pcap::UdpCaptureReader::open(pcap);
+  ASSERT_TRUE(reader.ok());
+  std::vector<pcap::DatagramToWrite> datagrams;
+  while (true) {
+    auto d = reader->next();
+    ASSERT_TRUE(d.ok());
+    if (!d->has_value()) break;
+    datagrams.push_back({(*d)->time, (*d)->dst_port, (*d)->payload});
+  }
+  const fs::path out = scratch("fragmented.pcap");
+  // Fragments of 1500-byte IP packets, each datagram's last fragment first.
+  ASSERT_TRUE(pcap::write_udp_capture(out.string(), datagrams, 1500, true).ok());
+  SourceOptions options;
+  options.capture.meta = ouster_dir() + "/OS-1-32-G_v2.1.1_1024x10.json";
+  const Read a = read_all(pcap);
+  const Read b = read_all(out.string(), options);
+  ASSERT_FALSE(b.error) << b.error->message;
+  ASSERT_EQ(a.frames.size(), b.frames.size());
+  EXPECT_EQ(image_of(a.frames[0]).range, image_of(b.frames[0]).range);
+  EXPECT_EQ(image_of(a.frames[0]).intensity, image_of(b.frames[0]).intensity);
+}
+
+TEST(OusterCapture, MetadataOfAnotherSensorIsAnErrorNamingBoth) {
+  const std::string pcap = ouster_dir() + "/OS-2-128-U1_v2.3.0_1024x10.pcap";
+  if (!fs::exists(pcap)) GTEST_SKIP() << "no " << pcap;
+  SourceOptions options;
+  options.capture.meta = ouster_dir() + "/OS-0-32-U1_v2.2.0_1024x10.json";
+  const Read r = read_all(pcap, options);
+  ASSERT_TRUE(r.error);
+  EXPECT_NE(r.error->message.find("OS-2-128-U1_v2.3.0_1024x10.pcap"), std::string::npos);
+  EXPECT_NE(r.error->message.find("OS-0-32-U1_v2.2.0_1024x10.json"), std::string::npos);
+  EXPECT_NE(r.error->message.find("does not match"), std::string::npos) << r.error->message;
+}
+
+TEST(OusterCapture, TruncatedCaptureMarksItsLastFrame) {
+  const std::string pcap = ouster_dir() + "/OS-1-128_v2.3.0_1024x10_lb_n3.pcap";
+  if (!fs::exists(pcap)) GTEST_SKIP() << "no " << pcap;
+  const fs::path cut = scratch("OS-1-128_v2.3.0_1024x10_cut.pcap");
+  {
+    std::ifstream in(pcap, std::ios::binary);
+    std::vector<char> bytes((std::istreambuf_iterator<char>(in)), {});
+    bytes.resize(bytes.size() * 5 / 6 + 7);  // mid-record
+    std::ofstream(cut, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  }
+  SourceOptions options;
+  options.capture.meta = ouster_dir() + "/OS-1-128_v2.3.0_1024x10.json";
+  const Read r = read_all(cut.string(), options);
+  ASSERT_FALSE(r.error) << r.error->message;
+  ASSERT_EQ(r.frames.size(), 3u);
+  EXPECT_TRUE(r.frames[0].warnings.empty());
+  const SourceFrame& last = r.frames.back();
+  EXPECT_TRUE(has_warning(last, "truncated_capture"));
+  EXPECT_EQ(fields_of(last)["completeness"]["partial_rotation"], "last");
+  EXPECT_LT(fields_of(last)["completeness"]["columns_present"].get<int>(), 1024);
+}
+
+// ---- Velodyne, the real partial HDL-32E capture ----------------------------------------------
+
+TEST(VelodyneCapture, PartialHdl32eIsTwoMarkedFramesOnTheManualsBeams) {
+  const std::string pcap = test::data_path("velodyne_pcaps/hdl32e_partial.pcap");
+  if (!fs::exists(pcap)) GTEST_SKIP() << "no " << pcap;
+  const Read r = read_all(pcap);
+  ASSERT_FALSE(r.error) << r.error->message;
+  EXPECT_EQ(r.kind, "velodyne-pcap");
+  ASSERT_EQ(r.frames.size(), 2u);
+  EXPECT_EQ(fields_of(r.frames[0])["completeness"]["partial_rotation"], "first");
+  EXPECT_EQ(fields_of(r.frames[1])["completeness"]["partial_rotation"], "last");
+  EXPECT_EQ(fields_of(r.frames[0])["sensor"]["model"], "HDL-32E");
+  for (const auto& f : r.frames) {
+    EXPECT_TRUE(has_warning(f, "partial_rotation"));
+    EXPECT_FALSE(has_warning(f, "sensor_model_mismatch"));
+    const RangeImage& im = image_of(f);
+    ASSERT_EQ(im.rows(), 32);
+    // The manual: beams every 4/3 deg from -30.67 to +10.67, row 0 the highest.
+    for (int u = 0; u < 32; ++u)
+      EXPECT_NEAR(im.geometry.row_elevation_deg[u], 10.67 - u * (41.34 / 31), 0.01);
+  }
+}
+
+// ---- Velodyne packets built from the manuals' layout -----------------------------------------
+
+constexpr double kVlp16Block_us = 2 * 55.296;
+constexpr double kHdl32Block_us = 46.08;
+
+struct Built {
+  std::vector<pcap::DatagramToWrite> datagrams;
+};
+
+// The distance count of laser `laser` in the firing `firing` (global), a function the test
+// knows: decoded ranges are checked against it.
+uint16_t distance_of(int laser, long firing, int which = 0) {
+  return static_cast<uint16_t>(500 + 37 * laser + (firing % 50) * 3 + which * 211);
+}
+uint8_t reflectivity_of(int laser, long firing) {
+  return static_cast<uint8_t>((laser * 7 + firing) % 256);
+}
+
+void put16(std::vector<uint8_t>& p, std::size_t at, uint16_t v) {
+  p[at] = static_cast<uint8_t>(v);
+  p[at + 1] = static_cast<uint8_t>(v >> 8);
+}
+
+// `packets` packets of a model with `lasers` per firing and `firings` per block, starting at
+// azimuth 0 and turning `block_step` hundredths of a degree per used block.
+std::vector<pcap::DatagramToWrite> velodyne_packets(int packets, int lasers, int firings,
+                                                    int block_step, double block_us, uint8_t id,
+                                                    uint8_t mode = 0x37) {
+  std::vector<pcap::DatagramToWrite> out;
+  const bool dual = mode == 0x39;
+  const int used = dual ? 6 : 12;
+  long block_index = 0;
+  for (int k = 0; k < packets; ++k) {
+    std::vector<uint8_t> p(1206, 0);
+    for (int b = 0; b < 12; ++b) {
+      const long used_block = block_index + (dual ? b / 2 : b);
+      const std::size_t at = static_cast<std::size_t>(b) * 100;
+      p[at] = 0xff;
+      p[at + 1] = 0xee;
+      put16(p, at + 2, static_cast<uint16_t>((used_block * block_step) % 36000));
+      for (int f = 0; f < firings; ++f) {
+        for (int l = 0; l < lasers; ++l) {
+          const long firing = used_block * firings + f;
+          const std::size_t ch = at + 4 + 3 * static_cast<std::size_t>(f * lasers + l);
+          put16(p, ch, distance_of(l, firing, dual ? b % 2 : 0));
+          p[ch + 2] = reflectivity_of(l, firing);
+        }
+      }
+    }
+    block_index += used;
+    const auto stamp = static_cast<uint32_t>(k * used * block_us);
+    for (int i = 0; i < 4; ++i) p[1200 + i] = static_cast<uint8_t>(stamp >> (8 * i));
+    p[1204] = mode;
+    p[1205] = id;
+    out.push_back({1700000000.0 + stamp * 1e-6, 2368, std::move(p)});
+  }
+  return out;
+}
+
+std::string write(const std::string& name, const std::vector<pcap::DatagramToWrite>& d) {
+  const fs::path path = scratch(name);
+  EXPECT_TRUE(pcap::write_udp_capture(path.string(), d).ok());
+  return path.string();
+}
+
+// VLP-16 manual: laser l fires at -15 + l degrees (l even) or l degrees (l odd).
+double vlp16_elevation(int l) { return l % 2 == 0 ? -15.0 + l : l; }
+
+TEST(VelodyneCapture, Vlp16FullRotationsDecodeToTheBuiltPixels) {
+  // 600 rpm: 0.4 deg per block, two firings of 0.2 deg; 75 packets per rotation.
+  const auto packets = velodyne_packets(2 * 75 + 10, 16, 2, 40, kVlp16Block_us, 0x22);
+  const Read r = read_all(write("vlp16.pcap", packets));
+  ASSERT_FALSE(r.error) << r.error->message;
+  ASSERT_EQ(r.frames.size(), 3u);
+  const int firings_per_rotation = 1800;
+  const int cols = (firings_per_rotation + 63) / 64 * 64;  // the default cell's 64 columns
+  for (int k = 0; k < 2; ++k) {
+    SCOPED_TRACE(k);
+    const SourceFrame& f = r.frames[static_cast<std::size_t>(k)];
+    EXPECT_TRUE(f.warnings.empty()) << f.warnings.front().message;
+    const Json c = fields_of(f)["completeness"];
+    EXPECT_EQ(c["columns_expected"], firings_per_rotation);
+    EXPECT_EQ(c["columns_present"], firings_per_rotation);
+    EXPECT_EQ(c["complete"], true);
+    EXPECT_EQ(fields_of(f)["sensor"]["model"], "VLP-16");
+    const RangeImage& im = image_of(f);
+    ASSERT_EQ(im.rows(), 16);
+    ASSERT_EQ(im.cols(), cols);
+    long mismatches = 0;
+    for (long i = 0; i < firings_per_rotation; ++i) {
+      const long firing = k * firings_per_rotation + i;
+      const double az = static_cast<double>(firing * 20 % 36000) / 100.0;
+      const int col = static_cast<int>(az * cols / 360.0);
+      for (int l = 0; l < 16; ++l) {
+        const int row = static_cast<int>((15.0 - vlp16_elevation(l)) / 2.0);
+        ASSERT_EQ(im.geometry.row_elevation_deg[row], vlp16_elevation(l));
+        if (im.range_at(row, col) != static_cast<float>(distance_of(l, firing) * 0.002) ||
+            im.intensity_at(row, col) != reflectivity_of(l, firing))
+          ++mismatches;
+      }
+    }
+    EXPECT_EQ(mismatches, 0);
+  }
+  EXPECT_EQ(fields_of(r.frames[2])["completeness"]["partial_rotation"], "last");
+  EXPECT_NEAR(*r.frames[1].timestamp - *r.frames[0].timestamp, 75 * 12 * kVlp16Block_us * 1e-6, 1e-6);
+}
+
+TEST(VelodyneCapture, DroppedPacketIsCountedAndItsColumnsMissing) {
+  auto packets = velodyne_packets(75 + 10, 16, 2, 40, kVlp16Block_us, 0x22);
+  packets.erase(packets.begin() + 30);
+  const Read r = read_all(write("vlp16_drop.pcap", packets));
+  ASSERT_FALSE(r.error);
+  ASSERT_GE(r.frames.size(), 1u);
+  const Json c = fields_of(r.frames[0])["completeness"];
+  EXPECT_EQ(c["gaps"]["missing_packets"], 1);
+  EXPECT_EQ(c["columns_present"], 1800 - 24);
+  EXPECT_TRUE(has_warning(r.frames[0], "missing_packets"));
+}
+
+TEST(VelodyneCapture, ProductIdThatDisagreesWithTheTimingFollowsTheTiming) {
+  // HDL-32E timing (1808 packets/s), but the product-ID byte says VLP-16.
+  const auto packets = velodyne_packets(120, 32, 1, 17, kHdl32Block_us, 0x22);
+  const Read r = read_all(write("hdl32_as_vlp16.pcap", packets));
+  ASSERT_FALSE(r.error) << r.error->message;
+  ASSERT_FALSE(r.frames.empty());
+  EXPECT_EQ(image_of(r.frames[0]).rows(), 32);
+  EXPECT_EQ(fields_of(r.frames[0])["sensor"]["model"], "HDL-32E");
+  EXPECT_TRUE(has_warning(r.frames[0], "sensor_model_mismatch"));
+  // --sensor decides.
+  SourceOptions options;
+  options.capture.sensor = "vlp16";
+  const Read forced = read_all(write("hdl32_as_vlp16.pcap", packets), options);
+  ASSERT_FALSE(forced.error);
+  EXPECT_EQ(image_of(forced.frames[0]).rows(), 16);
+  EXPECT_FALSE(has_warning(forced.frames[0], "sensor_model_mismatch"));
+}
+
+TEST(VelodyneCapture, Vlp32cLasersAreShiftedByTheirAzimuthOffsets) {
+  // VLP-32C manual: 0.2 deg per block at 600 rpm; azimuth offsets of +-1.4 / +-4.2 deg.
+  const double offsets[32] = {-1.4, 4.2, -1.4, 1.4, -1.4, 1.4, -4.2, 1.4, -1.4, 4.2, -1.4,
+                              1.4,  -4.2, 1.4, -4.2, 1.4, -1.4, 4.2, -1.4, 4.2, -4.2, 1.4,
+                              -1.4, 1.4, -1.4, 1.4, -1.4, 4.2, -4.2, 1.4, -1.4, 1.4};
+  const auto packets = velodyne_packets(160, 32, 1, 20, 55.296, 0x28);
+  const Read r = read_all(write("vlp32c.pcap", packets));
+  ASSERT_FALSE(r.error) << r.error->message;
+  ASSERT_GE(r.frames.size(), 1u);
+  const RangeImage& im = image_of(r.frames[0]);
+  ASSERT_EQ(im.rows(), 32);
+  EXPECT_EQ(fields_of(r.frames[0])["completeness"]["columns_expected"], 1800);
+  const int cols = im.cols();
+  // Firing 900 (azimuth 180): laser 1 (elevation -1, offset +4.2) lands 21 columns on.
+  for (int l : {0, 1, 6, 29}) {
+    const double az = 180.0 + offsets[l];
+    const int col = static_cast<int>(az * cols / 360.0);
+    const auto& table = im.geometry.row_elevation_deg;
+    const double el[32] = {-25.0,  -1.0,  -1.667, -15.639, -11.31, 0.0,   -0.667, -8.843,
+                           -7.254, 0.333, -0.333, -6.148,  -5.333, 1.333, 0.667,  -4.0,
+                           -4.667, 1.667, 1.0,    -3.667,  -3.333, 3.333, 2.333,  -2.667,
+                           -3.0,   7.0,   4.667,  -2.333,  -2.0,   15.0,  10.333, -1.333};
+    const int row = static_cast<int>(std::find(table.begin(), table.end(), el[l]) - table.begin());
+    ASSERT_LT(row, 32);
+    EXPECT_FLOAT_EQ(im.range_at(row, col), static_cast<float>(distance_of(l, 900) * 0.004)) << l;
+  }
+}
+
+TEST(VelodyneCapture, DualReturnsPickTheAskedReturn) {
+  const auto packets = velodyne_packets(100, 16, 2, 40, kVlp16Block_us, 0x22, 0x39);
+  const std::string path = write("vlp16_dual.pcap", packets);
+  for (auto [choice, which] : {std::pair{ReturnChoice::strongest, 1}, std::pair{ReturnChoice::last, 0},
+                               std::pair{ReturnChoice::nearest, 0}}) {
+    SourceOptions options;
+    options.capture.return_choice = choice;
+    const Read r = read_all(path, options);
+    ASSERT_FALSE(r.error) << r.error->message;
+    ASSERT_FALSE(r.frames.empty());
+    const RangeImage& im = image_of(r.frames[0]);
+    EXPECT_EQ(fields_of(r.frames[0])["sensor"]["model"], "VLP-16");
+    // Firing 10 (azimuth 2 deg), laser 3 (elevation 3, row 6): block pair 5.
+    const int col = static_cast<int>(2.0 * im.cols() / 360.0);
+    EXPECT_FLOAT_EQ(im.range_at(6, col), static_cast<float>(distance_of(3, 10, which) * 0.002));
+  }
+}
+
+// ---- Bad input ----------------------------------------------------------------------------
+
+TEST(CaptureErrors, EachBadInputIsOneLineNamingTheFile) {
+  const fs::path corrupt = scratch("corrupt.pcap");
+  std::ofstream(corrupt, std::ios::binary) << "this is not a capture at all, not even close";
+  const Read a = read_all(corrupt.string());
+  ASSERT_TRUE(a.error);
+  EXPECT_NE(a.error->message.find("corrupt.pcap"), std::string::npos) << a.error->message;
+
+  // Only position packets (port 8308).
+  std::vector<pcap::DatagramToWrite> gps(3, {1.0, 8308, std::vector<uint8_t>(512, 0x24)});
+  const Read b = read_all(write("gps_only.pcap", gps));
+  ASSERT_TRUE(b.error);
+  EXPECT_NE(b.error->message.find("no Velodyne or Ouster packets on port 2368; saw ports 8308 (3)"),
+            std::string::npos)
+      << b.error->message;
+
+  const Read c = read_all(write("unknown_id.pcap", velodyne_packets(30, 16, 2, 40, kVlp16Block_us, 0x99)));
+  ASSERT_TRUE(c.error);
+  EXPECT_NE(c.error->message.find("unknown Velodyne product ID 0x99"), std::string::npos)
+      << c.error->message;
+  EXPECT_NE(c.error->message.find("unknown_id.pcap"), std::string::npos);
+  for (const Read* r : {&a, &b, &c}) EXPECT_EQ(r->error->message.find('\n'), std::string::npos);
+}
+
+}  // namespace
+}  // namespace lidarq
