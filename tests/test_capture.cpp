@@ -439,5 +439,88 @@ TEST(CaptureErrors, EachBadInputIsOneLineNamingTheFile) {
   for (const Read* r : {&a, &b, &c}) EXPECT_EQ(r->error->message.find('\n'), std::string::npos);
 }
 
+
+// ---- The CLI: one record per frame, resume by frame_index, render --frame -----------------
+
+std::vector<Json> lines(const std::string& text) {
+  std::vector<Json> out;
+  std::size_t a = 0;
+  while (a < text.size()) {
+    const std::size_t b = text.find('\n', a);
+    const std::string line = text.substr(a, b == std::string::npos ? std::string::npos : b - a);
+    if (!line.empty()) out.push_back(Json::parse(line));
+    if (b == std::string::npos) break;
+    a = b + 1;
+  }
+  return out;
+}
+
+TEST(CaptureCli, ScoreGivesOneRecordPerFrameAndGoesOnPastABadCapture) {
+  const auto packets = velodyne_packets(2 * 75 + 10, 16, 2, 40, kVlp16Block_us, 0x22);
+  const std::string good = write("cli_vlp16.pcap", packets);
+  const fs::path bad = scratch("cli_bad.pcap");
+  std::ofstream(bad, std::ios::binary) << "not a capture";
+  const auto r = test::run_cli("score --backend cpu " + bad.string() + " " + good);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  const auto records = lines(r.out);
+  ASSERT_EQ(records.size(), 4u) << r.out;
+  EXPECT_EQ(records[0]["status"], "error");
+  EXPECT_NE(records[0]["error"].get<std::string>().find("cli_bad.pcap"), std::string::npos);
+  for (int k = 0; k < 3; ++k) {
+    const Json& rec = records[static_cast<std::size_t>(k + 1)];
+    EXPECT_EQ(rec["status"], "ok");
+    EXPECT_EQ(rec["frame_index"], k);
+    EXPECT_TRUE(rec["timestamp"].is_number());
+    EXPECT_EQ(rec["sensor"]["model"], "VLP-16");
+    EXPECT_EQ(rec["grid"]["rows"], 4);  // 16 beams in cells of 4 rows
+    EXPECT_TRUE(rec["warnings"].is_array());
+  }
+  EXPECT_EQ(records[3]["completeness"]["partial_rotation"], "last");
+  EXPECT_EQ(records[3]["warnings"][0]["kind"], "partial_rotation");
+  // One line on stderr for the bad capture.
+  EXPECT_NE(r.err.find("cli_bad.pcap"), std::string::npos);
+}
+
+TEST(CaptureCli, ScanResumesByFrameIndex) {
+  const auto packets = velodyne_packets(2 * 75 + 10, 16, 2, 40, kVlp16Block_us, 0x22);
+  const fs::path dir = scratch("scan_dir");
+  fs::create_directories(dir);
+  pcap::write_udp_capture((dir / "a.pcap").string(), packets);
+  const fs::path out = scratch("scan_out.jsonl");
+  fs::remove(out);
+  const auto first = test::run_cli("scan --backend cpu --output " + out.string() + " " + dir.string());
+  ASSERT_EQ(first.exit_code, 0) << first.err;
+  std::string text;
+  {
+    std::ifstream in(out);
+    text.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const auto all = lines(text);
+  ASSERT_EQ(all.size(), 3u);
+  // Keep the first record only, then resume: frames 1 and 2 come back, frame 0 is not redone.
+  std::ofstream(out, std::ios::trunc) << text.substr(0, text.find('\n') + 1);
+  const auto resumed = test::run_cli("scan --backend cpu --resume --output " + out.string() + " " + dir.string());
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  std::ifstream in(out);
+  const auto after = lines(std::string(std::istreambuf_iterator<char>(in), {}));
+  ASSERT_EQ(after.size(), 3u);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(after[static_cast<std::size_t>(k)]["frame_index"], k);
+    EXPECT_EQ(after[static_cast<std::size_t>(k)]["score"], all[static_cast<std::size_t>(k)]["score"]);
+  }
+}
+
+TEST(CaptureCli, RenderDrawsFrameKAndRefusesOnePastTheEnd) {
+  const auto packets = velodyne_packets(2 * 75 + 10, 16, 2, 40, kVlp16Block_us, 0x22);
+  const std::string path = write("render_vlp16.pcap", packets);
+  const fs::path png = scratch("frame1.png");
+  const auto ok = test::run_cli("render --backend cpu --frame 1 --out " + png.string() + " " + path);
+  EXPECT_EQ(ok.exit_code, 0) << ok.err;
+  EXPECT_TRUE(fs::exists(png));
+  const auto past = test::run_cli("render --backend cpu --frame 3 --out " + png.string() + " " + path);
+  EXPECT_EQ(past.exit_code, 1);
+  EXPECT_NE(past.err.find("has 3 frames"), std::string::npos) << past.err;
+}
+
 }  // namespace
 }  // namespace lidarq

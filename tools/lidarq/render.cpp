@@ -11,6 +11,7 @@
 
 #include "commands.hpp"
 #include "frame_loader.hpp"
+#include "source_frames.hpp"
 #include "lidarq/plot.hpp"
 
 namespace lidarq::cli {
@@ -32,6 +33,8 @@ struct RenderOptions {
   std::string colormap = "viridis";
   double threshold = 0.2;
   int scale = 4;
+  int64_t frame_index = 0;
+  SourceCli sources;
   std::string file;
 };
 
@@ -76,8 +79,17 @@ int run_render(RenderOptions& o) {
   if (!setup) return usage_error(setup.error().message);
   if (o.scale < 1 || o.scale > 64) return usage_error("--scale must be 1..64");
   if (!std::isfinite(o.threshold)) return usage_error("--threshold must be a number");
+  auto sources = source_options(o.sources, o.scoring.setup);
+  if (!sources) return usage_error(sources.error().message);
+  if (o.frame_index > 0 && !is_container_file(o.file))
+    return usage_error("--frame: " + o.file + " holds one frame (frame 0)");
   return run_with_scorer(o.scoring.backend, [&](Scorer& scorer) {
-    auto frame = load_frame(o.file, *setup);
+    // Frame K of a capture or bag; a plain file's only frame.
+    Result<SetupFrame> frame = Error{};
+    for_each_frame(o.file, *setup, *sources, o.frame_index, [&](InputFrame& f) {
+      frame = std::move(f.image);
+      return false;
+    });
     if (!frame) return failed(frame.error().message);
     auto scored = scorer.score(frame->image, setup->metric);
     if (!scored) return failed(scored.error().with_context(o.file).message);
@@ -108,7 +120,8 @@ int run_render(RenderOptions& o) {
     const std::string score = scored->score ? fmt::format("{:.4f}", *scored->score)
                                             : std::string("null (") + to_string(scored->status) + ")";
     plot::fill_rect(pic, 0, 0, pic.width, kHeader, kHeaderBg);
-    plot::draw_text(pic, 6, 6, fmt::format("{}   score {}   {} {}", std::filesystem::path(o.file).filename().string(),
+    plot::draw_text(pic, 6, 6, fmt::format("{}{}   score {}   {} {}", std::filesystem::path(o.file).filename().string(),
+                                            is_container_file(o.file) ? fmt::format(" #{}", o.frame_index) : "",
                                             score, o.color, o.colormap), kHeaderText, kTextScale);
     plot::draw_text(pic, 6, 6 + 22,
                     fmt::format("I < {:g} outlined: {} of {} occupied cells ({}x{} grid of {}x{})",
@@ -140,7 +153,13 @@ Command add_render_command(CLI::App& parent) {
                   "Outline the occupied cells whose Moran's I is below this (default 0.2)")
       ->group("Output");
   app->add_option("--scale", o->scale, "Pixels per image row (default 4)")->group("Output");
-  app->add_option("FRAME", o->file, "The frame to draw")->required();
+  app->add_option("--frame", o->frame_index,
+                  "Which frame of a capture or bag to draw (0-based; default 0)")
+      ->check(CLI::NonNegativeNumber)
+      ->group("Input");
+  add_source_options(*app, o->sources);
+  app->add_option("FRAME", o->file, "The frame to draw (a frame file, or a capture with --frame)")
+      ->required();
   app->footer(fmt::format(
       "The picture is COLS pixels wide and {} + ROWS*SCALE tall: a {}-pixel header (file, "
       "score, counts), then one pixel per column and SCALE per row. No-return pixels are "

@@ -21,6 +21,7 @@
 #include "scan_prefetch.hpp"
 #include "scan_progress.hpp"
 #include "scan_report.hpp"
+#include "source_frames.hpp"
 
 namespace lidarq::cli {
 
@@ -28,6 +29,7 @@ namespace {
 
 struct ScanOptions {
   ScoringOptions scoring;
+  SourceCli sources;
   std::vector<std::string> inputs;
   std::string files_from;
   bool recursive = false;
@@ -110,6 +112,7 @@ struct Plan {
   Json setup_json;  // every record's "setup"; --resume checks the file's against it
   std::vector<ScanInput> sequence;
   std::optional<double> threshold;
+  SourceOptions sources;
 };
 
 // The record of one frame: source, index, timestamp, then the rest as `lidarq score` has it.
@@ -167,6 +170,9 @@ Result<Plan> make_plan(ScanOptions& o) {
   plan.setup = std::move(setup).value();
   plan.setup_json = setup_json(plan.setup);
   if (given(*o.scoring.setup.app, "--threshold")) plan.threshold = o.threshold;
+  auto sources = source_options(o.sources, o.scoring.setup);
+  if (!sources) return sources.error();
+  plan.sources = std::move(sources).value();
   return plan;
 }
 
@@ -236,11 +242,18 @@ int run_scan(ScanOptions& o) {
   if (!opened) return opened.error().code == Errc::invalid_argument ? usage_error(opened.error().message)
                                                                      : fail_run(opened.error());
   ScanJournal journal = std::move(opened).value();
+  // Done: plain files by source, frames of a capture or bag by source and frame_index.
   std::set<std::string> done;
-  for (const auto& r : records) done.insert(r.value("source", ""));
+  std::set<std::pair<std::string, int64_t>> done_frames;
+  for (const auto& r : records) {
+    if (r.contains("frame_index") && r["frame_index"].is_number_integer())
+      done_frames.emplace(r.value("source", ""), r["frame_index"].get<int64_t>());
+    else
+      done.insert(r.value("source", ""));
+  }
   std::vector<ScanInput> todo;
   for (const auto& s : plan.sequence)
-    if (!done.count(s.path)) todo.push_back(s);
+    if (is_container_file(s.path) || !done.count(s.path)) todo.push_back(s);
   if (o.resume)
     std::cerr << fmt::format("lidarq: scan: resuming {}: {} frames done, {} to go\n", o.output,
                              plan.sequence.size() - todo.size(), todo.size());
@@ -265,6 +278,27 @@ int run_scan(ScanOptions& o) {
       const auto t1 = Clock::now();
       waited += t1 - t0;
       if (!next) break;
+      if (is_container_file(next->input->path)) {
+        // Its frames one by one, each its own record; --resume skips the ones in the output.
+        Status appended;
+        for_each_frame(next->input->path, plan.setup, plan.sources, 0, [&](InputFrame& f) {
+          if (done_frames.count({next->input->path, f.frame_index})) return g_signal == 0;
+          Prefetched p{next->input, std::move(f.image)};
+          auto body = score_frame(p, plan, scorer, o.cells);
+          if (!body) std::cerr << "lidarq: " << body.error().message << '\n';
+          Json record = sequence_record(
+              *next->input, body ? *body : error_record(next->input->path, body.error(),
+                                                        &plan.setup_json, &scorer.choice()));
+          add_source_fields(record, f);
+          appended = journal.append(record);
+          if (!appended) return false;
+          records.push_back(std::move(record));
+          return g_signal == 0;
+        });
+        if (!appended) return fail_run(appended.error());
+        progress.frame_done();
+        continue;
+      }
       auto body = score_frame(*next, plan, scorer, o.cells);
       scoring += Clock::now() - t1;
       ++scored;
@@ -308,6 +342,7 @@ Command add_scan_command(CLI::App& parent) {
       "scan", "Score a recorded sequence (directories, files, a list), resumably, into JSON Lines");
   app->footer(kFooter);
   add_scoring_options(*app, o->scoring);
+  add_source_options(*app, o->sources);
   const char* in = "Sequence";
   app->add_option("--files-from", o->files_from, "Also the frames listed in FILE, one per line ('-': stdin)")
       ->group(in);
@@ -338,7 +373,8 @@ Command add_scan_command(CLI::App& parent) {
       ->group(out);
   app->add_flag("--cells", o->cells, "Include the per-cell arrays in each record")->group(out);
   app->add_option("INPUT", o->inputs,
-                  "Directories (their frame files, sorted by name) and frame files");
+                  "Directories (their frame files and captures, sorted by name), frame files and "
+                  "captures (.pcap, .pcapng: one record per frame, resumed by frame_index)");
   return {app, [o] { return run_scan(*o); }};
 }
 

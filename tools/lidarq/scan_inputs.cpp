@@ -1,5 +1,7 @@
 #include "scan_inputs.hpp"
 
+#include "lidarq/frame_source.hpp"
+
 #include <algorithm>
 #include <charconv>
 #include <filesystem>
@@ -47,7 +49,7 @@ Status add_directory(const fs::path& dir, bool recursive, std::vector<std::strin
 bool is_frame_file(const std::string& path) {
   const std::string ext = lower(fs::path(path).extension().string());
   return ext == ".bin" || ext == ".csv" || ext == ".txt" || ext == ".pcd" || ext == ".ply" ||
-         ext == ".npy";
+         ext == ".npy" || is_container_file(path);  // captures and bags: many frames each
 }
 
 Result<std::vector<std::string>> expand_inputs(const std::vector<std::string>& args,

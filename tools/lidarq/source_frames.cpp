@@ -2,6 +2,8 @@
 
 #include <variant>
 
+#include <fmt/format.h>
+
 #include "lidarq/labels.hpp"
 
 namespace lidarq::cli {
@@ -94,7 +96,9 @@ void for_each_frame(const std::string& path, const FrameSetup& setup,
       return;
     }
   }
+  bool any = false;
   while (auto next = s.next()) {
+    any = true;
     InputFrame f;
     f.container = container;
     if (!*next) {
@@ -112,6 +116,15 @@ void for_each_frame(const std::string& path, const FrameSetup& setup,
     f.warnings = std::move(sf.warnings);
     f.image = to_image(std::move(sf.frame), setup, path, container);
     if (!body(f)) return;
+  }
+  if (!any && first > 0) {  // skip_to stopped exactly at the end
+    InputFrame f;
+    f.container = container;
+    f.frame_index = first;
+    f.image = fail(Errc::invalid_argument,
+                   fmt::format("frame {} is past the end (the source has {} frames)", first, first))
+                  .with_context(path);
+    body(f);
   }
 }
 
