@@ -13,6 +13,7 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "source_frames.hpp"
 #include "frame_loader.hpp"
 
 namespace lidarq::cli {
@@ -21,6 +22,7 @@ namespace {
 
 struct CalibrateOptions {
   FrameInputOptions inputs;
+  SourceCli sources;
   std::string out;
   bool json = false;
   std::vector<std::string> files;
@@ -131,13 +133,16 @@ int run_calibrate(CalibrateOptions& o) {
   std::vector<double> frame_means, cell_means;
   Json frames = Json::array();
   int errors = 0;
+  auto sources = source_options(o.sources, o.inputs.setup);
+  if (!sources) return usage_error(sources.error().message);
   for (const auto& path : o.files) {
-    auto frame = load_frame(path, *setup);
+    for_each_frame(path, *setup, *sources, 0, [&](InputFrame& input) {
+    Result<SetupFrame>& frame = input.image;
     Result<FrameScore> scored = frame ? scorer->score(frame->image, setup->metric) : frame.error();
     if (!scored) {
       ++errors;
       std::cerr << "lidarq: " << scored.error().with_context(path).message << '\n';
-      continue;
+      return true;
     }
     double sum = 0;
     std::size_t n = 0;
@@ -148,7 +153,7 @@ int run_calibrate(CalibrateOptions& o) {
       }
     if (n == 0) {
       std::cerr << "lidarq: " << quote_bytes(path) << ": no returns; not used for calibration\n";
-      continue;
+      return true;
     }
     frame_means.push_back(sum / static_cast<double>(n));
     std::vector<double> cells;
@@ -156,8 +161,12 @@ int run_calibrate(CalibrateOptions& o) {
       if (std::isfinite(m)) cells.push_back(m);
     cell_means.insert(cell_means.end(), cells.begin(), cells.end());
     const Summary cs = summarize(cells);
-    frames.push_back({{"source", path}, {"mean_intensity", frame_means.back()}, {"pixels", n},
-                      {"cells_occupied", cells.size()}, {"cell_mean_median", cs.median}});
+    Json entry = {{"source", path}, {"mean_intensity", frame_means.back()}, {"pixels", n},
+                  {"cells_occupied", cells.size()}, {"cell_mean_median", cs.median}};
+    if (input.container) entry["frame_index"] = input.frame_index;
+    frames.push_back(std::move(entry));
+    return true;
+    });
   }
   if (frame_means.empty()) return failed("no frame could be used for calibration");
   const Summary fs = summarize(frame_means), cs = summarize(cell_means);
@@ -199,13 +208,14 @@ Command add_calibrate_command(CLI::App& parent) {
   CLI::App* app = parent.add_subcommand(
       "calibrate", "Reference intensity (gamma-ref) from nominal frames, as a config file");
   add_frame_input_options(*app, o->inputs);
+  add_source_options(*app, o->sources);
   app->add_option("--out", o->out,
                   "Write a config (.toml or .json) for score/scan/lidarq-monitor-replay "
                   "--config: gamma-ref, the sensor and cell in force, and the frame options "
                   "given here")
       ->group("Output");
   app->add_flag("--json", o->json, "Print the statistics as JSON")->group("Output");
-  app->add_option("FILE", o->files, "Nominal frames (clear weather, working sensor)")->required();
+  app->add_option("FILE", o->files, "Nominal frames (clear weather, working sensor); a capture gives all its frames")->required();
   app->footer("Statistics: per frame the mean intensity of pixels with a return and each "
               "cell's mean; across frames median, MAD, p5/p25/p75/p95 of both. gamma-ref is "
               "the median cell mean. Exit status: 0 ok, 1 a file failed (the others are still "

@@ -21,5 +21,9 @@ Command add_calibrate_command(CLI::App& parent);
 Command add_devices_command(CLI::App& parent);
 /// `lidarq validate`: Vulkan scores against the reference, with a verdict (validate.cpp).
 Command add_validate_command(CLI::App& parent);
+/// `lidarq monitor --udp`: a live sensor stream through the health monitor.
+Command add_monitor_command(CLI::App& parent);
+/// `lidarq replay-udp`: a capture sent over UDP as a live sensor.
+Command add_replay_udp_command(CLI::App& parent);
 
 }  // namespace lidarq::cli

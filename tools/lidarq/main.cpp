@@ -19,7 +19,8 @@ int main(int argc, char** argv) {
                                          add_demo_command(app),
                                          add_simulate_command(app),
                                          add_render_command(app), add_calibrate_command(app),
-                                         add_devices_command(app), add_validate_command(app)};
+                                         add_devices_command(app), add_validate_command(app),
+                                         add_monitor_command(app), add_replay_udp_command(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

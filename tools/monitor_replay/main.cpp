@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <chrono>
 #include <iostream>
 #include <thread>
@@ -12,6 +13,7 @@
 
 #include "frame_list.hpp"
 #include "lidarq/frame_setup.hpp"
+#include "lidarq/frame_source.hpp"
 #include "lidarq/io.hpp"
 #include "lidarq/monitor.hpp"
 #include "lidarq/quote_bytes.hpp"
@@ -29,6 +31,8 @@ struct Options {
   std::string ext;
   std::string timestamps;
   double rate_hz = 10.0;
+  int port = 0;      // captures: --port
+  std::string meta;  // captures: --meta
   cli::SetupCli setup;  // the frame options, as `lidarq scan` takes them
   std::string backend = "auto";
   std::string fallback = "cpu";
@@ -128,12 +132,29 @@ int run(CLI::App& app, Options& o) {
     std::cerr << kName << ": " << options.error().message << '\n';
     return 2;
   }
-  auto frames = replay::list_frames(o.dir, o.ext, o.timestamps, o.rate_hz);
+  const FrameSetup setup = options->setup;
+  // A capture or bag is read as it is replayed (its frames are named NAME#K); a directory is
+  // listed up front.
+  std::unique_ptr<FrameSource> source;
+  Result<std::vector<replay::TimedFrame>> frames = std::vector<replay::TimedFrame>{};
+  if (is_container_file(o.dir)) {
+    SourceOptions so;
+    so.capture.port = o.port;
+    so.capture.meta = o.meta;
+    if (auto it = o.setup.values.find("sensor"); it != o.setup.values.end()) so.capture.sensor = it->second;
+    auto opened = open_frame_source(o.dir, setup, so);
+    if (!opened) {
+      std::cerr << kName << ": " << opened.error().message << '\n';
+      return 2;
+    }
+    source = std::move(opened).value();
+  } else {
+    frames = replay::list_frames(o.dir, o.ext, o.timestamps, o.rate_hz);
+  }
   if (!frames) {
     std::cerr << kName << ": " << frames.error().message << '\n';
     return 2;
   }
-  const FrameSetup setup = options->setup;
   auto monitor = Monitor::create(std::move(options).value());
   if (!monitor) {
     std::cerr << kName << ": " << monitor.error().message << '\n';
@@ -150,10 +171,40 @@ int run(CLI::App& app, Options& o) {
 
   int unreadable = 0;
   const auto wall0 = Clock::now();
-  const double t0 = frames->front().timestamp;
-  for (std::size_t i = 0; i < frames->size(); ++i) {
+  std::optional<double> t0;
+  // The next frame of the source, its name and time appended to `frames`.
+  auto next_source_frame = [&]() -> std::optional<Result<Frame>> {
+    auto next = source->next();
+    if (!next) return std::nullopt;
+    const std::size_t k = frames->size();
+    const std::string name = fmt::format("{}#{}", std::filesystem::path(o.dir).stem().string(), k);
+    if (!*next) {
+      frames->push_back({o.dir, name, t0.value_or(0.0)});
+      return Result<Frame>(next->error());
+    }
+    SourceFrame& sf = **next;
+    const double t = sf.timestamp ? *sf.timestamp : static_cast<double>(k) / o.rate_hz;
+    frames->push_back({o.dir, name, t});
+    for (const auto& w : sf.warnings) std::cerr << kName << ": frame " << name << ": " << w.message << '\n';
+    return Result<Frame>(std::move(sf.frame));
+  };
+  for (std::size_t i = 0;; ++i) {
+    Result<Frame> frame = Error{};
+    if (source) {
+      auto got = next_source_frame();
+      if (!got) break;
+      frame = std::move(*got);
+      if (!frame && source->last_error() && source->last_error()->fatal) {
+        ++unreadable;
+        std::cerr << kName << ": " << frame.error().message << '\n';
+        break;
+      }
+    } else {
+      if (i >= frames->size()) break;
+      frame = read_frame((*frames)[i].path, setup);
+    }
     const auto& f = (*frames)[i];
-    auto frame = read_frame(f.path, setup);
+    if (!t0) t0 = f.timestamp;
     if (!frame) {
       ++unreadable;
       std::cerr << kName << ": " << quote_bytes(f.path) << ": " << frame.error().message << '\n';
@@ -162,7 +213,7 @@ int run(CLI::App& app, Options& o) {
     if (!o.fast) {
       // Sleep until the frame's time on the replay clock, printing reports as they come.
       const auto due = wall0 + std::chrono::duration_cast<Clock::duration>(
-                                   std::chrono::duration<double>((f.timestamp - t0) / o.speed));
+                                   std::chrono::duration<double>((f.timestamp - *t0) / o.speed));
       while (Clock::now() < due)
         if (auto r = mon.wait_for(due - Clock::now())) printer.print(*r);
     }
@@ -208,7 +259,10 @@ int main(int argc, char** argv) {
       "Frame options as `lidarq scan` takes them, --config included (the output of `lidarq "
       "calibrate --out` replays): command line > --config FILE > --sensor preset > the "
       "default, the hdl64 preset with rows from elevation. A RADIATE drive: --sensor hdl32.");
-  app.add_option("DIR", o.dir, "The recorded frames")->required();
+  app.add_option("DIR", o.dir, "The recorded frames: a directory, or a capture (.pcap, .pcapng)")
+      ->required();
+  app.add_option("--port", o.port, "Captures: the sensor's UDP port (default: the vendor's)");
+  app.add_option("--meta", o.meta, "Captures: the Ouster metadata JSON (default: NAME.json beside it)");
   app.add_option("--ext", o.ext,
                  "Replay only files with this extension (default: .bin .csv .npy .pcd .ply)");
   app.add_option("--timestamps", o.timestamps,

@@ -61,6 +61,9 @@ class OusterStream final : public LidarStream {
       if (packets_ == 0) LIDARQ_TRY(check_identity(init_id, sn));
     }
     ++packets_;
+    if (!frame_ && have_prev_frame_ && frame_id == prev_frame_id_) {
+      return {};  // a straggler of the frame finished when its last column came
+    }
     if (frame_ && frame_id != frame_id_) {
       if (frame_id == prev_frame_id_ && have_prev_frame_) {
         ++frame_->completeness.out_of_order;  // a late packet of the frame before: dropped
@@ -95,6 +98,8 @@ class OusterStream final : public LidarStream {
     }
     ++c.packets;
     for (int k = 0; k < meta_.cols_per_packet; ++k) place_column(cols + k * meta_.column_bytes());
+    // Whole: out now, not when the next frame's first packet comes (a live sensor may stop).
+    if (present_ >= c.columns_expected) emit(false);
     return {};
   }
 
