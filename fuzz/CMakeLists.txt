@@ -8,7 +8,7 @@ endif()
 # Coverage feedback from the library too, not only from the targets' own few lines.
 target_compile_options(lidarq PRIVATE -fsanitize=fuzzer-no-link)
 
-set(LIDARQ_FUZZ_TARGETS pcd ply bin csv npy label elevations metric)
+set(LIDARQ_FUZZ_TARGETS pcd ply bin csv npy label elevations metric capture velodyne ouster)
 foreach(name IN LISTS LIDARQ_FUZZ_TARGETS)
   add_executable(fuzz_${name} fuzz_${name}.cpp)
   target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)

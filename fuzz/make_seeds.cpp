@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "io/file_bytes.hpp"
+#include "io/pcap/udp_capture.hpp"
 #include "lidarq/io.hpp"
 #include "lidarq/pcd.hpp"
 #include "lidarq/ply.hpp"
@@ -43,7 +44,8 @@ int main(int argc, char** argv) {
   }
   namespace fs = std::filesystem;
   const fs::path root = argv[1];
-  for (const char* t : {"pcd", "ply", "bin", "csv", "npy", "label", "elevations", "metric"})
+  for (const char* t : {"pcd", "ply", "bin", "csv", "npy", "label", "elevations", "metric", "capture",
+                        "velodyne", "ouster"})
     fs::create_directories(root / t);
   auto at = [&](const char* target, const std::string& name) { return (root / target / name).string(); };
   int bad = 0;
@@ -90,5 +92,50 @@ int main(int argc, char** argv) {
     }
     bad += check(io::write_file(at("metric", "flags" + std::to_string(flags)), m));
   }
+  // Captures: VLP-16 data packets (product ID 0x22, strongest), whole and in fragments.
+  std::vector<pcap::DatagramToWrite> packets;
+  std::string velodyne(1, char(0));
+  for (int k = 0; k < 30; ++k) {
+    std::vector<uint8_t> p(1206, 0);
+    for (int b = 0; b < 12; ++b) {
+      p[b * 100] = 0xff;
+      p[b * 100 + 1] = 0xee;
+      const int az = ((k * 12 + b) * 40) % 36000;
+      p[b * 100 + 2] = static_cast<uint8_t>(az);
+      p[b * 100 + 3] = static_cast<uint8_t>(az >> 8);
+      for (int c = 0; c < 32; ++c) p[b * 100 + 4 + 3 * c] = static_cast<uint8_t>(100 + c);
+    }
+    const auto stamp = static_cast<uint32_t>(k * 1327);
+    std::memcpy(p.data() + 1200, &stamp, 4);
+    p[1204] = 0x37;
+    p[1205] = 0x22;
+    packets.push_back({1.0 + k * 1.327e-3, 2368, p});
+    if (k < 3) velodyne.append(reinterpret_cast<const char*>(p.data()), p.size());
+  }
+  bad += check(pcap::write_udp_capture(at("capture", "vlp16.pcap"), packets));
+  bad += check(pcap::write_udp_capture(at("capture", "vlp16_fragments.pcap"), packets, 600, true));
+  bad += check(io::write_file(at("velodyne", "vlp16"), velodyne));
+  // Ouster: 2 beams, 8 columns, 4 per packet, RNG15_RFL8_NIR8 (packets of 32 + 4 * 20 + 32).
+  const std::string meta =
+      R"({"prod_line": "OS-1-2", "prod_sn": "1", "beam_altitude_angles": [1.0, -1.0],)"
+      R"( "lidar_mode": "8x10", "data_format": {"pixels_per_column": 2, "columns_per_frame": 8,)"
+      R"( "columns_per_packet": 4, "pixel_shift_by_row": [1, 0], "column_window": [0, 7],)"
+      R"( "udp_profile_lidar": "RNG15_RFL8_NIR8"}})";
+  std::string ouster = {char(meta.size() & 0xff), char(meta.size() >> 8)};
+  ouster += meta;
+  for (int frame = 0; frame < 2; ++frame)
+    for (int half = 0; half < 2; ++half) {
+      std::string p(144, '\0');
+      p[2] = static_cast<char>(frame);
+      for (int c = 0; c < 4; ++c) {
+        char* col = p.data() + 32 + c * 20;
+        col[8] = static_cast<char>(half * 4 + c);
+        col[10] = 1;  // valid
+        col[12] = 40;
+        col[16] = 50;
+      }
+      ouster += p;
+    }
+  bad += check(io::write_file(at("ouster", "rng15"), ouster));
   return bad == 0 ? 0 : 1;
 }

@@ -11,7 +11,7 @@ seconds=${1:-60}
 shift || true
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${LIDARQ_FUZZ_BUILD:-$root/build-fuzz}
-all=(pcd ply bin csv npy label elevations metric)
+all=(pcd ply bin csv npy label elevations metric capture velodyne ouster)
 targets=("$@")
 [ ${#targets[@]} -eq 0 ] && targets=("${all[@]}")
 

@@ -1,0 +1,18 @@
+// A packet capture on arbitrary bytes: libpcap's pcap/pcapng container, link layers, IPv4
+// fragment reassembly and UDP, then the Velodyne decoder on port 2368, frame by frame.
+#include "fuzz_support.hpp"
+#include "io/pcap/capture_source.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  auto source = lidarq::pcap::open_capture(lidarq::fuzz::as_file(data, size),
+                                           lidarq::default_frame_setup(), {});
+  if (!source) {
+    lidarq::fuzz::require_one_line(source.error().message);
+    return 0;
+  }
+  while (auto frame = (*source)->next()) {
+    if (*frame) lidarq::fuzz::require_consistent(std::get<lidarq::RangeImage>((**frame).frame));
+    else lidarq::fuzz::require_one_line(frame->error().message);
+  }
+  return 0;
+}
