@@ -208,6 +208,32 @@ TEST(OusterCapture, TruncatedCaptureMarksItsLastFrame) {
   EXPECT_LT(fields_of(last)["completeness"]["columns_present"].get<int>(), 1024);
 }
 
+TEST(OusterCapture, IntensityFieldChoosesSignalOrReflectivity) {
+  const std::string pcap = ouster_dir() + "/OS-2-128-U1_v2.3.0_1024x10.pcap";  // RNG19: both
+  if (!fs::exists(pcap)) GTEST_SKIP() << "no " << pcap;
+  auto read_first = [&](const std::string& field) -> Result<RangeImage> {
+    SourceOptions options;
+    options.capture.intensity_field = field;
+    auto source = open_frame_source(pcap, default_frame_setup(), options);
+    if (!source) return source.error();
+    auto f = (*source)->next();
+    if (!f) return fail(Errc::internal, "no frame");
+    if (!*f) return f->error();
+    return std::get<RangeImage>((**f).frame);
+  };
+  auto signal = read_first("");
+  auto reflectivity = read_first("reflectivity");
+  ASSERT_TRUE(signal.ok() && reflectivity.ok());
+  EXPECT_EQ(signal->range, reflectivity->range);
+  EXPECT_NE(signal->intensity, reflectivity->intensity);
+  // RNG19's reflectivity is 8 bits; its signal is not.
+  EXPECT_LE(*std::max_element(reflectivity->intensity.begin(), reflectivity->intensity.end()), 255.f);
+  EXPECT_GT(*std::max_element(signal->intensity.begin(), signal->intensity.end()), 255.f);
+  auto bad = read_first("nir_or_whatever");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("signal or reflectivity"), std::string::npos) << bad.error().message;
+}
+
 // ---- Velodyne, the real partial HDL-32E capture ----------------------------------------------
 
 TEST(VelodyneCapture, PartialHdl32eIsTwoMarkedFramesOnTheManualsBeams) {
@@ -414,6 +440,75 @@ TEST(VelodyneCapture, DualReturnsPickTheAskedReturn) {
   }
 }
 
+// HDL-64E: no product ID; upper (0xFFEE) and lower (0xFFDD) blocks of 32 lasers share each
+// azimuth; the beam table, azimuth and distance offsets come from the unit's db.xml.
+double hdl64_vert(int l) { return l % 2 == 0 ? -24.0 + 0.2 * l : 2.0 - 0.2 * l; }
+double hdl64_rot(int l) { return l % 8 == 0 ? -2.0 : 0.0; }
+
+TEST(VelodyneCapture, Hdl64eDecodesWithItsCalibrationFile) {
+  const fs::path xml = scratch("db.xml");
+  {
+    std::ofstream out(xml);
+    out << "<?xml version=\"1.0\"?>\n<DB><distLSB_>0.2</distLSB_><points_><count>64</count>\n";
+    for (int l = 0; l < 64; ++l)
+      out << "<item><px><id_>" << l << "</id_><rotCorrection_>" << hdl64_rot(l)
+          << "</rotCorrection_><vertCorrection_>" << hdl64_vert(l)
+          << "</vertCorrection_><distCorrection_>1.2</distCorrection_><vertOffsetCorrection_>20"
+             "</vertOffsetCorrection_></px></item>\n";
+    out << "</points_></DB>\n";
+  }
+  std::vector<pcap::DatagramToWrite> packets;
+  const int step = 17;  // hundredths of a degree per firing
+  for (int k = 0; k < 400; ++k) {
+    std::vector<uint8_t> p(1206, 0);
+    for (int b = 0; b < 12; ++b) {
+      const long firing = k * 6 + b / 2;
+      const std::size_t at = static_cast<std::size_t>(b) * 100;
+      p[at] = 0xff;
+      p[at + 1] = b % 2 == 0 ? 0xee : 0xdd;
+      put16(p, at + 2, static_cast<uint16_t>(firing * step % 36000));
+      for (int ch = 0; ch < 32; ++ch) {
+        const int l = ch + (b % 2) * 32;
+        put16(p, at + 4 + 3 * ch, distance_of(l, firing));
+        p[at + 6 + 3 * ch] = reflectivity_of(l, firing);
+      }
+    }
+    packets.push_back({1.7e9 + k * 288e-6, 2368, std::move(p)});
+  }
+  const std::string path = write("hdl64e.pcap", packets);
+  const Read none = read_all(path);
+  ASSERT_TRUE(none.error);
+  EXPECT_NE(none.error->message.find("--calibration"), std::string::npos) << none.error->message;
+
+  SourceOptions options;
+  options.capture.calibration = xml.string();
+  const Read r = read_all(path, options);
+  ASSERT_FALSE(r.error) << r.error->message;
+  ASSERT_GE(r.frames.size(), 1u);
+  const SourceFrame& f = r.frames[0];
+  EXPECT_EQ(fields_of(f)["sensor"]["model"], "HDL-64E");
+  const RangeImage& im = image_of(f);
+  ASSERT_EQ(im.rows(), 64);
+  const int firings = static_cast<int>(std::lround(36000.0 / step));
+  EXPECT_EQ(fields_of(f)["completeness"]["columns_expected"], firings);
+  const auto& table = im.geometry.row_elevation_deg;
+  long mismatches = 0;
+  for (long firing = 20; firing < firings - 20; firing += 7) {
+    const double az = static_cast<double>(firing * step) / 100.0;
+    for (int l = 0; l < 64; ++l) {
+      // The file holds the angle to 6 digits.
+      const int row = static_cast<int>(
+          std::find_if(table.begin(), table.end(),
+                       [&](double e) { return std::abs(e - hdl64_vert(l)) < 1e-6; }) -
+          table.begin());
+      ASSERT_LT(row, 64) << "every laser's elevation is a row's";
+      const int col = static_cast<int>((az + hdl64_rot(l)) * im.cols() / 360.0);
+      if (std::abs(im.range_at(row, col) - (distance_of(l, firing) * 0.002 + 0.012)) > 1e-5) ++mismatches;
+    }
+  }
+  EXPECT_EQ(mismatches, 0);
+}
+
 // ---- Bad input ----------------------------------------------------------------------------
 
 TEST(CaptureErrors, EachBadInputIsOneLineNamingTheFile) {
@@ -485,7 +580,7 @@ TEST(CaptureCli, ScanResumesByFrameIndex) {
   const auto packets = velodyne_packets(2 * 75 + 10, 16, 2, 40, kVlp16Block_us, 0x22);
   const fs::path dir = scratch("scan_dir");
   fs::create_directories(dir);
-  pcap::write_udp_capture((dir / "a.pcap").string(), packets);
+  ASSERT_TRUE(pcap::write_udp_capture((dir / "a.pcap").string(), packets).ok());
   const fs::path out = scratch("scan_out.jsonl");
   fs::remove(out);
   const auto first = test::run_cli("scan --backend cpu --output " + out.string() + " " + dir.string());

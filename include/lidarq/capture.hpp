@@ -22,6 +22,9 @@ struct CaptureOptions {
   std::string sensor;
   ReturnChoice return_choice = ReturnChoice::strongest;  // dual-return streams
   double cut_azimuth_deg = 0.0;  // Velodyne: where a rotation is cut into frames (--cut-azimuth)
+  /// Ouster's intensity: "signal" or "reflectivity" (--intensity-field, the setup's
+  /// intensity_field); empty: signal where the profile has it, else reflectivity.
+  std::string intensity_field;
 };
 
 }  // namespace lidarq

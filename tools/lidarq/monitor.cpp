@@ -80,12 +80,7 @@ class LiveMonitor {
     line["status"] = r.status ? to_string(*r.status) : "error";
     line["score"] = r.score ? number_or_null(*r.score) : Json(nullptr);
     line["state"] = to_string(r.state);
-    Json fields = Json::parse(p.record_fields, nullptr, false);
-    if (fields.is_object())
-      for (auto& [k, v] : fields.items()) line[k] = v;
-    Json warnings = Json::array();
-    for (const auto& w : p.warnings) warnings.push_back({{"kind", w.kind}, {"message", w.message}});
-    line["warnings"] = std::move(warnings);
+    add_fields_and_warnings(line, p.record_fields, p.warnings);
     if (r.error) line["error"] = r.error->message;
     std::cout << line.dump(-1, ' ', false, Json::error_handler_t::replace) << '\n';
     if (r.state_changed) state_line(to_string(r.previous), to_string(r.state), p.frame_index, r.timestamp);

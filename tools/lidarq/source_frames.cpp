@@ -41,6 +41,9 @@ Result<SourceOptions> source_options(const SourceCli& o, const SetupCli& setup) 
   out.capture.return_choice = *choice;
   if (auto it = setup.values.find("sensor"); it != setup.values.end())
     out.capture.sensor = it->second;
+  // --intensity-field (a setup option) picks Ouster's signal or reflectivity too.
+  if (auto it = setup.values.find("intensity-field"); it != setup.values.end())
+    out.capture.intensity_field = it->second;
   return out;
 }
 
@@ -128,16 +131,21 @@ void for_each_frame(const std::string& path, const FrameSetup& setup,
   }
 }
 
+void add_fields_and_warnings(Json& record, const std::string& record_fields,
+                             const std::vector<FrameWarning>& warnings) {
+  Json fields = Json::parse(record_fields, nullptr, false);
+  if (fields.is_object())
+    for (auto& [k, v] : fields.items()) record[k] = v;
+  Json list = Json::array();
+  for (const auto& w : warnings) list.push_back({{"kind", w.kind}, {"message", w.message}});
+  record["warnings"] = std::move(list);
+}
+
 void add_source_fields(Json& record, const InputFrame& frame) {
   if (!frame.container) return;
   record["frame_index"] = frame.frame_index;
   record["timestamp"] = frame.timestamp ? Json(*frame.timestamp) : Json(nullptr);
-  Json fields = Json::parse(frame.record_fields, nullptr, false);
-  if (fields.is_object())
-    for (auto& [k, v] : fields.items()) record[k] = v;
-  Json warnings = Json::array();
-  for (const auto& w : frame.warnings) warnings.push_back({{"kind", w.kind}, {"message", w.message}});
-  record["warnings"] = std::move(warnings);
+  add_fields_and_warnings(record, frame.record_fields, frame.warnings);
 }
 
 }  // namespace lidarq::cli

@@ -47,6 +47,11 @@ void for_each_frame(const std::string& path, const FrameSetup& setup,
                     const SourceOptions& options, int64_t first,
                     const std::function<bool(InputFrame&)>& body);
 
+/// Merges a source's record_fields (a JSON object text) into a record, and its warnings as
+/// "warnings": [{"kind", "message"}].
+void add_fields_and_warnings(Json& record, const std::string& record_fields,
+                             const std::vector<FrameWarning>& warnings);
+
 /// Adds what a container frame's record says about it: "frame_index", "timestamp", the
 /// source's record_fields and "warnings". Nothing for a plain frame file.
 void add_source_fields(Json& record, const InputFrame& frame);

@@ -16,11 +16,6 @@ namespace {
 
 using ouster::Profile;
 
-uint16_t le16(const uint8_t* p) { return static_cast<uint16_t>(p[0] | p[1] << 8); }
-uint32_t le32(const uint8_t* p) {
-  return static_cast<uint32_t>(p[0]) | static_cast<uint32_t>(p[1]) << 8 |
-         static_cast<uint32_t>(p[2]) << 16 | static_cast<uint32_t>(p[3]) << 24;
-}
 uint64_t le_n(const uint8_t* p, int n) {
   uint64_t v = 0;
   for (int i = n - 1; i >= 0; --i) v = v << 8 | p[i];
@@ -29,11 +24,13 @@ uint64_t le_n(const uint8_t* p, int n) {
 
 class OusterStream final : public LidarStream {
  public:
-  OusterStream(ouster::Meta meta, std::string meta_name, CaptureOptions options)
-      : meta_(std::move(meta)), meta_name_(std::move(meta_name)), options_(std::move(options)) {
+  OusterStream(ouster::Meta meta, std::string meta_name, CaptureOptions options,
+               bool use_reflectivity)
+      : meta_(std::move(meta)),
+        meta_name_(std::move(meta_name)),
+        options_(std::move(options)),
+        use_reflectivity_(use_reflectivity) {
     geometry_ = geometry_from_elevations(meta_.altitude_deg, meta_.cols, &row_of_beam_);
-    // Signal where the profile has it, else reflectivity.
-    use_reflectivity_ = meta_.profile == Profile::rng15_rfl8_nir8;
   }
 
   Status add(std::span<const uint8_t> p, double) override {
@@ -73,7 +70,7 @@ class OusterStream final : public LidarStream {
     }
     if (!frame_) new_frame(frame_id);
     Completeness& c = frame_->completeness;
-    const uint16_t m0 = legacy ? le16(cols + 8) : le16(cols + 8);
+    const uint16_t m0 = le16(cols + 8);  // measurement_id of the first column
     if (m0 >= meta_.cols) {
       return fail(Errc::invalid_argument,
                   fmt::format("the metadata {} does not match the capture: it says {} columns "
@@ -246,11 +243,25 @@ Result<std::unique_ptr<LidarStream>> make_ouster_stream(const std::string& meta_
                                                         const std::string& meta_name,
                                                         const CaptureOptions& options,
                                                         const FrameSetup& setup) {
-  (void)setup;
+  (void)setup;  // the image is the sensor's own grid; the setup only scores it
   auto meta = ouster::parse_meta(meta_json);
   if (!meta) return meta.error().with_context(meta_name);
-  return std::unique_ptr<LidarStream>(
-      std::make_unique<OusterStream>(std::move(meta).value(), meta_name, options));
+  // Signal where the profile has it, else reflectivity; --intensity-field chooses (each field
+  // has its own scale, so its own gamma-ref).
+  const bool has_signal = meta->profile != Profile::rng15_rfl8_nir8;
+  const std::string& field = options.intensity_field;
+  if (!field.empty() && field != "signal" && field != "reflectivity")
+    return fail(Errc::invalid_argument,
+                fmt::format("--intensity-field {}: an Ouster capture has signal or reflectivity",
+                            field));
+  if (field == "signal" && !has_signal)
+    return fail(Errc::invalid_argument,
+                fmt::format("--intensity-field signal: the {} profile has no signal (its "
+                            "metadata {}); reflectivity it has",
+                            ouster::to_string(meta->profile), meta_name));
+  const bool reflectivity = field == "reflectivity" || !has_signal;
+  return std::unique_ptr<LidarStream>(std::make_unique<OusterStream>(
+      std::move(meta).value(), meta_name, options, reflectivity));
 }
 
 }  // namespace lidarq::pcap

@@ -2,12 +2,20 @@
 // What the Velodyne and Ouster streams share: the image geometry of a beam table, sensor time
 // from a clock that counts past the hour, and the warnings a frame's completeness gives.
 
+#include <cstdint>
 #include <span>
 #include <vector>
 
 #include "io/pcap/lidar_stream.hpp"
 
 namespace lidarq::pcap {
+
+/// Little-endian reads of packet fields (both vendors' packets are little-endian).
+inline uint16_t le16(const uint8_t* p) { return static_cast<uint16_t>(p[0] | p[1] << 8); }
+inline uint32_t le32(const uint8_t* p) {
+  return static_cast<uint32_t>(p[0]) | static_cast<uint32_t>(p[1]) << 8 |
+         static_cast<uint32_t>(p[2]) << 16 | static_cast<uint32_t>(p[3]) << 24;
+}
 
 /// A full-circle geometry of `cols` columns whose rows are the beams sorted highest first;
 /// `row_of_beam` (if given) gets each beam's row.

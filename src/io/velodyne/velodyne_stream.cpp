@@ -10,6 +10,7 @@
 
 #include "io/pcap/lidar_stream.hpp"
 #include "io/pcap/stream_support.hpp"
+#include "io/velodyne/hdl64_calibration.hpp"
 #include "io/velodyne/velodyne_models.hpp"
 
 namespace lidarq::pcap {
@@ -18,11 +19,6 @@ namespace {
 
 using velodyne::Model;
 
-uint16_t le16(const uint8_t* p) { return static_cast<uint16_t>(p[0] | p[1] << 8); }
-uint32_t le32(const uint8_t* p) {
-  return static_cast<uint32_t>(p[0]) | static_cast<uint32_t>(p[1]) << 8 |
-         static_cast<uint32_t>(p[2]) << 16 | static_cast<uint32_t>(p[3]) << 24;
-}
 double wrap360(double a) {
   a = std::fmod(a, 360.0);
   return a < 0 ? a + 360.0 : a;
@@ -31,6 +27,19 @@ double wrap360(double a) {
 bool block_ok(const uint8_t* block) {
   return block[0] == 0xff && block[1] == 0xee && le16(block + 2) < 36000;
 }
+// The HDL-64E's lower block (lasers 32..63) of a pair.
+bool lower_block_ok(const uint8_t* block) {
+  return block[0] == 0xff && block[1] == 0xdd && le16(block + 2) < 36000;
+}
+bool has_lower_blocks(std::span<const uint8_t> p) {
+  for (int b = 0; b < velodyne::kBlocks; ++b)
+    if (p[b * velodyne::kBlockBytes + 1] == 0xdd) return true;
+  return false;
+}
+
+// The HDL-64E S2/S3: no product ID; upper and lower blocks of 32 lasers share an azimuth, 6
+// firings per packet (about 3,470 packets/s); the beam table comes from --calibration.
+const Model kHdl64e{"HDL-64E", "hdl64", 0, 64, 1, 48.0, 0.002, {}, {}};
 double block_azimuth(std::span<const uint8_t> p, int b) {
   return le16(p.data() + b * velodyne::kBlockBytes + 2) / 100.0;
 }
@@ -77,6 +86,7 @@ class VelodyneStream final : public LidarStream {
  private:
   // Decides the model and the image, then decodes the held packets.
   Status start() {
+    if (has_lower_blocks(held_.front().payload)) return start_hdl64();
     const std::vector<uint8_t>& first = held_.front().payload;
     const uint8_t id = first[velodyne::kProductIdOffset];
     return_mode_ = first[velodyne::kReturnModeOffset];
@@ -145,9 +155,55 @@ class VelodyneStream final : public LidarStream {
     // Without two packets to measure, the nominal 10 Hz.
     if (!(block_step > 0)) block_step = 3600.0 * model_->firing_us * model_->firings_per_block * 1e-6;
     firing_step_ = block_step / model_->firings_per_block;
+    elevation_.assign(model_->elevation_deg.begin(), model_->elevation_deg.end());
+    azimuth_offset_.assign(model_->azimuth_offset_deg.begin(), model_->azimuth_offset_deg.end());
+    distance_offset_.assign(static_cast<std::size_t>(model_->lasers), 0.0);
+    return begin_decoding();
+  }
+
+  // The HDL-64E: the beam table and offsets of its calibration file, the step from its pairs.
+  Status start_hdl64() {
+    if (options_.calibration.empty())
+      return fail(Errc::invalid_argument,
+                  "an HDL-64E capture (blocks 0xDDFF) is decoded with its unit's calibration: "
+                  "--calibration db.xml");
+    auto cal = velodyne::read_hdl64_calibration(options_.calibration);
+    if (!cal) return cal.error();
+    model_ = &kHdl64e;
+    pairs_ = true;
+    return_mode_ = velodyne::kStrongest;
+    elevation_.clear();
+    azimuth_offset_.clear();
+    distance_offset_.clear();
+    for (const auto& l : *cal) {
+      elevation_.push_back(l.vert_deg);
+      azimuth_offset_.push_back(l.rot_deg);
+      distance_offset_.push_back(l.dist_m);
+    }
+    // Two lasers at one elevation would be two rows at one angle.
+    std::vector<double> sorted = elevation_;
+    std::sort(sorted.begin(), sorted.end());
+    if (std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end())
+      return fail(Errc::invalid_argument, "two lasers of the calibration have one elevation")
+          .with_context(options_.calibration);
+    std::vector<double> steps;
+    for (const Held& h : held_) {
+      const double d = wrap360(block_azimuth(h.payload, 10) - block_azimuth(h.payload, 0));
+      if (d > 0 && d < 30) steps.push_back(d / 5);
+    }
+    double step = 0;
+    if (!steps.empty()) {
+      std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
+      step = steps[steps.size() / 2];
+    }
+    firing_step_ = step > 0 ? step : 0.1728;  // 600 rpm at about 20,800 firings/s
+    return begin_decoding();
+  }
+
+  Status begin_decoding() {
     firings_per_rotation_ = std::max<int64_t>(1, std::llround(360.0 / firing_step_));
     cols_ = static_cast<int>((firings_per_rotation_ + cell_cols_ - 1) / cell_cols_ * cell_cols_);
-    geometry_ = geometry_from_elevations(model_->elevation_deg, cols_, &row_of_laser_);
+    geometry_ = geometry_from_elevations(elevation_, cols_, &row_of_laser_);
     std::vector<Held> held = std::move(held_);
     held_.clear();
     for (const Held& h : held) decode(h.payload, h.time);
@@ -181,7 +237,8 @@ class VelodyneStream final : public LidarStream {
   }
 
   double packet_span() const {
-    return firing_step_ * model_->firings_per_block * (dual_ ? velodyne::kBlocks / 2 : velodyne::kBlocks);
+    return firing_step_ * model_->firings_per_block *
+           (dual_ || pairs_ ? velodyne::kBlocks / 2 : velodyne::kBlocks);
   }
 
   double sensor_time(const uint8_t* p, double arrival) const {
@@ -190,7 +247,7 @@ class VelodyneStream final : public LidarStream {
 
   void decode(std::span<const uint8_t> p, double arrival) {
     const Model& m = *model_;
-    const int block_step = dual_ ? 2 : 1;
+    const int block_step = dual_ || pairs_ ? 2 : 1;
     const double first_az = block_azimuth(p, 0);
     const uint32_t stamp = le32(p.data() + velodyne::kTimestampOffset);
     if (frame_ && have_prev_ && stamp == prev_stamp_ && first_az == prev_az_) {
@@ -263,11 +320,15 @@ class VelodyneStream final : public LidarStream {
       seen_[static_cast<std::size_t>(fc)] = 1;
       ++present_;
     }
-    const uint8_t* block = p.data() + b * velodyne::kBlockBytes + 4;
-    const uint8_t* second = dual_ ? block + velodyne::kBlockBytes : nullptr;
+    const uint8_t* upper = p.data() + b * velodyne::kBlockBytes;
+    // The HDL-64E's lasers 32..63 are in the lower block of the pair.
+    const bool lower_ok = pairs_ && lower_block_ok(upper + velodyne::kBlockBytes);
+    const uint8_t* second = dual_ ? upper + velodyne::kBlockBytes + 4 : nullptr;
     RangeImage& im = frame_->image;
     for (int l = 0; l < m.lasers; ++l) {
-      const int ch = f * m.lasers + l;
+      if (pairs_ && l >= 32 && !lower_ok) break;
+      const uint8_t* block = (pairs_ && l >= 32 ? upper + velodyne::kBlockBytes : upper) + 4;
+      const int ch = pairs_ ? l % 32 : f * m.lasers + l;
       uint16_t d = le16(block + 3 * ch);
       uint8_t refl = block[3 * ch + 2];
       if (second) {
@@ -285,12 +346,12 @@ class VelodyneStream final : public LidarStream {
         }
       }
       if (d == 0) continue;
-      const double off = m.azimuth_offset_deg.empty() ? 0.0 : m.azimuth_offset_deg[l];
+      const double off = azimuth_offset_.empty() ? 0.0 : azimuth_offset_[static_cast<std::size_t>(l)];
       const int col = off == 0.0 ? fc : col_of(wrap360(rel + off));
       const std::size_t idx =
           static_cast<std::size_t>(row_of_laser_[l]) * cols_ + static_cast<std::size_t>(col);
       if (im.range[idx] > 0) continue;  // a column already filled keeps its first firing
-      im.range[idx] = static_cast<float>(d * m.distance_unit_m);
+      im.range[idx] = static_cast<float>(d * m.distance_unit_m + distance_offset_[static_cast<std::size_t>(l)]);
       im.intensity[idx] = refl;
     }
   }
@@ -299,6 +360,8 @@ class VelodyneStream final : public LidarStream {
   int cell_cols_;
   std::vector<Held> held_;
   const Model* model_ = nullptr;
+  bool pairs_ = false;  // HDL-64E: upper and lower blocks
+  std::vector<double> elevation_, azimuth_offset_, distance_offset_;  // per laser
   uint8_t return_mode_ = 0;
   bool dual_ = false;
   std::optional<FrameWarning> model_warning_;
