@@ -19,6 +19,7 @@
 #include <fmt/format.h>
 
 #include "bench_frames.hpp"
+#include "decode.hpp"
 #include "lidarq/devices.hpp"
 #include "lidarq/scorer.hpp"
 #include "naive_scorer.hpp"
@@ -382,6 +383,7 @@ void register_all() {
     for (auto [cell, sweep] : cells_of(s)) sf.costs[{cell.rows, cell.cols}] = frame_costs(sf.pool, cell);
   }
   benchmark::RegisterBenchmark("limit/sgemm", run_sgemm)->UseRealTime()->Unit(benchmark::kMillisecond);
+  register_decode_benchmarks();
   const std::vector<Path> all_paths = paths();
   for (const Sensor& s : sensors())
     for (auto [cell, sweep] : cells_of(s)) {
