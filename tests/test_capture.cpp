@@ -257,6 +257,27 @@ TEST(VelodyneCapture, PartialHdl32eIsTwoMarkedFramesOnTheManualsBeams) {
   }
 }
 
+TEST(VelodyneCapture, SummaryCountsTheWholeCapture) {
+  const std::string pcap = test::data_path("velodyne_pcaps/hdl32e_partial.pcap");
+  if (!fs::exists(pcap)) GTEST_SKIP() << "no " << pcap;
+  auto source = open_frame_source(pcap, default_frame_setup());
+  ASSERT_TRUE(source.ok());
+  auto summary = (*source)->summary_json();
+  ASSERT_TRUE(summary.ok()) << summary.error().message;
+  const Json j = Json::parse(*summary);
+  EXPECT_EQ(j["kind"], "velodyne-pcap");
+  EXPECT_EQ(j["sensor"]["model"], "HDL-32E");
+  EXPECT_EQ(j["frames"], 2);
+  EXPECT_EQ(j["frames_with_warnings"], 2);
+  // The data README: 91 data packets on 2368 and 9 position packets on 8308.
+  EXPECT_EQ(j["datagrams_by_port"]["2368"], 91);
+  EXPECT_EQ(j["datagrams_by_port"]["8308"], 9);
+  // Reading the summary does not move the source.
+  auto first = (*source)->next();
+  ASSERT_TRUE(first && first->ok());
+  EXPECT_EQ((**first).frame_index, 0);
+}
+
 // ---- Velodyne packets built from the manuals' layout -----------------------------------------
 
 constexpr double kVlp16Block_us = 2 * 55.296;

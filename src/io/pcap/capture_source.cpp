@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "io/pcap/lidar_stream.hpp"
 #include "io/pcap/udp_capture.hpp"
@@ -56,9 +57,30 @@ class CaptureSource final : public FrameSource {
   const std::optional<SourceError>& last_error() const override { return error_; }
   std::string kind() const override { return stream_ ? stream_->kind() : "pcap"; }
 
+  // The whole capture, read again from the start: sensor, ports, frames, partial frames.
   Result<std::string> summary_json() override {
-    return fmt::format("{{\"kind\": \"{}\", \"sensor\": \"{}\", \"frames_read\": {}}}", kind(),
-                       stream_ ? stream_->identity().model : "", index_);
+    auto reader = UdpCaptureReader::open(path_);
+    if (!reader) return reader.error();
+    CaptureSource again(path_, std::move(reader).value(), setup_, options_, meta_path_);
+    int64_t frames = 0, incomplete = 0;
+    while (auto f = again.next()) {
+      if (!*f) return f->error();
+      ++frames;
+      if (!(**f).warnings.empty()) ++incomplete;
+    }
+    nlohmann::ordered_json j;
+    j["kind"] = again.kind();
+    const SensorIdentity id = again.stream_ ? again.stream_->identity() : SensorIdentity{};
+    j["sensor"] = {{"vendor", id.vendor}, {"model", id.model},
+                   {"serial", id.serial.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(id.serial)}};
+    j["port"] = again.port_;
+    nlohmann::ordered_json ports = nlohmann::ordered_json::object();
+    for (const auto& [p, n] : again.ports_) ports[std::to_string(p)] = n;
+    j["datagrams_by_port"] = std::move(ports);
+    j["frames"] = frames;
+    j["frames_with_warnings"] = incomplete;
+    if (!meta_path_.empty() && id.vendor == "ouster") j["meta"] = meta_path_;
+    return j.dump();
   }
 
  private:
