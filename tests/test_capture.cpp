@@ -556,6 +556,17 @@ TEST(CaptureErrors, EachBadInputIsOneLineNamingTheFile) {
 }
 
 
+TEST(CaptureErrors, OusterCaptureWithoutMetadataSaysWhatIsMissing) {
+  const std::string pcap = ouster_dir() + "/OS-1-32-G_v2.1.1_1024x10.pcap";
+  if (!fs::exists(pcap)) GTEST_SKIP() << "no " << pcap;
+  const fs::path alone = scratch("lonely_ouster.pcap");  // no .json beside it
+  fs::copy_file(pcap, alone, fs::copy_options::overwrite_existing);
+  const Read r = read_all(alone.string());
+  ASSERT_TRUE(r.error);
+  EXPECT_NE(r.error->message.find("saw ports 7502"), std::string::npos) << r.error->message;
+  EXPECT_NE(r.error->message.find("--meta"), std::string::npos) << r.error->message;
+}
+
 // ---- The CLI: one record per frame, resume by frame_index, render --frame -----------------
 
 std::vector<Json> lines(const std::string& text) {

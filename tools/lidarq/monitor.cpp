@@ -157,6 +157,7 @@ int run_monitor(MonitorCliOptions& o) {
   auto last_packet = Clock::now();
   bool heard = false, stale = false;
   std::string last_error;
+  int errors_printed = 0;
   std::vector<uint8_t> buffer;
   int code = kExitOk;
   auto take_frames = [&] {
@@ -179,7 +180,8 @@ int run_monitor(MonitorCliOptions& o) {
         live.state_line("stale", live.state(), live.last_index() + 1, live.last_time());
       }
       auto ok = (*stream)->add(std::span<const uint8_t>(buffer.data(), *got), now_seconds());
-      if (!ok && ok.error().message != last_error) {  // once per distinct problem
+      // Once per distinct problem, and not without end (junk may differ each time).
+      if (!ok && ok.error().message != last_error && ++errors_printed <= 10) {
         last_error = ok.error().message;
         std::cerr << "lidarq: monitor: " << last_error << '\n';
       }

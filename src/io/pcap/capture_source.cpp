@@ -128,8 +128,13 @@ class CaptureSource final : public FrameSource {
         options_.port > 0 ? std::to_string(options_.port)
                           : meta_path_.empty() ? std::to_string(kVelodyneDataPort)
                                                : fmt::format("{}/{}", kVelodyneDataPort, ouster_port_);
-    return fmt::format("no Velodyne or Ouster packets on port {}; saw ports {}", want,
-                       ports.empty() ? "none (no UDP over IPv4)" : ports);
+    // Ouster packets are known only through their metadata.
+    const bool ouster_unread = meta_path_.empty() && ports_.count(kOusterLidarPort) > 0;
+    return fmt::format("no Velodyne or Ouster packets on port {}; saw ports {}{}", want,
+                       ports.empty() ? "none (no UDP over IPv4)" : ports,
+                       ouster_unread ? " (Ouster packets on 7502 need their metadata: --meta "
+                                       "FILE or NAME.json beside the capture)"
+                                     : "");
   }
 
   // Picks the vendor from the first datagram that is one's.

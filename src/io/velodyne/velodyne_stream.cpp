@@ -65,7 +65,9 @@ class VelodyneStream final : public LidarStream {
     if (!model_) {
       held_.push_back({{payload.begin(), payload.end()}, time});
       if (held_.size() < kDetectPackets) return {};
-      return start();
+      auto started = start();
+      if (!started) held_.clear();  // a live stream tries again with the next packets
+      return started;
     }
     decode(payload, time);
     return {};
