@@ -5,6 +5,8 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "lidarq/quote_bytes.hpp"
+
 namespace lidarq::ouster {
 
 namespace {
@@ -103,7 +105,8 @@ Result<Meta> parse_meta(const std::string& text) {
         else return fail(Errc::unsupported, fmt::format("Ouster packet profile {} is not supported "
                                                          "(LEGACY, RNG19_RFL8_SIG16_NIR16, "
                                                          "RNG15_RFL8_NIR8, "
-                                                         "RNG19_RFL8_SIG16_NIR16_DUAL are)", p));
+                                                         "RNG19_RFL8_SIG16_NIR16_DUAL are)",
+                                                         quote_bytes(p)));
       }
     } else {
       m.window_end = m.cols - 1;
@@ -112,7 +115,7 @@ Result<Meta> parse_meta(const std::string& text) {
       m.port = v->get<int>();
   } catch (const Json::exception& e) {
     return fail(Errc::parse, fmt::format("Ouster metadata has a value of the wrong type ({})",
-                                         e.what()));
+                                         quote_bytes(e.what())));
   }
   if (m.pixel_shift.empty()) m.pixel_shift.assign(static_cast<std::size_t>(m.beams), 0);
   if (m.beams <= 0 || m.beams > 1024 || static_cast<int>(m.altitude_deg.size()) != m.beams ||

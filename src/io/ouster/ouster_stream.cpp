@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "io/ouster/ouster_meta.hpp"
+#include "lidarq/quote_bytes.hpp"
 #include "io/pcap/lidar_stream.hpp"
 #include "io/pcap/stream_support.hpp"
 
@@ -253,7 +254,7 @@ Result<std::unique_ptr<LidarStream>> make_ouster_stream(const std::string& meta_
   if (!field.empty() && field != "signal" && field != "reflectivity")
     return fail(Errc::invalid_argument,
                 fmt::format("--intensity-field {}: an Ouster capture has signal or reflectivity",
-                            field));
+                            quote_bytes(field)));
   if (field == "signal" && !has_signal)
     return fail(Errc::invalid_argument,
                 fmt::format("--intensity-field signal: the {} profile has no signal (its "
