@@ -9,7 +9,7 @@ endif()
 target_compile_options(lidarq PRIVATE -fsanitize=fuzzer-no-link)
 
 set(LIDARQ_FUZZ_TARGETS pcd ply bin csv npy label elevations metric pointcloud2 ros1_bag mcap
-  rosbag2)
+  rosbag2 capture velodyne ouster)
 foreach(name IN LISTS LIDARQ_FUZZ_TARGETS)
   add_executable(fuzz_${name} fuzz_${name}.cpp)
   target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)

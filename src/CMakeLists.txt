@@ -75,3 +75,7 @@ pkg_check_modules(LIDARQ_LZ4 REQUIRED IMPORTED_TARGET GLOBAL liblz4)
 pkg_check_modules(LIDARQ_ZSTD REQUIRED IMPORTED_TARGET GLOBAL libzstd)
 target_link_libraries(lidarq PRIVATE BZip2::BZip2 ZLIB::ZLIB SQLite::SQLite3
                                      PkgConfig::LIDARQ_LZ4 PkgConfig::LIDARQ_ZSTD)
+# libpcap, for the packet captures of src/io/pcap (Debian: libpcap0.8-dev): pcap and pcapng.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIDARQ_PCAP REQUIRED IMPORTED_TARGET libpcap)
+target_link_libraries(lidarq PRIVATE PkgConfig::LIDARQ_PCAP)

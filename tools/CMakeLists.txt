@@ -21,6 +21,8 @@ lidarq_warnings(lidarq_cli_lib)
 add_executable(lidarq_cli "${CMAKE_CURRENT_SOURCE_DIR}/lidarq/main.cpp")
 set_target_properties(lidarq_cli PROPERTIES OUTPUT_NAME lidarq RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}")
 target_link_libraries(lidarq_cli PRIVATE lidarq_cli_lib)
+# replay-udp reads a capture's datagrams with the library's own reader (src/io/pcap).
+target_include_directories(lidarq_cli_lib PRIVATE "${PROJECT_SOURCE_DIR}/src")
 lidarq_warnings(lidarq_cli)
 
 # `lidarq-monitor-replay`: a recorded drive through lidarq::Monitor at its real rate

@@ -11,6 +11,8 @@
 #include "io/ros/open_bag.hpp"
 #include "lidarq/frame_source.hpp"
 
+#include "io/pcap/capture_source.hpp"
+
 namespace lidarq {
 
 namespace {
@@ -82,6 +84,8 @@ Result<std::unique_ptr<FrameSource>> open_frame_source(const std::string& path,
                                                        const FrameSetup& setup,
                                                        const SourceOptions& options) {
   if (auto bag = ros::open_bag_source(path, options.bag)) return std::move(*bag);
+  const std::string ext = lower_extension(path);
+  if (ext == ".pcap" || ext == ".pcapng") return pcap::open_capture(path, setup, options.capture);
   if (is_container_file(path)) {
     return fail(Errc::unsupported,
                 fmt::format("{}: this build does not read {} files yet", quote_bytes(path),

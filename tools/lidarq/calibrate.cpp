@@ -16,6 +16,7 @@
 
 #include "commands.hpp"
 #include "lidarq/calibration.hpp"
+#include "source_frames.hpp"
 #include "frame_loader.hpp"
 
 namespace lidarq::cli {
@@ -24,6 +25,7 @@ namespace {
 
 struct CalibrateOptions {
   FrameInputOptions inputs;
+  SourceCli sources;
   std::string out;
   std::string fpr = "0.01,0.05";
   bool json = false;
@@ -199,13 +201,16 @@ int run_calibrate(CalibrateOptions& o) {
   std::vector<FrameScore> scored_frames;  // rescored under the γ_ref found, for the distribution
   Json frames = Json::array();
   int errors = 0;
+  auto sources = source_options(o.sources, o.inputs.setup);
+  if (!sources) return usage_error(sources.error().message);
   for (const auto& path : o.files) {
-    auto frame = load_frame(path, *setup);
+    for_each_frame(path, *setup, *sources, 0, [&](InputFrame& input) {
+    Result<SetupFrame>& frame = input.image;
     Result<FrameScore> scored = frame ? scorer->score(frame->image, setup->metric) : frame.error();
     if (!scored) {
       ++errors;
       std::cerr << "lidarq: " << scored.error().with_context(path).message << '\n';
-      continue;
+      return true;
     }
     double sum = 0;
     std::size_t n = 0;
@@ -216,7 +221,7 @@ int run_calibrate(CalibrateOptions& o) {
       }
     if (n == 0) {
       std::cerr << "lidarq: " << quote_bytes(path) << ": no returns; not used for calibration\n";
-      continue;
+      return true;
     }
     frame_means.push_back(sum / static_cast<double>(n));
     std::vector<double> cells;
@@ -225,8 +230,12 @@ int run_calibrate(CalibrateOptions& o) {
     cell_means.insert(cell_means.end(), cells.begin(), cells.end());
     scored_frames.push_back(std::move(scored).value());
     const Summary cs = summarize(cells);
-    frames.push_back({{"source", path}, {"mean_intensity", frame_means.back()}, {"pixels", n},
-                      {"cells_occupied", cells.size()}, {"cell_mean_median", cs.median}});
+    Json entry = {{"source", path}, {"mean_intensity", frame_means.back()}, {"pixels", n},
+                  {"cells_occupied", cells.size()}, {"cell_mean_median", cs.median}};
+    if (input.container) entry["frame_index"] = input.frame_index;
+    frames.push_back(std::move(entry));
+    return true;
+    });
   }
   if (frame_means.empty()) return failed("no frame could be used for calibration");
   const Summary fs = summarize(frame_means), cs = summarize(cell_means);
@@ -295,6 +304,7 @@ Command add_calibrate_command(CLI::App& parent) {
       "What is normal for a sensor, from nominal frames: gamma-ref, the nominal score "
       "distribution and thresholds at --fpr, as a config file");
   add_frame_input_options(*app, o->inputs);
+  add_source_options(*app, o->sources);
   app->add_option("--out", o->out,
                   "Write a config (.toml or .json) for score/scan/lidarq-monitor-replay "
                   "--config: gamma-ref, the sensor and cell in force, and the frame options "
@@ -306,7 +316,7 @@ Command add_calibrate_command(CLI::App& parent) {
       ->capture_default_str()
       ->group("Output");
   app->add_flag("--json", o->json, "Print the statistics as JSON")->group("Output");
-  app->add_option("FILE", o->files, "Nominal frames (clear weather, working sensor)")->required();
+  app->add_option("FILE", o->files, "Nominal frames (clear weather, working sensor); a capture gives all its frames")->required();
   app->footer("Statistics: per frame the mean intensity of pixels with a return and each "
               "cell's mean; across frames median, MAD, p5/p25/p75/p95 of both. gamma-ref is "
               "the median cell mean. Then each frame's score under that gamma-ref: their "

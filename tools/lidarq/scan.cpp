@@ -25,6 +25,7 @@
 #include "scan_report.hpp"
 #include "verdict_record.hpp"
 #include "warning_log.hpp"
+#include "source_frames.hpp"
 
 namespace lidarq::cli {
 
@@ -32,6 +33,7 @@ namespace {
 
 struct ScanOptions {
   ScoringOptions scoring;
+  SourceCli sources;
   std::vector<std::string> inputs;
   std::string files_from;
   bool recursive = false;
@@ -118,6 +120,7 @@ struct Plan {
   std::vector<ScanInput> sequence;
   std::optional<double> threshold;          // the verdicts' (ERROR) threshold, when known
   std::optional<VerdictRule> verdicts;      // --threshold, or --config's calibration
+  SourceOptions sources;
 };
 
 Result<Json> score_frame(Prefetched& p, const Plan& plan, FallbackScorer& scorer, bool cells) {
@@ -178,6 +181,9 @@ Result<Plan> make_plan(ScanOptions& o) {
   if (!verdicts) return verdicts.error();
   plan.verdicts = std::move(verdicts).value();
   if (plan.verdicts) plan.threshold = plan.verdicts->error_below;
+  auto sources = source_options(o.sources, o.scoring.setup);
+  if (!sources) return sources.error();
+  plan.sources = std::move(sources).value();
   return plan;
 }
 
@@ -214,11 +220,18 @@ int run_scan(ScanOptions& o) {
   if (!opened) return opened.error().code == Errc::invalid_argument ? usage_error(opened.error().message)
                                                                      : fail_run(opened.error());
   ScanJournal journal = std::move(opened).value();
+  // Done: plain files by source, frames of a capture or bag by source and frame_index.
   std::set<std::string> done;
-  for (const auto& r : records) done.insert(r.value("source", ""));
+  std::set<std::pair<std::string, int64_t>> done_frames;
+  for (const auto& r : records) {
+    if (r.contains("frame_index") && r["frame_index"].is_number_integer())
+      done_frames.emplace(r.value("source", ""), r["frame_index"].get<int64_t>());
+    else
+      done.insert(r.value("source", ""));
+  }
   std::vector<ScanInput> todo;
   for (const auto& s : plan.sequence)
-    if (!done.count(s.path)) todo.push_back(s);
+    if (is_container_file(s.path) || !done.count(s.path)) todo.push_back(s);
   if (o.resume)
     std::cerr << fmt::format("lidarq: scan: resuming {}: {} frames done, {} to go\n", o.output,
                              plan.sequence.size() - todo.size(), todo.size());
@@ -243,6 +256,27 @@ int run_scan(ScanOptions& o) {
       const auto t1 = Clock::now();
       waited += t1 - t0;
       if (!next) break;
+      if (is_container_file(next->input->path)) {
+        // Its frames one by one, each its own record; --resume skips the ones in the output.
+        Status appended;
+        for_each_frame(next->input->path, plan.setup, plan.sources, 0, [&](InputFrame& f) {
+          if (done_frames.count({next->input->path, f.frame_index})) return g_signal == 0;
+          Prefetched p{next->input, std::move(f.image)};
+          auto body = score_frame(p, plan, scorer, o.cells);
+          if (!body) std::cerr << "lidarq: " << body.error().message << '\n';
+          Json record = sequence_record(
+              *next->input, body ? *body : error_record(next->input->path, body.error(),
+                                                        &plan.setup_json, &scorer.choice()));
+          add_source_fields(record, f);
+          appended = journal.append(record);
+          if (!appended) return false;
+          records.push_back(std::move(record));
+          return g_signal == 0;
+        });
+        if (!appended) return fail_run(appended.error());
+        progress.frame_done();
+        continue;
+      }
       auto body = score_frame(*next, plan, scorer, o.cells);
       scoring += Clock::now() - t1;
       ++scored;
@@ -288,6 +322,7 @@ Command add_scan_command(CLI::App& parent) {
       "scan", "Score a recorded sequence (directories, files, a list), resumably, into JSON Lines");
   app->footer(kFooter);
   add_scoring_options(*app, o->scoring);
+  add_source_options(*app, o->sources);
   const char* in = "Sequence";
   app->add_option("--files-from", o->files_from, "Also the frames listed in FILE, one per line ('-': stdin)")
       ->group(in);
@@ -323,7 +358,8 @@ Command add_scan_command(CLI::App& parent) {
       ->group(out);
   app->add_flag("--cells", o->cells, "Include the per-cell arrays in each record")->group(out);
   app->add_option("INPUT", o->inputs,
-                  "Directories (their frame files, sorted by name) and frame files");
+                  "Directories (their frame files and captures, sorted by name), frame files and "
+                  "captures (.pcap, .pcapng: one record per frame, resumed by frame_index)");
   return {app, [o] { return run_scan(*o); }};
 }
 

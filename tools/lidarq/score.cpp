@@ -11,6 +11,7 @@
 #include "record.hpp"
 #include "verdict_record.hpp"
 #include "warning_log.hpp"
+#include "source_frames.hpp"
 
 namespace lidarq::cli {
 
@@ -18,6 +19,7 @@ namespace {
 
 struct ScoreOptions {
   ScoringOptions scoring;
+  SourceCli sources;
   bool cells = false;
   std::string output;
   std::optional<double> threshold;
@@ -54,7 +56,10 @@ rows of your own ("sensor": "custom"), as does --elevations FILE.
 
 Files: .bin (float32 x y z intensity; .pcd.bin and --fields xyzir add a ring), .csv/.txt
 (x,y,z,intensity[,ring]), .pcd, .ply, .npy ((rows, cols, 2) range and intensity; rows and
-cols come from the array, the angles from the geometry options).
+cols come from the array, the angles from the geometry options), and containers of many
+frames: packet captures (.pcap, .pcapng: Velodyne VLP-16/VLP-32C/HDL-32E, Ouster with its
+metadata JSON), scored as each frame's native image (rows = beams, columns = firings), one
+record per frame with "frame_index", "timestamp", "sensor", "completeness" and "warnings".
 
 Exit status: 0 every file scored (no_returns and non_finite included), 1 a file failed or
 no scorer could be made, 2 bad options, 3 Vulkan validation messages (LIDARQ_VALIDATION=1).)";
@@ -66,11 +71,12 @@ struct Batch {
   bool cells = false;
   std::optional<VerdictRule> verdicts;
   WarningLog* warnings = nullptr;  // one stderr line per kind per run
+  SourceOptions sources;
 };
 
-Result<Json> score_file(const std::string& path, const Batch& batch, FallbackScorer& scorer) {
+Result<Json> score_frame(const std::string& path, const Batch& batch, FallbackScorer& scorer,
+                         Result<SetupFrame>& frame) {
   const MetricConfig& config = batch.setup.metric;
-  auto frame = load_frame(path, batch.setup);
   if (!frame) return frame.error();
   const ProjectionStats& stats = frame->stats;
   const PointCounts counts{stats.points_in, stats.points_used, stats.out_of_fov, stats.invalid};
@@ -109,6 +115,9 @@ int run_score(ScoreOptions& o) {
   batch.verdicts = std::move(verdicts).value();
   WarningLog warnings;
   batch.warnings = &warnings;
+  auto sources = source_options(o.sources, o.scoring.setup);
+  if (!sources) return usage_error(sources.error().message);
+  batch.sources = std::move(sources).value();
 
   JsonlSink sink;
   if (auto ok = sink.open(o.output); !ok) {
@@ -117,20 +126,26 @@ int run_score(ScoreOptions& o) {
   }
   return run_with_scorer(o.scoring.backend, [&](FallbackScorer& scorer) {
     int failed = 0;
+    bool write_failed = false;
     for (const auto& path : o.files) {
-      auto record = score_file(path, batch, scorer);
-      if (!record) {
-        ++failed;
-        std::cerr << "lidarq: " << record.error().message << '\n';
-        Json error = error_record(path, record.error(), &batch.setup_json, &scorer.choice());
-        add_verdict(error, batch.verdicts, nullptr);
-        record = std::move(error);
-      }
-      auto ok = sink.write(dump(*record));
-      if (!ok) {
-        std::cerr << "lidarq: " << ok.error().message << '\n';
-        return static_cast<int>(kExitFailed);
-      }
+      for_each_frame(path, batch.setup, batch.sources, 0, [&](InputFrame& frame) {
+        auto record = score_frame(path, batch, scorer, frame.image);
+        if (!record) {
+          ++failed;
+          std::cerr << "lidarq: " << record.error().message << '\n';
+        }
+        Json out = record ? *record
+                          : error_record(path, record.error(), &batch.setup_json, &scorer.choice());
+        if (!record) add_verdict(out, batch.verdicts, nullptr);
+        add_source_fields(out, frame);
+        auto ok = sink.write(dump(out));
+        if (!ok) {
+          std::cerr << "lidarq: " << ok.error().message << '\n';
+          write_failed = true;
+        }
+        return !write_failed;
+      });
+      if (write_failed) return static_cast<int>(kExitFailed);
     }
     if (auto ok = sink.commit(); !ok) {
       std::cerr << "lidarq: " << ok.error().message << '\n';
@@ -147,6 +162,7 @@ Command add_score_command(CLI::App& parent) {
   CLI::App* app = parent.add_subcommand("score", "Score LiDAR frames, one JSON line per file");
   app->footer(kFooter);
   add_scoring_options(*app, o->scoring);
+  add_source_options(*app, o->sources);
   app->add_flag("--cells", o->cells, "Include the per-cell arrays in each record")
       ->group("Output");
   app->add_option("--output", o->output, "Write the JSON Lines to FILE instead of stdout")
@@ -155,7 +171,7 @@ Command add_score_command(CLI::App& parent) {
                   "Judge each frame: anomalous below T, level 2 (ERROR); overrides the "
                   "calibration of --config")
       ->group("Output");
-  app->add_option("FILE", o->files, "Frames to score (.bin, .pcd.bin, .csv, .txt, .pcd, .ply, .npy)")
+  app->add_option("FILE", o->files, "Frames to score (.bin, .pcd.bin, .csv, .txt, .pcd, .ply, .npy, .pcap, .pcapng)")
       ->required();
   return {app, [o] { return run_score(*o); }};
 }
