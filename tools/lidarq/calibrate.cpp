@@ -201,7 +201,7 @@ int run_calibrate(CalibrateOptions& o) {
   std::vector<FrameScore> scored_frames;  // rescored under the γ_ref found, for the distribution
   Json frames = Json::array();
   int errors = 0;
-  auto sources = source_options(o.sources, o.inputs.setup);
+  auto sources = source_options(o.sources, o.inputs);
   if (!sources) return usage_error(sources.error().message);
   for (const auto& path : o.files) {
     for_each_frame(path, *setup, *sources, 0, [&](InputFrame& input) {

@@ -128,7 +128,7 @@ double now_seconds() {
 int run_monitor(MonitorCliOptions& o) {
   auto setup = resolve_scoring_options(o.scoring, {});
   if (!setup) return usage_error(setup.error().message);
-  auto sources = source_options(o.sources, o.scoring.setup);
+  auto sources = source_options(o.sources, o.scoring);
   if (!sources) return usage_error(sources.error().message);
   auto at = parse_endpoint(o.udp);
   if (!at) return usage_error("--udp: " + at.error().message);

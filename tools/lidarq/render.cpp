@@ -127,7 +127,7 @@ int run_render(RenderOptions& o) {
   if (!setup) return usage_error(setup.error().message);
   if (o.scale < 1 || o.scale > 64) return usage_error("--scale must be 1..64");
   if (!std::isfinite(o.threshold)) return usage_error("--threshold must be a number");
-  auto sources = source_options(o.sources, o.scoring.setup);
+  auto sources = source_options(o.sources, o.scoring);
   if (!sources) return usage_error(sources.error().message);
   if (o.frame_index > 0 && !is_container_file(o.file))
     return usage_error("--frame: " + o.file + " holds one frame (frame 0)");

@@ -181,7 +181,7 @@ Result<Plan> make_plan(ScanOptions& o) {
   if (!verdicts) return verdicts.error();
   plan.verdicts = std::move(verdicts).value();
   if (plan.verdicts) plan.threshold = plan.verdicts->error_below;
-  auto sources = source_options(o.sources, o.scoring.setup);
+  auto sources = source_options(o.sources, o.scoring);
   if (!sources) return sources.error();
   plan.sources = std::move(sources).value();
   return plan;

@@ -115,7 +115,7 @@ int run_score(ScoreOptions& o) {
   batch.verdicts = std::move(verdicts).value();
   WarningLog warnings;
   batch.warnings = &warnings;
-  auto sources = source_options(o.sources, o.scoring.setup);
+  auto sources = source_options(o.sources, o.scoring);
   if (!sources) return usage_error(sources.error().message);
   batch.sources = std::move(sources).value();
 

@@ -32,8 +32,10 @@ void add_source_options(CLI::App& app, SourceCli& o) {
       ->group(group);
 }
 
-Result<SourceOptions> source_options(const SourceCli& o, const SetupCli& setup) {
+Result<SourceOptions> source_options(const SourceCli& o, const FrameInputOptions& inputs) {
+  const SetupCli& setup = inputs.setup;
   SourceOptions out = o.options;
+  out.bag = inputs.bag;  // --topic
   auto choice = parse_return_choice(o.return_choice);
   if (!choice)
     return fail(Errc::invalid_argument,

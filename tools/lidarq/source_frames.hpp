@@ -27,7 +27,7 @@ struct SourceCli {
 void add_source_options(CLI::App& app, SourceCli& options);
 /// The options to open sources with, --sensor's model (a Velodyne one decides the decoder)
 /// included. A bad --return is a usage error.
-Result<SourceOptions> source_options(const SourceCli& options, const SetupCli& setup);
+Result<SourceOptions> source_options(const SourceCli& options, const FrameInputOptions& inputs);
 
 /// One frame of an input, turned into its image (or why it could not be).
 struct InputFrame {
