@@ -35,6 +35,15 @@ endif()
 set_source_files_properties("${CMAKE_CURRENT_SOURCE_DIR}/core/frame_setup.cpp"
   PROPERTIES COMPILE_DEFINITIONS "LIDARQ_VERSION=\"${PROJECT_VERSION}\"")
 
+# The projection's definition is double arithmetic in source order, and its fast path must
+# reproduce it bit for bit: no fused multiply-add may change a range in its last bit.
+set_source_files_properties(
+  "${CMAKE_CURRENT_SOURCE_DIR}/core/projection.cpp"
+  "${CMAKE_CURRENT_SOURCE_DIR}/core/ring_projection.cpp"
+  "${CMAKE_CURRENT_SOURCE_DIR}/core/fast_projection.cpp"
+  "${CMAKE_CURRENT_SOURCE_DIR}/core/projector.cpp"
+  PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+
 # The cpu backend's float GEMMs run about 2.7x faster with AVX2 and FMA than with x86-64's SSE2
 # baseline. Only where the build host runs them (tests and benchmarks run where they are
 # built; LIDARQ_AVX2=OFF for binaries meant for other machines). PUBLIC because every

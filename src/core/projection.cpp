@@ -2,8 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
+#include <string>
 
 #include "core/project_points.hpp"
+#include "lidarq/projector.hpp"
 
 namespace lidarq {
 namespace detail {
@@ -41,12 +44,54 @@ int col_of_azimuth(double az, const ImageGeometry& g) {
 
 }  // namespace detail
 
+namespace detail {
+
+Result<RangeImage> project_reference(const PointCloud& cloud, const ImageGeometry& geometry,
+                                     const RingMapping* rings, ProjectionStats* stats) {
+  LIDARQ_TRY(validate(geometry));
+  if (!rings)
+    return project_points(
+        cloud, geometry, [&](std::size_t, double el) { return row_of_elevation(el, geometry); },
+        stats);
+  LIDARQ_TRY(validate(*rings, geometry));
+  if (cloud.ring.size() != cloud.size())
+    return fail(Errc::invalid_argument,
+                "rows from rings need a ring per point; the cloud has " +
+                    std::to_string(cloud.ring.size()) + " rings for " +
+                    std::to_string(cloud.size()) + " points");
+  const auto& table = rings->ring_to_row;
+  return project_points(
+      cloud, geometry,
+      [&](std::size_t i, double) {
+        const std::size_t ring = cloud.ring[i];
+        if (ring >= table.size()) return kInvalid;
+        return table[ring] < 0 ? kOutOfFov : table[ring];
+      },
+      stats);
+}
+
+// One-shot callers share one multithreaded projector; a caller that finds it busy (another
+// thread projecting) projects on its own thread rather than wait.
+Result<RangeImage> project_shared(const PointCloud& cloud, const ImageGeometry& geometry,
+                                  const RingMapping* rings, ProjectionStats* stats) {
+  static std::mutex mutex;
+  static Projector shared;
+  RangeImage image;
+  std::unique_lock lock(mutex, std::try_to_lock);
+  if (lock.owns_lock()) {
+    LIDARQ_TRY(shared.project(cloud, geometry, rings, image, stats));
+  } else {
+    Projector own(1);
+    LIDARQ_TRY(own.project(cloud, geometry, rings, image, stats));
+  }
+  return image;
+}
+
+}  // namespace detail
+
 Result<RangeImage> project(const PointCloud& cloud, const ImageGeometry& geometry,
                            ProjectionStats* stats) {
-  LIDARQ_TRY(validate(geometry));
-  return detail::project_points(
-      cloud, geometry,
-      [&](std::size_t, double el) { return detail::row_of_elevation(el, geometry); }, stats);
+  return detail::project_shared(cloud, geometry, nullptr, stats);
 }
 
 }  // namespace lidarq

@@ -41,22 +41,7 @@ Status validate(const RingMapping& mapping, const ImageGeometry& geometry) {
 
 Result<RangeImage> project(const PointCloud& cloud, const ImageGeometry& geometry,
                            const RingMapping& rings, ProjectionStats* stats) {
-  LIDARQ_TRY(validate(geometry));
-  LIDARQ_TRY(validate(rings, geometry));
-  if (cloud.ring.size() != cloud.size())
-    return fail(Errc::invalid_argument,
-                fmt::format("rows from rings need a ring per point; the cloud has {} rings for {} "
-                            "points",
-                            cloud.ring.size(), cloud.size()));
-  const auto& table = rings.ring_to_row;
-  return detail::project_points(
-      cloud, geometry,
-      [&](std::size_t i, double) {
-        const std::size_t ring = cloud.ring[i];
-        if (ring >= table.size()) return detail::kInvalid;
-        return table[ring] < 0 ? detail::kOutOfFov : table[ring];
-      },
-      stats);
+  return detail::project_shared(cloud, geometry, &rings, stats);
 }
 
 }  // namespace lidarq

@@ -1,0 +1,40 @@
+#pragma once
+// The projection for a stream of frames: multithreaded, vectorised, into an image it reuses.
+// Every pixel is the one project() assigns by its double-precision definition (points within
+// rounding distance of a pixel edge are recomputed by that definition), so it is project()
+// without its cost: a steady stream of same-sized frames allocates nothing.
+
+#include <cstdint>
+#include <memory>
+
+#include "lidarq/point_cloud.hpp"
+#include "lidarq/projection.hpp"
+#include "lidarq/range_image.hpp"
+#include "lidarq/result.hpp"
+
+namespace lidarq {
+
+class Projector {
+ public:
+  /// `threads` workers in all, the calling thread included; 0 means one per core.
+  explicit Projector(int threads = 0);
+  ~Projector();
+  Projector(const Projector&) = delete;
+  Projector& operator=(const Projector&) = delete;
+
+  /// Projects `cloud` into `out` (resized to the geometry, its old contents replaced), rows
+  /// from elevation, or from rings when `rings` is given; fails like project(). One call at a
+  /// time per Projector.
+  Status project(const PointCloud& cloud, const ImageGeometry& geometry,
+                 const RingMapping* rings, RangeImage& out, ProjectionStats* stats = nullptr);
+
+  /// Points of the last call recomputed by the double-precision definition (they lay within
+  /// the fast path's error of a pixel edge).
+  uint64_t exact_points() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace lidarq

@@ -1,0 +1,64 @@
+#pragma once
+// The fast projection: where each point lands, identical to the definition
+// (core/project_points.hpp) but without its two double atan2 and hypot per point. The angles
+// come from a float polynomial (8 points at a time with AVX2) whose error is bounded by
+// kAngleMarginDeg; a point whose pixel coordinate lies within that error of a pixel edge, a
+// field-of-view edge or the azimuth seam is recomputed by the definition, so no point can land
+// in another pixel than the definition puts it in. Ranges are computed in double exactly as the
+// definition computes them.
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "lidarq/geometry.hpp"
+#include "lidarq/point_cloud.hpp"
+#include "lidarq/projection.hpp"
+
+namespace lidarq::detail {
+
+/// A bound on the error of fast_angles (degrees): tests/test_fast_projection.cpp checks the
+/// measured error stays below half of it.
+inline constexpr double kAngleMarginDeg = 1e-4;
+
+/// Azimuth atan2(y, x) and elevation atan2(z, hypot(x, y)) of points [0, n), in radians,
+/// within kAngleMarginDeg of the exact values (not defined at x = y = 0 for the azimuth).
+void fast_angles(const float* x, const float* y, const float* z, std::size_t n, float* az,
+                 float* el);
+
+/// What happened to a run of points (ProjectionStats' counters before nearest-wins).
+struct ClassifyCounts {
+  uint64_t used = 0, out_of_fov = 0, invalid = 0;
+  uint64_t exact = 0;  // points recomputed by the definition
+};
+
+/// The constants of one geometry (and ring mapping) for classify().
+class FastProjection {
+ public:
+  /// `geometry` (and `rings`, when given) must be valid; both must outlive this.
+  FastProjection(const ImageGeometry& geometry, const RingMapping* rings);
+
+  /// Writes, for points [begin, end) of the cloud, code[i] (the pixel row * cols + col, or
+  /// kOutOfFov / kInvalid) and range[i] (the range the image stores), exactly as exact_pixel
+  /// would. az and el are scratch of the cloud's size. The cloud must have rings when a
+  /// mapping was given.
+  ClassifyCounts classify(const PointCloud& cloud, std::size_t begin, std::size_t end,
+                          int32_t* code, float* range, float* az, float* el) const;
+
+ private:
+  int row_of(std::size_t i, const PointCloud& cloud, float el, bool& sure) const;
+  int col_of(float az, bool& sure) const;
+
+  const ImageGeometry& g_;
+  const RingMapping* rings_;
+  bool full_circle_;
+  double col_scale_, col_margin_;  // pixel columns per degree; the error bound in columns
+  double row_scale_, row_margin_;  // rows per degree (uniform rows); the bound in rows
+  // Beam tables: the row of each bin of elevation, or -1 where a row edge is too near
+  // (then edges_, the elevations halfway between beams, decide).
+  std::vector<int16_t> bin_row_;
+  double bin_low_ = 0, bin_scale_ = 0;
+  std::vector<double> edges_;
+};
+
+}  // namespace lidarq::detail
