@@ -1,6 +1,7 @@
 #pragma once
 // Reading frames from files. One reader per format in src/io/; read_frame picks by extension.
 
+#include <memory>
 #include <optional>
 #include <string>
 #include <variant>
@@ -40,6 +41,34 @@ Result<RangeImage> read_npy_range_image(const std::string& path, const ImageGeom
 
 /// Reads any supported file, chosen by extension (.bin, .csv, .txt, .npy, .pcd, .ply).
 Result<Frame> read_frame(const std::string& path, const ReadOptions& options = {});
+
+/// What the readers keep between frames (the file's bytes), so that reading a stream of
+/// similar frames into the same Frame allocates nothing once warm.
+class ReadBuffers {
+ public:
+  ReadBuffers();
+  ~ReadBuffers();
+  ReadBuffers(const ReadBuffers&) = delete;
+  ReadBuffers& operator=(const ReadBuffers&) = delete;
+
+  struct Impl;  // src/io/file_bytes.hpp
+  Impl& impl() { return *impl_; }
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+/// read_frame into `out`, reusing its vectors and `buffers`: .bin and .npy frames then read
+/// with no allocation and no zero-fill (the vectors only grow, and only the growth is
+/// zeroed); other formats are read as read_frame reads them. Same errors as read_frame.
+Status read_frame_into(const std::string& path, const ReadOptions& options, Frame& out,
+                       ReadBuffers& buffers);
+/// read_bin into `out` (its vectors reused; ring cleared for xyzi, label cleared).
+Status read_bin_into(const std::string& path, BinFields fields, PointCloud& out,
+                     ReadBuffers& buffers);
+/// read_npy_range_image into `out` (its vectors reused).
+Status read_npy_into(const std::string& path, const ImageGeometry& angles, RangeImage& out,
+                     ReadBuffers& buffers);
 
 /// The name of a record layout as --fields spells it ("xyzi", "xyzir").
 const char* to_string(BinFields fields);

@@ -35,30 +35,33 @@ std::optional<BinFields> parse_bin_fields(const std::string& s) {
   return std::nullopt;
 }
 
-Result<PointCloud> read_bin(const std::string& file_path, BinFields fields) {
-  auto bytes = io::read_file(file_path);
-  if (!bytes) return bytes.error();
-  const std::string path = quote_bytes(file_path);  // as every message below shows it
+namespace {
+
+// The records of `bytes` into `cloud`, its vectors resized (not reallocated once large enough).
+Status read_bin_records(std::string_view bytes, const std::string& file_path, BinFields fields,
+                        PointCloud& cloud) {
+  // The path as every message shows it; built only for a message.
+  auto path = [&] { return quote_bytes(file_path); };
   const std::size_t per = floats_per_record(fields);
   const std::size_t record = per * sizeof(float);
-  if (bytes->size() % record != 0)
+  if (bytes.size() % record != 0)
     return fail(Errc::parse,
-                fmt::format("{}: size {} bytes is not a multiple of the {}-byte record ({})", path,
-                            bytes->size(), record, record_layout(fields)));
-  const std::size_t n = bytes->size() / record;
+                fmt::format("{}: size {} bytes is not a multiple of the {}-byte record ({})", path(),
+                            bytes.size(), record, record_layout(fields)));
+  const std::size_t n = bytes.size() / record;
   // Values are loaded from the file's bytes in place, not from a float copy of them: peak
   // memory is the file plus the cloud (2x the file), not 3x.
-  const char* data = bytes->data();
+  const char* data = bytes.data();
   auto value = [&](std::size_t i, std::size_t k) {
     return io::detail::load_raw<float>(data + (i * per + k) * sizeof(float), false);
   };
 
-  PointCloud cloud;
   cloud.x.resize(n);
   cloud.y.resize(n);
   cloud.z.resize(n);
   cloud.intensity.resize(n);
-  if (fields == BinFields::xyzir) cloud.ring.resize(n);
+  cloud.ring.resize(fields == BinFields::xyzir ? n : 0);
+  cloud.label.clear();
   // NaN or infinite coordinates are kept: projection drops and counts them as invalid.
   for (std::size_t i = 0; i < n; ++i) {
     cloud.x[i] = value(i, 0);
@@ -67,11 +70,28 @@ Result<PointCloud> read_bin(const std::string& file_path, BinFields fields) {
     cloud.intensity[i] = value(i, 3);
     if (fields == BinFields::xyzir) {
       auto ring = io::ring_from_number(value(i, 4));
-      if (!ring) return ring.error().with_context(fmt::format("{}: point {}", path, i));
+      if (!ring) return ring.error().with_context(fmt::format("{}: point {}", path(), i));
       cloud.ring[i] = *ring;
     }
   }
+  return {};
+}
+
+}  // namespace
+
+Result<PointCloud> read_bin(const std::string& file_path, BinFields fields) {
+  auto bytes = io::read_file(file_path);
+  if (!bytes) return bytes.error();
+  PointCloud cloud;
+  LIDARQ_TRY(read_bin_records(*bytes, file_path, fields, cloud));
   return cloud;
+}
+
+Status read_bin_into(const std::string& file_path, BinFields fields, PointCloud& out,
+                     ReadBuffers& buffers) {
+  auto bytes = io::read_file_into(file_path, buffers.impl().bytes);
+  if (!bytes) return bytes.error();
+  return read_bin_records(*bytes, file_path, fields, out);
 }
 
 Status write_bin(const std::string& path, const PointCloud& cloud, BinFields fields) {

@@ -56,6 +56,39 @@ Result<std::string> read_file(const std::string& path) {
   return bytes;
 }
 
+void ByteBuffer::grow(std::size_t capacity, std::size_t keep) {
+  auto bigger = std::make_unique_for_overwrite<char[]>(capacity);
+  if (keep > 0) std::memcpy(bigger.get(), data_.get(), keep);
+  data_ = std::move(bigger);
+  capacity_ = capacity;
+}
+
+Result<std::string_view> read_file_into(const std::string& path, ByteBuffer& buffer) {
+  Fd f{::open(path.c_str(), O_RDONLY | O_CLOEXEC)};
+  if (f.fd < 0) return system_error(path, "cannot open", errno);
+  struct stat st {};
+  if (::fstat(f.fd, &st) != 0) return system_error(path, "cannot stat", errno);
+  if (S_ISDIR(st.st_mode)) return system_error(path, "cannot read", EISDIR);
+  // As read_file: room for one byte past the reported size, so the read that meets end of
+  // file needs no growth; an eighth more so that files a little larger than the last still fit.
+  const std::size_t hint = S_ISREG(st.st_mode) ? static_cast<std::size_t>(st.st_size) + 1 : 0;
+  if (buffer.capacity_ < hint) buffer.grow(hint + hint / 8, 0);
+  std::size_t have = 0;
+  for (;;) {
+    if (have == buffer.capacity_)
+      buffer.grow(buffer.capacity_ < 4096 ? 4096 : buffer.capacity_ * 2, have);
+    ssize_t got = ::read(f.fd, buffer.data_.get() + have, buffer.capacity_ - have);
+    if (got < 0) {
+      if (errno == EINTR) continue;
+      return system_error(path, "cannot read", errno);
+    }
+    if (got == 0) break;
+    have += static_cast<std::size_t>(got);
+  }
+  buffer.size_ = have;
+  return buffer.view();
+}
+
 Status check_file_path(const std::string& path) {
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0) return system_error(path, "cannot open", errno);
@@ -87,3 +120,8 @@ Result<uint16_t> ring_from_number(double value) {
 }
 
 }  // namespace lidarq::io
+
+namespace lidarq {
+ReadBuffers::ReadBuffers() : impl_(std::make_unique<Impl>()) {}
+ReadBuffers::~ReadBuffers() = default;
+}  // namespace lidarq

@@ -154,19 +154,22 @@ std::string shape_text(const std::vector<uint64_t>& shape) {
 
 }  // namespace
 
-Result<RangeImage> read_npy_range_image(const std::string& file_path, const ImageGeometry& angles) {
-  auto bytes = io::read_file(file_path);
-  if (!bytes) return bytes.error();
-  const std::string path = quote_bytes(file_path);  // as every message below shows it
-  std::string_view file = *bytes;
-  auto bad = [&](const std::string& what) { return fail(Errc::parse, path + ": " + what); };
+namespace {
+
+// The image of a .npy file's bytes into `image`, its vectors resized (not reallocated once
+// large enough).
+Status read_npy_bytes(std::string_view file, const std::string& file_path,
+                      const ImageGeometry& angles, RangeImage& image) {
+  // The path as every message shows it; built only for a message.
+  auto path = [&] { return quote_bytes(file_path); };
+  auto bad = [&](const std::string& what) { return fail(Errc::parse, path() + ": " + what); };
 
   // Preamble: magic, version, header length (2 bytes in v1, 4 in v2 and v3).
   if (file.substr(0, kMagic.size()) != kMagic) return bad("not a .npy file (bad magic)");
   if (file.size() < 8) return bad("truncated .npy preamble");
   const int major = static_cast<unsigned char>(file[6]);
   if (major < 1 || major > 3)
-    return fail(Errc::unsupported, fmt::format("{}: .npy version {}.{} not supported", path,
+    return fail(Errc::unsupported, fmt::format("{}: .npy version {}.{} not supported", path(),
                                                major, static_cast<unsigned char>(file[7])));
   const int len_bytes = major == 1 ? 2 : 4;
   const std::size_t preamble = 8 + static_cast<std::size_t>(len_bytes);
@@ -175,7 +178,11 @@ Result<RangeImage> read_npy_range_image(const std::string& file_path, const Imag
   if (header_len > file.size() - preamble)
     return bad(fmt::format("header of {} bytes runs past the end of the file", header_len));
 
-  NpyHeader h;
+  // One header per thread, reused: its shape would otherwise be an allocation every frame.
+  thread_local NpyHeader h;
+  h.descr.clear();
+  h.fortran_order = false;
+  h.shape.clear();
   if (auto err = HeaderParser(file.substr(preamble, header_len)).parse(h))
     return bad("bad header: " + *err);
 
@@ -186,7 +193,7 @@ Result<RangeImage> read_npy_range_image(const std::string& file_path, const Imag
     item = h.descr[2] == '4' ? 4 : 8;
   if (item == 0)
     return fail(Errc::unsupported, fmt::format("{}: dtype '{}' not supported (float32 or float64 "
-                                               "expected, little-endian)", path,
+                                               "expected, little-endian)", path(),
                                                quote_bytes(h.descr, kQuotedBytes)));
 
   // shape: (rows, cols, 2), each dimension small enough that rows * cols fits an int.
@@ -209,10 +216,9 @@ Result<RangeImage> read_npy_range_image(const std::string& file_path, const Imag
     return bad(fmt::format("{} bytes after the {} array", have - need, shape_text(h.shape)));
   if (!angles.row_elevation_deg.empty() && angles.row_elevation_deg.size() != rows)
     return fail(Errc::invalid_argument,
-                fmt::format("{}: {} rows, but the geometry's elevation table has {}", path, rows,
+                fmt::format("{}: {} rows, but the geometry's elevation table has {}", path(), rows,
                             angles.row_elevation_deg.size()));
 
-  RangeImage image;
   image.geometry = angles;
   image.geometry.rows = static_cast<int>(rows);
   image.geometry.cols = static_cast<int>(cols);
@@ -250,8 +256,26 @@ Result<RangeImage> read_npy_range_image(const std::string& file_path, const Imag
       image.intensity[u * cols + v] = i;
     }
   }
+  return {};
+}
+
+}  // namespace
+
+Result<RangeImage> read_npy_range_image(const std::string& file_path, const ImageGeometry& angles) {
+  auto bytes = io::read_file(file_path);
+  if (!bytes) return bytes.error();
+  RangeImage image;
+  LIDARQ_TRY(read_npy_bytes(*bytes, file_path, angles, image));
   return image;
 }
+
+Status read_npy_into(const std::string& file_path, const ImageGeometry& angles, RangeImage& out,
+                     ReadBuffers& buffers) {
+  auto bytes = io::read_file_into(file_path, buffers.impl().bytes);
+  if (!bytes) return bytes.error();
+  return read_npy_bytes(*bytes, file_path, angles, out);
+}
+
 
 Status write_npy(const std::string& path, const RangeImage& image, NpyDtype dtype) {
   const bool f64 = dtype == NpyDtype::float64;

@@ -51,4 +51,22 @@ Result<Frame> read_frame(const std::string& path, const ReadOptions& options) {
                                       : fmt::format("'{}'", quote_bytes(ext))));
 }
 
+Status read_frame_into(const std::string& path, const ReadOptions& options, Frame& out,
+                       ReadBuffers& buffers) {
+  if (ends_with(path, ".bin")) {
+    const bool nuscenes = options.pcd_bin_is_xyzir && ends_with(path, ".pcd.bin");
+    if (!std::holds_alternative<PointCloud>(out)) out.emplace<PointCloud>();
+    return read_bin_into(path, nuscenes ? BinFields::xyzir : options.bin_fields,
+                         std::get<PointCloud>(out), buffers);
+  }
+  if (ends_with(path, ".npy")) {
+    if (!std::holds_alternative<RangeImage>(out)) out.emplace<RangeImage>();
+    return read_npy_into(path, options.image_geometry, std::get<RangeImage>(out), buffers);
+  }
+  auto frame = read_frame(path, options);
+  if (!frame) return frame.error();
+  out = std::move(frame).value();
+  return {};
+}
+
 }  // namespace lidarq

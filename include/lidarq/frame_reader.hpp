@@ -1,0 +1,31 @@
+#pragma once
+// load_frame for a stream of frames: the same image, statistics and errors, into a SetupFrame
+// whose memory is reused, with the fast multithreaded projection. Once the buffers have grown
+// to the largest frame, a KITTI .bin or .npy frame is read and projected with no allocation.
+
+#include <string>
+
+#include "lidarq/frame_setup.hpp"
+#include "lidarq/io.hpp"
+#include "lidarq/projector.hpp"
+
+namespace lidarq {
+
+class FrameReader {
+ public:
+  /// `setup` must outlive the reader; `threads` as Projector's (0: one per core).
+  explicit FrameReader(const FrameSetup& setup, int threads = 0);
+
+  /// load_frame(path, setup) into `out`, reusing its vectors (a SetupFrame handed back from
+  /// an earlier frame recycles its image).
+  Status load(const std::string& path, SetupFrame& out);
+
+ private:
+  const FrameSetup& setup_;
+  ReadOptions read_;  // the setup's, without the beam table (as read_frame(path, setup))
+  ReadBuffers buffers_;
+  Frame frame_;
+  Projector projector_;
+};
+
+}  // namespace lidarq

@@ -1,0 +1,52 @@
+#include "lidarq/frame_reader.hpp"
+
+#include <utility>
+#include <variant>
+
+#include "lidarq/labels.hpp"
+
+namespace lidarq {
+
+FrameReader::FrameReader(const FrameSetup& setup, int threads)
+    : setup_(setup), read_(setup.read), projector_(threads) {
+  read_.image_geometry.row_elevation_deg.clear();
+}
+
+Status FrameReader::load(const std::string& path, SetupFrame& out) {
+  if (auto ok = read_frame_into(path, read_, frame_, buffers_); !ok) return ok;
+  if (auto* image = std::get_if<RangeImage>(&frame_)) {
+    if (setup_.labels)
+      return fail(Errc::invalid_argument,
+                  path + ": labels: a .npy range image has no points to label");
+    // The beam table applies only to an image with as many rows (read_frame(path, setup)).
+    const auto& table = setup_.geometry.row_elevation_deg;
+    if (!table.empty() && static_cast<std::size_t>(image->geometry.rows) == table.size())
+      image->geometry.row_elevation_deg = table;
+    if (auto ok = validate(setup_.metric, image->geometry); !ok)
+      return ok.error().with_context(path);
+    // Swapped, not moved: the caller's old image becomes the next read's buffer.
+    std::swap(out.image, *image);
+    out.projected = false;
+    uint64_t filled = 0;
+    for (float r : out.image.range) filled += r > 0;
+    out.stats = {};
+    out.stats.points_in = out.stats.points_used = out.stats.pixels_filled = filled;
+    out.cloud.reset();
+    return {};
+  }
+  auto& cloud = std::get<PointCloud>(frame_);
+  if (setup_.labels)
+    if (auto ok = attach_labels(cloud, label_path_for(path)); !ok)
+      return ok.error().with_context(path);
+  const RingMapping* rings = setup_.rings ? &*setup_.rings : nullptr;
+  if (auto ok = projector_.project(cloud, setup_.geometry, rings, out.image, &out.stats); !ok)
+    return ok.error().with_context(path);
+  if (auto ok = validate(setup_.metric, out.image.geometry); !ok)
+    return ok.error().with_context(path);
+  out.projected = true;
+  if (setup_.labels) out.cloud = cloud;
+  else out.cloud.reset();
+  return {};
+}
+
+}  // namespace lidarq

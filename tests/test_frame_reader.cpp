@@ -1,0 +1,129 @@
+// FrameReader (lidarq/frame_reader.hpp) gives what load_frame gives, and in steady state reads
+// and projects a frame without one allocation: this binary replaces operator new to count them.
+
+#include <gtest/gtest.h>
+#include <sys/resource.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+#include <string>
+#include <vector>
+
+#include "lidarq/frame_reader.hpp"
+#include "lidarq/frame_setup.hpp"
+#include "lidarq/io.hpp"
+#include "support/test_env.hpp"
+
+namespace {
+std::atomic<uint64_t> g_allocations{0};
+}  // namespace
+
+void* operator new(std::size_t n) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+namespace lidarq {
+namespace {
+
+std::vector<std::string> kitti_frames() {
+  std::vector<std::string> out;
+  for (int i = 0; i < 6; ++i) out.push_back(test::data_path("kitti_hdl64/00000" + std::to_string(i) + ".bin"));
+  return out;
+}
+
+void expect_same(const SetupFrame& got, const SetupFrame& want, const std::string& what) {
+  EXPECT_EQ(got.image.range, want.image.range) << what;
+  EXPECT_EQ(got.image.intensity, want.image.intensity) << what;
+  EXPECT_EQ(got.image.rows(), want.image.rows()) << what;
+  EXPECT_EQ(got.image.geometry.row_elevation_deg, want.image.geometry.row_elevation_deg) << what;
+  EXPECT_EQ(got.stats.points_in, want.stats.points_in) << what;
+  EXPECT_EQ(got.stats.points_used, want.stats.points_used) << what;
+  EXPECT_EQ(got.stats.out_of_fov, want.stats.out_of_fov) << what;
+  EXPECT_EQ(got.stats.invalid, want.stats.invalid) << what;
+  EXPECT_EQ(got.stats.pixels_filled, want.stats.pixels_filled) << what;
+  EXPECT_EQ(got.projected, want.projected) << what;
+}
+
+TEST(FrameReader, GivesWhatLoadFrameGivesForBinPcdBinAndNpy) {
+  LIDARQ_REQUIRE_DATA();
+  const FrameSetup& setup = default_frame_setup();
+  std::vector<std::string> paths = kitti_frames();
+  paths.push_back(test::data_path(
+      "nuscenes_hdl32/n015-2018-07-24-11-22-45+0800__LIDAR_TOP__1532402927647951.pcd.bin"));
+  auto first = load_frame(paths[0], setup);
+  ASSERT_TRUE(first);
+  const std::string npy = test::fixture("frame.npy");
+  ASSERT_TRUE(write_npy(npy, first->image));
+  paths.push_back(npy);
+  paths.push_back(paths[1]);  // a cloud again after an image: the frame changes kind back
+  FrameReader reader(setup);
+  SetupFrame out;
+  for (const std::string& path : paths) {
+    auto want = load_frame(path, setup);
+    ASSERT_TRUE(want) << path;
+    ASSERT_TRUE(reader.load(path, out)) << path;
+    expect_same(out, *want, path);
+  }
+  // Errors are load_frame's, word for word.
+  for (const std::string& bad : {test::fixture("missing.bin"), test::temp_dir()}) {
+    auto want = load_frame(bad, setup);
+    auto got = reader.load(bad, out);
+    ASSERT_FALSE(want);
+    ASSERT_FALSE(got);
+    EXPECT_EQ(got.error().message, want.error().message);
+  }
+}
+
+long minor_faults() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_minflt;
+}
+
+TEST(FrameReader, SteadyStateFramesAllocateNothing) {
+  LIDARQ_REQUIRE_DATA();
+  const FrameSetup& setup = default_frame_setup();
+  const std::vector<std::string> paths = kitti_frames();
+  const std::string npy = test::fixture("steady.npy");
+  {
+    auto f = load_frame(paths[0], setup);
+    ASSERT_TRUE(f);
+    ASSERT_TRUE(write_npy(npy, f->image));
+  }
+  FrameReader reader(setup, 2);
+  SetupFrame out;
+  // The first pass grows every buffer to the largest frame; the second must not touch the
+  // allocator (frames of different sizes, the thread pool, the image) nor fault in pages.
+  for (const std::string& p : paths) ASSERT_TRUE(reader.load(p, out)) << p;
+  const uint64_t before = g_allocations.load();
+  const long faults = minor_faults();
+  for (const std::string& p : paths) ASSERT_TRUE(reader.load(p, out)) << p;
+  EXPECT_EQ(g_allocations.load() - before, 0u) << "allocations in " << paths.size() << " frames";
+  EXPECT_EQ(minor_faults() - faults, 0) << "page faults in " << paths.size() << " frames";
+
+  FrameReader images(setup, 2);
+  ASSERT_TRUE(images.load(npy, out));
+  const uint64_t npy_before = g_allocations.load();
+  for (int i = 0; i < 3; ++i) ASSERT_TRUE(images.load(npy, out));
+  EXPECT_EQ(g_allocations.load() - npy_before, 0u) << "allocations in 3 .npy frames";
+  EXPECT_FALSE(out.projected);
+}
+
+TEST(FrameReader, CountsAllocationsAtAll) {
+  // The counter itself: an allocation is seen (else the test above proves nothing).
+  const uint64_t before = g_allocations.load();
+  auto* v = new std::vector<int>(1000);
+  delete v;
+  EXPECT_GE(g_allocations.load() - before, 2u);
+}
+
+}  // namespace
+}  // namespace lidarq
