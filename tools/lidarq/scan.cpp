@@ -275,6 +275,7 @@ int run_scan(ScanOptions& o) {
                                     &scorer.choice()));
       if (auto ok = journal.append(record); !ok) return fail_run(ok.error());
       records.push_back(std::move(record));
+      frames.recycle(std::move(*next));
       progress.frame_done();
     }
     const double n = std::max<double>(1.0, static_cast<double>(scored));

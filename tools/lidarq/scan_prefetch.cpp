@@ -4,7 +4,10 @@ namespace lidarq::cli {
 
 FramePrefetcher::FramePrefetcher(const std::vector<ScanInput>& inputs,
                                  const FrameSetup& setup, int depth)
-    : inputs_(inputs), setup_(setup), depth_(depth > 0 ? static_cast<std::size_t>(depth) : 0) {
+    : inputs_(inputs),
+      setup_(setup),
+      depth_(depth > 0 ? static_cast<std::size_t>(depth) : 0),
+      frame_reader_(setup) {
   if (depth_ > 0) reader_ = std::thread([this] { run(); });
 }
 
@@ -24,7 +27,7 @@ void FramePrefetcher::run() {
       changed_.wait(lock, [&] { return stop_ || ready_.size() < depth_; });
       if (stop_) return;
     }
-    Prefetched p{&input, load_frame(input.path, setup_)};
+    Prefetched p = load(input);
     {
       std::lock_guard lock(mutex_);
       ready_.push_back(std::move(p));
@@ -36,7 +39,7 @@ void FramePrefetcher::run() {
 std::optional<Prefetched> FramePrefetcher::next() {
   if (taken_ >= inputs_.size()) return std::nullopt;
   const ScanInput& input = inputs_[taken_++];
-  if (depth_ == 0) return Prefetched{&input, load_frame(input.path, setup_)};
+  if (depth_ == 0) return load(input);
   std::unique_lock lock(mutex_);
   changed_.wait(lock, [&] { return !ready_.empty(); });
   Prefetched p = std::move(ready_.front());
@@ -44,6 +47,27 @@ std::optional<Prefetched> FramePrefetcher::next() {
   lock.unlock();
   changed_.notify_all();
   return p;
+}
+
+Prefetched FramePrefetcher::load(const ScanInput& input) {
+  LoadedFrame frame;
+  {
+    std::lock_guard lock(mutex_);
+    if (!spare_.empty()) {
+      frame = std::move(spare_.back());
+      spare_.pop_back();
+    }
+  }
+  auto ok = frame_reader_.load(input.path, frame);
+  if (!ok) return Prefetched{&input, ok.error()};
+  return Prefetched{&input, std::move(frame)};
+}
+
+void FramePrefetcher::recycle(Prefetched&& done) {
+  if (!done.frame) return;
+  std::lock_guard lock(mutex_);
+  // Enough for every frame the reader can be ahead by; any more would only hold memory.
+  if (spare_.size() < depth_ + 1) spare_.push_back(std::move(done.frame).value());
 }
 
 }  // namespace lidarq::cli

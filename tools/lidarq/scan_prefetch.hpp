@@ -1,7 +1,8 @@
 #pragma once
 // The reader side of `lidarq scan`'s pipeline: a thread that reads and projects the next
 // frames while the scorer works on the current one, at most `depth` frames ahead so memory
-// stays bounded (a projected 64 x 2048 frame is about 1 MB, its cloud about 2 MB).
+// stays bounded (a projected 64 x 2048 frame is about 1 MB, its cloud about 2 MB). Frames
+// handed back through recycle() are read into again, so a steady scan allocates no frame.
 
 #include <condition_variable>
 #include <cstddef>
@@ -12,6 +13,7 @@
 #include <vector>
 
 #include "frame_loader.hpp"
+#include "lidarq/frame_reader.hpp"
 #include "scan_inputs.hpp"
 
 namespace lidarq::cli {
@@ -34,9 +36,13 @@ class FramePrefetcher {
 
   /// The next frame in input order; nullopt after the last.
   std::optional<Prefetched> next();
+  /// Gives a frame back once scored: its image's memory is read into next.
+  void recycle(Prefetched&& done);
 
  private:
   void run();
+  // Loads one input into a recycled frame (or a new one while none is spare).
+  Prefetched load(const ScanInput& input);
 
   const std::vector<ScanInput>& inputs_;
   const FrameSetup& setup_;
@@ -46,6 +52,8 @@ class FramePrefetcher {
   std::mutex mutex_;
   std::condition_variable changed_;
   std::deque<Prefetched> ready_;
+  std::vector<LoadedFrame> spare_;  // recycled frames, read into next
+  FrameReader frame_reader_;  // used by one thread: the reader, or next()'s caller
   bool stop_ = false;
   std::thread reader_;
 };
