@@ -121,7 +121,7 @@ FastProjection::FastProjection(const ImageGeometry& geometry, const RingMapping*
   }
 }
 
-int FastProjection::row_of(std::size_t i, const PointCloud& cloud, float el_rad,
+inline int FastProjection::row_of(std::size_t i, const PointCloud& cloud, float el_rad,
                            bool& sure) const {
   if (rings_) {
     const std::size_t ring = cloud.ring[i];
@@ -154,7 +154,7 @@ int FastProjection::row_of(std::size_t i, const PointCloud& cloud, float el_rad,
   return static_cast<int>(it - edges_.begin());
 }
 
-int FastProjection::col_of(float az_rad, bool& sure) const {
+inline int FastProjection::col_of(float az_rad, bool& sure) const {
   double az = static_cast<double>(az_rad) * kDeg;
   if (full_circle_) {
     if (az < g_.az_min_deg) az += 360.0;

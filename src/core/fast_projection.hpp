@@ -46,8 +46,10 @@ class FastProjection {
                           int32_t* code, float* range, float* az, float* el) const;
 
  private:
-  int row_of(std::size_t i, const PointCloud& cloud, float el, bool& sure) const;
-  int col_of(float az, bool& sure) const;
+  // Inlined into classify's loop: called once a point, they are most of its cost.
+  [[gnu::always_inline]] inline int row_of(std::size_t i, const PointCloud& cloud, float el,
+                                           bool& sure) const;
+  [[gnu::always_inline]] inline int col_of(float az, bool& sure) const;
 
   const ImageGeometry& g_;
   const RingMapping* rings_;

@@ -84,6 +84,11 @@ RangeImage project_points(const PointCloud& cloud, const ImageGeometry& geometry
   return image;
 }
 
+/// Whether a projection can run: a valid geometry, and with `rings` a valid mapping and a ring
+/// per point. The errors of project().
+Status check_inputs(const PointCloud& cloud, const ImageGeometry& geometry,
+                    const RingMapping* rings);
+
 /// The reference projection (one thread, double precision, point by point), by elevation
 /// rows or, with `rings`, by ring rows. Fails like project().
 Result<RangeImage> project_reference(const PointCloud& cloud, const ImageGeometry& geometry,

@@ -46,19 +46,26 @@ int col_of_azimuth(double az, const ImageGeometry& g) {
 
 namespace detail {
 
-Result<RangeImage> project_reference(const PointCloud& cloud, const ImageGeometry& geometry,
-                                     const RingMapping* rings, ProjectionStats* stats) {
+Status check_inputs(const PointCloud& cloud, const ImageGeometry& geometry,
+                    const RingMapping* rings) {
   LIDARQ_TRY(validate(geometry));
-  if (!rings)
-    return project_points(
-        cloud, geometry, [&](std::size_t, double el) { return row_of_elevation(el, geometry); },
-        stats);
+  if (!rings) return {};
   LIDARQ_TRY(validate(*rings, geometry));
   if (cloud.ring.size() != cloud.size())
     return fail(Errc::invalid_argument,
                 "rows from rings need a ring per point; the cloud has " +
                     std::to_string(cloud.ring.size()) + " rings for " +
                     std::to_string(cloud.size()) + " points");
+  return {};
+}
+
+Result<RangeImage> project_reference(const PointCloud& cloud, const ImageGeometry& geometry,
+                                     const RingMapping* rings, ProjectionStats* stats) {
+  LIDARQ_TRY(check_inputs(cloud, geometry, rings));
+  if (!rings)
+    return project_points(
+        cloud, geometry, [&](std::size_t, double el) { return row_of_elevation(el, geometry); },
+        stats);
   const auto& table = rings->ring_to_row;
   return project_points(
       cloud, geometry,

@@ -60,15 +60,7 @@ uint64_t Projector::exact_points() const { return impl_->exact; }
 
 Status Projector::project(const PointCloud& cloud, const ImageGeometry& geometry,
                           const RingMapping* rings, RangeImage& out, ProjectionStats* stats) {
-  LIDARQ_TRY(validate(geometry));
-  if (rings) {
-    LIDARQ_TRY(validate(*rings, geometry));
-    if (cloud.ring.size() != cloud.size())
-      return fail(Errc::invalid_argument,
-                  "rows from rings need a ring per point; the cloud has " +
-                      std::to_string(cloud.ring.size()) + " rings for " +
-                      std::to_string(cloud.size()) + " points");
-  }
+  LIDARQ_TRY(detail::check_inputs(cloud, geometry, rings));
   Impl& m = *impl_;
   m.prepare(geometry, rings);
   const std::size_t n = cloud.size();
@@ -97,7 +89,9 @@ Status Projector::project(const PointCloud& cloud, const ImageGeometry& geometry
   out.range.resize(pixels);
   out.intensity.resize(pixels);
   const bool has_intensity = cloud.intensity.size() == n;
-  const int bands = parallel ? std::min(m.pool.size() * 2, geometry.rows) : 1;
+  // One band per worker: each band reads every point's code, so more bands than workers
+  // would only repeat that pass.
+  const int bands = parallel ? std::min(m.pool.size(), geometry.rows) : 1;
   m.band_filled.assign(static_cast<std::size_t>(bands), 0);
   auto scatter = [&](int b, int) {
     const auto lo = static_cast<int32_t>(static_cast<int64_t>(geometry.rows) * b / bands *

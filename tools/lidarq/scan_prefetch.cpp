@@ -66,8 +66,9 @@ Prefetched FramePrefetcher::load(const ScanInput& input) {
 void FramePrefetcher::recycle(Prefetched&& done) {
   if (!done.frame) return;
   std::lock_guard lock(mutex_);
-  // Enough for every frame the reader can be ahead by; any more would only hold memory.
-  if (spare_.size() < depth_ + 1) spare_.push_back(std::move(done.frame).value());
+  // Enough for every frame in circulation (queued, being read, being scored); any more would
+  // only hold memory.
+  if (spare_.size() < depth_ + 2) spare_.push_back(std::move(done.frame).value());
 }
 
 }  // namespace lidarq::cli
