@@ -76,7 +76,9 @@ FramePool load_frames(const Sensor& sensor, int max_batch) {
     auto image = project(*cloud, geometry_of(sensor));
     if (image) frames.push_back(std::move(image).value());
   }
-  pool.source = "kitti+wads";
+  // No 128-beam frames are read here: os128 is the 64-beam frames on a 128-row grid (half
+  // its rows empty), and its label says so.
+  pool.source = sensor.rows > 64 ? "kitti+wads, 64 beams on 128 rows" : "kitti+wads";
   if (frames.empty()) {
     pool.source = "synthetic";
     for (uint32_t seed = 1; seed <= 7; ++seed) frames.push_back(synthetic_frame(sensor, seed));

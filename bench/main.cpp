@@ -14,11 +14,13 @@
 #include <optional>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <fmt/format.h>
 
 #include "bench_frames.hpp"
+#include "pipeline_cases.hpp"
 #include "lidarq/devices.hpp"
 #include "lidarq/scorer.hpp"
 #include "naive_scorer.hpp"
@@ -87,9 +89,26 @@ struct Case {
 
 // Work per frame: what the counters report.
 struct FrameCost {
-  double pairs = 0;    // sum over cells of n (n - 1)
-  double squares = 0;  // sum over cells of n^2
+  double pairs = 0;      // sum over cells of n (n - 1)
+  double squares = 0;    // sum over cells of n^2
+  double cpu_flops = 0;  // what the cpu path issues for the frame (cpu_issued_flops)
 };
+
+// The float flops the cpu backend issues for one cell of n valid pixels of p (inverse-square
+// weights; src/cpu/README.md): none for n <= 2; a direct pair loop (3 flops an unordered
+// pair: the product, its sum, the weight's sum) for cells without a matrix or with
+// n^2 <= p^2 / 32; else one strictly-lower TRMM column (p (p - 1) flops) plus its dot (2p),
+// and a second such column for the mask unless the k = p - n holes are as few as k^2 <= p^2/32.
+// Uniform weights issue no pair flops (closed form).
+double cpu_issued_flops(double n, double p) {
+  constexpr double kDirectShare = 1.0 / 32.0;  // src/cpu/cpu_scorer.cpp
+  constexpr double kMaxMatrixPixels = 4096;    // src/cpu/band_weights.hpp
+  if (n <= 2) return 0;
+  if (p > kMaxMatrixPixels || n * n <= kDirectShare * p * p) return 1.5 * n * (n - 1);
+  const double k = p - n;
+  const double columns = k > 0 && k * k > kDirectShare * p * p ? 2 : 1;
+  return columns * (p * (p - 1) + 2 * p);
+}
 
 struct SensorFrames {
   FramePool pool;
@@ -113,6 +132,7 @@ std::vector<FrameCost> frame_costs(const FramePool& pool, CellSize cell) {
           for (int v = cv * cell.cols; v < (cv + 1) * cell.cols; ++v) n += im.range_at(u, v) > 0.0f;
         cost.pairs += n * (n - 1);
         cost.squares += n * n;
+        cost.cpu_flops += cpu_issued_flops(n, static_cast<double>(cell.rows) * cell.cols);
       }
     out.push_back(cost);
   }
@@ -124,6 +144,8 @@ double batch_squares(const std::vector<FrameCost>& costs, int batch) {
   for (int f = 0; f < batch; ++f) s += costs[static_cast<std::size_t>(f) % costs.size()].squares;
   return s;
 }
+
+int hardware_threads() { return std::max(1, static_cast<int>(std::thread::hardware_concurrency())); }
 
 // Float flops per second of Eigen's GEMM on every core: measured at start-up, raised by
 // limit/sgemm (which runs first) if it measures more.
@@ -242,7 +264,7 @@ void run_case(benchmark::State& state, const Path& path, const Case& k) {
   const SensorFrames& sf = frames()[k.sensor->name];
   const auto& costs = sf.costs.at({k.cell.rows, k.cell.cols});
   const MetricConfig config = k.config();
-  double pairs = 0, squares = 0, device_ms = 0;
+  double pairs = 0, squares = 0, cpu_flops = 0, device_ms = 0;
   int first = 0, submissions_timed = 0;
   // dynamic_cast: the Vulkan path's extra accessors (device time, bytes moved).
   auto* vulkan = dynamic_cast<VulkanScorer*>(*scorer);
@@ -289,6 +311,7 @@ void run_case(benchmark::State& state, const Path& path, const Case& k) {
       const FrameCost& c = costs[static_cast<std::size_t>((first + f) % sf.pool.distinct)];
       pairs += c.pairs;
       squares += c.squares;
+      cpu_flops += c.cpu_flops;
     }
     first = (first + k.batch) % sf.pool.distinct;
   }
@@ -311,10 +334,15 @@ void run_case(benchmark::State& state, const Path& path, const Case& k) {
   state.counters["frames/s"] = Counter(k.batch, Counter::kIsIterationInvariantRate);
   state.counters["pixels/s"] = Counter(pixels, Counter::kIsIterationInvariantRate);
   state.counters["pairs/s"] = Counter(pairs, Counter::kIsRate);
-  // The share of the GEMM ceiling: 4 n^2 flops a cell (the GEMM columns of Z and of the mask,
-  // 2 n^2 each) at the rate limit/sgemm measured, over the time taken. A plain ratio rather
-  // than a kIsRate counter, which would print it as "/s".
-  state.counters["roofline"] = seconds > 0 ? 4.0 * squares / g_sgemm_rate / seconds : 0.0;
+  // Shares of the GEMM ceiling (the rate limit/sgemm measured), plain ratios rather than
+  // kIsRate counters, which would print them as "/s". "dense_4n2" is 4 n^2 flops a cell at that
+  // rate over the time taken: a yardstick of the work, not flops any path issues (the cpu path
+  // issues about half, so it can pass 1). "roofline" is the flops the cpu path really issues
+  // (cpu_issued_flops) over the time, so only for the cpu path; the Vulkan and naive paths get
+  // none, their flops not being counted.
+  state.counters["dense_4n2"] = seconds > 0 ? 4.0 * squares / g_sgemm_rate / seconds : 0.0;
+  if (path.backend == Backend::cpu && k.weights == Weights::inverse_square)
+    state.counters["roofline"] = seconds > 0 ? cpu_flops / g_sgemm_rate / seconds : 0.0;
   state.SetLabel(sf.pool.source);
 }
 
@@ -337,7 +365,9 @@ void run_sgemm(benchmark::State& state) {
 std::vector<Path> paths() {
   std::vector<Path> out = {
       {"naive", std::nullopt,
-       [] { return Result<std::unique_ptr<Scorer>>(make_naive_scorer()); }},
+       [] { return Result<std::unique_ptr<Scorer>>(make_naive_scorer(1)); }},
+      {"naive-mt", std::nullopt,
+       [] { return Result<std::unique_ptr<Scorer>>(make_naive_scorer(0)); }},
       {"reference", Backend::reference, [] { return make_scorer(Backend::reference); }},
       {"cpu", Backend::cpu, [] { return make_scorer(Backend::cpu); }},
   };
@@ -392,6 +422,9 @@ void register_all() {
           const double squares = batch_squares(frames()[s.name].costs.at({cell.rows, cell.cols}), batch);
           for (const Path& path : all_paths) {
             if (path.name == "naive" && squares * kNaiveSecondsPerPair > kNaiveMaxSeconds) continue;
+            if (path.name == "naive-mt" &&
+                squares * kNaiveSecondsPerPair > kNaiveMaxSeconds * hardware_threads())
+              continue;
             if (path.backend == Backend::reference && squares * kReferenceSecondsPerPair > kReferenceMaxSeconds)
               continue;
             register_case(path, k);
@@ -408,6 +441,7 @@ void register_all() {
     for (const DeviceInfo& d : *devices)
       register_vulkan_probes(d, frames()["hdl64"].pool.ring[0], config, "hdl64/8x64");
   }
+  register_pipeline_cases();
 }
 
 }  // namespace

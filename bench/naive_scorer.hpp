@@ -1,6 +1,8 @@
 #pragma once
 // The paper's scheme as a plain loop, the baseline the fast paths are measured against: one
-// cell at a time, single-threaded, every ordered pair of valid pixels visited, in float.
+// cell at a time, every ordered pair of valid pixels visited, in float; on one thread
+// ("naive") or with the cells spread over every core ("naive-mt", the fair baseline for the
+// multithreaded paths).
 
 #include <memory>
 
@@ -8,6 +10,7 @@
 
 namespace lidarq::bench {
 
-std::unique_ptr<Scorer> make_naive_scorer();
+/// `threads` workers (0: one per core; 1: the single-threaded loop).
+std::unique_ptr<Scorer> make_naive_scorer(int threads = 1);
 
 }  // namespace lidarq::bench

@@ -43,6 +43,10 @@ add_test(NAME Consumer.find_package
     "-DBUILD_TYPE=${CMAKE_BUILD_TYPE}"
     -P "${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake")
 
+# test_frame_reader counts allocations with the benchmark's replacement operator new.
+target_sources(test_frame_reader PRIVATE "${CMAKE_SOURCE_DIR}/bench/alloc_counter.cpp")
+target_include_directories(test_frame_reader PRIVATE "${CMAKE_SOURCE_DIR}")
+
 # test_backends_agree checks the cpu backend's band tables and the Vulkan frame plan directly:
 # their headers need Eigen and the shaders' shared constants (shader_config.h).
 target_link_libraries(test_backends_agree PRIVATE Eigen3::Eigen lidarq_shaders)

@@ -1,34 +1,17 @@
 // FrameReader (lidarq/frame_reader.hpp) gives what load_frame gives, and in steady state reads
-// and projects a frame without one allocation: this binary replaces operator new to count them.
+// and projects a frame without one allocation: this binary links the benchmark's counting
+// operator new (bench/alloc_counter.cpp, tests/CMakeLists.txt) to count them.
 
 #include <gtest/gtest.h>
-#include <sys/resource.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
 #include <string>
 #include <vector>
 
+#include "bench/alloc_counter.hpp"
 #include "lidarq/frame_reader.hpp"
 #include "lidarq/frame_setup.hpp"
 #include "lidarq/io.hpp"
 #include "support/test_env.hpp"
-
-namespace {
-std::atomic<uint64_t> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace lidarq {
 namespace {
@@ -82,11 +65,8 @@ TEST(FrameReader, GivesWhatLoadFrameGivesForBinPcdBinAndNpy) {
   }
 }
 
-long minor_faults() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return u.ru_minflt;
-}
+using bench::allocation_count;
+using bench::minor_page_faults;
 
 TEST(FrameReader, SteadyStateFramesAllocateNothing) {
   LIDARQ_REQUIRE_DATA();
@@ -103,26 +83,26 @@ TEST(FrameReader, SteadyStateFramesAllocateNothing) {
   // The first pass grows every buffer to the largest frame; the second must not touch the
   // allocator (frames of different sizes, the thread pool, the image) nor fault in pages.
   for (const std::string& p : paths) ASSERT_TRUE(reader.load(p, out)) << p;
-  const uint64_t before = g_allocations.load();
-  const long faults = minor_faults();
+  const uint64_t before = allocation_count();
+  const long faults = minor_page_faults();
   for (const std::string& p : paths) ASSERT_TRUE(reader.load(p, out)) << p;
-  EXPECT_EQ(g_allocations.load() - before, 0u) << "allocations in " << paths.size() << " frames";
-  EXPECT_EQ(minor_faults() - faults, 0) << "page faults in " << paths.size() << " frames";
+  EXPECT_EQ(allocation_count() - before, 0u) << "allocations in " << paths.size() << " frames";
+  EXPECT_EQ(minor_page_faults() - faults, 0) << "page faults in " << paths.size() << " frames";
 
   FrameReader images(setup, 2);
   ASSERT_TRUE(images.load(npy, out));
-  const uint64_t npy_before = g_allocations.load();
+  const uint64_t npy_before = allocation_count();
   for (int i = 0; i < 3; ++i) ASSERT_TRUE(images.load(npy, out));
-  EXPECT_EQ(g_allocations.load() - npy_before, 0u) << "allocations in 3 .npy frames";
+  EXPECT_EQ(allocation_count() - npy_before, 0u) << "allocations in 3 .npy frames";
   EXPECT_FALSE(out.projected);
 }
 
 TEST(FrameReader, CountsAllocationsAtAll) {
   // The counter itself: an allocation is seen (else the test above proves nothing).
-  const uint64_t before = g_allocations.load();
+  const uint64_t before = allocation_count();
   auto* v = new std::vector<int>(1000);
   delete v;
-  EXPECT_GE(g_allocations.load() - before, 2u);
+  EXPECT_GE(allocation_count() - before, 2u);
 }
 
 }  // namespace
