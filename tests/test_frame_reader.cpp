@@ -98,11 +98,13 @@ TEST(FrameReader, SteadyStateFramesAllocateNothing) {
 }
 
 TEST(FrameReader, CountsAllocationsAtAll) {
-  // The counter itself: an allocation is seen (else the test above proves nothing).
+  // The counter itself: an allocation is seen (else the test above proves nothing). The
+  // vector escapes through a volatile pointer, so the compiler may not elide its allocation.
   const uint64_t before = allocation_count();
-  auto* v = new std::vector<int>(1000);
-  delete v;
-  EXPECT_GE(allocation_count() - before, 2u);
+  std::vector<int> v(1000 + before % 2);
+  static volatile const int* escape;
+  escape = v.data();
+  EXPECT_GE(allocation_count() - before, 1u);
 }
 
 }  // namespace
