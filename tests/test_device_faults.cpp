@@ -270,10 +270,12 @@ TEST(CliDeviceFaults, ScanFallsBackToCpuWhenTheDeviceIsLostMidRun) {
   for (std::string line; std::getline(lines, line);)
     if (!line.empty()) records.push_back(nlohmann::json::parse(line));
   ASSERT_EQ(records.size(), static_cast<std::size_t>(kFrames)) << *text;
-  // Two submits succeed on the device; the third is lost and that frame is scored again on cpu.
+  // The scan keeps two frames in flight: frames 0 and 1 are submitted, frame 0 is collected,
+  // and frame 2's submit (the third) is lost. Frame 1, on the device when it was lost, is
+  // rescored on cpu with frame 2 and every later frame.
   for (int i = 0; i < kFrames; ++i) {
     EXPECT_EQ(records[i]["status"], "ok") << records[i].dump();
-    EXPECT_EQ(records[i]["backend"], i < 2 ? "vulkan" : "cpu") << records[i].dump();
+    EXPECT_EQ(records[i]["backend"], i < 1 ? "vulkan" : "cpu") << records[i].dump();
     EXPECT_TRUE(records[i]["score"].is_number()) << records[i].dump();
   }
 }

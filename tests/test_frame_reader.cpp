@@ -87,7 +87,13 @@ TEST(FrameReader, SteadyStateFramesAllocateNothing) {
   const long faults = minor_page_faults();
   for (const std::string& p : paths) ASSERT_TRUE(reader.load(p, out)) << p;
   EXPECT_EQ(allocation_count() - before, 0u) << "allocations in " << paths.size() << " frames";
+#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+  // Not under a sanitizer, whose runtime maps its shadow memory lazily: those faults are its
+  // own, whatever the code under test does.
   EXPECT_EQ(minor_page_faults() - faults, 0) << "page faults in " << paths.size() << " frames";
+#else
+  (void)faults;
+#endif
 
   FrameReader images(setup, 2);
   ASSERT_TRUE(images.load(npy, out));

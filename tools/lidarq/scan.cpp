@@ -123,11 +123,12 @@ Json sequence_record(const ScanInput& input, const Json& body) {
   return r;
 }
 
-Result<Json> score_frame(Prefetched& p, const Plan& plan, FallbackScorer& scorer, bool cells) {
+// The record body of a frame collected from the scorer (InFlightFrames).
+Result<Json> score_frame(Prefetched& p, ScoredFrame& scored, const Plan& plan,
+                         FallbackScorer& scorer, bool cells) {
   if (!p.frame) return p.frame.error();
   const MetricConfig& config = plan.setup.metric;
   LoadedFrame& frame = *p.frame;
-  ScoredFrame scored = scorer.score_frame(frame.image, config);
   print_fallback_warning(scorer);  // once, at the switch
   if (!scored.score) return scored.score.error().with_context(p.input->path);
   const ProjectionStats& st = frame.stats;
@@ -259,24 +260,44 @@ int run_scan(ScanOptions& o) {
     using Clock = std::chrono::steady_clock;
     Clock::duration waited{}, scoring{};  // where the time went, for the final line
     std::size_t scored = 0;
-    while (g_signal == 0) {
-      const auto t0 = Clock::now();
-      auto next = frames.next();
-      const auto t1 = Clock::now();
-      waited += t1 - t0;
-      if (!next) break;
-      auto body = score_frame(*next, plan, scorer, o.cells);
-      scoring += Clock::now() - t1;
+    // Frames go through start/collect, as many in flight as the scorer takes (two on Vulkan:
+    // the next is uploaded and submitted while this one computes).
+    InFlightFrames flight(scorer, plan.setup.metric);
+    auto retire = [&]() -> Status {
+      const auto t = Clock::now();
+      auto [done, score] = flight.collect();
+      auto body = score_frame(done, score, plan, scorer, o.cells);
+      scoring += Clock::now() - t;
       ++scored;
       if (!body) std::cerr << "lidarq: " << body.error().message << '\n';
       Json record = sequence_record(
-          *next->input,
-          body ? *body : error_record(next->input->path, body.error(), &plan.setup_json,
+          *done.input,
+          body ? *body : error_record(done.input->path, body.error(), &plan.setup_json,
                                     &scorer.choice()));
-      if (auto ok = journal.append(record); !ok) return fail_run(ok.error());
+      LIDARQ_TRY(journal.append(record));
       records.push_back(std::move(record));
-      frames.recycle(std::move(*next));
+      frames.recycle(std::move(done));
       progress.frame_done();
+      return {};
+    };
+    for (;;) {
+      std::optional<Prefetched> next;
+      if (g_signal == 0) {  // after a signal, only the frames in flight are finished
+        const auto t0 = Clock::now();
+        next = frames.next();
+        waited += Clock::now() - t0;
+      }
+      if (!next) {
+        if (flight.empty()) break;
+        if (auto ok = retire(); !ok) return fail_run(ok.error());
+        continue;
+      }
+      // Collected until the scorer takes another: after a fallback to the cpu, that is one.
+      while (flight.full())
+        if (auto ok = retire(); !ok) return fail_run(ok.error());
+      const auto t = Clock::now();
+      flight.start(std::move(*next));
+      scoring += Clock::now() - t;
     }
     const double n = std::max<double>(1.0, static_cast<double>(scored));
     progress.finish(fmt::format(

@@ -71,4 +71,20 @@ void FramePrefetcher::recycle(Prefetched&& done) {
   if (spare_.size() < depth_ + 2) spare_.push_back(std::move(done.frame).value());
 }
 
+void InFlightFrames::start(Prefetched p) {
+  Result<Ticket> ticket = fail(Errc::internal, "not started");
+  if (p.frame) ticket = scorer_.start(p.frame->image, config_);
+  frames_.push_back({std::move(p), std::move(ticket)});
+}
+
+std::pair<Prefetched, ScoredFrame> InFlightFrames::collect() {
+  Started s = std::move(frames_.front());
+  frames_.pop_front();
+  ScoredFrame scored;
+  if (!s.frame.frame) return {std::move(s.frame), std::move(scored)};  // its error is the load's
+  if (s.ticket) scored = scorer_.collect_frame(*s.ticket);
+  else scored.score = s.ticket.error();
+  return {std::move(s.frame), std::move(scored)};
+}
+
 }  // namespace lidarq::cli

@@ -4,15 +4,18 @@
 // stays bounded (a projected 64 x 2048 frame is about 1 MB, its cloud about 2 MB). Frames
 // handed back through recycle() are read into again, so a steady scan allocates no frame.
 
+#include <algorithm>
 #include <condition_variable>
 #include <cstddef>
 #include <deque>
 #include <mutex>
 #include <optional>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "frame_loader.hpp"
+#include "lidarq/fallback_scorer.hpp"
 #include "lidarq/frame_reader.hpp"
 #include "scan_inputs.hpp"
 
@@ -56,6 +59,34 @@ class FramePrefetcher {
   FrameReader frame_reader_;  // used by one thread: the reader, or next()'s caller
   bool stop_ = false;
   std::thread reader_;
+};
+
+/// Frames started on the scorer and not yet collected, at most as many as it takes
+/// (max_in_flight: two on Vulkan, one on the host backends), collected in start order.
+class InFlightFrames {
+ public:
+  /// `scorer` and `config` must outlive this.
+  InFlightFrames(FallbackScorer& scorer, const MetricConfig& config)
+      : scorer_(scorer), config_(config) {}
+
+  /// True when the scorer takes no more frames before the oldest is collected.
+  bool full() const {
+    return frames_.size() >= static_cast<std::size_t>(std::max(1, scorer_.max_in_flight()));
+  }
+  bool empty() const { return frames_.empty(); }
+  /// Starts a frame (one that failed to load is kept as it is, to be reported in order).
+  void start(Prefetched p);
+  /// The oldest frame and its score: what the scorer says, or why it never started.
+  std::pair<Prefetched, ScoredFrame> collect();
+
+ private:
+  struct Started {
+    Prefetched frame;
+    Result<Ticket> ticket;
+  };
+  FallbackScorer& scorer_;
+  const MetricConfig& config_;
+  std::deque<Started> frames_;
 };
 
 }  // namespace lidarq::cli
