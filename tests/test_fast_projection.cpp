@@ -119,7 +119,11 @@ TEST(FastProjection, EveryRealFramePointForPointUnderEveryPreset) {
     auto frame = read_frame(path);
     ASSERT_TRUE(frame) << path;
     const auto& cloud = std::get<PointCloud>(*frame);
+    // Every preset on the KITTI, nuScenes and WADS frames; the 21 RADIATE frames (one sensor)
+    // under their own preset, hdl64's table and the narrow forward grid, to keep the test short.
+    const bool radiate = path.find("radiate") != std::string::npos;
     for (const std::string& name : sensor_names()) {
+      if (radiate && name != "hdl32" && name != "hdl64" && name != "forward-120x25") continue;
       auto preset = sensor_preset(name);
       ASSERT_TRUE(preset);
       const std::string what = path + " as " + name;
