@@ -123,11 +123,12 @@ struct Plan {
   SourceOptions sources;
 };
 
-Result<Json> score_frame(Prefetched& p, const Plan& plan, FallbackScorer& scorer, bool cells) {
+// The record body of a frame collected from the scorer (InFlightFrames).
+Result<Json> score_frame(Prefetched& p, ScoredFrame& scored, const Plan& plan,
+                         FallbackScorer& scorer, bool cells) {
   if (!p.frame) return p.frame.error();
   const MetricConfig& config = plan.setup.metric;
   LoadedFrame& frame = *p.frame;
-  ScoredFrame scored = scorer.score_frame(frame.image, config);
   print_fallback_warning(scorer);  // once, at the switch
   if (!scored.score) return scored.score.error().with_context(p.input->path);
   const ProjectionStats& st = frame.stats;
@@ -141,6 +142,13 @@ Result<Json> score_frame(Prefetched& p, const Plan& plan, FallbackScorer& scorer
   static WarningLog warnings;  // one stderr line per kind per run (a run is one process)
   warnings.note(p.input->path, frame.warnings);
   return body;
+}
+
+// A frame scored now, on its own: the frames of a container, read one at a time.
+Result<Json> score_frame_now(Prefetched& p, const Plan& plan, FallbackScorer& scorer, bool cells) {
+  if (!p.frame) return p.frame.error();
+  ScoredFrame scored = scorer.score_frame(p.frame->image, plan.setup.metric);
+  return score_frame(p, scored, plan, scorer, cells);
 }
 
 Result<Plan> make_plan(ScanOptions& o) {
@@ -250,23 +258,61 @@ int run_scan(ScanOptions& o) {
     using Clock = std::chrono::steady_clock;
     Clock::duration waited{}, scoring{};  // where the time went, for the final line
     std::size_t scored = 0;
-    while (g_signal == 0) {
-      const auto t0 = Clock::now();
-      auto next = frames.next();
-      const auto t1 = Clock::now();
-      waited += t1 - t0;
-      if (!next) break;
+    // Frames go through start/collect, as many in flight as the scorer takes (two on Vulkan:
+    // the next is uploaded and submitted while this one computes).
+    InFlightFrames flight(scorer, plan.setup.metric);
+    auto retire = [&]() -> Status {
+      const auto t = Clock::now();
+      auto [done, score] = flight.collect();
+      auto body = score_frame(done, score, plan, scorer, o.cells);
+      scoring += Clock::now() - t;
+      ++scored;
+      if (!body) {
+        std::cerr << "lidarq: " << body.error().message << '\n';
+        Json error = error_record(done.input->path, body.error(), &plan.setup_json, &scorer.choice());
+        add_verdict(error, plan.verdicts, nullptr);
+        body = std::move(error);
+      }
+      Json record = sequence_record(*done.input, *body);
+      LIDARQ_TRY(journal.append(record));
+      records.push_back(std::move(record));
+      frames.recycle(std::move(done));
+      progress.frame_done();
+      return {};
+    };
+    for (;;) {
+      std::optional<Prefetched> next;
+      if (g_signal == 0) {  // after a signal, only the frames in flight are finished
+        const auto t0 = Clock::now();
+        next = frames.next();
+        waited += Clock::now() - t0;
+      }
+      if (!next) {
+        if (flight.empty()) break;
+        if (auto ok = retire(); !ok) return fail_run(ok.error());
+        continue;
+      }
       if (is_container_file(next->input->path)) {
-        // Its frames one by one, each its own record; --resume skips the ones in the output.
+        // The frames before it are recorded first; then its frames one by one, each its own
+        // record, scored as they are read; --resume skips the ones in the output.
+        while (!flight.empty())
+          if (auto ok = retire(); !ok) return fail_run(ok.error());
         Status appended;
         for_each_frame(next->input->path, plan.setup, plan.sources, 0, [&](InputFrame& f) {
           if (done_frames.count({next->input->path, f.frame_index})) return g_signal == 0;
           Prefetched p{next->input, std::move(f.image)};
-          auto body = score_frame(p, plan, scorer, o.cells);
-          if (!body) std::cerr << "lidarq: " << body.error().message << '\n';
-          Json record = sequence_record(
-              *next->input, body ? *body : error_record(next->input->path, body.error(),
-                                                        &plan.setup_json, &scorer.choice()));
+          const auto t = Clock::now();
+          auto body = score_frame_now(p, plan, scorer, o.cells);
+          scoring += Clock::now() - t;
+          ++scored;
+          if (!body) {
+            std::cerr << "lidarq: " << body.error().message << '\n';
+            Json error = error_record(next->input->path, body.error(), &plan.setup_json,
+                                      &scorer.choice());
+            add_verdict(error, plan.verdicts, nullptr);
+            body = std::move(error);
+          }
+          Json record = sequence_record(*next->input, *body);
           add_source_fields(record, f);
           appended = journal.append(record);
           if (!appended) return false;
@@ -277,19 +323,12 @@ int run_scan(ScanOptions& o) {
         progress.frame_done();
         continue;
       }
-      auto body = score_frame(*next, plan, scorer, o.cells);
-      scoring += Clock::now() - t1;
-      ++scored;
-      if (!body) {
-        std::cerr << "lidarq: " << body.error().message << '\n';
-        Json error = error_record(next->input->path, body.error(), &plan.setup_json, &scorer.choice());
-        add_verdict(error, plan.verdicts, nullptr);
-        body = std::move(error);
-      }
-      Json record = sequence_record(*next->input, *body);
-      if (auto ok = journal.append(record); !ok) return fail_run(ok.error());
-      records.push_back(std::move(record));
-      progress.frame_done();
+      // Collected until the scorer takes another: after a fallback to the cpu, that is one.
+      while (flight.full())
+        if (auto ok = retire(); !ok) return fail_run(ok.error());
+      const auto t = Clock::now();
+      flight.start(std::move(*next));
+      scoring += Clock::now() - t;
     }
     const double n = std::max<double>(1.0, static_cast<double>(scored));
     progress.finish(fmt::format(

@@ -1,17 +1,22 @@
 #pragma once
 // The reader side of `lidarq scan`'s pipeline: a thread that reads and projects the next
 // frames while the scorer works on the current one, at most `depth` frames ahead so memory
-// stays bounded (a projected 64 x 2048 frame is about 1 MB, its cloud about 2 MB).
+// stays bounded (a projected 64 x 2048 frame is about 1 MB, its cloud about 2 MB). Frames
+// handed back through recycle() are read into again, so a steady scan allocates no frame.
 
+#include <algorithm>
 #include <condition_variable>
 #include <cstddef>
 #include <deque>
 #include <mutex>
 #include <optional>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "frame_loader.hpp"
+#include "lidarq/fallback_scorer.hpp"
+#include "lidarq/frame_reader.hpp"
 #include "scan_inputs.hpp"
 
 namespace lidarq::cli {
@@ -34,9 +39,13 @@ class FramePrefetcher {
 
   /// The next frame in input order; nullopt after the last.
   std::optional<Prefetched> next();
+  /// Gives a frame back once scored: its image's memory is read into next.
+  void recycle(Prefetched&& done);
 
  private:
   void run();
+  // Loads one input into a recycled frame (or a new one while none is spare).
+  Prefetched load(const ScanInput& input);
 
   const std::vector<ScanInput>& inputs_;
   const FrameSetup& setup_;
@@ -46,8 +55,38 @@ class FramePrefetcher {
   std::mutex mutex_;
   std::condition_variable changed_;
   std::deque<Prefetched> ready_;
+  std::vector<LoadedFrame> spare_;  // recycled frames, read into next
+  FrameReader frame_reader_;  // used by one thread: the reader, or next()'s caller
   bool stop_ = false;
   std::thread reader_;
+};
+
+/// Frames started on the scorer and not yet collected, at most as many as it takes
+/// (max_in_flight: two on Vulkan, one on the host backends), collected in start order.
+class InFlightFrames {
+ public:
+  /// `scorer` and `config` must outlive this.
+  InFlightFrames(FallbackScorer& scorer, const MetricConfig& config)
+      : scorer_(scorer), config_(config) {}
+
+  /// True when the scorer takes no more frames before the oldest is collected.
+  bool full() const {
+    return frames_.size() >= static_cast<std::size_t>(std::max(1, scorer_.max_in_flight()));
+  }
+  bool empty() const { return frames_.empty(); }
+  /// Starts a frame (one that failed to load is kept as it is, to be reported in order).
+  void start(Prefetched p);
+  /// The oldest frame and its score: what the scorer says, or why it never started.
+  std::pair<Prefetched, ScoredFrame> collect();
+
+ private:
+  struct Started {
+    Prefetched frame;
+    Result<Ticket> ticket;
+  };
+  FallbackScorer& scorer_;
+  const MetricConfig& config_;
+  std::deque<Started> frames_;
 };
 
 }  // namespace lidarq::cli
