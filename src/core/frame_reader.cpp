@@ -3,6 +3,7 @@
 #include <utility>
 #include <variant>
 
+#include "lidarq/input_checks.hpp"
 #include "lidarq/labels.hpp"
 
 namespace lidarq {
@@ -32,9 +33,14 @@ Status FrameReader::load(const std::string& path, SetupFrame& out) {
     out.stats = {};
     out.stats.points_in = out.stats.points_used = out.stats.pixels_filled = filled;
     out.cloud.reset();
+    out.warnings.clear();
     return {};
   }
   auto& cloud = std::get<PointCloud>(frame_);
+  // As frame_image does: into the sensor's frame first, then the intensity check, the
+  // projection and the input checks on the moved points.
+  if (setup_.extrinsic) cloud = to_sensor_frame(cloud, *setup_.extrinsic);
+  if (auto ok = check_intensity(cloud, setup_); !ok) return ok.error().with_context(path);
   if (setup_.labels)
     if (auto ok = attach_labels(cloud, label_path_for(path)); !ok)
       return ok.error().with_context(path);
@@ -44,6 +50,7 @@ Status FrameReader::load(const std::string& path, SetupFrame& out) {
   if (auto ok = validate(setup_.metric, out.image.geometry); !ok)
     return ok.error().with_context(path);
   out.projected = true;
+  out.warnings = check_cloud(cloud, setup_, out.stats);
   if (setup_.labels) out.cloud = cloud;
   else out.cloud.reset();
   return {};
