@@ -13,12 +13,12 @@ py::object to_python(const Json& j) {
     case Json::value_t::object: {
       py::dict d;
       for (const auto& [k, v] : j.items()) d[py::str(k)] = to_python(v);
-      return std::move(d);
+      return d;
     }
     case Json::value_t::array: {
       py::list l;
       for (const auto& v : j) l.append(to_python(v));
-      return std::move(l);
+      return l;
     }
     case Json::value_t::string: return py::str(j.get_ref<const std::string&>());
     case Json::value_t::boolean: return py::bool_(j.get<bool>());
