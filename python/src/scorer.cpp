@@ -328,6 +328,7 @@ class PyScorer {
                                {&setup_.metric, s.backend, s.device, &scorer_->choice(), cells,
                                 &setup_json_});
     if (frame.cloud) cli::add_label_counts(r, *frame.cloud);
+    cli::add_input_findings(r, frame, *s.score, setup_.metric);  // "warnings", "trouble"
     return r;
   }
 

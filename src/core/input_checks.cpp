@@ -65,7 +65,9 @@ void measure_offset(const PointCloud& c, BeamStats& out) {
   int rings = 0;
   for (uint16_t r : c.ring) rings = std::max(rings, r + 1);
   struct Sums { double n = 0, x = 0, y = 0, xx = 0, xy = 0; };
-  std::vector<Sums> s(static_cast<std::size_t>(rings));
+  // Scratch kept per thread, so a steady stream of frames allocates nothing here.
+  thread_local std::vector<Sums> s;
+  s.assign(static_cast<std::size_t>(rings), Sums{});
   for (std::size_t i = 0; i < c.size(); ++i) {
     const double h = std::sqrt(double(c.x[i]) * c.x[i] + double(c.y[i]) * c.y[i]);
     const double range = std::sqrt(h * h + double(c.z[i]) * c.z[i]);
@@ -74,7 +76,8 @@ void measure_offset(const PointCloud& c, BeamStats& out) {
     const double x = 1.0 / range, y = std::atan2(c.z[i], h);
     r.n += 1; r.x += x; r.y += y; r.xx += x * x; r.xy += x * y;
   }
-  std::vector<double> dz;
+  thread_local std::vector<double> dz;
+  dz.clear();
   for (const Sums& r : s) {
     if (r.n < kMinPointsPerRow) continue;
     const double var = r.xx - r.x * r.x / r.n;
@@ -167,9 +170,15 @@ BeamStats measure_beams(const PointCloud& c, const ImageGeometry& g) {
   // Every point's elevation and row; then, for at most kMaxRows rows spread over those with
   // enough points, their points as (azimuth, elevation) grouped by row (a counting sort).
   // Float math and a subset of rows keep this a few milliseconds a frame.
-  std::vector<int> row(c.size());
-  std::vector<float> elevation(c.size());
-  std::vector<std::size_t> count(static_cast<std::size_t>(g.rows), 0);
+  // Scratch kept per thread, so a steady stream of frames allocates nothing here.
+  thread_local std::vector<int> row, full, slot, measured_row;
+  thread_local std::vector<float> elevation;
+  thread_local std::vector<std::size_t> count, start, next;
+  thread_local std::vector<std::pair<float, float>> sorted;
+  thread_local std::vector<double> steps, gaps, d_el, d_az;
+  row.resize(c.size());
+  elevation.resize(c.size());
+  count.assign(static_cast<std::size_t>(g.rows), 0);
   for (std::size_t i = 0; i < c.size(); ++i) {
     const float h = std::sqrt(c.x[i] * c.x[i] + c.y[i] * c.y[i]);
     const float el = std::atan2(c.z[i], h) * static_cast<float>(kDeg);
@@ -177,21 +186,21 @@ BeamStats measure_beams(const PointCloud& c, const ImageGeometry& g) {
     row[i] = std::isfinite(el) && h > 0 ? row_of(el, g) : -1;
     if (row[i] >= 0) ++count[static_cast<std::size_t>(row[i])];
   }
-  std::vector<int> full;
+  full.clear();
   for (int u = 0; u < g.rows; ++u)
     if (count[static_cast<std::size_t>(u)] >= kMinPointsPerRow) full.push_back(u);
-  std::vector<int> slot(static_cast<std::size_t>(g.rows), -1);  // row -> measured row
+  slot.assign(static_cast<std::size_t>(g.rows), -1);  // row -> measured row
   const std::size_t measured = std::min(full.size(), kMaxRows);
-  std::vector<std::size_t> start(measured + 1, 0);
-  std::vector<int> measured_row(measured);
+  start.assign(measured + 1, 0);
+  measured_row.resize(measured);
   for (std::size_t k = 0; k < measured; ++k) {
     const int u = full[k * full.size() / measured];
     measured_row[k] = u;
     slot[static_cast<std::size_t>(u)] = static_cast<int>(k);
     start[k + 1] = start[k] + count[static_cast<std::size_t>(u)];
   }
-  std::vector<std::pair<float, float>> sorted(start.back());
-  std::vector<std::size_t> next(start.begin(), start.end() - 1);
+  sorted.resize(start.back());
+  next.assign(start.begin(), start.end() - 1);
   for (std::size_t i = 0; i < c.size(); ++i) {
     if (row[i] < 0) continue;
     const int k = slot[static_cast<std::size_t>(row[i])];
@@ -200,7 +209,8 @@ BeamStats measure_beams(const PointCloud& c, const ImageGeometry& g) {
         std::atan2(c.y[i], c.x[i]) * static_cast<float>(kDeg), elevation[i]};
   }
 
-  std::vector<double> steps, gaps, d_el, d_az;
+  steps.clear();
+  gaps.clear();
   for (std::size_t k = 0; k < measured; ++k) {
     const int u = measured_row[k];
     auto first = sorted.begin() + static_cast<std::ptrdiff_t>(start[k]);
