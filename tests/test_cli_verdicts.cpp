@@ -165,5 +165,23 @@ TEST(CliVerdicts, TooFewFramesForARateIsAnErrorAndWritesNothing) {
   EXPECT_EQ(test::run_cli("calibrate --fpr 0,5 x.bin").exit_code, 2);
 }
 
+TEST(CliVerdicts, CalibrateOnACaptureWritesTheUnitsModelAndSerial) {
+  LIDARQ_REQUIRE_DATA();
+  // The OS-0-128's metadata says prod_line "OS-0-128", prod_sn "122150000150": the serial is a
+  // name, so it is written quoted (as a number it would lose leading zeros of other units').
+  const std::string capture = test::data_path("ouster_pcaps/OS-0-128-U1_v2.3.0_1024x10.pcap");
+  const std::string config = scratch("ouster_unit.toml");
+  auto r = test::run_cli("calibrate --fpr none --out " + q(config) + " " + q(capture));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream in(config);
+  std::stringstream text;
+  text << in.rdbuf();
+  EXPECT_NE(text.str().find("calibration-model = \"OS-0-128\"\n"), std::string::npos) << text.str();
+  EXPECT_NE(text.str().find("calibration-serial = \"122150000150\"\n"), std::string::npos)
+      << text.str();
+  auto scored = test::run_cli("score --config " + q(config) + " " + q(capture));
+  EXPECT_EQ(scored.exit_code, 0) << scored.err;
+}
+
 }  // namespace
 }  // namespace lidarq

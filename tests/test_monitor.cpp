@@ -982,3 +982,51 @@ TEST(MonitorReplay, AFrameTheMonitorRefusesDoesNotShiftTheNames) {
 
 }  // namespace
 }  // namespace lidarq
+
+namespace lidarq {
+namespace {
+
+// The Monitor's reports carry the input checks and where the trouble is, computed by the same
+// library code as the records: on a real KITTI frame, nothing stands out; with the points of
+// sector 1 (azimuth -22.5..22.5 deg, straight ahead) taken away the phrase names that sector as
+// blocked; with every intensity the same the report warns of it.
+TEST(Monitor, ReportsSayWhereTheTroubleIsAndWhatIsWrongWithTheInput) {
+  LIDARQ_REQUIRE_DATA();
+  auto frame = read_frame(test::data_path("kitti_hdl64/000000.bin"));
+  ASSERT_TRUE(frame.ok()) << frame.error().message;
+  const PointCloud clean = std::get<PointCloud>(*frame);
+  PointCloud blocked;
+  for (std::size_t i = 0; i < clean.size(); ++i) {
+    const double az = std::atan2(clean.y[i], clean.x[i]) * 180.0 / 3.14159265358979323846;
+    if (std::abs(az) > 22.5) blocked.push_back(clean.x[i], clean.y[i], clean.z[i], clean.intensity[i]);
+  }
+  PointCloud constant = clean;
+  std::fill(constant.intensity.begin(), constant.intensity.end(), 0.5f);
+
+  MonitorOptions o;
+  o.backend = Backend::cpu;
+  o.backpressure = Backpressure::block;
+  auto mon = Monitor::create(std::move(o));
+  ASSERT_TRUE(mon.ok()) << mon.error().message;
+  ASSERT_TRUE((*mon)->submit(clean, 0.0).ok());
+  ASSERT_TRUE((*mon)->submit(blocked, 0.1).ok());
+  ASSERT_TRUE((*mon)->submit(constant, 0.2).ok());
+  (*mon)->close();
+  std::vector<MonitorReport> reports;
+  while (auto r = (*mon)->poll()) reports.push_back(std::move(*r));
+  ASSERT_EQ(reports.size(), 3u);
+  auto kinds = [](const MonitorReport& r) {
+    std::vector<std::string> k;
+    for (const auto& w : r.warnings) k.push_back(w.kind);
+    return k;
+  };
+  EXPECT_EQ(reports[0].trouble, "") << reports[0].trouble;
+  EXPECT_TRUE(reports[0].warnings.empty());
+  EXPECT_NE(reports[1].trouble.find("no returns in sector 1 (blocked window?)"), std::string::npos)
+      << reports[1].trouble;
+  const auto k2 = kinds(reports[2]);
+  EXPECT_NE(std::find(k2.begin(), k2.end(), "constant_intensity"), k2.end());
+}
+
+}  // namespace
+}  // namespace lidarq

@@ -113,7 +113,22 @@ std::string calibration_text(const Calibration& c) {
 // The unit the frames come from. Only the setup's sensor is known for files; a capture's
 // source names its model and serial (its record_fields), which take over here once frames
 // come through a FrameSource.
-void set_identity(Calibration& c, const FrameSetup& setup) { c.model = setup.sensor; }
+// The sensor the calibration is for: the model and serial a capture's frames name ("sensor" in
+// their record_fields), else the setup's preset.
+struct SeenSensor {
+  std::string model, serial;
+};
+void set_identity(Calibration& c, const FrameSetup& setup, const SeenSensor& seen) {
+  c.model = seen.model.empty() ? setup.sensor : seen.model;
+  c.serial = seen.serial;
+}
+void note_sensor(const std::string& record_fields, SeenSensor& seen) {
+  const Json fields = Json::parse(record_fields, nullptr, false);
+  if (!fields.is_object() || !fields.contains("sensor") || !fields["sensor"].is_object()) return;
+  const Json& s = fields["sensor"];
+  if (seen.model.empty() && s.value("model", Json()).is_string()) seen.model = s["model"];
+  if (seen.serial.empty() && s.value("serial", Json()).is_string()) seen.serial = s["serial"];
+}
 
 bool is_number(const std::string& s) {
   char* end = nullptr;
@@ -142,8 +157,16 @@ Result<std::vector<std::pair<std::string, std::string>>> carried(const FrameInpu
 using Entries = std::vector<std::pair<std::string, std::vector<std::string>>>;
 
 // A value as TOML/JSON text: numbers as they are, anything else quoted (JSON quoting is valid
-// TOML).
-Json value_json(const std::string& v) { return is_number(v) ? Json::parse(v) : Json(v); }
+// TOML). Text strtod reads but JSON does not ("0123", "nan", "1.") stays text, as do the sensor's
+// model and serial, which are names whatever their digits.
+Json value_json(const std::string& v, bool text = false) {
+  if (text || !is_number(v)) return Json(v);
+  Json j = Json::parse(v, nullptr, false);
+  return j.is_discarded() || !j.is_number() ? Json(v) : j;
+}
+bool is_name_key(const std::string& key) {
+  return key == "calibration-model" || key == "calibration-serial";
+}
 
 Status write_config(const std::string& path, const Entries& keys, const std::string& comment) {
   const bool json = path.size() >= 5 && path.compare(path.size() - 5, 5, ".json") == 0;
@@ -154,7 +177,7 @@ Status write_config(const std::string& path, const Entries& keys, const std::str
     Json j = Json::object();
     for (const auto& [k, v] : keys) {
       if (v.size() == 1) {  // a list of one reads back the same
-        j[k] = value_json(v[0]);
+        j[k] = value_json(v[0], is_name_key(k));
       } else {
         Json a = Json::array();
         for (const auto& x : v) a.push_back(value_json(x));
@@ -166,7 +189,7 @@ Status write_config(const std::string& path, const Entries& keys, const std::str
     text = comment;
     for (const auto& [k, v] : keys) {
       if (v.size() == 1) {  // a list of one reads back the same
-        text += k + " = " + value_json(v[0]).dump() + "\n";
+        text += k + " = " + value_json(v[0], is_name_key(k)).dump() + "\n";
       } else {
         std::string list;
         for (const auto& x : v) list += (list.empty() ? "" : ", ") + value_json(x).dump();
@@ -201,11 +224,13 @@ int run_calibrate(CalibrateOptions& o) {
   std::vector<FrameScore> scored_frames;  // rescored under the γ_ref found, for the distribution
   Json frames = Json::array();
   int errors = 0;
+  SeenSensor seen;
   auto sources = source_options(o.sources, o.inputs);
   if (!sources) return usage_error(sources.error().message);
   for (const auto& path : o.files) {
     for_each_frame(path, *setup, *sources, 0, [&](InputFrame& input) {
     Result<SetupFrame>& frame = input.image;
+    if (input.container) note_sensor(input.record_fields, seen);
     Result<FrameScore> scored = frame ? scorer->score(frame->image, setup->metric) : frame.error();
     if (!scored) {
       ++errors;
@@ -251,7 +276,7 @@ int run_calibrate(CalibrateOptions& o) {
     if (score) scores.push_back(*score);
   }
   auto calibration = calibrate_scores(scores, *fprs);
-  if (calibration) set_identity(*calibration, *setup);
+  if (calibration) set_identity(*calibration, *setup, seen);
   const std::string comment = fmt::format(
       "# lidarq calibrate: reference intensity from {} nominal frames\n"
       "# frame mean intensity: {}\n# cell mean intensity:  {}\n"
