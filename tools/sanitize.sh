@@ -15,7 +15,11 @@ supp=$root/tools/sanitizers
 launcher=()
 command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 # LIDARQ_CMAKE_ARGS: extra configure arguments (CI's -DLIDARQ_WERROR=ON).
-cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo "${launcher[@]}" \
+# -O1 -g1 (ASan's advice, and line tables only): half the compile time of -O2 -g on these
+# files (tools/lidarq/scan.cpp: 98 s against 211 s on a loaded 2-core machine), and reports
+# still name functions, files and lines.
+cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" "${launcher[@]}" \
   -DLIDARQ_SANITIZE=ON -DLIDARQ_BUILD_BENCH=OFF ${LIDARQ_CMAKE_ARGS:-} >/dev/null
 cmake --build "$build" -j"${JOBS:-2}"
 

@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "lidarq/calibration.hpp"
+#include "lidarq/frame_source.hpp"
 #include "lidarq/labels.hpp"
 #include "study.hpp"
 
@@ -26,6 +27,7 @@ struct Unit {
   std::string preset;   // its --sensor
   bool by_ring = false;  // --rows-from ring
   std::vector<PointCloud> scenes;
+  std::vector<RangeImage> images;  // sensor-native frames (packet captures)
   int rotations = 1;
   FrameSetup setup;
   std::vector<FrameScore> frames;  // scored with the multiplier off
@@ -75,6 +77,44 @@ Result<FrameSetup> preset_setup(const std::string& preset, bool by_ring) {
   return make_frame_setup(r);
 }
 
+// A native image turned about the vertical axis: its columns shifted circularly by `shift`.
+RangeImage rolled(const RangeImage& im, int shift) {
+  RangeImage r = im;
+  const std::size_t cols = static_cast<std::size_t>(im.cols());
+  for (std::size_t u = 0; u < static_cast<std::size_t>(im.rows()); ++u)
+    for (std::size_t v = 0; v < cols; ++v) {
+      const std::size_t to = u * cols + (v + static_cast<std::size_t>(shift)) % cols;
+      r.range[to] = im.range[u * cols + v];
+      r.intensity[to] = im.intensity[u * cols + v];
+    }
+  return r;
+}
+
+// The frames of a packet capture, read as `lidarq score --sensor PRESET CAPTURE` reads them.
+Result<std::vector<RangeImage>> capture_images(const std::filesystem::path& path, const std::string& preset) {
+  auto setup = preset_setup(preset, false);
+  if (!setup) return setup.error();
+  auto source = open_frame_source(path.string(), *setup);
+  if (!source) return source.error();
+  std::vector<RangeImage> images;
+  while (auto next = (*source)->next()) {
+    if (!*next) return next->error();
+    auto* image = std::get_if<RangeImage>(&(*next)->frame);
+    if (!image) return fail(Errc::internal, path.string() + ": a capture frame is not a range image");
+    images.push_back(std::move(*image));
+  }
+  if (images.empty()) return fail(Errc::parse, path.string() + ": no frames");
+  return images;
+}
+
+// "OS-1-128_v2.3.0_1024x10_lb_n3.pcap" -> {"OS-1-128", "os1-128"}: the unit and its preset.
+std::pair<std::string, std::string> ouster_unit_of(const std::string& file) {
+  const std::string model = file.substr(0, file.find('_'));  // OS-1-128, OS-2-32-U0
+  const std::size_t dash = model.find('-', 5);
+  const std::string beams = model.substr(5, dash == std::string::npos ? std::string::npos : dash - 5);
+  return {model, "os" + model.substr(3, 1) + "-" + beams};
+}
+
 Result<FrameScore> score_cloud(Study& study, const PointCloud& cloud, const FrameSetup& setup,
                                const MetricConfig& config) {
   auto image = frame_image(cloud, setup);
@@ -99,6 +139,18 @@ Status calibrate_unit(Study& study, Unit& u) {
       for (double m : f->mean_intensity)
         if (std::isfinite(m)) cells.push_back(m);
       u.frames.push_back(std::move(f).value());
+    }
+  for (const auto& image : u.images)
+    for (int j = 0; j < u.rotations; ++j) {
+      // Off the cell grid (+3 columns) for the same reason.
+      const int shift = (image.cols() * j / u.rotations + 3 * (j > 0)) % image.cols();
+      auto f = frame_image(rolled(image, shift), u.setup);
+      if (!f) return f.error();
+      auto s = study.scorer->score(f->image, off);
+      if (!s) return s.error();
+      for (double m : s->mean_intensity)
+        if (std::isfinite(m)) cells.push_back(m);
+      u.frames.push_back(std::move(s).value());
     }
   std::sort(cells.begin(), cells.end());
   u.gamma_ref = percentile_of_sorted(cells, 50);
@@ -172,13 +224,23 @@ std::string cross_sensor(Study& study) {
   units.push_back(make_unit("nuScenes HDL-32E", "hdl32", true, {*nuscenes}, rotations));
   units.push_back(make_unit("WADS 64-beam, snow removed", "wads", false, {wads_clear}, rotations));
   units.push_back(make_unit("WADS 64-beam, snow removed, hdl64 preset (wrong)", "hdl64", false, {wads_clear}, rotations));
+  // The Ouster units: each capture's frames (1 or 3) as the sensor's own image.
+  for (const auto& f : files_in(data / "ouster_pcaps", ".pcap")) {
+    auto [model, preset] = ouster_unit_of(f.filename().string());
+    auto images = capture_images(f, preset);
+    if (!images) return images.error().message + "\n";
+    const int n = static_cast<int>(images->size());
+    Unit u = make_unit("Ouster " + model, preset, false, {}, (rotations + n - 1) / n);
+    u.images = std::move(images).value();
+    units.push_back(std::move(u));
+  }
   for (auto& u : units)
     if (auto ok = calibrate_unit(study, u); !ok) return u.name + ": " + ok.error().message + "\n";
 
   md += fmt::format(
       "What \"normal\" is differs by unit, so thresholds come from each unit's own nominal "
       "frames (`lidarq calibrate`). The data holds few clear recordings (6 KITTI frames, 1 "
-      "nuScenes, 1 WADS frame whose snow is labelled), so each recording is also seen turned "
+      "nuScenes, 1 WADS frame whose snow is labelled, 8 frames of six Ouster units), so each recording is also seen turned "
       "about the vertical axis ({} rotations of the single frames, {} of each KITTI frame, off "
       "the column grid): the cells then cut the scene elsewhere. That measures how much a score "
       "moves with where the cells fall, **not** how much it moves from street to street; a real "
@@ -193,13 +255,16 @@ std::string cross_sensor(Study& study) {
   for (const auto& u : units) {
     const Calibration& c = *u.calibration;
     md += fmt::format("| {} | `{}`{} | {} ({} × {}) | {:.4g} | {:.4f} | {:.4f} | {:.4f} | {:.4f} | {:.4f} … {:.4f} | {} | {} |\n",
-                      u.name, u.preset, u.by_ring ? " (ring)" : "", c.frames, u.scenes.size(), u.rotations,
+                      u.name, u.preset, u.by_ring ? " (ring)" : "", c.frames, u.scenes.size() + u.images.size(), u.rotations,
                       u.gamma_ref, c.median, c.mad, c.quantiles[1], c.quantiles[5], c.quantiles.front(),
                       c.quantiles.back(), threshold_text(c, 0.01), threshold_text(c, 0.05));
   }
-  md += "\n*Ouster units (`ouster_pcaps/`, six captures of OS0/OS1/OS2, 32 and 128 beams): "
-        "**not yet measured** — their rows belong here once the pcap reader lands (issue 11); "
-        "the procedure is the same (`lidarq calibrate` on the capture's frames).*\n\n";
+  md += fmt::format(
+      "\nThe Ouster units are the six captures of `ouster_pcaps/` (one frame each, three for the "
+      "OS-1-128), read as `lidarq score --sensor PRESET CAPTURE` reads them: the sensor's own "
+      "destaggered image, intensity from `signal`, each image turned by shifting its columns "
+      "({} units in all).\n\n",
+      units.size());
 
   // A threshold carried from one unit to another.
   md += "### A threshold calibrated on one unit, used on another\n\n"

@@ -183,9 +183,13 @@ int run_demo(const DemoOptions& o) {
                  fmt::format("{}x{}", f.setup.metric.cell_rows, f.setup.metric.cell_cols),
                  fmt::format("{}/{}", s->cells_occupied, s->grid.cells()));
     }
-    fmt::print("\nThe score is the mean over cells of Moran's I of the ranges: near 1 when returns\n"
-               "come from continuous surfaces, lower is more anomalous (scattered returns of\n"
-               "snow, fog, spray).\n");
+    fmt::print("\nThe score is the mean over cells of Moran's I of the ranges; lower is more anomalous\n"
+               "(scattered returns of snow, fog, spray). A cell on a smooth surface scores near 1,\n"
+               "but a whole clear frame sits about 0.45-0.7, by sensor and setup, and without the\n"
+               "intensity multiplier fog can score like clear weather. For verdicts, calibrate\n"
+               "each sensor on its own clear frames and score with the config it writes:\n"
+               "  lidarq calibrate --sensor S --out S.toml CLEAR...   then   lidarq score --config S.toml FRAME...\n"
+               "(README, \"Score ranges and thresholds\").\n");
     return static_cast<int>(failed > 0 ? kExitFailed : kExitOk);
   });
 }
