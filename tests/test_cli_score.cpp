@@ -231,6 +231,19 @@ TEST(CliScore, AutoTakesCpuOnLavapipeAndTheRecordSaysWhy) {
       << r.out;
 }
 
+// A --device that names nothing here is a typo or a missing driver: auto still scores (on
+// cpu), but says so on stderr once, not only in the records.
+TEST(CliScore, AMistypedDeviceUnderAutoIsAWarning) {
+  auto r = run_cli("score --device no-such-gpu --cell 16x128 " + quoted(good_bin()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string err = test::without_input_warnings(r.err);
+  EXPECT_NE(err.find("lidarq: warning: no usable Vulkan device matches 'no-such-gpu'"), std::string::npos) << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  auto recs = records(r.out);
+  ASSERT_EQ(recs.size(), 1u);
+  EXPECT_EQ(recs[0]["backend"], "cpu");
+}
+
 TEST(CliScore, NpyImageBringsItsOwnSize) {
   RangeImage im = RangeImage::empty(grid(16, 128));
   for (int p = 0; p < im.geometry.pixels(); ++p) {

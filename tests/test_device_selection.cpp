@@ -184,9 +184,14 @@ TEST(BackendChoice, ADeviceSelectorMeansVulkanEvenOnLavapipe) {
   auto c = choose_backend(Backend::automatic, machine(), "llvmpipe");
   EXPECT_EQ(c.backend, Backend::vulkan);
   EXPECT_TRUE(contains(c.reason, "'llvmpipe'")) << c.reason;
+  EXPECT_TRUE(c.warning.empty()) << c.warning;
   c = choose_backend(Backend::automatic, machine(), "no such device");
   EXPECT_EQ(c.backend, Backend::cpu);
   EXPECT_TRUE(contains(c.reason, "no such device")) << c.reason;
+  // A selector that matches nothing is worth a warning, not only a reason in the records.
+  EXPECT_TRUE(contains(c.warning, "'no such device'")) << c.warning;
+  EXPECT_TRUE(contains(c.warning, "cpu backend")) << c.warning;
+  EXPECT_TRUE(choose_backend(Backend::automatic, machine(), "").warning.empty());
 }
 
 TEST(BackendChoice, AnExplicitBackendIsTakenAsItIs) {

@@ -28,6 +28,9 @@ struct BackendChoice {
   /// One line: "auto: NVIDIA H100 (discrete GPU)", "auto: llvmpipe is a CPU device; cpu backend
   /// is faster there", "requested".
   std::string reason;
+  /// Set when the choice is not what the request named: a device selector that matches no
+  /// usable device under `auto` (the scorers print it once, as for a fallback).
+  std::string warning;
 };
 
 /// The choice for `requested` on a machine with `devices` (list_devices()) and a device

@@ -45,7 +45,7 @@ std::vector<std::string> backend_names() {
 
 BackendChoice choose_backend(Backend requested, const std::vector<DeviceInfo>& devices,
                              const std::string& selector) {
-  BackendChoice choice{requested, requested, "requested"};
+  BackendChoice choice{requested, requested, "requested", {}};
   if (requested != Backend::automatic) return choice;
   choice.backend = Backend::cpu;
   if (devices.empty()) {
@@ -57,6 +57,11 @@ BackendChoice choose_backend(Backend requested, const std::vector<DeviceInfo>& d
     choice.reason = selector.empty()
                         ? "auto: no usable Vulkan device; cpu backend"
                         : fmt::format("auto: no Vulkan device matches '{}'; cpu backend", selector);
+    // A named device that is not there is a typo or a missing driver: say so, not only in
+    // the records.
+    if (!selector.empty())
+      choice.warning = fmt::format("no usable Vulkan device matches '{}' ({}); scoring on the cpu backend",
+                                   selector, picked.error().message);
     return choice;
   }
   const DeviceInfo& d = devices[static_cast<std::size_t>(picked->index)];
@@ -80,7 +85,7 @@ BackendChoice resolve_backend(Backend requested, const std::string& selector) {
   if (requested != Backend::automatic) return choose_backend(requested, {}, selector);
   auto devices = list_devices();
   if (devices) return choose_backend(requested, *devices, selector);
-  BackendChoice choice{requested, Backend::cpu, ""};
+  BackendChoice choice{requested, Backend::cpu, "", {}};
   choice.reason = fmt::format("auto: no Vulkan device ({}); cpu backend", devices.error().message);
   return choice;
 }

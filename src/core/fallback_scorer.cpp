@@ -12,6 +12,7 @@ Result<std::unique_ptr<FallbackScorer>> FallbackScorer::create(Backend requested
   s->factory_ = options.factory ? std::move(options.factory)
                                 : [so = options.scorer](Backend b) { return make_scorer(b, so); };
   s->choice_ = resolve_backend(requested, device_selector(options.scorer.device));
+  if (!s->choice_.warning.empty()) s->warning_ = s->choice_.warning;
   const Backend primary = s->choice_.backend;
   if (options.fallback != primary) s->fallback_ = options.fallback;
   auto made = s->factory_(primary);
