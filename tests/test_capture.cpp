@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "io/pcap/udp_capture.hpp"
+#include "io/velodyne/hdl64_calibration.hpp"
 #include "lidarq/frame_source.hpp"
 #include "support/test_env.hpp"
 
@@ -302,25 +303,33 @@ void put16(std::vector<uint8_t>& p, std::size_t at, uint16_t v) {
 }
 
 // `packets` packets of a model with `lasers` per firing and `firings` per block, starting at
-// azimuth 0 and turning `block_step` hundredths of a degree per used block.
+// azimuth 0 and turning `block_step` hundredths of a degree per used block; from packet
+// `faster_from` on, `faster_step` per block (the rotation speed changed). `firing_azimuth`, if
+// given, gets each firing's azimuth in hundredths.
 std::vector<pcap::DatagramToWrite> velodyne_packets(int packets, int lasers, int firings,
                                                     int block_step, double block_us, uint8_t id,
-                                                    uint8_t mode = 0x37) {
+                                                    uint8_t mode = 0x37, int faster_from = -1,
+                                                    int faster_step = 0,
+                                                    std::vector<long>* firing_azimuth = nullptr) {
   std::vector<pcap::DatagramToWrite> out;
   const bool dual = mode == 0x39;
   const int used = dual ? 6 : 12;
   long block_index = 0;
+  long azimuth = 0;  // of the packet's first block, hundredths, unwrapped
   for (int k = 0; k < packets; ++k) {
+    const int step = faster_from >= 0 && k >= faster_from ? faster_step : block_step;
     std::vector<uint8_t> p(1206, 0);
     for (int b = 0; b < 12; ++b) {
       const long used_block = block_index + (dual ? b / 2 : b);
+      const long block_az = azimuth + (dual ? b / 2 : b) * step;
       const std::size_t at = static_cast<std::size_t>(b) * 100;
       p[at] = 0xff;
       p[at + 1] = 0xee;
-      put16(p, at + 2, static_cast<uint16_t>((used_block * block_step) % 36000));
+      put16(p, at + 2, static_cast<uint16_t>(block_az % 36000));
       for (int f = 0; f < firings; ++f) {
+        const long firing = used_block * firings + f;
+        if (firing_azimuth && (!dual || b % 2 == 0)) firing_azimuth->push_back(block_az + f * step / firings);
         for (int l = 0; l < lasers; ++l) {
-          const long firing = used_block * firings + f;
           const std::size_t ch = at + 4 + 3 * static_cast<std::size_t>(f * lasers + l);
           put16(p, ch, distance_of(l, firing, dual ? b % 2 : 0));
           p[ch + 2] = reflectivity_of(l, firing);
@@ -328,6 +337,7 @@ std::vector<pcap::DatagramToWrite> velodyne_packets(int packets, int lasers, int
       }
     }
     block_index += used;
+    azimuth += used * step;
     const auto stamp = static_cast<uint32_t>(k * used * block_us);
     for (int i = 0; i < 4; ++i) p[1200 + i] = static_cast<uint8_t>(stamp >> (8 * i));
     p[1204] = mode;
@@ -428,9 +438,10 @@ TEST(VelodyneCapture, Vlp32cLasersAreShiftedByTheirAzimuthOffsets) {
   ASSERT_EQ(im.rows(), 32);
   EXPECT_EQ(fields_of(r.frames[0])["completeness"]["columns_expected"], 1800);
   const int cols = im.cols();
-  // Firing 900 (azimuth 180): laser 1 (elevation -1, offset +4.2) lands 21 columns on.
+  // Firing 900 (azimuth 180): laser 1 (elevation -1, rotCorrection +4.2) lands 21 columns
+  // before it: a return lies at the block azimuth less its laser's rotCorrection (VeloView).
   for (int l : {0, 1, 6, 29}) {
-    const double az = 180.0 + offsets[l];
+    const double az = 180.0 - offsets[l];
     const int col = static_cast<int>(az * cols / 360.0);
     const auto& table = im.geometry.row_elevation_deg;
     const double el[32] = {-25.0,  -1.0,  -1.667, -15.639, -11.31, 0.0,   -0.667, -8.843,
@@ -462,40 +473,136 @@ TEST(VelodyneCapture, DualReturnsPickTheAskedReturn) {
 }
 
 // HDL-64E: no product ID; upper (0xFFEE) and lower (0xFFDD) blocks of 32 lasers share each
-// azimuth; the beam table, azimuth and distance offsets come from the unit's db.xml.
+// azimuth; the beam table and every correction come from the unit's db.xml. The lengths of the
+// file are in cm; every correction here is non-zero and differs between lasers.
 double hdl64_vert(int l) { return l % 2 == 0 ? -24.0 + 0.2 * l : 2.0 - 0.2 * l; }
 double hdl64_rot(int l) { return l % 8 == 0 ? -2.0 : 0.0; }
+double hdl64_dist_cm(int l) { return 110.0 + (l % 7) * 3; }
+double hdl64_dist_x_cm(int l) { return hdl64_dist_cm(l) + 8 - l % 3; }
+double hdl64_dist_y_cm(int l) { return hdl64_dist_cm(l) - 5 + l % 4; }
+double hdl64_vert_offset_cm(int l) { return 20.0 - 0.2 * l; }
+double hdl64_horiz_offset_cm(int l) { return l % 2 ? 2.6 : -2.6; }
+double hdl64_focal_distance(int l) { return 1200.0 + 10 * l; }
+double hdl64_focal_slope(int l) { return 1.2 + 0.01 * l; }
+constexpr double kHdl64MinIntensity = 10, kHdl64MaxIntensity = 230;
 
-TEST(VelodyneCapture, Hdl64eDecodesWithItsCalibrationFile) {
+fs::path write_hdl64_calibration() {
   const fs::path xml = scratch("db.xml");
-  {
-    std::ofstream out(xml);
-    out << "<?xml version=\"1.0\"?>\n<DB><distLSB_>0.2</distLSB_><points_><count>64</count>\n";
+  std::ofstream out(xml);
+  out << "<?xml version=\"1.0\"?>\n<DB><distLSB_>0.2</distLSB_><points_><count>64</count>\n";
+  for (int l = 0; l < 64; ++l)
+    out << "<item><px><id_>" << l << "</id_><rotCorrection_>" << hdl64_rot(l)
+        << "</rotCorrection_><vertCorrection_>" << hdl64_vert(l)
+        << "</vertCorrection_><distCorrection_>" << hdl64_dist_cm(l)
+        << "</distCorrection_><distCorrectionX_>" << hdl64_dist_x_cm(l)
+        << "</distCorrectionX_><distCorrectionY_>" << hdl64_dist_y_cm(l)
+        << "</distCorrectionY_><vertOffsetCorrection_>" << hdl64_vert_offset_cm(l)
+        << "</vertOffsetCorrection_><horizOffsetCorrection_>" << hdl64_horiz_offset_cm(l)
+        << "</horizOffsetCorrection_><focalDistance_>" << hdl64_focal_distance(l)
+        << "</focalDistance_><focalSlope_>" << hdl64_focal_slope(l) << "</focalSlope_></px></item>\n";
+  out << "</points_>";
+  for (const char* tag : {"minIntensity_", "maxIntensity_"}) {
+    out << "<" << tag << "><count>64</count><item_version>0</item_version>";
     for (int l = 0; l < 64; ++l)
-      out << "<item><px><id_>" << l << "</id_><rotCorrection_>" << hdl64_rot(l)
-          << "</rotCorrection_><vertCorrection_>" << hdl64_vert(l)
-          << "</vertCorrection_><distCorrection_>1.2</distCorrection_><vertOffsetCorrection_>20"
-             "</vertOffsetCorrection_></px></item>\n";
-    out << "</points_></DB>\n";
+      out << "<item>" << (tag[1] == 'i' ? kHdl64MinIntensity : kHdl64MaxIntensity) << "</item>";
+    out << "</" << tag << ">";
   }
-  std::vector<pcap::DatagramToWrite> packets;
-  const int step = 17;  // hundredths of a degree per firing
-  for (int k = 0; k < 400; ++k) {
+  out << "</DB>\n";
+  return xml;
+}
+
+// The point of laser l's raw return at block azimuth az (degrees), from the HDL-64E S3 manual's
+// calibration formulas as velodyne_pointcloud's RawData::unpack() has them, written out here:
+// the distance correction interpolates between the near point's (distCorrectionX/Y at 2.4 m in
+// x, 1.93 m in y) and the far point's (distCorrection at 25.04 m); the offsets move the laser
+// off the axis; x forward, y left. Intensity: the focal compensation, clamped.
+struct Hdl64Expected {
+  double x, y, z, range, intensity;
+};
+Hdl64Expected hdl64_expected(int l, uint16_t raw, uint8_t refl, double az) {
+  const double pi = std::acos(-1.0);
+  const double measured = raw * 0.002;
+  const double far = hdl64_dist_cm(l) / 100, near_x = hdl64_dist_x_cm(l) / 100,
+               near_y = hdl64_dist_y_cm(l) / 100;
+  const double w = hdl64_vert(l) * pi / 180, a = (az - hdl64_rot(l)) * pi / 180;
+  const double vo = hdl64_vert_offset_cm(l) / 100, ho = hdl64_horiz_offset_cm(l) / 100;
+  const double plane = (measured + far) * std::cos(w) - vo * std::sin(w);
+  const double ax = std::fabs(plane * std::sin(a) - ho * std::cos(a));
+  const double ay = std::fabs(plane * std::cos(a) + ho * std::sin(a));
+  const double rx = measured + near_x + (far - near_x) * (ax - 2.4) / 22.64;
+  const double ry = measured + near_y + (far - near_y) * (ay - 1.93) / 23.11;
+  const double manual_x = (rx * std::cos(w) - vo * std::sin(w)) * std::sin(a) - ho * std::cos(a);
+  const double manual_y = (ry * std::cos(w) - vo * std::sin(w)) * std::cos(a) + ho * std::sin(a);
+  const double z = ry * std::sin(w) + vo * std::cos(w);
+  const double f = 1 - hdl64_focal_distance(l) / 13100, n = 1 - raw / 65535.0;
+  double intensity = refl + hdl64_focal_slope(l) * std::fabs(256 * f * f - 256 * n * n);
+  intensity = std::min(std::max(intensity, kHdl64MinIntensity), kHdl64MaxIntensity);
+  const double x = manual_y, y = -manual_x;
+  return {x, y, z, std::sqrt(x * x + y * y + z * z), intensity};
+}
+
+// HDL-64E packets: `step` hundredths of a degree per firing; single return: 6 firings of an
+// upper and a lower block; dual: 3 firings of 4 blocks (upper, lower strongest; upper, lower
+// last) at one azimuth. `raw(l, firing, last)` gives a channel's distance count; the
+// intensity is reflectivity_of(l, firing), +50 for the last return.
+template <typename Raw>
+std::vector<pcap::DatagramToWrite> hdl64_packets(int packets, int step, bool dual, Raw raw) {
+  std::vector<pcap::DatagramToWrite> out;
+  const int per_packet = dual ? 3 : 6;
+  for (int k = 0; k < packets; ++k) {
     std::vector<uint8_t> p(1206, 0);
     for (int b = 0; b < 12; ++b) {
-      const long firing = k * 6 + b / 2;
+      const long firing = k * per_packet + b / (dual ? 4 : 2);
+      const bool last = dual && b % 4 >= 2;
       const std::size_t at = static_cast<std::size_t>(b) * 100;
       p[at] = 0xff;
       p[at + 1] = b % 2 == 0 ? 0xee : 0xdd;
       put16(p, at + 2, static_cast<uint16_t>(firing * step % 36000));
       for (int ch = 0; ch < 32; ++ch) {
         const int l = ch + (b % 2) * 32;
-        put16(p, at + 4 + 3 * ch, distance_of(l, firing));
-        p[at + 6 + 3 * ch] = reflectivity_of(l, firing);
+        put16(p, at + 4 + 3 * ch, raw(l, firing, last));
+        p[at + 6 + 3 * ch] = static_cast<uint8_t>(reflectivity_of(l, firing) + (last ? 50 : 0));
       }
     }
-    packets.push_back({1.7e9 + k * 288e-6, 2368, std::move(p)});
+    p[1204] = 'H';  // a status type, not a return mode
+    out.push_back({1.7e9 + k * per_packet * 48e-6, 2368, std::move(p)});
   }
+  return out;
+}
+
+// The row of laser l: the one whose elevation is the laser's (the file holds 6 digits).
+int hdl64_row(const RangeImage& im, int l) {
+  const auto& table = im.geometry.row_elevation_deg;
+  return static_cast<int>(std::find_if(table.begin(), table.end(),
+                                       [&](double e) { return std::abs(e - hdl64_vert(l)) < 1e-6; }) -
+                          table.begin());
+}
+
+// Pixels of the firings in [20, firings - 20) (every 7th) that differ from the expected point
+// of the return `chosen(l, firing)` gives as (raw, reflectivity).
+template <typename Chosen>
+long hdl64_mismatches(const RangeImage& im, int step, int firings, Chosen chosen) {
+  long mismatches = 0;
+  for (long firing = 20; firing < firings - 20; firing += 7) {
+    const double az = static_cast<double>(firing * step) / 100.0;
+    for (int l = 0; l < 64; ++l) {
+      const int row = hdl64_row(im, l);
+      if (row >= 64) return -1;  // a laser without its row
+      const int col = static_cast<int>((az - hdl64_rot(l)) * im.cols() / 360.0);
+      const auto [raw, refl] = chosen(l, firing);
+      const Hdl64Expected want = hdl64_expected(l, raw, refl, az);
+      if (std::abs(im.range_at(row, col) - want.range) > 2e-5 ||
+          std::abs(im.intensity_at(row, col) - want.intensity) > 1e-4)
+        ++mismatches;
+    }
+  }
+  return mismatches;
+}
+
+TEST(VelodyneCapture, Hdl64eAppliesTheWholeCalibration) {
+  const fs::path xml = write_hdl64_calibration();
+  const int step = 17;  // hundredths of a degree per firing
+  const auto packets = hdl64_packets(400, step, false, [](int l, long firing, bool) { return distance_of(l, firing); });
   const std::string path = write("hdl64e.pcap", packets);
   const Read none = read_all(path);
   ASSERT_TRUE(none.error);
@@ -512,22 +619,126 @@ TEST(VelodyneCapture, Hdl64eDecodesWithItsCalibrationFile) {
   ASSERT_EQ(im.rows(), 64);
   const int firings = static_cast<int>(std::lround(36000.0 / step));
   EXPECT_EQ(fields_of(f)["completeness"]["columns_expected"], firings);
-  const auto& table = im.geometry.row_elevation_deg;
-  long mismatches = 0;
-  for (long firing = 20; firing < firings - 20; firing += 7) {
-    const double az = static_cast<double>(firing * step) / 100.0;
-    for (int l = 0; l < 64; ++l) {
-      // The file holds the angle to 6 digits.
-      const int row = static_cast<int>(
-          std::find_if(table.begin(), table.end(),
-                       [&](double e) { return std::abs(e - hdl64_vert(l)) < 1e-6; }) -
-          table.begin());
-      ASSERT_LT(row, 64) << "every laser's elevation is a row's";
-      const int col = static_cast<int>((az + hdl64_rot(l)) * im.cols() / 360.0);
-      if (std::abs(im.range_at(row, col) - (distance_of(l, firing) * 0.002 + 0.012)) > 1e-5) ++mismatches;
+  EXPECT_EQ(hdl64_mismatches(im, step, firings, [](int l, long firing) {
+              return std::pair{distance_of(l, firing), reflectivity_of(l, firing)};
+            }),
+            0);
+  // The corrections matter: without the offsets and the near-range terms the ranges differ by
+  // centimetres, and the focal term lifts the intensities.
+  const long firing = 176;  // azimuth 29.92
+  const int row = hdl64_row(im, 5), col = static_cast<int>(firing * step / 100.0 * im.cols() / 360.0);
+  EXPECT_GT(std::abs(im.range_at(row, col) - (distance_of(5, firing) * 0.002 + hdl64_dist_cm(5) / 100)), 0.005);
+  EXPECT_GT(im.intensity_at(row, col), reflectivity_of(5, firing));
+
+  // The point itself, coordinate by coordinate.
+  std::ifstream in(xml);
+  auto cal = velodyne::parse_hdl64_calibration(std::string(std::istreambuf_iterator<char>(in), {}));
+  ASSERT_TRUE(cal.ok()) << cal.error().message;
+  ASSERT_EQ(cal->lasers.size(), 64u);
+  for (int l : {0, 5, 31, 32, 63}) {
+    for (double az : {0.0, 47.3, 135.0, 270.5}) {
+      for (uint16_t raw : {uint16_t{600}, uint16_t{2500}, uint16_t{20000}}) {  // 1.2, 5, 40 m
+        const auto got = velodyne::calibrated_point(cal->lasers[static_cast<std::size_t>(l)],
+                                                    cal->distance_unit_m, raw, 77, az);
+        const Hdl64Expected want = hdl64_expected(l, raw, 77, az);
+        EXPECT_NEAR(got.x, want.x, 1e-9) << l << " " << az << " " << raw;
+        EXPECT_NEAR(got.y, want.y, 1e-9) << l << " " << az << " " << raw;
+        EXPECT_NEAR(got.z, want.z, 1e-9) << l << " " << az << " " << raw;
+        EXPECT_NEAR(got.intensity, want.intensity, 1e-9) << l << " " << az << " " << raw;
+      }
     }
   }
+}
+
+TEST(VelodyneCapture, Hdl64eDualReturnsPickTheAskedReturn) {
+  const fs::path xml = write_hdl64_calibration();
+  const int step = 17;
+  // The strongest return is the nearer one for even lasers, the last for odd ones.
+  const auto raw = [](int l, long firing, bool last) {
+    return static_cast<uint16_t>(distance_of(l, firing) + (last ? 211 : (l % 2 ? 400 : 0)));
+  };
+  const std::string path = write("hdl64e_dual.pcap", hdl64_packets(800, step, true, raw));
+  const int firings = static_cast<int>(std::lround(36000.0 / step));
+  for (auto choice : {ReturnChoice::strongest, ReturnChoice::last, ReturnChoice::nearest}) {
+    SCOPED_TRACE(static_cast<int>(choice));
+    SourceOptions options;
+    options.capture.calibration = xml.string();
+    options.capture.return_choice = choice;
+    const Read r = read_all(path, options);
+    ASSERT_FALSE(r.error) << r.error->message;
+    ASSERT_GE(r.frames.size(), 1u);
+    const Json c = fields_of(r.frames[0])["completeness"];
+    EXPECT_EQ(c["columns_expected"], firings);
+    EXPECT_EQ(c["columns_present"], firings);
+    EXPECT_TRUE(r.frames[0].warnings.empty()) << r.frames[0].warnings.front().message;
+    EXPECT_EQ(hdl64_mismatches(image_of(r.frames[0]), step, firings, [&](int l, long firing) {
+                bool last = choice == ReturnChoice::last;
+                if (choice == ReturnChoice::nearest) last = raw(l, firing, true) < raw(l, firing, false);
+                return std::pair{raw(l, firing, last),
+                                 static_cast<uint8_t>(reflectivity_of(l, firing) + (last ? 50 : 0))};
+              }),
+              0);
+  }
+}
+
+// 600 rpm, then 1200 rpm: a block turns 0.8 instead of 0.4 degrees, a rotation has 900 firings
+// instead of 1800. The frame the change falls in is marked; the next ones are measured again.
+TEST(VelodyneCapture, RotationSpeedChangeMeasuresTheColumnsAgain) {
+  std::vector<long> azimuth;
+  const auto packets = velodyne_packets(120 + 150, 16, 2, 40, kVlp16Block_us, 0x22, 0x37, 120, 80, &azimuth);
+  const Read r = read_all(write("vlp16_faster.pcap", packets));
+  ASSERT_FALSE(r.error) << r.error->message;
+  ASSERT_EQ(r.frames.size(), 6u);  // 75 packets, 45 + 15, then 37.5 per rotation
+  const auto cols = [&](std::size_t k) { return image_of(r.frames[k]).cols(); };
+  const auto expected = [&](std::size_t k) { return fields_of(r.frames[k])["completeness"]["columns_expected"]; };
+  EXPECT_TRUE(r.frames[0].warnings.empty());
+  EXPECT_EQ(cols(0), 1856);
+  // The frame the change falls in: the old grid, marked.
+  EXPECT_TRUE(has_warning(r.frames[1], "rotation_speed_change"));
+  EXPECT_EQ(cols(1), 1856);
+  EXPECT_EQ(expected(1), 1800);
+  // The next: 900 firings in 960 columns (the default cell's 64 divide them), marked as new.
+  EXPECT_TRUE(has_warning(r.frames[2], "rotation_speed_change"));
+  EXPECT_NE(r.frames[2].warnings.front().message.find("900 firings per rotation in 960 columns (was 1800 in 1856)"),
+            std::string::npos)
+      << r.frames[2].warnings.front().message;
+  for (std::size_t k = 2; k < 5; ++k) {
+    SCOPED_TRACE(k);
+    EXPECT_EQ(cols(k), 960);
+    EXPECT_EQ(expected(k), 900);
+    EXPECT_EQ(fields_of(r.frames[k])["completeness"]["columns_present"], 900);
+    for (const auto& w : r.frames[k].warnings) EXPECT_EQ(w.kind, k == 2 ? "rotation_speed_change" : "") << w.message;
+    EXPECT_FALSE(has_warning(r.frames[k], "missing_packets"));
+  }
+  // Every firing of frame 3 in its column: firing i at azimuth[i].
+  const RangeImage& im = image_of(r.frames[3]);
+  long checked = 0, mismatches = 0;
+  for (std::size_t i = 0; i < azimuth.size(); ++i) {
+    if (azimuth[i] < 36000 * 3 || azimuth[i] >= 36000 * 4) continue;  // frame 3: the 4th turn
+    const int col = static_cast<int>(static_cast<double>(azimuth[i] % 36000) / 100.0 * 960 / 360.0);
+    for (int l = 0; l < 16; ++l) {
+      const int row = static_cast<int>((15.0 - vlp16_elevation(l)) / 2.0);
+      ++checked;
+      if (im.range_at(row, col) != static_cast<float>(distance_of(l, static_cast<long>(i)) * 0.002)) ++mismatches;
+    }
+  }
+  EXPECT_EQ(checked, 900 * 16);
   EXPECT_EQ(mismatches, 0);
+
+  // Slower: 1200 then 600 rpm. The frame of the change keeps one of each two firings per
+  // column; the next has 1800 columns' worth again.
+  const Read slower = read_all(write("vlp16_slower.pcap", velodyne_packets(60 + 150, 16, 2, 80, kVlp16Block_us, 0x22, 0x37, 60, 40)));
+  ASSERT_FALSE(slower.error) << slower.error->message;
+  ASSERT_EQ(slower.frames.size(), 4u);
+  EXPECT_TRUE(slower.frames[0].warnings.empty());
+  EXPECT_EQ(image_of(slower.frames[0]).cols(), 960);
+  EXPECT_TRUE(has_warning(slower.frames[1], "rotation_speed_change"));
+  ASSERT_FALSE(slower.frames[2].warnings.empty());
+  EXPECT_EQ(slower.frames[2].warnings.front().message,
+            "the rotation speed changed: 1800 firings per rotation in 1856 columns (was 900 in 960)");
+  EXPECT_EQ(slower.frames[2].warnings.size(), 1u);
+  EXPECT_EQ(image_of(slower.frames[2]).cols(), 1856);
+  EXPECT_EQ(fields_of(slower.frames[2])["completeness"]["columns_present"], 1800);
 }
 
 // ---- Bad input ----------------------------------------------------------------------------

@@ -58,7 +58,7 @@ double elevation_deg(const PointCloud& c, std::size_t i) {
 
 TEST(Sensors, EveryPresetIsAValidGeometryItsDefaultCellDivides) {
   const auto names = sensor_names();
-  ASSERT_EQ(names.size(), 16u);
+  ASSERT_EQ(names.size(), 17u);
   for (const auto& name : names) {
     SCOPED_TRACE(name);
     SensorPreset p = preset(name);
@@ -109,6 +109,15 @@ TEST(Sensors, UniformPresetsPutEveryBeamOnARowCentre) {
     EXPECT_NEAR(p.geometry.row_angle(0), c.top, 1e-3) << c.name;
     EXPECT_NEAR(p.geometry.row_angle(c.rows - 1), c.bottom, 1e-3) << c.name;
   }
+  // VLP-32C: the manual's 32 angles (a table, not uniform), 1792 columns, cells of 4 x 64.
+  SensorPreset c = preset("vlp32c");
+  ASSERT_EQ(c.geometry.row_elevation_deg.size(), 32u);
+  EXPECT_DOUBLE_EQ(c.geometry.row_elevation_deg.front(), 15.0);
+  EXPECT_DOUBLE_EQ(c.geometry.row_elevation_deg[11], 0.0);
+  EXPECT_DOUBLE_EQ(c.geometry.row_elevation_deg.back(), -25.0);
+  EXPECT_EQ(c.geometry.cols, 1792);
+  EXPECT_EQ(c.cell_rows, 4);
+  EXPECT_EQ(c.cell_cols, 64);
   // VLP-16: 2-degree rows, so its field of view is -16..+16.
   EXPECT_DOUBLE_EQ(preset("vlp16").geometry.el_max_deg, 16.0);
   EXPECT_DOUBLE_EQ(preset("vlp16").geometry.el_min_deg, -16.0);

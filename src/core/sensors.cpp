@@ -70,6 +70,13 @@ constexpr std::array<double, 128> kPandar128 = {
     -16.620, -17.108, -17.590, -18.073, -18.548, -19.031, -19.501, -19.981, -20.445, -20.920,
     -21.379, -21.850, -22.304, -22.770, -23.219, -23.680, -24.123, -25.016};
 
+// Velodyne VLP-32C user manual, the laser table's vertical angles, highest first: dense (1/3
+// degree) from -3 to +1.67 around the horizon, 40 degrees in all.
+constexpr std::array<double, 32> kVlp32c = {
+    15.0,   10.333, 7.0,    4.667,  3.333,  2.333,  1.667,  1.333,  1.0,    0.667,  0.333,
+    0.0,    -0.333, -0.667, -1.0,   -1.333, -1.667, -2.0,   -2.333, -2.667, -3.0,   -3.333,
+    -3.667, -4.0,   -4.667, -5.333, -6.148, -7.254, -8.843, -11.31, -15.639, -25.0};
+
 // `beams` evenly spaced beams from `top` down to `bottom` degrees: each beam on a row centre.
 ImageGeometry uniform(int beams, double top, double bottom, int cols) {
   ImageGeometry g;
@@ -150,6 +157,11 @@ std::vector<SensorPreset> all_presets() {
     // (mean AUROC over the noise models 0.984 against 0.952).
     out.back().cell_rows = 4;
   }
+  // 1800 firings per rotation at 10 Hz (0.2 degrees).
+  out.push_back(make("vlp32c",
+                     "Velodyne VLP-32C: 32 beams from -25 to +15 deg, dense (1/3 deg) from -3 to "
+                     "+1.67",
+                     from_table(kVlp32c, 1792), 255.0, RingMapping::bottom_up(32)));
   // WADS frames carry no ring, and the sensor's ring convention is not documented.
   out.push_back(make("wads",
                      "the 64-beam sensor of WADS: its table of beam elevations (-24.94..+14.84 "

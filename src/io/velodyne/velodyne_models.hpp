@@ -17,7 +17,9 @@ struct Model {
   double firing_us;         // one firing sequence, microseconds
   double distance_unit_m;   // a distance count, metres
   std::span<const double> elevation_deg;    // per laser, channel order
-  std::span<const double> azimuth_offset_deg;  // per laser; empty when all are 0
+  /// Per laser, VeloView's rotCorrection: its returns lie at the block azimuth less it. Empty
+  /// when all are 0.
+  std::span<const double> azimuth_offset_deg;
 };
 
 /// Every model, HDL-32E first.
