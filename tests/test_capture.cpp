@@ -828,6 +828,8 @@ TEST(CaptureCli, ScanResumesByFrameIndex) {
   fs::remove(out);
   const auto first = test::run_cli("scan --backend cpu --output " + out.string() + " " + dir.string());
   ASSERT_EQ(first.exit_code, 0) << first.err;
+  // The progress counts the capture's frames, not the one input.
+  EXPECT_NE(first.err.find("lidarq: scan: 3 frames of 1 inputs in "), std::string::npos) << first.err;
   std::string text;
   {
     std::ifstream in(out);
@@ -845,6 +847,28 @@ TEST(CaptureCli, ScanResumesByFrameIndex) {
   for (int k = 0; k < 3; ++k) {
     EXPECT_EQ(after[static_cast<std::size_t>(k)]["frame_index"], k);
     EXPECT_EQ(after[static_cast<std::size_t>(k)]["score"], all[static_cast<std::size_t>(k)]["score"]);
+  }
+}
+
+TEST(CaptureCli, Vlp32cPresetAndAutodetectionGiveTheSameRecords) {
+  const std::string path = write("cli_vlp32c.pcap", velodyne_packets(2 * 150 + 10, 32, 1, 20, 55.296, 0x28));
+  const auto autodetected = test::run_cli("score --backend cpu " + path);
+  const auto preset = test::run_cli("score --backend cpu --sensor vlp32c " + path);
+  ASSERT_EQ(autodetected.exit_code, 0) << autodetected.err;
+  ASSERT_EQ(preset.exit_code, 0) << preset.err;
+  auto a = lines(autodetected.out), b = lines(preset.out);
+  ASSERT_EQ(a.size(), 3u);
+  ASSERT_EQ(b.size(), a.size());
+  EXPECT_EQ(b[0]["setup"]["sensor"], "vlp32c");
+  EXPECT_EQ(b[0]["setup"]["rows"], 32);
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    SCOPED_TRACE(k);
+    EXPECT_EQ(b[k]["sensor"]["model"], "VLP-32C");
+    EXPECT_EQ(b[k]["grid"]["rows"], 8);  // 32 beams in the preset's cells of 4 rows
+    // The same record but for the setup it names: the image is the capture's own either way.
+    a[k].erase("setup");
+    b[k].erase("setup");
+    EXPECT_EQ(a[k], b[k]);
   }
 }
 

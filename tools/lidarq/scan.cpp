@@ -252,7 +252,9 @@ int run_scan(ScanOptions& o) {
     FallbackScorer& scorer = **made;
     SignalGuard signals;
     g_signal = 0;
-    Progress progress(todo.size());
+    const auto containers = static_cast<std::size_t>(std::count_if(
+        todo.begin(), todo.end(), [](const ScanInput& s) { return is_container_file(s.path); }));
+    Progress progress(todo.size(), -1, containers);
     if (o.queue > 0) keep_frame_buffers_in_heap();
     FramePrefetcher frames(todo, plan.setup, o.queue);
     using Clock = std::chrono::steady_clock;
@@ -317,10 +319,11 @@ int run_scan(ScanOptions& o) {
           appended = journal.append(record);
           if (!appended) return false;
           records.push_back(std::move(record));
+          progress.frame_done(true);
           return g_signal == 0;
         });
         if (!appended) return fail_run(appended.error());
-        progress.frame_done();
+        progress.container_done();
         continue;
       }
       // Collected until the scorer takes another: after a fallback to the cpu, that is one.
