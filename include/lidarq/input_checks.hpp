@@ -19,6 +19,7 @@
 #include "lidarq/frame_setup.hpp"
 #include "lidarq/frame_warning.hpp"
 #include "lidarq/point_cloud.hpp"
+#include "lidarq/point_rows.hpp"
 #include "lidarq/projection.hpp"
 #include "lidarq/result.hpp"
 
@@ -43,9 +44,15 @@ BeamStats measure_beams(const PointCloud& cloud, const ImageGeometry& geometry);
 /// Every warning for a cloud (in the sensor frame) projected under `setup` with `stats`.
 std::vector<FrameWarning> check_cloud(const PointCloud& cloud, const FrameSetup& setup,
                                       const ProjectionStats& stats);
+/// check_cloud of points in rows (a NumPy array scored in place): what it gives for a
+/// PointCloud holding the same values.
+std::vector<FrameWarning> check_cloud(const PointRows& points, const FrameSetup& setup,
+                                      const ProjectionStats& stats);
 
 /// An error when the intensity term is on (gamma_ref set) and the cloud has no intensity field,
 /// or a constant one that --intensity-field did not name; ok otherwise.
 Status check_intensity(const PointCloud& cloud, const FrameSetup& setup);
+/// check_intensity of points in rows.
+Status check_intensity(const PointRows& points, const FrameSetup& setup);
 
 }  // namespace lidarq

@@ -17,6 +17,8 @@
 
 #include <fmt/format.h>
 
+#include "core/rows_cloud.hpp"
+
 namespace lidarq {
 
 namespace {
@@ -61,9 +63,10 @@ double row_spacing(int u, const ImageGeometry& g) {
 }
 
 // The vertical offset of the points' origin from each ring's fit el = a + dz cos(a) / range.
-void measure_offset(const PointCloud& c, BeamStats& out) {
+template <class Cloud>
+void measure_offset(const Cloud& c, BeamStats& out) {
   int rings = 0;
-  for (uint16_t r : c.ring) rings = std::max(rings, r + 1);
+  for (std::size_t i = 0; i < c.size(); ++i) rings = std::max(rings, static_cast<int>(c.ring[i]) + 1);
   struct Sums { double n = 0, x = 0, y = 0, xx = 0, xy = 0; };
   // Scratch kept per thread, so a steady stream of frames allocates nothing here.
   thread_local std::vector<Sums> s;
@@ -72,7 +75,7 @@ void measure_offset(const PointCloud& c, BeamStats& out) {
     const double h = std::sqrt(double(c.x[i]) * c.x[i] + double(c.y[i]) * c.y[i]);
     const double range = std::sqrt(h * h + double(c.z[i]) * c.z[i]);
     if (!std::isfinite(range) || range < kMinRangeForOffset) continue;
-    Sums& r = s[c.ring[i]];
+    Sums& r = s[static_cast<std::size_t>(c.ring[i])];
     const double x = 1.0 / range, y = std::atan2(c.z[i], h);
     r.n += 1; r.x += x; r.y += y; r.xx += x * x; r.xy += x * y;
   }
@@ -105,7 +108,8 @@ bool small_integer(float v) { return v >= 0 && v <= 255 && v == std::floor(v); }
 
 // 5-float records (nuScenes) read as 4: every 5th float of the stream is a ring (a small
 // integer) while the 4th of each read point is not (x, y, z, intensity and ring in turn).
-bool looks_like_five_floats(const PointCloud& c) {
+template <class Cloud>
+bool looks_like_five_floats(const Cloud& c) {
   const std::size_t n = c.size();
   if (c.has_ring() || n < 100) return false;
   auto value = [&](std::size_t k) {  // float k of the file
@@ -125,7 +129,8 @@ bool looks_like_five_floats(const PointCloud& c) {
          integral_intensity < 0.9 * static_cast<double>(points);
 }
 
-void check_layout(const PointCloud& c, std::vector<FrameWarning>& out) {
+template <class Cloud>
+void check_layout(const Cloud& c, std::vector<FrameWarning>& out) {
   std::size_t bad = 0, seen = 0;
   for (std::size_t i = 0; i < c.size(); i += sample_step(c.size()), ++seen)
     bad += implausible(c.x[i]) + implausible(c.y[i]) + implausible(c.z[i]) +
@@ -143,14 +148,17 @@ void check_layout(const PointCloud& c, std::vector<FrameWarning>& out) {
 }
 
 // The one intensity every point has, if they all have the same.
-std::optional<float> constant_intensity(const PointCloud& c) {
+template <class Cloud>
+std::optional<float> constant_intensity(const Cloud& c) {
   if (c.size() == 0) return std::nullopt;
-  const auto [lo, hi] = std::minmax_element(c.intensity.begin(), c.intensity.end());
-  if (*lo == *hi) return *lo;
-  return std::nullopt;
+  const float first = c.intensity[0];
+  for (std::size_t i = 1; i < c.size(); ++i)
+    if (c.intensity[i] != first) return std::nullopt;
+  return first;
 }
 
-void check_intensity_values(const PointCloud& c, std::vector<FrameWarning>& out) {
+template <class Cloud>
+void check_intensity_values(const Cloud& c, std::vector<FrameWarning>& out) {
   if (!c.has_intensity_field) {
     out.push_back({"no_intensity",
                    "the file has no intensity field (read as 0); name one with --intensity-field"});
@@ -163,9 +171,8 @@ void check_intensity_values(const PointCloud& c, std::vector<FrameWarning>& out)
                                *value)});
 }
 
-}  // namespace
-
-BeamStats measure_beams(const PointCloud& c, const ImageGeometry& g) {
+template <class Cloud>
+BeamStats measure_beams_of(const Cloud& c, const ImageGeometry& g) {
   BeamStats out;
   // Every point's elevation and row; then, for at most kMaxRows rows spread over those with
   // enough points, their points as (azimuth, elevation) grouped by row (a counting sort).
@@ -233,8 +240,9 @@ BeamStats measure_beams(const PointCloud& c, const ImageGeometry& g) {
   return out;
 }
 
-std::vector<FrameWarning> check_cloud(const PointCloud& c, const FrameSetup& setup,
-                                      const ProjectionStats& stats) {
+template <class Cloud>
+std::vector<FrameWarning> check_cloud_of(const Cloud& c, const FrameSetup& setup,
+                                         const ProjectionStats& stats) {
   std::vector<FrameWarning> out;
   check_intensity_values(c, out);
   check_layout(c, out);
@@ -249,7 +257,7 @@ std::vector<FrameWarning> check_cloud(const PointCloud& c, const FrameSetup& set
                                  percent(share), g.el_min_deg, g.el_max_deg, g.az_min_deg,
                                  g.az_max_deg)});
   }
-  const BeamStats b = measure_beams(c, g);
+  const BeamStats b = measure_beams_of(c, g);
   if (b.rows_measured >= kMinRows) {
     if (b.returns_per_beam > 0 && g.cols > kFinerGridRatio * b.returns_per_beam)
       out.push_back({"grid_finer_than_sensor",
@@ -273,7 +281,8 @@ std::vector<FrameWarning> check_cloud(const PointCloud& c, const FrameSetup& set
   return out;
 }
 
-Status check_intensity(const PointCloud& c, const FrameSetup& setup) {
+template <class Cloud>
+Status check_intensity_of(const Cloud& c, const FrameSetup& setup) {
   if (!setup.metric.gamma_ref) return {};
   if (!c.has_intensity_field)
     return fail(Errc::invalid_argument,
@@ -287,6 +296,30 @@ Status check_intensity(const PointCloud& c, const FrameSetup& setup) {
                             "--intensity-field, or leave --gamma-ref out",
                             *value));
   return {};
+}
+
+}  // namespace
+
+BeamStats measure_beams(const PointCloud& cloud, const ImageGeometry& geometry) {
+  return measure_beams_of(cloud, geometry);
+}
+
+std::vector<FrameWarning> check_cloud(const PointCloud& cloud, const FrameSetup& setup,
+                                      const ProjectionStats& stats) {
+  return check_cloud_of(cloud, setup, stats);
+}
+
+std::vector<FrameWarning> check_cloud(const PointRows& points, const FrameSetup& setup,
+                                      const ProjectionStats& stats) {
+  return check_cloud_of(detail::columns(points), setup, stats);
+}
+
+Status check_intensity(const PointCloud& cloud, const FrameSetup& setup) {
+  return check_intensity_of(cloud, setup);
+}
+
+Status check_intensity(const PointRows& points, const FrameSetup& setup) {
+  return check_intensity_of(detail::columns(points), setup);
 }
 
 }  // namespace lidarq
