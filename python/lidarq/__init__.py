@@ -22,6 +22,12 @@ Setup options are the CLI's long options as keywords, dashes as underscores: ``s
 ``config`` (a TOML or JSON file of options; keywords win over it). Unset means the default:
 the hdl64 preset, its 4x64 cell included.
 
+Source options say how captures and bags are read, as scan's flags of the same names:
+``topic`` (a bag's PointCloud2 topic), ``port``, ``meta`` (Ouster metadata JSON),
+``calibration`` (Velodyne db.xml), ``return_`` (dual returns: "strongest", "last",
+"nearest"; ``return`` is a Python keyword) and ``cut_azimuth`` (and any the CLI adds later).
+lidarq.frames, Scorer.score_file and the fleet job take them; a config file may hold them too.
+
 Arrays (the conversion rule): points are an (N, 4) array of x, y, z, intensity, or (N, 5)
 with the ring; a range image is two (rows, cols) arrays. A float32 array in C order is read
 where it lies, without a copy (the points of a frame are projected in place). Any other
@@ -71,10 +77,14 @@ def _option_text(name: str, value: Any) -> str:
     return str(value)
 
 
-def _setup_arguments(setup: dict) -> tuple[list[tuple[str, str]], Optional[list[float]]]:
-    """Keyword setup options as (name, text) pairs for the library, and the elevation table."""
+def _setup_arguments(setup: dict) -> tuple[list[tuple[str, str]], Optional[list[float]],
+                                             list[tuple[str, str]]]:
+    """Keyword options as (name, text) pairs for the library: the setup's, the elevation
+    table, and the source options' (how captures and bags are read, as scan's flags)."""
     names = set(_lidarq.setup_option_names())
+    source_names = set(_lidarq.source_option_names())
     options: list[tuple[str, str]] = []
+    sources: list[tuple[str, str]] = []
     table: Optional[list[float]] = None
     for key, value in setup.items():
         if value is None:
@@ -82,33 +92,41 @@ def _setup_arguments(setup: dict) -> tuple[list[tuple[str, str]], Optional[list[
         if key == "elevation_table":
             table = [float(v) for v in value]
             continue
-        name = key.replace("_", "-")
+        name = key.rstrip("_").replace("_", "-")  # return_ (a Python keyword) is --return
+        if name in source_names:
+            sources.append((name, _option_text(name, value)))
+            continue
         if name not in names:
-            known = ", ".join(sorted(n.replace("-", "_") for n in names))
-            raise TypeError(f"unexpected keyword argument {key!r} (setup options: {known}, "
+            known = ", ".join(sorted(n.replace("-", "_") for n in names | source_names))
+            raise TypeError(f"unexpected keyword argument {key!r} (options: {known}, "
                             "elevation_table, config)")
         options.append((name, _option_text(name, value)))
-    return options, table
+    return options, table, sources
 
 
 class Scorer:
     """A reusable scorer: one backend's device, pipelines and buffers kept across calls.
 
-    Scorer(backend="auto", device=None, *, config=None, threads=0, **setup)
+    Scorer(backend="auto", device=None, *, config=None, threads=0, threshold=None, **setup)
 
     backend: "auto" (a hardware Vulkan GPU when there is one, else "cpu"), "vulkan", "cpu" or
     "reference"; a device failure falls back to "cpu" with a RuntimeWarning, as the CLI does.
     device: a Vulkan device index or name substring (default $LIDARQ_DEVICE, else the best).
-    threads: the cpu backend's threads (0: one per core). config, **setup: the setup options
-    (see the package docstring). Not thread-safe in the sense that calls on one Scorer run one
+    threads: the cpu backend's threads (0: one per core). config, **setup: the setup and
+    source options (see the package docstring). threshold: judge each frame as `lidarq scan
+    --threshold` does (anomalous below it, level 2 ERROR); a calibration in config (written by
+    `lidarq calibrate --out`) judges frames too, with percentiles and z-scores: the records
+    then carry scan's verdict fields (threshold, anomalous, percentile, z_score, level). Not thread-safe in the sense that calls on one Scorer run one
     at a time; use one Scorer per thread for parallel scoring.
     """
 
     def __init__(self, backend: str = "auto", device: Optional[str] = None, *,
-                 config: Optional[str | os.PathLike] = None, threads: int = 0, **setup: Any):
-        options, table = _setup_arguments(setup)
+                 config: Optional[str | os.PathLike] = None, threads: int = 0,
+                 threshold: Optional[float] = None, **setup: Any):
+        options, table, sources = _setup_arguments(setup)
         self._core = _lidarq.Scorer(backend, device or "", os.fspath(config) if config else "",
-                                    int(threads), options, table)
+                                    int(threads), options, table, sources,
+                                    None if threshold is None else float(threshold))
 
     def score(self, frame: Any, *, cells: bool = False, source: str = "<array>") -> dict:
         """Scores one frame: (N, 4|5) points, a lidarq.Frame, or the path of a frame file.
@@ -193,7 +211,7 @@ def score(points: Any, sensor: Optional[str] = None, *, backend: str = "auto",
     """Scores one frame of (N, 4) x, y, z, intensity (or (N, 5) with the ring) points.
 
     sensor: a preset name (None: the default, hdl64). options: cells=, source=, config=,
-    threads= and the setup options (see the package docstring). Makes a Scorer for the call:
+    threads=, threshold= and the setup and source options (see the package docstring). Makes a Scorer for the call:
     use lidarq.Scorer for many frames.
     """
     scorer_args, record = _split(options)
@@ -217,9 +235,11 @@ def frames(path: str | os.PathLike, *, config: Optional[str | os.PathLike] = Non
     files sorted by name, as lidarq scan takes it) or a container of many frames (captures,
     bags). Each Frame has .points ((N, 4|5) float32) or .image ((range, intensity)), .source,
     .frame_index, .timestamp, .fields and .warnings. The setup options say how files are read
-    (fields=, the angles of .npy images). A frame that cannot be read raises lidarq.Error.
+    (fields=, the angles of .npy images), the source options how captures and bags are (topic=,
+    port=, meta=, calibration=, return_=, cut_azimuth=). A frame that cannot be read raises
+    lidarq.Error.
     """
-    options, table = _setup_arguments(setup)
+    options, table, sources = _setup_arguments(setup)
     cfg = os.fspath(config) if config else ""
     for p in _lidarq.expand_inputs([os.fspath(path)], "", False):  # as lidarq scan does
-        yield from _lidarq.open_frames(p, cfg, options, table)
+        yield from _lidarq.open_frames(p, cfg, options, table, sources)

@@ -7,11 +7,15 @@ per record, --resume by source and frame index, refusing other settings).
 Without --scheduler the job starts a LocalCluster of --workers processes on this machine; with
 one it runs on that cluster, whose workers must import this package (the same lidarq build on
 PYTHONPATH) and read the inputs at the same paths. The sequence is cut into tasks of
---files-per-task inputs; each worker process keeps one Scorer for the whole job. Records reach
---output as tasks finish, each written once: a worker killed mid-task has its tasks run again
-elsewhere (by Dask) and a record that arrives twice is dropped by (source, frame index). An
-input whose task keeps killing workers is retried alone, then given an error record; a file
-that cannot be read gets scan's error record and the rest goes on.
+--files-per-task frame files, and each capture or bag into ranges of --frames-per-task frames
+(read from their first frame on, FrameSource::skip_to); each worker process keeps one Scorer
+for the whole job. The capture and bag options (--topic, --port, --meta, --calibration,
+--return, --cut-azimuth) and the verdicts (--threshold, a calibration in --config) are scan's.
+Records reach --output as tasks finish, each written once: a worker killed mid-task has its
+tasks run again elsewhere (by Dask) and a record that arrives twice is dropped by (source,
+frame index, and a bag's topic). An input whose task keeps killing workers is retried alone
+(a range of frames frame by frame), then given an error record; a file that cannot be read
+gets scan's error record and the rest goes on.
 """
 
 from __future__ import annotations
@@ -27,14 +31,49 @@ from ._fleet_tasks import score_inputs
 
 PROG = "lidarq.fleet"
 
+# An item of work: (path, index in the sequence, timestamp, first frame, frames; -1: the rest).
+Item = tuple
+
 
 def _say(message: str) -> None:
     print(f"{PROG}: {message}", file=sys.stderr, flush=True)
 
 
-def _key(record: dict) -> tuple[str, int]:
-    """A record's identity: its source and its frame's index in that source (0 for a file)."""
-    return record.get("source", ""), int(record.get("frame_index", 0))
+def _key(record: dict) -> tuple[str, int, str]:
+    """A record's identity: its source, its frame's index in that source (0 for a file) and,
+    for a bag's, its topic."""
+    topic = record.get("topic")
+    return (record.get("source", ""), int(record.get("frame_index", 0)),
+            topic if isinstance(topic, str) else "")
+
+
+def _tasks(items: list, files_per_task: int) -> list[list]:
+    """Items grouped into tasks: frame files --files-per-task at a time, each range of a
+    container's frames a task of its own (it holds --frames-per-task frames already)."""
+    tasks: list[list] = []
+    files: list = []
+    for item in items:
+        if item[4] < 0 and not _lidarq.is_container_file(item[0]):
+            files.append(item)
+            if len(files) == files_per_task:
+                tasks.append(files)
+                files = []
+        else:
+            tasks.append([item])
+    if files:
+        tasks.append(files)
+    return tasks
+
+
+def _split(chunk: list) -> list[list]:
+    """A task that killed its workers, cut smaller to find what kills them: one item each, a
+    range of frames one frame each; [] when it is one already."""
+    if len(chunk) > 1:
+        return [[item] for item in chunk]
+    path, index, timestamp, first, count = chunk[0]
+    if count > 1:
+        return [[(path, index, timestamp, first + k, 1)] for k in range(count)]
+    return []
 
 
 class _Progress:
@@ -58,10 +97,6 @@ class _Progress:
             self._bar.close()
 
 
-def _chunks(items: list, size: int) -> list[list]:
-    return [items[i:i + size] for i in range(0, len(items), size)]
-
-
 def _connect(plan: dict):
     """A Dask client: on the --scheduler's cluster, or on a LocalCluster of --workers."""
     from distributed import Client, LocalCluster
@@ -80,7 +115,10 @@ def _job(plan: dict, workers: int) -> dict:
         threads = max(1, (os.cpu_count() or 1) // max(1, workers))
     return {"backend": plan["backend"], "device": plan["device"], "threads": threads,
             "options": [list(o) for o in plan["options"]],
-            "elevation_table": plan["elevation_table"], "cells": plan["cells"]}
+            "elevation_table": plan["elevation_table"], "cells": plan["cells"],
+            "source_setup": [list(o) for o in plan["source_setup"]],
+            "source_args": [list(o) for o in plan["source_args"]],
+            "threshold": plan["verdict_threshold"], "calibration": plan["calibration"]}
 
 
 def run(plan: dict) -> int:
@@ -94,12 +132,19 @@ def run(plan: dict) -> int:
         _say(str(e))
         return 1
     done = set(journal.keys())
-    sequence = [tuple(s) for s in plan["sequence"]]
-    # A frame file with a record is done; a container is read again and its frames already
-    # in the file dropped as they arrive.
-    todo = [s for s in sequence if _lidarq.is_container_file(s[0]) or (s[0], 0) not in done]
+    done_frames = {(source, frame) for source, frame, _ in done}
+    items = [tuple(s) for s in plan["sequence"]]
+
+    def finished(item) -> bool:  # every record of the item is in the file already
+        path, _, _, first, count = item
+        if not _lidarq.is_container_file(path):
+            return (path, 0) in done_frames
+        return count > 0 and all((path, first + k) in done_frames for k in range(count))
+
+    # A container's open last range is read again, its frames in the file dropped on arrival.
+    todo = [item for item in items if not finished(item)]
     if plan["resume"]:
-        _say(f"resuming {plan['output']}: {len(sequence) - len(todo)} inputs done, "
+        _say(f"resuming {plan['output']}: {len(items) - len(todo)} inputs done, "
              f"{len(todo)} to go")
     client, cluster = _connect(plan)
     workers = len(client.scheduler_info().get("workers", {})) or 1
@@ -108,6 +153,7 @@ def run(plan: dict) -> int:
     written = failed = anomalous = 0
     threshold = plan["threshold"]
     start = time.monotonic()
+    first_record = last_record = None
     from distributed import as_completed
     from distributed.scheduler import KilledWorker
 
@@ -119,24 +165,34 @@ def run(plan: dict) -> int:
     pending: dict = {}
     # with_results: Dask fetches each result as its task ends, in the background, rather than
     # one round trip per task from this loop (which made the job ~2x slower than its workers).
-    stream = as_completed([submit(c) for c in _chunks(todo, plan["files_per_task"])],
+    stream = as_completed([submit(c) for c in _tasks(todo, plan["files_per_task"])],
                           with_results=True, raise_errors=False)
+
+    def error_lines(chunk, message):
+        return [_lidarq.error_line(p, i, t, first if _lidarq.is_container_file(p) else None,
+                                   message, plan["setup_json"], plan["verdict_threshold"],
+                                   plan["calibration"])
+                for p, i, t, first, _ in chunk]
+
     interrupted = False
     try:
         for future, result in stream:
             chunk = pending.pop(future)
-            if isinstance(result, KilledWorker) and len(chunk) > 1:
-                for item in chunk:  # find the input that kills workers: one task each
-                    stream.add(submit([item]))
+            smaller = _split(chunk) if isinstance(result, KilledWorker) else []
+            if smaller:  # find what kills workers: smaller tasks
+                for part in smaller:
+                    stream.add(submit(part))
                 continue
             if isinstance(result, KilledWorker):
-                lines = [_lidarq.error_line(p, i, t, f"every worker that scored it died ({result})",
-                                            plan["setup_json"]) for p, i, t in chunk]
+                lines = error_lines(chunk, f"every worker that scored it died ({result})")
             elif isinstance(result, BaseException):  # the task failed (no scorer there, ...)
-                lines = [_lidarq.error_line(p, i, t, f"{type(result).__name__}: {result}",
-                                            plan["setup_json"]) for p, i, t in chunk]
+                lines = error_lines(chunk, f"{type(result).__name__}: {result}")
             else:
                 lines = result
+            if lines:
+                last_record = time.monotonic()
+                if first_record is None:
+                    first_record = last_record
             for line in lines:
                 record = json.loads(line)
                 key = _key(record)
@@ -167,8 +223,14 @@ def run(plan: dict) -> int:
     summary, text = journal.summary(plan["threshold"])
     sys.stderr.write(text)
     rate = written / elapsed if elapsed > 0 else 0.0
+    # From the first record to the last: the rate once the workers run (their imports, first
+    # Scorer and first task are before it), what a long job approaches.
+    steady = ""
+    if first_record is not None and last_record > first_record and written > 1:
+        steady = (f"; {(written - 1) / (last_record - first_record):.1f} frames/s from the "
+                  "first record to the last")
     _say(f"{written} frames this run, {failed} failed, {anomalous} anomalous, in {elapsed:.1f} s: "
-         f"{rate:.1f} frames/s on {workers} workers")
+         f"{rate:.1f} frames/s on {workers} workers{steady}")
     statuses = summary.get("status", {})
     return 1 if statuses.get("error", 0) else 0
 

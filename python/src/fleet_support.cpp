@@ -15,6 +15,8 @@
 #include "scan_journal.hpp"
 #include "scan_record.hpp"
 #include "scan_report.hpp"
+#include "source_frames.hpp"
+#include "verdict_record.hpp"
 
 namespace lidarq::python {
 
@@ -30,6 +32,7 @@ Exit status: 0 every frame scored, 1 a frame failed, 2 bad options.)";
 
 struct FleetOptions {
   cli::ScoringOptions scoring;
+  cli::SourceCli sources;
   std::vector<std::string> inputs;
   std::string files_from;
   bool recursive = false;
@@ -44,11 +47,13 @@ struct FleetOptions {
   int workers = 0;
   int threads_per_worker = 0;
   int files_per_task = 4;
+  int frames_per_task = 8;
   bool no_progress = false;
 };
 
 void add_fleet_options(CLI::App& app, FleetOptions& o) {
   cli::add_scoring_options(app, o.scoring);
+  cli::add_source_options(app, o.sources);
   const char* in = "Sequence (as lidarq scan)";
   app.add_option("--files-from", o.files_from, "Also the frames listed in FILE, one per line ('-': stdin)")
       ->group(in);
@@ -63,7 +68,9 @@ void add_fleet_options(CLI::App& app, FleetOptions& o) {
       ->group(out);
   app.add_flag("--force", o.force, "Empty an --output that already holds records")->group(out);
   app.add_flag("--cells", o.cells, "Include the per-cell arrays in each record")->group(out);
-  app.add_option("--threshold", o.threshold, "List the frames scoring below T in the summary")
+  app.add_option("--threshold", o.threshold,
+                 "Judge each frame (anomalous below T, level 2 ERROR; overrides the calibration "
+                 "of --config), list the frames below T in the summary")
       ->group(out);
   app.add_flag("--no-progress", o.no_progress, "No progress bar, even on a terminal")->group(out);
   const char* cluster = "Cluster (Dask)";
@@ -77,12 +84,57 @@ void add_fleet_options(CLI::App& app, FleetOptions& o) {
                  "Threads of each worker's cpu scorer (default: cores / workers on a "
                  "LocalCluster, all of a machine's cores on a --scheduler's workers)")
       ->group(cluster);
-  app.add_option("--files-per-task", o.files_per_task, "Inputs per Dask task")
+  app.add_option("--files-per-task", o.files_per_task, "Frame files per Dask task")
       ->capture_default_str()->group(cluster);
-  app.add_option("INPUT", o.inputs, "Directories (their frame files, sorted by name) and frame files");
+  app.add_option("--frames-per-task", o.frames_per_task,
+                 "Frames of a capture or bag per Dask task (a container is cut into ranges of "
+                 "frames, each read from its first frame on)")
+      ->capture_default_str()->group(cluster);
+  app.add_option("INPUT", o.inputs,
+                 "Directories (their frame files and captures, sorted by name), frame files, "
+                 "captures and bags");
 }
 
 Error usage(std::string message) { return fail(Errc::invalid_argument, std::move(message)); }
+
+// How many frames a container holds, from its summary (a capture's "frames", a bag's
+// messages on its topic); nullopt when it does not say or cannot be read (a worker then reads
+// it whole and reports what is wrong).
+std::optional<int64_t> frame_count(const std::string& path, const FrameSetup& setup,
+                                   const SourceOptions& options) {
+  auto source = open_frame_source(path, setup, options);
+  if (!source) return std::nullopt;
+  auto text = (*source)->summary_json();
+  if (!text) return std::nullopt;
+  const Json j = Json::parse(*text, nullptr, false);
+  if (!j.is_object()) return std::nullopt;
+  if (j.contains("frames") && j["frames"].is_number_integer()) return j["frames"].get<int64_t>();
+  if (j.contains("topic") && j["topic"].is_string() && j.contains("topics") && j["topics"].is_array())
+    for (const auto& t : j["topics"])
+      if (t.value("topic", "") == j["topic"].get<std::string>() && t.contains("messages") &&
+          t["messages"].is_number_integer())
+        return t["messages"].get<int64_t>();
+  return std::nullopt;
+}
+
+// The sequence as the workers' items (path, index, timestamp, first frame, frames; -1: all the
+// rest): a frame file whole, a container in ranges of `per_task` frames, its last range open
+// so that frames beyond its summary's count are read too.
+py::list work_items(const std::vector<cli::ScanInput>& sequence, const FrameSetup& setup,
+                    const SourceOptions& options, int per_task) {
+  py::list out;
+  for (const auto& s : sequence) {
+    const py::object t = s.timestamp ? py::cast(*s.timestamp) : py::none();
+    std::optional<int64_t> n;
+    if (is_container_file(s.path)) n = frame_count(s.path, setup, options);
+    int64_t first = 0;
+    if (n)
+      for (; first + per_task < *n; first += per_task)
+        out.append(py::make_tuple(s.path, s.index, t, first, int64_t{per_task}));
+    out.append(py::make_tuple(s.path, s.index, t, first, int64_t{-1}));
+  }
+  return out;
+}
 
 // The parsed command line as a dict for fleet.py; {"help": text} for --help.
 py::dict plan(const std::vector<std::string>& argv) {
@@ -108,6 +160,8 @@ py::dict plan(const std::vector<std::string>& argv) {
   if (o.every < 1) raise_error(usage(fmt::format("--every {} is not >= 1", o.every)));
   if (o.files_per_task < 1)
     raise_error(usage(fmt::format("--files-per-task {} is not >= 1", o.files_per_task)));
+  if (o.frames_per_task < 1)
+    raise_error(usage(fmt::format("--frames-per-task {} is not >= 1", o.frames_per_task)));
   if (o.workers < 0) raise_error(usage(fmt::format("--workers {} is not >= 0", o.workers)));
   if (o.resume && o.force) raise_error(usage("--resume and --force contradict"));
   const auto paths = value_or_raise(cli::expand_inputs(o.inputs, o.files_from, o.recursive));
@@ -119,17 +173,27 @@ py::dict plan(const std::vector<std::string>& argv) {
   // so they need neither the config file nor this command line.
   const SetupRequest request = value_or_raise(cli::setup_request(cli));
   const SetupOptions requested = value_or_raise(requested_options(request));
-  py::list seq;
-  for (const auto& s : sequence)
-    seq.append(py::make_tuple(s.path, s.index, s.timestamp ? py::cast(*s.timestamp) : py::none()));
-  d["sequence"] = seq;
+  // Sources and verdicts as scan has them; the workers get them as texts (call_options).
+  const SourceOptions sources = value_or_raise(cli::source_options(o.sources, o.scoring));
+  std::optional<double> threshold;
+  if (cli::given(app, "--threshold")) threshold = o.threshold;
+  const auto rule = value_or_raise(cli::resolve_verdict_rule(o.scoring, threshold, setup));
+  OptionTexts source_setup;  // --sensor, --intensity-field as source_options reads them
+  for (const auto& name : setup_option_names())
+    if (name != "labels" && cli::given(app, "--" + name)) source_setup.emplace_back(name, cli.values.at(name));
+  d["sequence"] = work_items(sequence, setup, sources, o.frames_per_task);
+  d["inputs"] = sequence.size();
+  d["source_setup"] = source_setup;
+  d["source_args"] = source_args(app);
+  d["verdict_threshold"] = threshold ? py::cast(*threshold) : py::none();
+  d["calibration"] = value_or_raise(config_calibration(cli.config));
   d["options"] = option_texts(requested);
   d["elevation_table"] = requested.elevation_table ? py::cast(*requested.elevation_table) : py::none();
   d["setup_json"] = cli::setup_json(setup).dump();
   d["backend"] = to_string(o.scoring.backend.backend);
   d["device"] = o.scoring.backend.device;
   d["cells"] = o.cells;
-  d["threshold"] = cli::given(app, "--threshold") ? py::cast(o.threshold) : py::none();
+  d["threshold"] = rule ? py::cast(rule->error_below) : py::none();  // the summary's, as scan's
   d["output"] = o.output;
   d["resume"] = o.resume;
   d["force"] = o.force;
@@ -152,10 +216,15 @@ class Journal {
     journal_ = value_or_raise(cli::ScanJournal::open(path, m, &records_, cli::same_setup(path, setup_)));
   }
 
-  // (source, frame_index) of every record so far; frame_index 0 for a frame file's.
-  std::vector<std::pair<std::string, int64_t>> keys() const {
-    std::vector<std::pair<std::string, int64_t>> out;
-    for (const auto& r : records_) out.emplace_back(r.value("source", ""), r.value("frame_index", int64_t{0}));
+  // (source, frame_index, topic) of every record so far; frame_index 0 for a frame file's,
+  // topic "" but for a bag's.
+  std::vector<std::tuple<std::string, int64_t, std::string>> keys() const {
+    std::vector<std::tuple<std::string, int64_t, std::string>> out;
+    for (const auto& r : records_) {
+      const Json& topic = r.contains("topic") ? r["topic"] : Json();
+      out.emplace_back(r.value("source", ""), r.value("frame_index", int64_t{0}),
+                       topic.is_string() ? topic.get<std::string>() : "");
+    }
     return out;
   }
 
@@ -202,13 +271,27 @@ void add_fleet_support(py::module_& m) {
       .def("__len__", &Journal::size);
   m.def("error_line",
         [](const std::string& path, int index, std::optional<double> timestamp,
-           const std::string& message, const std::string& setup_json) {
+           std::optional<int64_t> frame_index, const std::string& message,
+           const std::string& setup_json, std::optional<double> threshold,
+           const std::optional<CalibrationEntries>& calibration) {
           const Json setup = Json::parse(setup_json);
-          return cli::dump_line(cli::sequence_record(
-              {path, index, timestamp}, cli::error_record(path, fail(Errc::internal, message), &setup)));
+          Json error = cli::error_record(path, fail(Errc::internal, message), &setup);
+          cli::add_verdict(error, value_or_raise(verdict_rule(threshold, calibration, "")), nullptr);
+          Json record = cli::sequence_record({path, index, timestamp}, error);
+          if (frame_index) {
+            cli::InputFrame frame;
+            frame.container = true;
+            frame.frame_index = *frame_index;
+            cli::add_source_fields(record, frame);
+          }
+          return cli::dump_line(record);
         },
-        py::arg("path"), py::arg("index"), py::arg("timestamp"), py::arg("message"),
-        py::arg("setup_json"), "scan's error record of an input no worker could score.");
+        py::arg("path"), py::arg("index"), py::arg("timestamp"), py::arg("frame_index"),
+        py::arg("message"), py::arg("setup_json"), py::arg("threshold"), py::arg("calibration"),
+        "scan's error record of an input (or a container's frame) no worker could score.");
+  m.def("source_option_names", &source_option_names,
+        "The source options' names as the CLI spells them (\"cut-azimuth\"), keyword "
+        "arguments with _.");
   m.def("expand_inputs",
         [](const std::vector<std::string>& args, const std::string& files_from, bool recursive) {
           return value_or_raise(cli::expand_inputs(args, files_from, recursive));

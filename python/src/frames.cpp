@@ -4,19 +4,25 @@
 #include <pybind11/stl.h>
 
 #include "bindings.hpp"
+#include "source_frames.hpp"
 
 namespace lidarq::python {
 
+void add_frame_fields(Json& record, const PyFrame& f) {
+  if (f.kind == "frame-file") return;
+  // As the CLI adds them (cli::add_source_fields), so the records are scan's byte for byte.
+  cli::InputFrame input;
+  input.container = true;
+  input.frame_index = f.frame.frame_index;
+  input.timestamp = f.frame.timestamp;
+  input.record_fields = f.frame.record_fields;
+  input.warnings = f.frame.warnings;
+  cli::add_source_fields(record, input);
+}
+
 Json frame_fields(const PyFrame& f) {
   Json r = Json::object();
-  if (f.kind == "frame-file") return r;
-  r["frame_index"] = f.frame.frame_index;
-  if (f.frame.timestamp) r["timestamp"] = *f.frame.timestamp;
-  for (const auto& [k, v] : Json::parse(f.frame.record_fields).items()) r[k] = v;
-  if (!f.frame.warnings.empty()) {
-    r["warnings"] = Json::array();
-    for (const auto& w : f.frame.warnings) r["warnings"].push_back({{"kind", w.kind}, {"message", w.message}});
-  }
+  add_frame_fields(r, f);
   return r;
 }
 
@@ -113,14 +119,16 @@ void add_frames(py::module_& m) {
       .def_property_readonly("kind", &FrameIterator::kind);
 
   m.def("open_frames",
-        [](const std::string& path, const std::string& config,
-           const std::vector<std::pair<std::string, std::string>>& options,
-           const std::optional<std::vector<double>>& elevation_table) {
+        [](const std::string& path, const std::string& config, const OptionTexts& options,
+           const std::optional<std::vector<double>>& elevation_table, const OptionTexts& sources) {
           const FrameSetup setup = setup_of(options, config, elevation_table);
-          auto source = value_or_raise(open_frame_source(path, setup));
+          const CallOptions call = value_or_raise(
+              call_options(options, sources, config, std::nullopt, std::nullopt, setup));
+          auto source = value_or_raise(open_frame_source(path, setup, call.sources));
           return FrameIterator(path, std::move(source));
         },
-        py::arg("path"), py::arg("config"), py::arg("options"), py::arg("elevation_table"));
+        py::arg("path"), py::arg("config"), py::arg("options"), py::arg("elevation_table"),
+        py::arg("sources"));
 }
 
 }  // namespace lidarq::python

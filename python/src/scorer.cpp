@@ -14,6 +14,8 @@
 #include "lidarq/validation_log.hpp"
 #include "scan_journal.hpp"
 #include "scan_record.hpp"
+#include "source_frames.hpp"
+#include "verdict_record.hpp"
 
 namespace lidarq::python {
 
@@ -22,17 +24,6 @@ namespace {
 bool validation_requested() {  // as the CLI: LIDARQ_VALIDATION=1 turns the layers on
   const char* env = std::getenv("LIDARQ_VALIDATION");
   return env && *env && std::string_view(env) != "0";
-}
-
-// `body` with `fields` inserted after its "source".
-Json after_source(const Json& body, const Json& fields) {
-  if (fields.empty()) return body;
-  Json r;
-  r["source"] = body.at("source");
-  for (const auto& [k, v] : fields.items()) r[k] = v;
-  for (const auto& [k, v] : body.items())
-    if (k != "source") r[k] = v;
-  return r;
 }
 
 // A Python `cells` record's per-cell values as (grid rows, grid cols) NumPy arrays: n as
@@ -56,7 +47,7 @@ void cells_as_arrays(py::dict& record, const FrameScore& score) {
 
 }  // namespace
 
-FrameSetup setup_of(const std::vector<std::pair<std::string, std::string>>& options,
+FrameSetup setup_of(const OptionTexts& options,
                     const std::string& config,
                     const std::optional<std::vector<double>>& elevation_table) {
   SetupRequest request;
@@ -64,16 +55,23 @@ FrameSetup setup_of(const std::vector<std::pair<std::string, std::string>>& opti
   if (elevation_table) request.flags.elevation_table = *elevation_table;
   request.config_file = config;
   // A config file written for the CLI may hold these; the Scorer takes them as arguments.
-  request.caller_keys = {"backend", "device", "cells", "threshold"};
+  request.caller_keys = scorer_config_keys();
   return value_or_raise(make_frame_setup(request));
 }
 
 class PyScorer {
  public:
   PyScorer(const std::string& backend, const std::string& device, const std::string& config,
-           int threads, const std::vector<std::pair<std::string, std::string>>& options,
-           const std::optional<std::vector<double>>& elevation_table)
-      : setup_(setup_of(options, config, elevation_table)), setup_json_(cli::setup_json(setup_)) {
+           int threads, const OptionTexts& options,
+           const std::optional<std::vector<double>>& elevation_table, const OptionTexts& sources,
+           std::optional<double> threshold, const std::optional<CalibrationEntries>& calibration,
+           const std::optional<OptionTexts>& source_setup)
+      : setup_(setup_of(options, config, elevation_table)),
+        setup_json_(cli::setup_json(setup_)),
+        call_(value_or_raise(call_options(source_setup.value_or(options), sources, config,
+                                          threshold, calibration, setup_))) {
+    if (!call_.warning.empty())
+      PyErr_WarnEx(PyExc_RuntimeWarning, ("lidarq: warning: " + call_.warning).c_str(), 1);
     const Backend requested = value_or_raise(parse_backend(backend));
     FallbackOptions fo;
     fo.scorer.device = device;
@@ -104,45 +102,33 @@ class PyScorer {
   }
 
   py::dict score_frame(const PyFrame& f, bool cells) {
-    const Frame& frame = f.frame.frame;
     return score_released(
-        f.source, cells,
-        [&]() -> Result<SetupFrame> {
-          if (const auto* cloud = std::get_if<PointCloud>(&frame)) return frame_image(*cloud, setup_);
-          return frame_image(std::get<RangeImage>(frame), setup_);
-        },
-        frame_fields(f));
+        f.source, cells, [&] { return image_of(f); },
+        [&](Json& record) { add_frame_fields(record, f); });
   }
 
-  // `lidarq score FILE`'s record of a plain frame file (labels and all), or one record per
-  // frame of a container (an error record for a frame that cannot be read).
+  // `lidarq score FILE`'s record of a plain frame file (labels and all), or its records of
+  // every frame of a container (an error record for a frame that cannot be read).
   py::list score_path(const std::string& path, bool cells) {
     py::list out;
     if (!is_container_file(path)) {
-      out.append(score_released(path, cells, [&] {
-        auto loaded = load_frame(path, setup_);
-        return loaded;
-      }));
+      out.append(score_released(path, cells, [&] { return load_frame(path, setup_); }));
       return out;
     }
-    auto source = value_or_raise(open_frame_source(path, setup_));
-    for (;;) {
-      std::optional<Result<SourceFrame>> next;
-      {
-        py::gil_scoped_release release;
-        next = source->next();
-      }
-      if (!next) break;
-      if (!*next) {
-        const SourceError& e = *source->last_error();
-        Json fields = Json::parse(e.record_fields);
-        fields["frame_index"] = e.frame_index;
-        out.append(to_python(after_source(cli::error_record(path, e.error, &setup_json_, &scorer_->choice()), fields)));
-        continue;
-      }
-      PyFrame f{path, source->kind(), std::move(next->value())};
-      out.append(score_frame(f, cells));
+    std::vector<std::pair<Json, std::optional<FrameScore>>> records;
+    {
+      py::gil_scoped_release release;
+      std::lock_guard lock(mutex_);
+      live();
+      cli::for_each_frame(path, setup_, call_.sources, 0, [&](cli::InputFrame& f) {
+        auto [record, score] = record_of(path, f.image, cells);
+        cli::add_source_fields(record, f);
+        records.emplace_back(std::move(record), std::move(score));
+        return true;
+      });
     }
+    warn();
+    for (auto& [record, score] : records) out.append(to_dict(record, score ? &*score : nullptr));
     return out;
   }
 
@@ -151,7 +137,7 @@ class PyScorer {
   py::list score_batch(const py::list& items, bool cells, const std::string& source) {
     std::vector<SetupFrame> frames;
     std::vector<std::string> sources;
-    std::vector<Json> fields;
+    std::vector<const PyFrame*> of_frame;  // the Frame each item is, or null
     std::vector<PointsArg> held;  // the arrays the frames are read from, alive until projected
     held.reserve(items.size());
     std::vector<std::function<Result<SetupFrame>()>> make;
@@ -159,21 +145,18 @@ class PyScorer {
       if (py::isinstance<PyFrame>(item)) {
         const PyFrame& f = item.cast<const PyFrame&>();
         sources.push_back(f.source);
-        fields.push_back(frame_fields(f));
-        make.push_back([this, &f]() -> Result<SetupFrame> {
-          if (const auto* c = std::get_if<PointCloud>(&f.frame.frame)) return frame_image(*c, setup_);
-          return frame_image(std::get<RangeImage>(f.frame.frame), setup_);
-        });
+        of_frame.push_back(&f);
+        make.push_back([this, &f] { return image_of(f); });
       } else if (py::isinstance<py::tuple>(item) && py::len(item) == 2) {
         auto t = item.cast<py::tuple>();
         auto image = std::make_shared<RangeImage>(image_arg(t[0], t[1], setup_));
         sources.push_back(source);
-        fields.push_back(Json::object());
+        of_frame.push_back(nullptr);
         make.push_back([this, image] { return frame_image(std::move(*image), setup_); });
       } else {
         held.push_back(points_arg(item));
         sources.push_back(source);
-        fields.push_back(Json::object());
+        of_frame.push_back(nullptr);
         make.push_back([this, rows = held.back().rows] { return frame_image(rows, setup_); });
       }
     }
@@ -210,56 +193,36 @@ class PyScorer {
       s.score = (*scores)[i];
       s.backend = backend;
       s.device = device;
-      out.append(to_dict(sources[i], frames[i], s, cells, fields[i]));
+      Json record = body(sources[i], frames[i], s, cells);
+      if (of_frame[i]) add_frame_fields(record, *of_frame[i]);
+      out.append(to_dict(record, &*s.score));
     }
     return out;
   }
 
   // The fleet job's unit of work: the records `lidarq scan` writes for one input of its
-  // sequence (an error record when it cannot be scored), as JSON Lines text.
+  // sequence (an error record for what cannot be scored), as JSON Lines text; of a container,
+  // those of `count` frames from frame `first` on (all the rest when count < 0).
   std::vector<std::string> scan_records(const std::string& path, int index,
-                                        std::optional<double> timestamp, bool cells) {
+                                        std::optional<double> timestamp, bool cells,
+                                        int64_t first, int64_t count) {
     const cli::ScanInput input{path, index, timestamp};
     std::vector<std::string> out;
     py::gil_scoped_release release;
     std::lock_guard lock(mutex_);
     live();
-    auto error = [&](const Error& e, const Json& fields) {
-      return cli::dump_line(cli::sequence_record(
-          input, after_source(cli::error_record(path, e, &setup_json_, &scorer_->choice()), fields)));
-    };
-    auto scored = [&](Result<SetupFrame> frame, const Json& fields) {
-      if (!frame) return error(frame.error(), fields);
-      ScoredFrame s = scorer_->score_frame(frame->image, setup_.metric);
-      take_warning();
-      if (!s.score) return error(s.score.error().with_context(path), fields);
-      return cli::dump_line(cli::sequence_record(input, after_source(body(path, *frame, s, cells), fields)));
-    };
     if (!is_container_file(path)) {
-      out.push_back(scored(load_frame(path, setup_), Json::object()));
+      Result<SetupFrame> frame = load_frame(path, setup_);
+      out.push_back(cli::dump_line(cli::sequence_record(input, record_of(path, frame, cells).first)));
       return out;
     }
-    auto source = open_frame_source(path, setup_);
-    if (!source) {
-      out.push_back(error(source.error(), Json::object()));
-      return out;
-    }
-    while (auto next = (*source)->next()) {
-      if (!*next) {
-        const SourceError& e = *(*source)->last_error();
-        Json fields = Json::parse(e.record_fields);
-        fields["frame_index"] = e.frame_index;
-        out.push_back(error(e.error, fields));
-        continue;
-      }
-      PyFrame f{path, (*source)->kind(), std::move(next->value())};
-      const Json fields = frame_fields(f);
-      const Frame& frame = f.frame.frame;
-      if (const auto* cloud = std::get_if<PointCloud>(&frame))
-        out.push_back(scored(frame_image(*cloud, setup_), fields));
-      else
-        out.push_back(scored(frame_image(std::get<RangeImage>(frame), setup_), fields));
-    }
+    int64_t read = 0;
+    cli::for_each_frame(path, setup_, call_.sources, first, [&](cli::InputFrame& f) {
+      Json record = cli::sequence_record(input, record_of(path, f.image, cells).first);
+      cli::add_source_fields(record, f);
+      out.push_back(cli::dump_line(record));
+      return count < 0 || ++read < count;
+    });
     return out;
   }
 
@@ -294,10 +257,33 @@ class PyScorer {
     if (!scorer_) throw py::value_error("the Scorer is closed");
   }
 
-  // Makes the frame's image and scores it without the GIL, one call at a time.
+  // A Frame's image under the setup.
+  Result<SetupFrame> image_of(const PyFrame& f) const {
+    if (const auto* cloud = std::get_if<PointCloud>(&f.frame.frame)) return frame_image(*cloud, setup_);
+    return frame_image(std::get<RangeImage>(f.frame.frame), setup_);
+  }
+
+  // Called with the lock held: the record scan writes of a frame (an error record, with the
+  // verdict of a failure, when it has no image or cannot be scored), and its score.
+  std::pair<Json, std::optional<FrameScore>> record_of(const std::string& path,
+                                                       const Result<SetupFrame>& frame, bool cells) {
+    auto error = [&](const Error& e) {
+      Json r = cli::error_record(path, e, &setup_json_, &scorer_->choice());
+      cli::add_verdict(r, call_.verdicts, nullptr);
+      return std::pair<Json, std::optional<FrameScore>>{std::move(r), std::nullopt};
+    };
+    if (!frame) return error(frame.error());
+    ScoredFrame s = scorer_->score_frame(frame->image, setup_.metric);
+    take_warning();
+    if (!s.score) return error(s.score.error().with_context(path));
+    return {body(path, *frame, s, cells), *s.score};
+  }
+
+  // Makes the frame's image and scores it without the GIL, one call at a time; `add_fields`
+  // adds to its record what the frame's source says.
   template <class MakeFrame>
   py::dict score_released(const std::string& source, bool cells, MakeFrame make,
-                          const Json& fields = Json::object()) {
+                          const std::function<void(Json&)>& add_fields = {}) {
     std::optional<Error> failed;
     SetupFrame frame;
     ScoredFrame s;
@@ -317,9 +303,12 @@ class PyScorer {
     }
     warn();
     if (failed) raise_error(*failed);
-    return to_dict(source, frame, s, cells, fields);
+    Json record = body(source, frame, s, cells);
+    if (add_fields) add_fields(record);
+    return to_dict(record, &*s.score);
   }
 
+  // `lidarq score`'s record of a scored frame, its verdict included when there is a rule.
   Json body(const std::string& source, const SetupFrame& frame, const ScoredFrame& s,
             bool cells) const {
     const ProjectionStats& st = frame.stats;
@@ -328,14 +317,15 @@ class PyScorer {
                                {&setup_.metric, s.backend, s.device, &scorer_->choice(), cells,
                                 &setup_json_});
     if (frame.cloud) cli::add_label_counts(r, *frame.cloud);
+    cli::add_verdict(r, call_.verdicts, &*s.score);
     cli::add_input_findings(r, frame, *s.score, setup_.metric);  // "warnings", "trouble"
     return r;
   }
 
-  py::dict to_dict(const std::string& source, const SetupFrame& frame, const ScoredFrame& s,
-                   bool cells, const Json& fields) const {
-    py::dict d = to_python(after_source(body(source, frame, s, cells), fields));
-    cells_as_arrays(d, *s.score);
+  // The record as a dict, its per-cell values (when it has them) as arrays.
+  static py::dict to_dict(const Json& record, const FrameScore* score) {
+    py::dict d = to_python(record);
+    if (score) cells_as_arrays(d, *score);
     return d;
   }
 
@@ -358,6 +348,7 @@ class PyScorer {
 
   FrameSetup setup_;
   Json setup_json_;
+  CallOptions call_;
   std::shared_ptr<ValidationLog> log_;
   std::unique_ptr<FallbackScorer> scorer_;
   std::mutex mutex_;
@@ -367,10 +358,16 @@ class PyScorer {
 void add_scorer(py::module_& m) {
   py::class_<PyScorer>(m, "Scorer", "The compiled scorer behind lidarq.Scorer (see there).")
       .def(py::init<const std::string&, const std::string&, const std::string&, int,
-                    const std::vector<std::pair<std::string, std::string>>&,
-                    const std::optional<std::vector<double>>&>(),
+                    const OptionTexts&, const std::optional<std::vector<double>>&,
+                    const OptionTexts&, std::optional<double>,
+                    const std::optional<CalibrationEntries>&,
+                    const std::optional<OptionTexts>&>(),
            py::arg("backend"), py::arg("device"), py::arg("config"), py::arg("threads"),
-           py::arg("options"), py::arg("elevation_table"))
+           py::arg("options"), py::arg("elevation_table"), py::arg("sources") = OptionTexts{},
+           py::arg("threshold") = std::nullopt, py::arg("calibration") = std::nullopt,
+           // a fleet worker's: the setup options the client's command line gave (scan reads
+           // the sources' --sensor from those, not from the config file)
+           py::arg("source_setup") = std::nullopt)
       .def("score_points", &PyScorer::score_points, py::arg("points"), py::arg("cells"),
            py::arg("source"))
       .def("score_image", &PyScorer::score_image, py::arg("range"), py::arg("intensity"),
@@ -380,7 +377,7 @@ void add_scorer(py::module_& m) {
       .def("score_batch", &PyScorer::score_batch, py::arg("items"), py::arg("cells"),
            py::arg("source"))
       .def("scan_records", &PyScorer::scan_records, py::arg("path"), py::arg("index"),
-           py::arg("timestamp"), py::arg("cells"))
+           py::arg("timestamp"), py::arg("cells"), py::arg("first") = 0, py::arg("count") = -1)
       .def_property_readonly("backend", &PyScorer::backend)
       .def_property_readonly("device", &PyScorer::device)
       .def_property_readonly("choice", &PyScorer::choice)

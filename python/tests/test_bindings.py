@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 import lidarq
-from conftest import cli_records, run_cli
+from conftest import (OUSTER_META, OUSTER_PCAP, calibration_config, cli_records, kitti_bag,
+                      run_cli)
 
 # Frames of every reader with the sensor they were recorded with.
 REAL = [
@@ -76,27 +77,101 @@ def test_score_image_equals_a_npy_frame(cli, tmp_path):
 
 
 def test_float32_points_are_not_copied(data):
-    # In a fresh interpreter, so that the peak resident size is this test's: scoring 4 M points
-    # (64 MB) in place must not add a copy of them; the float64 array of the same points must
-    # (the documented conversion), which shows the measurement would see one.
+    # In a fresh interpreter, so that only this test's arrays are traced: NumPy reports every
+    # array it allocates to tracemalloc, so scoring 4 M float32 points (64 MB) in place must add
+    # none of that size; the float64 array of the same points must (the documented float32
+    # copy), which shows the measurement would see one. (The scorer's own buffers are C++'s,
+    # not traced: the input checks' per-point scratch does not blur the measurement.)
     script = """
-import resource, numpy as np, lidarq
-def peak_mb(): return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+import tracemalloc, numpy as np, lidarq
 rng = np.random.default_rng(1)
 p = rng.standard_normal((4_000_000, 4), dtype=np.float32); p *= 20   # in place: no temporary
 s = lidarq.Scorer(backend="cpu")
-s.score(p[:1000])                     # the scorer's own buffers, before measuring
-before = peak_mb(); s.score(p); in_place = peak_mb() - before
-del p
-q = rng.standard_normal((4_000_000, 4)); q *= 20    # float64, 128 MB: the peak so far
-before = peak_mb(); s.score(q); converted = peak_mb() - before
+s.score(p[:1000])
+def peak_mb(points):
+    tracemalloc.start(); tracemalloc.reset_peak()
+    base = tracemalloc.get_traced_memory()[0]
+    record = s.score(points)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert record["status"] == "ok"
+    return (peak - base) / 2**20
+in_place = peak_mb(p)
+converted = peak_mb(p.astype(np.float64))
 print(in_place, converted)
 """
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                          timeout=120, check=True).stdout.split()
     in_place, converted = float(out[0]), float(out[1])
-    assert in_place < 16, f"scoring float32 points grew the peak by {in_place:.0f} MB"
-    assert converted > 48, f"the float64 copy grew the peak by only {converted:.0f} MB"
+    assert in_place < 1, f"scoring float32 points allocated {in_place:.0f} MB of arrays"
+    assert converted > 48, f"the float64 points' float32 copy took only {converted:.0f} MB"
+
+
+def test_points_scored_in_place_get_the_input_checks(cli, data, tmp_path):
+    # The checks run on the borrowed array, so its record is the file's: intensities all
+    # zero (constant_intensity), and a grid finer than the sensor (grid_finer_than_sensor).
+    points = np.fromfile(data / "kitti_hdl64/000000.bin", dtype=np.float32).reshape(-1, 4).copy()
+    points[:, 3] = 0
+    path = tmp_path / "dark.bin"
+    points.tofile(path)
+    for args, kw, kinds in [((), {}, {"constant_intensity"}),
+                            (("--cols", "4096"), {"cols": 4096},
+                             {"constant_intensity", "grid_finer_than_sensor"})]:
+        want = cli_records(cli, "score", *args, path)[0]
+        got = lidarq.Scorer(**kw).score(points, source=str(path))
+        assert {w["kind"] for w in got["warnings"]} == kinds
+        assert as_json(got) == want and list(got) == list(want)
+    # A ring column that is not a ring is refused, as a .bin reader refuses it.
+    rows = np.zeros((10, 5), dtype=np.float32)
+    rows[3, 4] = 1.5
+    with pytest.raises(lidarq.Error, match="point 3"):
+        lidarq.score(rows)
+
+
+def test_capture_and_bag_options_reach_frames_and_score_file(cli, data, tmp_path):
+    pcap, meta = data / OUSTER_PCAP, data / OUSTER_META
+    want = cli_records(cli, "score", "--meta", meta, pcap)
+    assert len(want) == 3
+    frames = list(lidarq.frames(pcap, meta=meta))
+    assert [f.frame_index for f in frames] == [0, 1, 2] and all(f.is_image for f in frames)
+    s = lidarq.Scorer(meta=meta)
+    got = s.score_file(pcap)
+    assert [as_json(r) for r in got] == want and list(got[0]) == list(want[0])
+    assert [as_json(s.score(f)) for f in frames] == want
+    missing = tmp_path / "missing.json"
+    want = cli_records(cli, "score", "--meta", missing, pcap, check=False)
+    with pytest.raises(lidarq.FileError) as e:
+        list(lidarq.frames(pcap, meta=missing))
+    assert str(e.value) == want[0]["error"] and "--meta" in str(e.value)
+    assert [as_json(r) for r in lidarq.Scorer(meta=missing).score_file(pcap)] == want
+    with pytest.raises(ValueError, match="--return: 'first' is not strongest, last or nearest"):
+        lidarq.Scorer(return_="first")
+    with pytest.raises(ValueError, match="--port"):
+        list(lidarq.frames(pcap, meta=meta, port=70000))
+    # A bag of two topics: --topic picks one.
+    bag = kitti_bag(data, tmp_path / "drive.bag")
+    want = cli_records(cli, "score", "--topic", "/points", bag)
+    assert [r["topic"] for r in want] == ["/points"] * 3
+    assert [as_json(r) for r in lidarq.Scorer(topic="/points").score_file(bag)] == want
+    assert [f.fields["topic"] for f in lidarq.frames(bag, topic="/other")] == ["/other"]
+    with pytest.raises(lidarq.Error, match="/other"):
+        list(lidarq.frames(bag))  # two topics: the error lists them
+
+
+def test_verdicts_equal_the_cli(cli, data, tmp_path):
+    config = calibration_config(cli, data, tmp_path / "calibrated.toml")
+    paths = sorted((data / "kitti_hdl64").glob("*.bin"))
+    want = cli_records(cli, "score", "--config", config, *paths)
+    s = lidarq.Scorer(config=config)
+    got = [s.score(p) for p in paths]
+    assert [as_json(r) for r in got] == want and list(got[0]) == list(want[0])
+    assert {r["level"] for r in got} >= {0, 2} and "percentile" in got[0] and "z_score" in got[0]
+    # --threshold overrides the calibration's thresholds, in a Scorer as in the CLI.
+    want = cli_records(cli, "score", "--config", config, "--threshold", "0.6", *paths)
+    got = [lidarq.score(np.fromfile(p, dtype=np.float32).reshape(-1, 4), config=config,
+                        threshold=0.6, source=str(p)) for p in paths]
+    assert [as_json(r) for r in got] == want
+    assert [r["anomalous"] for r in got] == [r["score"] < 0.6 for r in got]
 
 
 def test_conversion_rule(data):

@@ -1,6 +1,8 @@
-"""python3 -m lidarq.fleet on real Dask processes: a LocalCluster, and a dask-scheduler with two
-dask-worker processes started here on 127.0.0.1. The output is `lidarq scan`'s; a worker killed
-with SIGKILL mid-run loses no record and duplicates none; --resume finishes a cut job."""
+"""python3 -m lidarq.fleet on real Dask processes: a LocalCluster, and one dask-scheduler with two
+dask-worker processes started here on 127.0.0.1 that the other tests share. The output is
+`lidarq scan`'s (frame files, a capture cut into frame ranges, a bag, verdicts); a worker killed
+with SIGKILL mid-run loses no record and duplicates none; --resume finishes a cut job. Every wait
+is bounded; the test that kills a worker comes last."""
 
 import json
 import os
@@ -12,12 +14,13 @@ import time
 
 import pytest
 
-from conftest import read_jsonl, run_cli
+from conftest import (OUSTER_META, OUSTER_PCAP, calibration_config, kitti_bag, read_jsonl,
+                      run_cli)
 
 FLEET = [sys.executable, "-m", "lidarq.fleet"]
 
 
-def fleet(*args, timeout=120, check=True):
+def fleet(*args, timeout=90, check=True):
     p = subprocess.run([*FLEET, *map(str, args)], capture_output=True, text=True, timeout=timeout)
     if check and p.returncode != 0:
         raise AssertionError(f"lidarq.fleet exit {p.returncode}\n{p.stderr}")
@@ -28,24 +31,32 @@ def by_key(records):
     return sorted(records, key=lambda r: (r["index"], r.get("frame_index", 0)))
 
 
+def scan(cli, tmp, *args):
+    """`lidarq scan ARGS --output ...`'s records (whatever its exit status)."""
+    out = tmp / "scan.jsonl"
+    run_cli(cli, "scan", *args, "--output", out, check=False)
+    return read_jsonl(out)
+
+
+def drive(data, folder, frames):
+    """`frames` links to the six KITTI frames, and a file that cannot be read, in `folder`."""
+    folder.mkdir()
+    kitti = sorted((data / "kitti_hdl64").glob("*.bin"))
+    for i in range(frames):
+        (folder / f"{i:04d}.bin").symlink_to(kitti[i % len(kitti)])
+    (folder / "0001a.bin").write_bytes(b"\0" * 10)  # 10 bytes: not a whole point
+    return folder
+
+
 @pytest.fixture(scope="module")
 def inputs(data, tmp_path_factory):
-    """24 frames (links to the 6 KITTI ones, so that there is a run to interrupt) and a file
-    that cannot be read, in one directory."""
-    d = tmp_path_factory.mktemp("drive")
-    kitti = sorted((data / "kitti_hdl64").glob("*.bin"))
-    for i in range(24):
-        (d / f"{i:04d}.bin").symlink_to(kitti[i % len(kitti)])
-    (d / "0011a.bin").write_bytes(b"\0" * 10)  # 10 bytes: not a whole point
-    return d
+    """24 frames (a run long enough to interrupt) and a file that cannot be read."""
+    return drive(data, tmp_path_factory.mktemp("in") / "drive", 24)
 
 
 @pytest.fixture(scope="module")
 def scanned(cli, inputs, tmp_path_factory):
-    out = tmp_path_factory.mktemp("scan") / "scan.jsonl"
-    p = run_cli(cli, "scan", inputs, "--output", out, check=False)
-    assert p.returncode == 1  # the bad file
-    return read_jsonl(out)
+    return scan(cli, tmp_path_factory.mktemp("scan"), inputs)
 
 
 @pytest.fixture(scope="module")
@@ -94,15 +105,18 @@ def cluster(tmp_path_factory):
                 p.wait()
 
 
-def test_local_cluster_output_equals_scan(inputs, scanned, tmp_path):
+def test_local_cluster_output_equals_scan(cli, data, tmp_path):
+    # The embedded default, a LocalCluster (of one worker: the cluster's start is most of this).
+    small = drive(data, tmp_path / "small", 4)
     out = tmp_path / "fleet.jsonl"
-    p = fleet(inputs, "--output", out, "--workers", "2", "--files-per-task", "5", check=False)
+    p = fleet(small, "--output", out, "--workers", "1", "--files-per-task", "2", check=False)
     assert p.returncode == 1, p.stderr  # the bad file, as scan
-    assert by_key(read_jsonl(out)) == by_key(scanned)
-    assert "frames/s on 2 workers" in p.stderr and "1 failed" in p.stderr
+    want = scan(cli, tmp_path, small)
+    assert by_key(read_jsonl(out)) == by_key(want)
+    assert "frames/s on 1 workers" in p.stderr and "1 failed" in p.stderr
     # The bad file's error record, as scan's.
     errors = [r for r in read_jsonl(out) if r["status"] == "error"]
-    assert [r["source"] for r in errors] == [str(inputs / "0011a.bin")]
+    assert [r["source"] for r in errors] == [str(small / "0001a.bin")]
 
 
 def test_scheduler_output_equals_scan_and_resume(cli, cluster, inputs, scanned, tmp_path):
@@ -128,6 +142,39 @@ def test_scheduler_output_equals_scan_and_resume(cli, cluster, inputs, scanned, 
     assert out.read_bytes() == before
 
 
+def test_frame_options_and_verdicts_equal_scan(cli, cluster, data, tmp_path):
+    # A capture of three frames cut into ranges of one frame (read from frame 1 and 2 on by
+    # skip_to), a bag whose topic --topic picks, frame files (one unreadable), --meta, and the
+    # verdicts of a calibration in --config: every record as scan's.
+    address, _ = cluster
+    files = drive(data, tmp_path / "files", 6)
+    bag = kitti_bag(data, tmp_path / "drive.bag")
+    config = calibration_config(cli, data, tmp_path / "calibrated.toml")
+    args = [data / OUSTER_PCAP, bag, files, "--meta", data / OUSTER_META, "--topic", "/points",
+            "--config", config]
+    want = scan(cli, tmp_path, *args)
+    assert len(want) == 3 + 3 + 7
+    out = tmp_path / "fleet.jsonl"
+    p = fleet(*args, "--output", out, "--scheduler", address, "--frames-per-task", "1",
+              check=False)
+    assert p.returncode == 1, p.stderr
+    got = read_jsonl(out)
+    assert by_key(got) == by_key(want)
+    assert {r.get("topic") for r in got if r["source"] == str(bag)} == {"/points"}
+    assert all("level" in r and "threshold" in r for r in got)
+    anomalous = sum(r.get("anomalous") is True for r in want)
+    assert 0 < anomalous and f", {anomalous} anomalous," in p.stderr
+
+
+def test_bad_options_are_usage_errors(inputs, tmp_path):
+    p = fleet(inputs, check=False)
+    assert p.returncode == 2 and "--output" in p.stderr
+    p = fleet(inputs, "--output", tmp_path / "o.jsonl", "--cell", "8x", check=False)
+    assert p.returncode == 2 and "--cell" in p.stderr
+    p = fleet("--help")
+    assert "--scheduler" in p.stdout and "--sensor" in p.stdout and "--every" in p.stdout
+
+
 def test_killed_worker_loses_and_duplicates_nothing(cluster, inputs, scanned, tmp_path):
     address, workers = cluster
     out = tmp_path / "fleet.jsonl"
@@ -149,12 +196,3 @@ def test_killed_worker_loses_and_duplicates_nothing(cluster, inputs, scanned, tm
     assert len(keys) == len(set(keys)) == len(scanned), err
     assert by_key(records) == by_key(scanned)
     assert workers[0].wait(timeout=10) == -signal.SIGKILL
-
-
-def test_bad_options_are_usage_errors(inputs, tmp_path):
-    p = fleet(inputs, check=False)
-    assert p.returncode == 2 and "--output" in p.stderr
-    p = fleet(inputs, "--output", tmp_path / "o.jsonl", "--cell", "8x", check=False)
-    assert p.returncode == 2 and "--cell" in p.stderr
-    p = fleet("--help")
-    assert "--scheduler" in p.stdout and "--sensor" in p.stdout and "--every" in p.stdout
