@@ -90,10 +90,10 @@ def write_bag(path, messages):
 
 
 def kitti_bag(data, path):
-    """A bag of the first three KITTI frames on /points and one on /other (so that --topic
-    must choose)."""
+    """A bag of the first three KITTI frames (every 4th point: small and quick) on /points and
+    one on /other (so that --topic must choose)."""
     import numpy as np
-    frames = [np.fromfile(p, dtype=np.float32).reshape(-1, 4)
+    frames = [np.fromfile(p, dtype=np.float32).reshape(-1, 4)[::4]
               for p in sorted((data / "kitti_hdl64").glob("*.bin"))[:3]]
     t0 = 1_700_000_000 * 10**9
     return write_bag(path, [("/points", f, t0 + k * 10**8) for k, f in enumerate(frames)]

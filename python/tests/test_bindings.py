@@ -78,14 +78,14 @@ def test_score_image_equals_a_npy_frame(cli, tmp_path):
 
 def test_float32_points_are_not_copied(data):
     # In a fresh interpreter, so that only this test's arrays are traced: NumPy reports every
-    # array it allocates to tracemalloc, so scoring 4 M float32 points (64 MB) in place must add
+    # array it allocates to tracemalloc, so scoring 2 M float32 points (32 MB) in place must add
     # none of that size; the float64 array of the same points must (the documented float32
     # copy), which shows the measurement would see one. (The scorer's own buffers are C++'s,
     # not traced: the input checks' per-point scratch does not blur the measurement.)
     script = """
 import tracemalloc, numpy as np, lidarq
 rng = np.random.default_rng(1)
-p = rng.standard_normal((4_000_000, 4), dtype=np.float32); p *= 20   # in place: no temporary
+p = rng.standard_normal((2_000_000, 4), dtype=np.float32); p *= 20   # in place: no temporary
 s = lidarq.Scorer(backend="cpu")
 s.score(p[:1000])
 def peak_mb(points):
@@ -104,7 +104,7 @@ print(in_place, converted)
                          timeout=120, check=True).stdout.split()
     in_place, converted = float(out[0]), float(out[1])
     assert in_place < 1, f"scoring float32 points allocated {in_place:.0f} MB of arrays"
-    assert converted > 48, f"the float64 points' float32 copy took only {converted:.0f} MB"
+    assert converted > 24, f"the float64 points' float32 copy took only {converted:.0f} MB"
 
 
 def test_points_scored_in_place_get_the_input_checks(cli, data, tmp_path):
