@@ -1,13 +1,17 @@
 #!/usr/bin/python3
 """The fleet job against `lidarq scan` on the same inputs (bench/RESULTS.md, "Fleet job").
 
-    PYTHONPATH=build/python /usr/bin/python3 bench/fleet_bench.py [--frames 240] [--repeats 3]
+    PYTHONPATH=build/python /usr/bin/python3 bench/fleet_bench.py [--frames 600] [--repeats 1]
+        [--workers 1,2]
 
 Links the real KITTI frames (../shared/data or $LIDARQ_DATA_DIR) N times into a temporary
-directory (links, not copies) and times, end to end and best of --repeats: `lidarq scan`, and
-`python3 -m lidarq.fleet` on a LocalCluster of 1 worker with a 1-thread cpu scorer, 1 worker
-with 2 threads (the default: cores / workers), and 2 workers of 1 thread. Prints the wall time and frames/s of each, and the fleet's own rate (from task
-submission to the last record, without the cluster's start-up). Measures; asserts nothing.
+directory (links, not copies) and runs, best of --repeats: `lidarq scan`, and `python3 -m
+lidarq.fleet` on a LocalCluster of each --workers count, every worker with a 1-thread cpu
+scorer (so that the counts compare processes, not threads). For each it prints the wall time
+and frames/s end to end, and the fleet's own rates: from task submission to the last record
+(without the LocalCluster's start-up) and from the first record to the last (once every worker
+runs: what a long job approaches, without the workers' imports and first task). The ratios
+printed at the end are of the steady rates. Measures; asserts nothing.
 """
 
 import argparse
@@ -23,21 +27,26 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
 def timed(cmd, env):
+    """(wall s, the job's rate after start-up, its rate from first record to last)."""
     t0 = time.monotonic()
     p = subprocess.run(cmd, capture_output=True, text=True, env=env)
     wall = time.monotonic() - t0
     if p.returncode != 0:
         sys.exit(f"{' '.join(cmd)}: exit {p.returncode}\n{p.stderr}")
-    m = re.search(r"([0-9.]+) frames/s on", p.stderr)
-    return wall, float(m.group(1)) if m else None
+    job = re.search(r"([0-9.]+) frames/s on", p.stderr)
+    steady = re.search(r"([0-9.]+) frames/s from the first record to the last", p.stderr)
+    return wall, float(job.group(1)) if job else None, float(steady.group(1)) if steady else None
 
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--frames", type=int, default=240)
-    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--frames", type=int, default=600)
+    ap.add_argument("--repeats", type=int, default=1)
+    ap.add_argument("--workers", default="1,2", help="LocalCluster sizes, comma-separated")
+    ap.add_argument("--files-per-task", type=int, default=4)
     ap.add_argument("--cli", default=str(ROOT / "build" / "lidarq"))
     a = ap.parse_args()
+    counts = [int(w) for w in a.workers.split(",") if w]
     data = pathlib.Path(os.environ.get("LIDARQ_DATA_DIR", ROOT.parent / "shared" / "data"))
     kitti = sorted((data / "kitti_hdl64").glob("*.bin"))
     env = dict(os.environ, PYTHONPATH=str(ROOT / "build" / "python"))
@@ -46,24 +55,36 @@ def main():
         d.mkdir()
         for i in range(a.frames):
             (d / f"{i:06d}.bin").symlink_to(kitti[i % len(kitti)])
-        runs = {"lidarq scan": [a.cli, "scan", str(d)],
-                "fleet 1 worker x1": [sys.executable, "-m", "lidarq.fleet", str(d), "--workers", "1",
-                                      "--threads-per-worker", "1"],
-                "fleet 1 worker x2": [sys.executable, "-m", "lidarq.fleet", str(d), "--workers", "1"],
-                "fleet 2 workers x1": [sys.executable, "-m", "lidarq.fleet", str(d), "--workers", "2"]}
+        runs = {"lidarq scan": [a.cli, "scan", str(d)]}
+        for w in counts:
+            runs[f"fleet {w} worker{'s' if w > 1 else ''} x1"] = [
+                sys.executable, "-m", "lidarq.fleet", str(d), "--workers", str(w),
+                "--threads-per-worker", "1", "--files-per-task", str(a.files_per_task),
+                "--no-progress"]
         print(f"{a.frames} KITTI frames (hdl64 setup, cpu backend), {os.cpu_count()} cores, "
-              f"best of {a.repeats}")
-        print(f"{'run':<20} {'wall s':>8} {'frames/s':>9} {'fleet frames/s':>15}")
+              f"load average {os.getloadavg()[0]:.1f} at the start, best of {a.repeats}")
+        print(f"{'run':<20} {'wall s':>8} {'frames/s':>9} {'after start-up':>15} "
+              f"{'first to last':>14}")
+        steady = {}
         for name, cmd in runs.items():
             best = None
             for r in range(a.repeats):
                 out = pathlib.Path(tmp) / f"out{r}.jsonl"
-                wall, rate = timed(cmd + ["--output", str(out), "--force"], env)
-                if best is None or wall < best[0]:
-                    best = (wall, rate)
-            wall, rate = best
+                got = timed(cmd + ["--output", str(out), "--force"], env)
+                if best is None or got[0] < best[0]:
+                    best = got
+            wall, rate, first_to_last = best
+            steady[name] = first_to_last or a.frames / wall
             print(f"{name:<20} {wall:8.2f} {a.frames / wall:9.1f} "
-                  f"{(f'{rate:.1f}' if rate else '-'):>15}")
+                  f"{(f'{rate:.1f}' if rate else '-'):>15} "
+                  f"{(f'{first_to_last:.1f}' if first_to_last else '-'):>14}")
+        names = list(runs)
+        base = names[1] if len(names) > 1 else None
+        for name in names[2:]:
+            print(f"{name} / {base}: {steady[name] / steady[base]:.2f}x (first to last)")
+        for name in names[1:]:
+            print(f"{name} / lidarq scan: {steady[name] / steady[names[0]]:.2f}x "
+                  "(first to last against scan's whole run)")
 
 
 if __name__ == "__main__":
