@@ -103,6 +103,10 @@ def _connect(plan: dict):
     if plan["scheduler"]:
         return Client(plan["scheduler"], timeout="30s"), None
     workers = plan["workers"] or os.cpu_count() or 1
+    import dask
+    # Dask's profiler samples each worker's Python stack every 10 ms; a fleet task spends its
+    # time in C++ without the GIL, so the samples say nothing and only take CPU from scoring.
+    dask.config.set({"distributed.worker.profile.enabled": False})
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                            dashboard_address=None, silence_logs=40)
     return Client(cluster), cluster
