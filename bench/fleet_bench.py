@@ -11,13 +11,16 @@ scorer (so that the counts compare processes, not threads). For each it prints t
 and frames/s end to end, and the fleet's own rates: from task submission to the last record
 (without the LocalCluster's start-up) and from the first record to the last (once every worker
 runs: what a long job approaches, without the workers' imports and first task). The ratios
-printed at the end are of the steady rates. Measures; asserts nothing.
+printed at the end are of the steady rates, beside the machine's own ceiling: two `lidarq scan`
+processes pinned to two cores at once against one pinned to one (taskset), which on a shared
+machine bounds what 2 workers can show against 1. Measures; asserts nothing.
 """
 
 import argparse
 import os
 import pathlib
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -78,6 +81,26 @@ def main():
             print(f"{name:<20} {wall:8.2f} {a.frames / wall:9.1f} "
                   f"{(f'{rate:.1f}' if rate else '-'):>15} "
                   f"{(f'{first_to_last:.1f}' if first_to_last else '-'):>14}")
+        # The machine's own ceiling: one `lidarq scan` pinned to a core, then two at once
+        # pinned to two cores. On an idle machine the pair does ~2x the work per second; on a
+        # shared one, what it does bounds what 2 workers can show against 1.
+        ceiling = None
+        if len(os.sched_getaffinity(0)) >= 2 and shutil.which("taskset"):
+            def pinned(core, r):
+                return ["taskset", "-c", str(core), a.cli, "scan", str(d), "--output",
+                        str(pathlib.Path(tmp) / f"pin{r}.jsonl"), "--force"]
+            t0 = time.monotonic()
+            subprocess.run(pinned(0, 0), capture_output=True, check=True)
+            one = time.monotonic() - t0
+            t0 = time.monotonic()
+            pair = [subprocess.Popen(pinned(c, c + 1), stdout=subprocess.DEVNULL,
+                                     stderr=subprocess.DEVNULL) for c in (0, 1)]
+            for p in pair:
+                p.wait()
+            two = time.monotonic() - t0
+            ceiling = 2 * one / two
+            print(f"machine ceiling: 2 scans on 2 cores at once do {ceiling:.2f}x the work per "
+                  f"second of 1 on 1 core ({one:.1f} s alone, {two:.1f} s for the pair)")
         names = list(runs)
         base = names[1] if len(names) > 1 else None
         for name in names[2:]:

@@ -47,7 +47,7 @@ struct FleetOptions {
   int workers = 0;
   int threads_per_worker = 0;
   int files_per_task = 4;
-  int frames_per_task = 8;
+  int frames_per_task = 32;
   bool no_progress = false;
 };
 
@@ -88,7 +88,8 @@ void add_fleet_options(CLI::App& app, FleetOptions& o) {
       ->capture_default_str()->group(cluster);
   app.add_option("--frames-per-task", o.frames_per_task,
                  "Frames of a capture or bag per Dask task (a container is cut into ranges of "
-                 "frames, each read from its first frame on)")
+                 "frames; a reader that cannot seek reads and drops the frames before a range, "
+                 "so small ranges of a long capture cost decoding)")
       ->capture_default_str()->group(cluster);
   app.add_option("INPUT", o.inputs,
                  "Directories (their frame files and captures, sorted by name), frame files, "
