@@ -5,6 +5,7 @@
 // (--threshold, a calibration in --config), each taken from the config file when the call
 // leaves it out, as scan takes them.
 
+#include <algorithm>
 #include <array>
 
 #include <pybind11/stl.h>
@@ -12,7 +13,6 @@
 #include <fmt/format.h>
 
 #include "bindings.hpp"
-#include "frame_loader.hpp"
 #include "options.hpp"
 #include "source_frames.hpp"
 #include "verdict_cli.hpp"
