@@ -11,6 +11,10 @@
 #include <cstdint>
 #include <vector>
 
+#if defined(__AVX2__) && defined(__FMA__)
+#include <immintrin.h>
+#endif
+
 #include "lidarq/geometry.hpp"
 #include "lidarq/point_cloud.hpp"
 #include "lidarq/projection.hpp"
@@ -50,6 +54,16 @@ class FastProjection {
   [[gnu::always_inline]] inline int row_of(std::size_t i, const PointCloud& cloud, float el,
                                            bool& sure) const;
   [[gnu::always_inline]] inline int col_of(float az, bool& sure) const;
+  // Point i by the scalar rules above (the definition where they are unsure): the code.
+  int32_t decide(std::size_t i, const PointCloud& cloud, float range, float az, float el,
+                 uint64_t& exact) const;
+#if defined(__AVX2__) && defined(__FMA__)
+  // Codes of 4 points whose rows come from elevation, decided with the same rules in double
+  // vectors, or kPending for a lane they leave undecided (near an edge, a beam bin without a
+  // row, NaN): `pending` gets those lanes as bits.
+  [[gnu::always_inline]] inline __m128i decide4(__m128 range, __m128 az, __m128 el,
+                                                int& pending) const;
+#endif
 
   const ImageGeometry& g_;
   const RingMapping* rings_;
@@ -59,6 +73,7 @@ class FastProjection {
   // Beam tables: the row of each bin of elevation, or -1 where a row edge is too near
   // (then edges_, the elevations halfway between beams, decide).
   std::vector<int16_t> bin_row_;
+  std::vector<int32_t> bin_row32_;  // the same, for the vector path's gather
   double bin_low_ = 0, bin_scale_ = 0;
   std::vector<double> edges_;
 };

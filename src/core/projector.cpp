@@ -102,17 +102,21 @@ Status Projector::project(const PointCloud& cloud, const ImageGeometry& geometry
     float* intensity = out.intensity.data();
     std::fill(range + lo, range + hi, 0.0f);
     std::fill(intensity + lo, intensity + hi, 0.0f);
-    uint64_t filled = 0;
     const int32_t* code = m.code.data();
     const float* r = m.range.data();
+    const float* g = has_intensity ? cloud.intensity.data() : nullptr;
+    // Without branches on the data: a pixel's first point and a nearer one are stored, a
+    // farther one rewrites what is there (a tie keeps the first: nearest-wins in input order).
+    const auto span = static_cast<uint32_t>(hi - lo);
+    uint64_t filled = 0;
     for (std::size_t i = 0; i < n; ++i) {
       const int32_t p = code[i];
-      if (p < lo || p >= hi) continue;
-      if (range[p] == 0.0f || r[i] < range[p]) {
-        if (range[p] == 0.0f) ++filled;
-        range[p] = r[i];
-        intensity[p] = has_intensity ? cloud.intensity[i] : 0.0f;
-      }
+      if (static_cast<uint32_t>(p - lo) >= span) continue;  // another band's, or no pixel
+      const float old = range[p];
+      const bool take = old == 0.0f || r[i] < old;
+      filled += old == 0.0f;
+      range[p] = take ? r[i] : old;
+      if (g) intensity[p] = take ? g[i] : intensity[p];
     }
     m.band_filled[static_cast<std::size_t>(b)] = filled;
   };
