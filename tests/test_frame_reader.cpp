@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -11,6 +13,8 @@
 #include "lidarq/frame_reader.hpp"
 #include "lidarq/frame_setup.hpp"
 #include "lidarq/io.hpp"
+#include "lidarq/pcd.hpp"
+#include "lidarq/scorer.hpp"
 #include "support/test_env.hpp"
 
 namespace lidarq {
@@ -101,6 +105,85 @@ TEST(FrameReader, SteadyStateFramesAllocateNothing) {
   for (int i = 0; i < 3; ++i) ASSERT_TRUE(images.load(npy, out));
   EXPECT_EQ(allocation_count() - npy_before, 0u) << "allocations in 3 .npy frames";
   EXPECT_FALSE(out.projected);
+}
+
+TEST(FrameReader, SteadyStatePcdFramesAllocateNothingInEveryEncoding) {
+  LIDARQ_REQUIRE_DATA();
+  const FrameSetup& setup = default_frame_setup();
+  const std::vector<std::string> kitti = kitti_frames();
+  // Three KITTI frames of different sizes in each encoding: a stream of PCD files whose
+  // headers differ (WIDTH, POINTS) must still reuse every buffer, the header's included.
+  for (PcdEncoding encoding :
+       {PcdEncoding::ascii, PcdEncoding::binary, PcdEncoding::binary_compressed}) {
+    std::vector<std::string> paths;
+    for (std::size_t i = 0; i < 3; ++i) {
+      auto cloud = read_bin(kitti[i], BinFields::xyzi);
+      ASSERT_TRUE(cloud);
+      paths.push_back(test::fixture(std::string("steady_") + to_string(encoding) + "_" +
+                                    std::to_string(i) + ".pcd"));
+      ASSERT_TRUE(write_pcd(paths.back(), *cloud, encoding));
+    }
+    FrameReader reader(setup, 2);
+    SetupFrame out;
+    for (const std::string& p : paths) ASSERT_TRUE(reader.load(p, out)) << p;
+    const uint64_t before = allocation_count();
+    for (const std::string& p : paths) ASSERT_TRUE(reader.load(p, out)) << p;
+    EXPECT_EQ(allocation_count() - before, 0u) << to_string(encoding) << ": allocations in "
+                                               << paths.size() << " frames";
+    // And what was read is the frame: the last one as load_frame gives it.
+    auto want = load_frame(paths.back(), setup);
+    ASSERT_TRUE(want);
+    expect_same(out, *want, paths.back());
+  }
+}
+
+TEST(FrameReader, SteadyStateScoresIntoAKeptResultAllocateNothing) {
+  LIDARQ_REQUIRE_DATA();
+  const FrameSetup& setup = default_frame_setup();
+  std::vector<RangeImage> images;
+  for (const std::string& p : kitti_frames()) {
+    auto f = load_frame(p, setup);
+    ASSERT_TRUE(f) << p;
+    images.push_back(std::move(f->image));
+  }
+  auto log = std::make_shared<ValidationLog>();
+  for (Backend backend : {Backend::cpu, Backend::vulkan}) {
+    // Counted on a scorer without the validation layer, which is C++ and allocates through
+    // this process's operator new on every call it checks; the results are then checked, with
+    // the layer on, on a second scorer.
+    {
+      auto counted = make_scorer(backend);
+      ASSERT_TRUE(counted) << to_string(backend);
+      FrameScore kept;
+      for (const RangeImage& im : images) ASSERT_TRUE((*counted)->score_into(im, setup.metric, kept));
+      const uint64_t before = allocation_count();
+      for (const RangeImage& im : images) ASSERT_TRUE((*counted)->score_into(im, setup.metric, kept));
+      EXPECT_EQ(allocation_count() - before, 0u)
+          << to_string(backend) << ": allocations in " << images.size() << " frames";
+    }
+    auto scorer = test::make_checked_scorer(backend, log);
+    ASSERT_TRUE(scorer) << to_string(backend);
+    FrameScore kept;
+    for (const RangeImage& im : images) ASSERT_TRUE(scorer->score_into(im, setup.metric, kept));
+    // The refilled result is the score, cell for cell (a stale cell or score would differ).
+    auto want = scorer->score(images.back(), setup.metric);
+    ASSERT_TRUE(want);
+    EXPECT_EQ(kept.score, want->score) << to_string(backend);
+    EXPECT_EQ(kept.status, want->status) << to_string(backend);
+    EXPECT_EQ(kept.n, want->n) << to_string(backend);
+    EXPECT_EQ(kept.mean_intensity.size(), want->mean_intensity.size()) << to_string(backend);
+    for (std::size_t c = 0; c < kept.moran.size(); ++c)
+      if (!std::isnan(want->moran[c])) ASSERT_EQ(kept.moran[c], want->moran[c]) << c;
+    EXPECT_EQ(kept.multiplier, want->multiplier) << to_string(backend);
+    // start/collect into a kept result gives the same.
+    auto ticket = scorer->start(images.back(), setup.metric);
+    ASSERT_TRUE(ticket);
+    FrameScore collected;
+    ASSERT_TRUE(scorer->collect_into(*ticket, collected));
+    EXPECT_EQ(collected.score, want->score) << to_string(backend);
+    EXPECT_EQ(collected.n, want->n) << to_string(backend);
+  }
+  test::expect_no_validation_messages(*log);
 }
 
 TEST(FrameReader, CountsAllocationsAtAll) {

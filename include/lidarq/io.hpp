@@ -67,7 +67,7 @@ class ReadBuffers {
   std::unique_ptr<Impl> impl_;
 };
 
-/// read_frame into `out`, reusing its vectors and `buffers`: .bin and .npy frames then read
+/// read_frame into `out`, reusing its vectors and `buffers`: .bin, .npy and .pcd frames read
 /// with no allocation and no zero-fill (the vectors only grow, and only the growth is
 /// zeroed); other formats are read as read_frame reads them. Same errors as read_frame.
 Status read_frame_into(const std::string& path, const ReadOptions& options, Frame& out,

@@ -3,6 +3,7 @@
 
 #include <string>
 
+#include "lidarq/io.hpp"
 #include "lidarq/point_cloud.hpp"
 #include "lidarq/result.hpp"
 
@@ -20,6 +21,11 @@ enum class PcdEncoding { ascii, binary, binary_compressed };
 /// is false and its intensities 0.
 Result<PointCloud> read_pcd(const std::string& path, const std::string& intensity_field);
 Result<PointCloud> read_pcd(const std::string& path);
+/// read_pcd into `out`, reusing its vectors and `buffers` (the file's bytes, the parsed
+/// header, the decompressed data): a steady stream of PCD frames of any encoding reads with
+/// no allocation. Same errors as read_pcd.
+Status read_pcd_into(const std::string& path, const std::string& intensity_field,
+                     PointCloud& out, ReadBuffers& buffers);
 
 /// Writes x y z intensity as float32 (and ring as uint16 when the cloud has rings).
 Status write_pcd(const std::string& path, const PointCloud& cloud,

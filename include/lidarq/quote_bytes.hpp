@@ -19,4 +19,8 @@ inline constexpr std::size_t kQuotedBytes = 96;
 /// Idempotent: quoting a quoted text gives it back, so a message quoted twice reads the same.
 std::string quote_bytes(std::string_view bytes, std::size_t max_bytes = std::string_view::npos);
 
+/// Whether quote_bytes(bytes) differs from `bytes`: a reader of many files quotes a name only
+/// when it must, rather than build a copy of every name for messages it may never give.
+bool needs_quoting(std::string_view bytes);
+
 }  // namespace lidarq

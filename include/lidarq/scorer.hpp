@@ -33,6 +33,10 @@ class Scorer {
   virtual ~Scorer() = default;
   /// Scores one frame.
   virtual Result<FrameScore> score(const RangeImage& image, const MetricConfig& config) = 0;
+  /// score() into `out`, reusing its vectors: a caller that keeps one FrameScore across
+  /// frames is scored without allocating a result (cpu and vulkan; the default moves score()'s
+  /// result into `out`). On failure `out` is unspecified.
+  virtual Status score_into(const RangeImage& image, const MetricConfig& config, FrameScore& out);
   /// Scores several frames; backends that can batch override it (the default loops).
   virtual Result<std::vector<FrameScore>> score_batch(std::span<const RangeImage> images,
                                                       const MetricConfig& config);
@@ -47,6 +51,9 @@ class Scorer {
   /// Waits for a started frame and returns its score. Frames are collected in start order.
   /// After a device loss every frame still in flight is reported lost.
   virtual Result<FrameScore> collect(Ticket ticket) = 0;
+  /// collect() into `out`, reusing its vectors as score_into does (vulkan; the default moves
+  /// collect()'s result into `out`).
+  virtual Status collect_into(Ticket ticket, FrameScore& out);
   /// How many frames start() takes before one must be collected (1 for host backends).
   virtual int max_in_flight() const = 0;
   /// The backend the scores come from (never Backend::automatic).

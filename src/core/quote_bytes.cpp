@@ -40,6 +40,16 @@ bool printable(char32_t cp) {
 
 }  // namespace
 
+bool needs_quoting(std::string_view bytes) {
+  while (!bytes.empty()) {
+    char32_t cp = 0;
+    const std::size_t n = utf8_sequence(bytes, cp);
+    if (n == 0 || !printable(cp)) return true;
+    bytes.remove_prefix(n);
+  }
+  return false;
+}
+
 std::string quote_bytes(std::string_view bytes, std::size_t max_bytes) {
   static constexpr char kHex[] = "0123456789abcdef";
   const bool cut = bytes.size() > max_bytes;

@@ -19,6 +19,20 @@ Result<std::vector<FrameScore>> Scorer::score_batch(std::span<const RangeImage> 
   return out;
 }
 
+Status Scorer::score_into(const RangeImage& image, const MetricConfig& config, FrameScore& out) {
+  auto s = score(image, config);
+  if (!s) return s.error();
+  out = std::move(s).value();
+  return {};
+}
+
+Status Scorer::collect_into(Ticket ticket, FrameScore& out) {
+  auto s = collect(ticket);
+  if (!s) return s.error();
+  out = std::move(s).value();
+  return {};
+}
+
 bool is_device_error(Errc code) {
   return code == Errc::no_device || code == Errc::vulkan || code == Errc::device_lost ||
          code == Errc::out_of_memory;

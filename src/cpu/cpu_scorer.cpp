@@ -62,6 +62,14 @@ class CpuScorer final : public SyncScorer {
     return frame;
   }
 
+  // score_run assigns the vectors, so a kept result is refilled in the storage it has.
+  Status score_into(const RangeImage& image, const MetricConfig& config, FrameScore& out) override {
+    LIDARQ_TRY(check_image(image, config));
+    out.score.reset();
+    score_run(std::span(&image, 1), config, &out);
+    return {};
+  }
+
   Result<std::vector<FrameScore>> score_batch(std::span<const RangeImage> images,
                                               const MetricConfig& config) override {
     for (const RangeImage& image : images) LIDARQ_TRY(check_image(image, config));

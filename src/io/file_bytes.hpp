@@ -8,6 +8,7 @@
 #include <string>
 #include <string_view>
 
+#include "io/pcd_layout.hpp"
 #include "lidarq/io.hpp"
 #include "lidarq/result.hpp"
 
@@ -52,5 +53,6 @@ Result<uint16_t> ring_from_number(double value);
 namespace lidarq {
 struct ReadBuffers::Impl {
   io::ByteBuffer bytes;
+  io::PcdScratch pcd;
 };
 }  // namespace lidarq

@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <optional>
+#include <span>
 #include <string_view>
 #include <vector>
 
@@ -20,6 +21,7 @@
 #include <fmt/ranges.h>
 
 #include "io/file_bytes.hpp"
+#include "io/pcd_layout.hpp"
 #include "io/point_fields.hpp"
 #include "io/scalar.hpp"
 #include "io/text_cursor.hpp"
@@ -36,24 +38,8 @@ using io::Channel;
 std::string shown(std::string_view token) { return quote_bytes(token, kQuotedBytes); }
 using io::Scalar;
 
-struct Field {
-  std::string name;
-  Scalar type = Scalar::f32;
-  std::size_t count = 1;
-  Channel channel = Channel::none;
-  std::size_t offset = 0;  // in a point record
-  std::size_t bytes() const { return io::size_of(type) * count; }
-};
-
-struct Header {
-  std::vector<Field> fields;
-  uint64_t points = 0;
-  std::size_t point_bytes = 0;
-  std::size_t values_per_point = 0;  // sum of COUNTs
-  PcdEncoding encoding = PcdEncoding::ascii;
-  std::size_t data_start = 0;  // byte offset of the data
-  std::size_t data_line = 0;   // line number of the first data line (ascii)
-};
+using Field = io::PcdField;
+using Header = io::PcdHeader;
 
 // Uncompressed binary_compressed data beyond this is refused before allocating.
 constexpr uint64_t kMaxUncompressed = uint64_t{1} << 30;
@@ -79,10 +65,12 @@ std::optional<Scalar> scalar_of(char type, uint64_t size) {
 
 class HeaderParser {
  public:
-  HeaderParser(const std::string& path, std::string_view bytes, const std::string& intensity_field)
-      : path_(path), bytes_(bytes), intensity_field_(intensity_field) {}
+  HeaderParser(const std::string& path, std::string_view bytes, const std::string& intensity_field,
+               io::PcdScratch& scratch)
+      : path_(path), bytes_(bytes), intensity_field_(intensity_field), s_(scratch) {}
 
-  Result<Header> parse();
+  /// Parses into the scratch's header, its vectors reused.
+  Status parse();
 
  private:
   Error at_line(std::size_t line, const std::string& what) const {
@@ -94,6 +82,7 @@ class HeaderParser {
   const std::string& path_;
   std::string_view bytes_;
   const std::string& intensity_field_;
+  io::PcdScratch& s_;
 };
 
 Result<uint64_t> HeaderParser::single_count(const std::vector<std::string_view>& words,
@@ -108,41 +97,51 @@ Result<uint64_t> HeaderParser::single_count(const std::vector<std::string_view>&
   return *v;
 }
 
-Result<Header> HeaderParser::parse() {
+Status HeaderParser::parse() {
   io::TextCursor cursor(bytes_);
-  std::vector<std::string_view> names, sizes, types, counts;
+  auto& names = s_.names;
+  auto& sizes = s_.sizes;
+  auto& types = s_.types;
+  auto& counts = s_.counts;
+  auto& seen = s_.seen;
+  auto& words = s_.words;
+  for (auto* list : {&names, &sizes, &types, &counts, &seen}) list->clear();
   std::size_t fields_line = 0, sizes_line = 0, types_line = 0, counts_line = 0;
   std::optional<uint64_t> width, height, points;
   std::size_t width_line = 0, points_line = 0;
-  std::vector<std::string_view> seen;
-  Header h;
+  Header& h = s_.header;
+  h.points = 0;
+  h.point_bytes = 0;
+  h.values_per_point = 0;
+  h.encoding = PcdEncoding::ascii;
+  h.data_start = h.data_line = 0;
   std::string_view line;
   bool have_data = false;
   while (!have_data && cursor.next_line(line)) {
     const std::size_t n = cursor.line();
-    auto words = io::split_words(line);
+    io::split_words_into(line, words);
     if (words.empty() || words[0].front() == '#') continue;
     const std::string_view key = words[0];
     for (auto s : seen)
       if (s == key) return at_line(n, fmt::format("{} given twice", shown(key)));
     seen.push_back(key);
-    std::vector<std::string_view> rest(words.begin() + 1, words.end());
+    const std::span<const std::string_view> rest(words.data() + 1, words.size() - 1);
     if (key == "VERSION") {
       static constexpr std::string_view known[] = {"0.7", ".7", "0.6", ".6", "0.5", ".5"};
       if (rest.size() != 1 || std::find(std::begin(known), std::end(known), rest[0]) == std::end(known))
         return at_line(n, fmt::format("unsupported VERSION '{}' (supported: 0.5, 0.6, 0.7)",
                                       shown(fmt::format("{}", fmt::join(rest, " ")))));
     } else if (key == "FIELDS") {
-      names = rest;
+      names.assign(rest.begin(), rest.end());
       fields_line = n;
     } else if (key == "SIZE") {
-      sizes = rest;
+      sizes.assign(rest.begin(), rest.end());
       sizes_line = n;
     } else if (key == "TYPE") {
-      types = rest;
+      types.assign(rest.begin(), rest.end());
       types_line = n;
     } else if (key == "COUNT") {
-      counts = rest;
+      counts.assign(rest.begin(), rest.end());
       counts_line = n;
     } else if (key == "WIDTH" || key == "HEIGHT" || key == "POINTS") {
       auto v = single_count(words, n);
@@ -190,11 +189,17 @@ Result<Header> HeaderParser::parse() {
   LIDARQ_TRY(entries(types, types_line, "TYPE"));
   if (counts_line != 0) LIDARQ_TRY(entries(counts, counts_line, "COUNT"));
 
-  std::vector<Channel> channels;
-  std::vector<std::string> field_names;
+  auto& channels = s_.channels;
+  auto& field_names = s_.field_names;
+  channels.clear();
+  // Resized, not cleared: each name's string keeps its storage for the next file.
+  field_names.resize(names.size());
+  h.fields.resize(names.size());
   for (std::size_t k = 0; k < names.size(); ++k) {
-    Field f;
-    f.name = std::string(names[k]);
+    Field& f = h.fields[k];
+    f.name.assign(names[k]);
+    f.type = Scalar::f32;
+    f.count = 1;
     auto size = io::parse_count(sizes[k]);
     if (!size)
       return at_line(sizes_line, fmt::format("SIZE '{}' of field '{}' is not a number",
@@ -217,8 +222,7 @@ Result<Header> HeaderParser::parse() {
     h.point_bytes += f.bytes();
     h.values_per_point += f.count;
     channels.push_back(f.channel);
-    field_names.push_back(f.name);
-    h.fields.push_back(std::move(f));
+    field_names[k].assign(f.name);
   }
   if (h.point_bytes > kMaxPointBytes)
     return at_line(sizes_line, fmt::format("a point record of {} bytes is more than the {} this "
@@ -236,19 +240,19 @@ Result<Header> HeaderParser::parse() {
     return at_line(points_line, fmt::format("POINTS {} but WIDTH {} x HEIGHT {} = {}", *points, w,
                                             hgt, w * hgt));
   h.points = w * hgt;
-  return h;
+  return {};
 }
 
 // Binary records, point-major (binary) or field-major (the decompressed binary_compressed).
-Result<PointCloud> read_records(const Header& h, const char* data, bool field_major,
-                                const std::string& path) {
+Status read_records(const Header& h, const char* data, bool field_major, const std::string& path,
+                    PointCloud& out) {
   const std::size_t n = h.points;
   const bool has_ring = std::any_of(h.fields.begin(), h.fields.end(),
                                     [](const Field& f) { return f.channel == Channel::ring; });
   const bool has_intensity = std::any_of(h.fields.begin(), h.fields.end(), [](const Field& f) {
     return f.channel == Channel::intensity;
   });
-  io::CloudFiller filler(n, has_ring, has_intensity);
+  io::CloudFiller filler(std::move(out), n, has_ring, has_intensity);
   std::size_t block = 0;  // field-major: where this field's values start
   for (const Field& f : h.fields) {
     if (f.channel != Channel::none) {
@@ -261,10 +265,12 @@ Result<PointCloud> read_records(const Header& h, const char* data, bool field_ma
     }
     block += n * f.bytes();
   }
-  return filler.take();
+  out = filler.take();
+  return {};
 }
 
-Result<PointCloud> read_ascii(const Header& h, std::string_view bytes, const std::string& path) {
+Status read_ascii(const Header& h, std::string_view bytes, const std::string& path,
+                  PointCloud& out) {
   const std::size_t avail = bytes.size() - h.data_start;
   // Every value takes at least one character and one separator.
   if (h.points > (avail / 2 + 1) / h.values_per_point)
@@ -276,7 +282,7 @@ Result<PointCloud> read_ascii(const Header& h, std::string_view bytes, const std
   const bool has_intensity = std::any_of(h.fields.begin(), h.fields.end(), [](const Field& f) {
     return f.channel == Channel::intensity;
   });
-  io::CloudFiller filler(h.points, has_ring, has_intensity);
+  io::CloudFiller filler(std::move(out), h.points, has_ring, has_intensity);
   io::TextCursor cursor(bytes, h.data_start, h.data_line);
   for (std::size_t i = 0; i < h.points; ++i) {
     for (const Field& f : h.fields) {
@@ -299,7 +305,8 @@ Result<PointCloud> read_ascii(const Header& h, std::string_view bytes, const std
   if (!cursor.at_end())
     return fail(Errc::parse, fmt::format("{}: line {}: more data than POINTS {}", path,
                                          cursor.next_line_number(), h.points));
-  return filler.take();
+  out = filler.take();
+  return {};
 }
 
 }  // namespace
@@ -313,15 +320,19 @@ const char* to_string(PcdEncoding encoding) {
   return "?";
 }
 
-Result<PointCloud> read_pcd(const std::string& file_path, const std::string& intensity_field) {
-  auto file = io::read_file(file_path);
+Status read_pcd_into(const std::string& file_path, const std::string& intensity_field,
+                     PointCloud& out, ReadBuffers& buffers) {
+  auto file = io::read_file_into(file_path, buffers.impl().bytes);
   if (!file) return file.error();
   const std::string_view bytes = *file;
-  const std::string path = quote_bytes(file_path);  // as every message below shows it
-  auto header = HeaderParser(path, bytes, intensity_field).parse();
-  if (!header) return header.error();
-  const Header& h = *header;
-  if (h.encoding == PcdEncoding::ascii) return read_ascii(h, bytes, path);
+  io::PcdScratch& scratch = buffers.impl().pcd;
+  // The path as every message below shows it, copied only when quoting changes it.
+  const std::string& path = needs_quoting(file_path)
+                                ? (scratch.quoted_path = quote_bytes(file_path))
+                                : file_path;
+  LIDARQ_TRY(HeaderParser(path, bytes, intensity_field, scratch).parse());
+  const Header& h = scratch.header;
+  if (h.encoding == PcdEncoding::ascii) return read_ascii(h, bytes, path, out);
 
   const uint64_t need = h.points * h.point_bytes;  // < 2^32 x 2^20 x 8: no overflow
   const std::size_t avail = bytes.size() - h.data_start;
@@ -330,7 +341,7 @@ Result<PointCloud> read_pcd(const std::string& file_path, const std::string& int
       return fail(Errc::parse, fmt::format("{}: data truncated at byte {}: {} points x {} bytes need "
                                            "{} bytes from byte {}", path, bytes.size(), h.points,
                                            h.point_bytes, need, h.data_start));
-    return read_records(h, bytes.data() + h.data_start, false, path);
+    return read_records(h, bytes.data() + h.data_start, false, path, out);
   }
 
   // binary_compressed: uint32 compressed size, uint32 uncompressed size, LZF data.
@@ -352,7 +363,9 @@ Result<PointCloud> read_pcd(const std::string& file_path, const std::string& int
     return fail(Errc::parse, fmt::format("{}: data truncated at byte {}: compressed size {} needs "
                                          "bytes up to {}", path, bytes.size(), packed,
                                          h.data_start + 8 + uint64_t{packed}));
-  std::string raw(need, '\0');
+  // Grown only, so a steady stream decompresses into memory it already has.
+  std::vector<char>& raw = scratch.unpacked;
+  if (raw.size() < need) raw.resize(need);
   if (need > 0) {
     const unsigned got = lzf_decompress(p + 8, packed, raw.data(), static_cast<unsigned>(need));
     if (got != need)
@@ -360,7 +373,14 @@ Result<PointCloud> read_pcd(const std::string& file_path, const std::string& int
                                            "not decompress to {} bytes", path, h.data_start + 8,
                                            packed, need));
   }
-  return read_records(h, raw.data(), true, path);
+  return read_records(h, raw.data(), true, path, out);
+}
+
+Result<PointCloud> read_pcd(const std::string& file_path, const std::string& intensity_field) {
+  ReadBuffers buffers;
+  PointCloud cloud;
+  LIDARQ_TRY(read_pcd_into(file_path, intensity_field, cloud, buffers));
+  return cloud;
 }
 
 Result<PointCloud> read_pcd(const std::string& path) { return read_pcd(path, std::string()); }

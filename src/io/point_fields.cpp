@@ -1,5 +1,6 @@
 #include "io/point_fields.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cctype>
 
@@ -92,13 +93,20 @@ Status check_channels(const std::vector<Channel>& channels, const std::vector<st
   return {};
 }
 
-CloudFiller::CloudFiller(std::size_t n, bool has_ring, bool has_intensity) {
+CloudFiller::CloudFiller(std::size_t n, bool has_ring, bool has_intensity)
+    : CloudFiller(PointCloud{}, n, has_ring, has_intensity) {}
+
+CloudFiller::CloudFiller(PointCloud&& reuse, std::size_t n, bool has_ring, bool has_intensity)
+    : cloud_(std::move(reuse)) {
   cloud_.has_intensity_field = has_intensity;
   cloud_.x.resize(n);
   cloud_.y.resize(n);
   cloud_.z.resize(n);
+  // Every value is written (0 where the file has no intensity field, as resize gives a new one).
   cloud_.intensity.resize(n);
-  if (has_ring) cloud_.ring.resize(n);
+  if (!has_intensity) std::fill(cloud_.intensity.begin(), cloud_.intensity.end(), 0.0f);
+  cloud_.ring.resize(has_ring ? n : 0);
+  cloud_.label.clear();
 }
 
 void CloudFiller::put_float(Channel c, std::size_t i, float v) {

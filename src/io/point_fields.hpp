@@ -36,6 +36,8 @@ class CloudFiller {
  public:
   /// `has_intensity` false: the file has no intensity field (the cloud says so, values 0).
   CloudFiller(std::size_t n, bool has_ring, bool has_intensity = true);
+  /// The same, filling `reuse`'s vectors (resized, their storage kept; labels cleared).
+  CloudFiller(PointCloud&& reuse, std::size_t n, bool has_ring, bool has_intensity);
 
   /// Stores the value at p (a field of type t) as point i's channel c.
   Status put(Channel c, std::size_t i, const char* p, Scalar t, bool swap) {

@@ -63,6 +63,10 @@ Status read_frame_into(const std::string& path, const ReadOptions& options, Fram
     if (!std::holds_alternative<RangeImage>(out)) out.emplace<RangeImage>();
     return read_npy_into(path, options.image_geometry, std::get<RangeImage>(out), buffers);
   }
+  if (ends_with(path, ".pcd")) {
+    if (!std::holds_alternative<PointCloud>(out)) out.emplace<PointCloud>();
+    return read_pcd_into(path, options.intensity_field, std::get<PointCloud>(out), buffers);
+  }
   auto frame = read_frame(path, options);
   if (!frame) return frame.error();
   out = std::move(frame).value();

@@ -36,10 +36,16 @@ std::optional<uint64_t> parse_count(std::string_view token) {
 
 std::vector<std::string_view> split_words(std::string_view line) {
   std::vector<std::string_view> out;
+  split_words_into(line, out);
+  return out;
+}
+
+void split_words_into(std::string_view line, std::vector<std::string_view>& out) {
+  out.clear();
   std::size_t i = 0;
   while (true) {
     while (i < line.size() && is_space(line[i])) ++i;
-    if (i == line.size()) return out;
+    if (i == line.size()) return;
     const std::size_t start = i;
     while (i < line.size() && !is_space(line[i])) ++i;
     out.push_back(line.substr(start, i - start));

@@ -19,6 +19,8 @@ std::optional<float> parse_float(std::string_view token);
 std::optional<uint64_t> parse_count(std::string_view token);
 /// The whitespace-separated words of one line.
 std::vector<std::string_view> split_words(std::string_view line);
+/// split_words into `out` (cleared first, its storage reused).
+void split_words_into(std::string_view line, std::vector<std::string_view>& out);
 
 class TextCursor {
  public:

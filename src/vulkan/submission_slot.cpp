@@ -250,14 +250,20 @@ Status SubmissionSlot::wait() {
 }
 
 FrameScore SubmissionSlot::read_back(uint32_t f) const {
+  FrameScore out;
+  read_back(f, out);
+  return out;
+}
+
+void SubmissionSlot::read_back(uint32_t f, FrameScore& out) const {
   shader::FrameResult frame;
   std::memcpy(&frame, static_cast<const unsigned char*>(frames_.host()) + f * sizeof(frame),
               sizeof(frame));
   const std::size_t count = plan_.constants.frame_cells;
   const auto* cells = static_cast<const shader::CellResult*>(results_.host()) + f * count;
 
-  FrameScore out;
   out.grid = grids_[f];
+  out.score.reset();
   out.n.resize(count);
   out.moran.resize(count);
   out.multiplier.resize(count);
@@ -278,7 +284,6 @@ FrameScore SubmissionSlot::read_back(uint32_t f) const {
     out.status = FrameStatus::ok;
     out.score = frame.score;
   }
-  return out;
 }
 
 }  // namespace lidarq::vk

@@ -48,6 +48,8 @@ class SubmissionSlot {
   Status wait();
   /// Frame f of the finished submission, from its cells' and its frame's results.
   FrameScore read_back(uint32_t f) const;
+  /// read_back into `out`, its vectors reused.
+  void read_back(uint32_t f, FrameScore& out) const;
 
   bool busy() const { return busy_; }
   /// The plan of the last submit().

@@ -125,6 +125,16 @@ class VulkanScorerImpl final : public VulkanScorer {
     return std::move(one->front());
   }
 
+  // One frame in one submission, read back into the caller's result: no vector of results
+  // and no ticket queue, so a kept result is refilled without allocating.
+  Status score_into(const RangeImage& image, const MetricConfig& config, FrameScore& out) override {
+    auto slot = submit_one(image, config);
+    if (!slot) return slot.error();
+    LIDARQ_TRY(noting_loss(finish(**slot)));
+    (*slot)->read_back(0, out);
+    return {};
+  }
+
   // Runs of stackable frames go out as one submission each (at most kMaxBatchFrames frames and
   // what the buffers allow), so a batch of one sensor's frames costs one submit and one wait.
   Result<std::vector<FrameScore>> score_batch(std::span<const RangeImage> images,
@@ -155,32 +165,24 @@ class VulkanScorerImpl final : public VulkanScorer {
   // Uploads and submits one frame in a free slot and returns without waiting: while the device
   // computes it, the caller can prepare, upload and submit the next frame in the other slot.
   Result<Ticket> start(const RangeImage& image, const MetricConfig& config) override {
-    if (lost_) return lost_error();
-    LIDARQ_TRY(check_image(image, config));
-    vk::SubmissionSlot* slot = free_slot();
-    if (!slot) return too_many_in_flight();
-    const vk::FramePlan plan = vk::plan_frame(image.geometry, config, device_.info(), 1,
-                                              preferred_);
-    LIDARQ_TRY(check_limits(image.geometry, plan));
-    LIDARQ_TRY(noting_loss(submit_frames(*slot, std::span<const RangeImage>(&image, 1), plan)));
+    auto slot = submit_one(image, config);
+    if (!slot) return slot.error();
     const Ticket ticket{next_ticket_++};
-    in_flight_.push_back({slot, ticket.id});
+    in_flight_.push_back({*slot, ticket.id});
     return ticket;
   }
 
   Result<FrameScore> collect(Ticket ticket) override {
-    if (in_flight_.empty() || in_flight_.front().ticket != ticket.id)
-      return fail(Errc::invalid_argument,
-                  "collect: not the oldest frame in flight (frames are collected in start order)");
-    vk::SubmissionSlot* slot = in_flight_.front().slot;
-    in_flight_.pop_front();
-    // Lost while this frame was in flight (collecting the other one, or a start): its results
-    // are not to be trusted even if its fence signals, and a second bounded wait on a device
-    // that may never signal would stall the caller again (the slot stays busy; nothing
-    // reuses it).
-    if (lost_) return lost_error();
-    LIDARQ_TRY(noting_loss(finish(*slot)));
-    return slot->read_back(0);
+    auto slot = finish_oldest(ticket);
+    if (!slot) return slot.error();
+    return (*slot)->read_back(0);
+  }
+
+  Status collect_into(Ticket ticket, FrameScore& out) override {
+    auto slot = finish_oldest(ticket);
+    if (!slot) return slot.error();
+    (*slot)->read_back(0, out);
+    return {};
   }
 
   int max_in_flight() const override { return kSlots; }
@@ -214,6 +216,35 @@ class VulkanScorerImpl final : public VulkanScorer {
   double pipeline_creation_ms() const override { return pipeline_ms_; }
 
  private:
+  // Checks, uploads and submits one frame in a free slot, without waiting: the slot.
+  Result<vk::SubmissionSlot*> submit_one(const RangeImage& image, const MetricConfig& config) {
+    if (lost_) return lost_error();
+    LIDARQ_TRY(check_image(image, config));
+    vk::SubmissionSlot* slot = free_slot();
+    if (!slot) return too_many_in_flight();
+    const vk::FramePlan plan = vk::plan_frame(image.geometry, config, device_.info(), 1,
+                                              preferred_);
+    LIDARQ_TRY(check_limits(image.geometry, plan));
+    LIDARQ_TRY(noting_loss(submit_frames(*slot, std::span<const RangeImage>(&image, 1), plan)));
+    return slot;
+  }
+
+  // Waits for the oldest frame in flight, which `ticket` must be: its slot, to read back.
+  Result<vk::SubmissionSlot*> finish_oldest(Ticket ticket) {
+    if (in_flight_.empty() || in_flight_.front().ticket != ticket.id)
+      return fail(Errc::invalid_argument,
+                  "collect: not the oldest frame in flight (frames are collected in start order)");
+    vk::SubmissionSlot* slot = in_flight_.front().slot;
+    in_flight_.pop_front();
+    // Lost while this frame was in flight (collecting the other one, or a start): its results
+    // are not to be trusted even if its fence signals, and a second bounded wait on a device
+    // that may never signal would stall the caller again (the slot stays busy; nothing
+    // reuses it).
+    if (lost_) return lost_error();
+    LIDARQ_TRY(noting_loss(finish(*slot)));
+    return slot;
+  }
+
   static Error lost_error() {
     return fail(Errc::device_lost, "the Vulkan device was lost; create a new scorer");
   }
