@@ -6,9 +6,12 @@
 #include <filesystem>
 #include <random>
 
+#include <fmt/format.h>
+
 #include "lidarq/frame_setup.hpp"
 #include "lidarq/io.hpp"
 #include "lidarq/projection.hpp"
+#include "ouster_frames.hpp"
 
 namespace lidarq::bench {
 namespace {
@@ -61,24 +64,34 @@ RangeImage synthetic_frame(const Sensor& s, uint32_t seed) {
 
 const std::vector<Sensor>& sensors() {
   static const std::vector<Sensor> list = {
-      {"vlp16", 16, 1800}, {"hdl32", 32, 2048}, {"hdl64", 64, 2048}, {"os128", 128, 2048}};
+      {"vlp16", 16, 1800}, {"hdl32", 32, 2048}, {"hdl64", 64, 2048}, {"os128", 128, 1024}};
   return list;
 }
 
 FramePool load_frames(const Sensor& sensor, int max_batch) {
   FramePool pool;
   std::vector<RangeImage> frames;
-  for (const char* source : kSources) {
-    const std::string path = data_dir() + "/" + source;
-    if (!std::filesystem::exists(path)) continue;
-    auto cloud = read_bin(path, BinFields::xyzi);
-    if (!cloud) continue;
-    auto image = project(*cloud, geometry_of(sensor));
-    if (image) frames.push_back(std::move(image).value());
+  // os128 is the real 128-beam frames: the Ouster captures' native 128 x 1024 images (nearly
+  // full), each given the suite's one os128 geometry so that a batch is one geometry; only
+  // the weights' angles differ from the capture's own.
+  if (sensor.name == "os128") {
+    for (OusterFrame& f : ouster128_frames(data_dir())) {
+      if (f.image.rows() != sensor.rows || f.image.cols() != sensor.cols) continue;
+      f.image.geometry = geometry_of(sensor);
+      frames.push_back(std::move(f.image));
+    }
+    pool.source = fmt::format("ouster os0/os1/os2-128 captures, {} frames", frames.size());
+  } else {
+    for (const char* source : kSources) {
+      const std::string path = data_dir() + "/" + source;
+      if (!std::filesystem::exists(path)) continue;
+      auto cloud = read_bin(path, BinFields::xyzi);
+      if (!cloud) continue;
+      auto image = project(*cloud, geometry_of(sensor));
+      if (image) frames.push_back(std::move(image).value());
+    }
+    pool.source = "kitti+wads";
   }
-  // No 128-beam frames are read here: os128 is the 64-beam frames on a 128-row grid (half
-  // its rows empty), and its label says so.
-  pool.source = sensor.rows > 64 ? "kitti+wads, 64 beams on 128 rows" : "kitti+wads";
   if (frames.empty()) {
     pool.source = "synthetic";
     for (uint32_t seed = 1; seed <= 7; ++seed) frames.push_back(synthetic_frame(sensor, seed));

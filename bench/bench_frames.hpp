@@ -15,7 +15,7 @@ struct Sensor {
   int rows = 0;
   int cols = 0;
 };
-/// vlp16 16x1800, hdl32 32x2048, hdl64 64x2048, os128 128x2048.
+/// vlp16 16x1800, hdl32 32x2048, hdl64 64x2048, os128 128x1024 (the Ouster captures' size).
 const std::vector<Sensor>& sensors();
 
 /// A sensor's frames: `distinct` different ones, stored twice over in a row (plus `extra`

@@ -24,6 +24,7 @@
 #include "lidarq/projector.hpp"
 #include "lidarq/scorer.hpp"
 #include "lidarq/sensors.hpp"
+#include "ouster_frames.hpp"
 
 namespace lidarq::bench {
 namespace {
@@ -166,14 +167,14 @@ void run_score_only(benchmark::State& state, const std::vector<RangeImage>& imag
                     const MetricConfig& config, Scorer& scorer) {
   (void)scorer.score(images[0], config);  // pipelines and caches built outside the timing
   std::size_t f = 0;
+  FrameScore score;  // kept: the scorer refills it (Scorer::score_into)
   const Usage usage;
   for (auto _ : state) {
-    auto score = scorer.score(images[f++ % images.size()], config);
-    if (!score) {
-      state.SkipWithError(score.error().message.c_str());
+    if (auto ok = scorer.score_into(images[f++ % images.size()], config, score); !ok) {
+      state.SkipWithError(ok.error().message.c_str());
       return;
     }
-    benchmark::DoNotOptimize(score->moran.data());
+    benchmark::DoNotOptimize(score.moran.data());
   }
   usage.report(state, static_cast<double>(state.iterations()));
   state.counters["frames/s"] = benchmark::Counter(1, benchmark::Counter::kIsIterationInvariantRate);
@@ -185,6 +186,7 @@ void run_e2e(benchmark::State& state, const E2eInput& in, const FrameSetup& setu
   std::size_t f = 0;
   double points = 0;
   auto fail = [&](const Error& e) { state.SkipWithError(e.message.c_str()); };
+  FrameScore score;  // kept across frames: the scorer refills it (score_into, collect_into)
   if (auto first = load_frame(in.paths[0], setup))  // the scorer's start-up, outside the timing
     (void)scorer.score(first->image, config);
   if (!pipelined) {
@@ -195,9 +197,8 @@ void run_e2e(benchmark::State& state, const E2eInput& in, const FrameSetup& setu
     const Usage usage;
     for (auto _ : state) {
       if (auto ok = reader.load(in.paths[f++ % in.paths.size()], frame); !ok) return fail(ok.error());
-      auto score = scorer.score(frame.image, config);
-      if (!score) return fail(score.error());
-      benchmark::DoNotOptimize(score->moran.data());
+      if (auto ok = scorer.score_into(frame.image, config, score); !ok) return fail(ok.error());
+      benchmark::DoNotOptimize(score.moran.data());
       points += static_cast<double>(frame.stats.points_in);
     }
     usage.report(state, static_cast<double>(state.iterations()));
@@ -216,14 +217,12 @@ void run_e2e(benchmark::State& state, const E2eInput& in, const FrameSetup& setu
       auto t = scorer.start(frame->image, config);
       if (!t) return fail(t.error());
       if (pending) {
-        auto score = scorer.collect(*pending);
-        if (!score) return fail(score.error());
-        benchmark::DoNotOptimize(score->moran.data());
+        if (auto ok = scorer.collect_into(*pending, score); !ok) return fail(ok.error());
+        benchmark::DoNotOptimize(score.moran.data());
       }
       pending = *t;
       if (!two) {
-        auto score = scorer.collect(*pending);
-        if (!score) return fail(score.error());
+        if (auto ok = scorer.collect_into(*pending, score); !ok) return fail(ok.error());
         pending.reset();
       }
     }
@@ -260,12 +259,12 @@ void register_pipeline_cases() {
   for (const auto& p : kitti)
     if (auto c = read_bin(p, BinFields::xyzi)) hdl64.clouds.push_back(std::move(c).value());
   projects.push_back(hdl64);
-  // No 128-beam frames on this branch (the Ouster reader is not here): the 64-beam KITTI
-  // frames onto the os128 grid, half its rows empty, and labelled so.
-  ProjectInput os128 = hdl64;
-  os128.sensor = "os1-128";
-  os128.source = "kitti 64 beams through the os1-128 grid, not a 128-beam frame";
-  projects.push_back(os128);
+  // Real 128-beam frames: each Ouster capture's points onto its own preset's grid.
+  for (OusterFrame& f : ouster128_frames(data_dir())) {
+    if (projects.back().sensor != f.model)
+      projects.push_back({f.model, {}, fmt::format("{} capture, points of its native images", f.model)});
+    projects.back().clouds.push_back(points_of(f.image));
+  }
   for (const ProjectInput& in : projects)
     for (auto [name, threads] : {std::pair{"reference", 0}, std::pair{"fast-1t", 1},
                                  std::pair{"fast", 99}}) {
