@@ -21,6 +21,7 @@
 #include "lidarq/frame_setup.hpp"
 #include "lidarq/frame_source.hpp"
 #include "lidarq/scorer.hpp"
+#include "support/bag_fixtures.hpp"
 #include "support/ros_writers.hpp"
 #include "support/test_env.hpp"
 
@@ -29,6 +30,13 @@ namespace {
 
 namespace fs = std::filesystem;
 using ros::MessageEncoding;
+using test::Frames;
+using test::records_of;
+using test::ros1_fixture;
+using test::stamp_of;
+using test::test_frames;
+using test::two_cloud_topics_mcap;
+using test::write_mcap;
 
 template <class T>
 void put(std::string& out, T v, bool big = false) {
@@ -266,61 +274,6 @@ TEST(Mcap, RecordBytesAreTheSpecLayout) {
 
 // ---------------------------------------------------------------- real frames in bags
 
-struct Frames {
-  std::vector<std::string> bins;
-  std::vector<PointCloud> clouds;
-};
-
-/// Three small real frames of three sensors (the tests stay fast; decode/bag-* reads 64-beam
-/// clouds): a KITTI crop (x y z intensity), a nuScenes frame (with rings: a uint16 `ring`
-/// field in the bags) and a RADIATE frame (CSV).
-const Frames& test_frames() {
-  static const Frames frames = [] {
-    Frames f;
-    for (const char* name : {"kitti_fov_crop/000008.bin",
-                             "nuscenes_hdl32/n015-2018-07-24-11-22-45+0800__LIDAR_TOP__1532402927647951.pcd.bin",
-                             "radiate_fog_hdl32/velo_lidar/000018.csv"}) {
-      f.bins.push_back(test::data_path(name));
-      auto c = read_frame(f.bins.back());
-      if (c && std::holds_alternative<PointCloud>(*c)) f.clouds.push_back(std::get<PointCloud>(std::move(c).value()));
-    }
-    return f;
-  }();
-  return frames;
-}
-
-constexpr int64_t kStamp0 = 1317000000LL * 1000000000LL + 123456789;  // nanoseconds kept
-int64_t stamp_of(int i) { return kStamp0 + i * 100000000LL; }
-
-/// The frames as PointCloud2 messages on /points, with a std_msgs/String on /chatter between.
-std::vector<test::BagRecord> records_of(const Frames& f, MessageEncoding e, std::size_t n = 3) {
-  std::vector<test::BagRecord> out;
-  for (std::size_t i = 0; i < n && i < f.clouds.size(); ++i) {
-    const int64_t t = stamp_of(static_cast<int>(i));
-    auto m = test::cloud2_of(f.clouds[i], static_cast<int32_t>(t / 1000000000), t % 1000000000);
-    if (e == MessageEncoding::cdr) {
-      out.push_back({"/points", "sensor_msgs/msg/PointCloud2", t, test::serialize_cdr(m)});
-      out.push_back({"/chatter", "std_msgs/msg/String", t + 1, std::string("\0\1\0\0\3\0\0\0hi\0", 11)});
-    } else {
-      out.push_back({"/points", "sensor_msgs/PointCloud2", t, test::serialize_ros1(m)});
-      out.push_back({"/chatter", "std_msgs/String", t + 1, std::string("\2\0\0\0hi", 6)});
-    }
-  }
-  return out;
-}
-
-std::string write_mcap(const std::string& name, const std::vector<test::BagRecord>& records,
-                       test::McapWriter::Options options) {
-  test::McapWriter w(options);
-  std::map<std::string, uint16_t> channels;
-  for (const auto& r : records)
-    if (!channels.count(r.topic)) channels[r.topic] = w.add_channel(r.topic, r.type);
-  for (const auto& r : records) w.add_message(channels[r.topic], static_cast<uint64_t>(r.time_ns), r.data);
-  const std::string path = test::fixture(name);
-  std::ofstream(path, std::ios::binary) << w.finish();
-  return path;
-}
-
 FrameScore score_of(const PointCloud& cloud, Scorer& scorer) {
   auto image = frame_image(cloud, default_frame_setup());
   EXPECT_TRUE(image.ok());
@@ -466,15 +419,6 @@ TEST(Mcap, TruncatedFileReadsTheMessagesBeforeTheCutAndSaysWhereItStopped) {
   EXPECT_FALSE((*source)->next().has_value());
 }
 
-/// Two frames on /points, and the first again on /points_front: two PointCloud2 topics.
-std::string two_cloud_topics_mcap(const std::string& name) {
-  auto records = records_of(test_frames(), MessageEncoding::cdr, 2);
-  auto second = records.front();
-  second.topic = "/points_front";
-  records.push_back(second);
-  return write_mcap(name, records, {});
-}
-
 TEST(Mcap, SeveralCloudTopicsNeedTopicAndTheErrorListsThem) {
   LIDARQ_REQUIRE_DATA();
   const std::string path = two_cloud_topics_mcap("two.mcap");
@@ -516,20 +460,6 @@ TEST(Rosbag2Sqlite, FramesScoreAsTheirBinsFromTheFolderAndTheDb3) {
 }
 
 
-/// run_<compression>.bag of the three frames, written once per process (ctest runs each test
-/// in its own: a test writes only the bag it reads).
-std::string ros1_fixture(const std::string& compression) {
-  static std::map<std::string, bool> written;
-  const std::string path = test::fixture("run_" + compression + ".bag");
-  if (!written.count(compression)) {
-    auto st = test::write_ros1_bags({{path, compression}},
-                                    records_of(test_frames(), MessageEncoding::ros1));
-    EXPECT_TRUE(st.ok()) << st.error().message;
-    written[compression] = st.ok();
-  }
-  return written[compression] ? path : std::string();
-}
-
 class Ros1Compression : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(Ros1Compression, FramesScoreAsTheirBins) {
@@ -549,20 +479,27 @@ TEST_P(Ros1Compression, FramesScoreAsTheirBins) {
 
 INSTANTIATE_TEST_SUITE_P(Ros1Bag, Ros1Compression, ::testing::Values("none", "bz2", "lz4"));
 
-TEST(Ros1Bag, UnindexedBagIsScanned) {
-  LIDARQ_REQUIRE_DATA();
-  const std::string path = ros1_fixture("lz4");
-  ASSERT_FALSE(path.empty());
-  // A bag that was never closed: index_pos 0 in the bag header and no index section.
+/// The bag as a recorder leaves it when killed: index_pos 0 in the bag header and no index
+/// section; "" when `path` has no index_pos.
+std::string unindexed_copy(const std::string& path, const std::string& name) {
   std::string bytes = read_bytes(path);
   const std::size_t at = bytes.find("index_pos=");
-  ASSERT_NE(at, std::string::npos);
+  if (at == std::string::npos) return {};
   uint64_t index_pos = 0;
   std::memcpy(&index_pos, bytes.data() + at + 10, 8);
   std::memset(bytes.data() + at + 10, 0, 8);
   bytes.resize(index_pos);
-  const std::string open_bag = test::fixture("unindexed.bag");
-  std::ofstream(open_bag, std::ios::binary) << bytes;
+  const std::string out = test::fixture(name);
+  std::ofstream(out, std::ios::binary) << bytes;
+  return out;
+}
+
+TEST(Ros1Bag, UnindexedBagIsScanned) {
+  LIDARQ_REQUIRE_DATA();
+  const std::string path = ros1_fixture("lz4");
+  ASSERT_FALSE(path.empty());
+  const std::string open_bag = unindexed_copy(path, "unindexed.bag");
+  ASSERT_FALSE(open_bag.empty());
   expect_frames_are_the_bins(open_bag, "ros1-bag");
   auto source = open_frame_source(open_bag, default_frame_setup());
   ASSERT_TRUE(source.ok());
@@ -622,6 +559,153 @@ TEST(Ros1Bag, TruncatedBagReadsTheMessagesBeforeTheCutAndSaysWhereItStopped) {
   EXPECT_NE(stopped->find("topic /points: message 2: truncated: the record at byte"), std::string::npos) << *stopped;
   EXPECT_NE(stopped->find("truncated"), std::string::npos) << *stopped;
   EXPECT_TRUE((*source)->last_error()->fatal);
+}
+
+// ---------------------------------------------------------------- split bags and skip_to
+
+TEST(Rosbag2Split, AFolderOfSeveralFilesIsOneSourceNumberedAcrossThem) {
+  LIDARQ_REQUIRE_DATA();
+  // Frames 0 and 1 (and their /chatter messages) in run_0, frame 2 in run_1.
+  for (const char* storage : {"sqlite3", "mcap"}) {
+    const auto e = MessageEncoding::cdr;
+    const std::string dir = test::split_rosbag2(std::string("split_") + storage, storage,
+                                                records_of(test_frames(), e), 4);
+    ASSERT_FALSE(dir.empty());
+    expect_frames_are_the_bins(dir, storage == std::string("mcap") ? "mcap" : "rosbag2-sqlite");
+    auto source = open_frame_source(dir, default_frame_setup());
+    ASSERT_TRUE(source.ok()) << source.error().message;
+    auto summary = (*source)->summary_json();
+    ASSERT_TRUE(summary.ok());
+    EXPECT_NE(summary->find(R"("topic": "/points", "type": "sensor_msgs/msg/PointCloud2", "messages": 3, "start_ns": 1317000000123456789)"),
+              std::string::npos) << "the files' counts and times summed: " << *summary;
+    const std::string ext = storage == std::string("mcap") ? ".mcap" : ".db3";
+    EXPECT_NE(summary->find(R"("files": ["run_0)" + ext + R"(", "run_1)" + ext + "\"]"), std::string::npos)
+        << *summary;
+  }
+}
+
+TEST(Rosbag2Split, AMissingFileIsAnErrorNamingIt) {
+  LIDARQ_REQUIRE_DATA();
+  const std::string dir = test::split_rosbag2("split_missing", "sqlite3",
+                                              records_of(test_frames(), MessageEncoding::cdr), 4);
+  ASSERT_FALSE(dir.empty());
+  fs::remove(fs::path(dir) / "run_1.db3");
+  auto source = open_frame_source(dir, default_frame_setup());
+  ASSERT_FALSE(source.ok());
+  EXPECT_NE(source.error().message.find("run_1.db3"), std::string::npos) << source.error().message;
+}
+
+/// skip_to(k) on a fresh source of `path` lands where reading through does: frame k, the same
+/// points and record; skip_to(n) ends the source, skip_to(n + 1) is past its end.
+void expect_skip_lands_as_reading_through(const std::string& path) {
+  SCOPED_TRACE(path);
+  std::vector<SourceFrame> through;
+  {
+    auto source = open_frame_source(path, default_frame_setup());
+    ASSERT_TRUE(source.ok()) << source.error().message;
+    while (auto f = (*source)->next()) {
+      ASSERT_TRUE(f->ok()) << f->error().message;
+      through.push_back(std::move(**f));
+    }
+  }
+  ASSERT_EQ(through.size(), 3u);
+  for (std::size_t k = 0; k <= through.size() + 1; ++k) {
+    SCOPED_TRACE(k);
+    auto source = open_frame_source(path, default_frame_setup());
+    ASSERT_TRUE(source.ok());
+    auto skipped = (*source)->skip_to(static_cast<int64_t>(k));
+    if (k > through.size()) {
+      ASSERT_FALSE(skipped.ok());
+      EXPECT_NE(skipped.error().message.find("frame 4 is past the end (the source has 3 frames)"),
+                std::string::npos) << skipped.error().message;
+      continue;
+    }
+    ASSERT_TRUE(skipped.ok()) << skipped.error().message;
+    auto f = (*source)->next();
+    if (k == through.size()) {
+      EXPECT_FALSE(f.has_value());
+      continue;
+    }
+    ASSERT_TRUE(f && f->ok());
+    EXPECT_EQ((*f)->frame_index, static_cast<int64_t>(k));
+    EXPECT_EQ((*f)->record_fields, through[k].record_fields);
+    EXPECT_EQ(std::get<PointCloud>((*f)->frame).x, std::get<PointCloud>(through[k].frame).x);
+    auto after = (*source)->next();  // and reading goes on from there
+    EXPECT_EQ(after.has_value(), k + 1 < through.size());
+  }
+}
+
+TEST(BagSkip, LandsWhereReadingThroughDoesInEveryContainerWithAndWithoutIndex) {
+  LIDARQ_REQUIRE_DATA();
+  const auto cdr = records_of(test_frames(), MessageEncoding::cdr);
+  // Three messages a chunk: chunks of two frames, which a skip of one must open.
+  expect_skip_lands_as_reading_through(write_mcap("skip_indexed.mcap", cdr, {.messages_per_chunk = 3}));
+  expect_skip_lands_as_reading_through(
+      write_mcap("skip_no_summary.mcap", cdr, {.compression = "lz4", .summary = false}));
+  expect_skip_lands_as_reading_through(
+      write_mcap("skip_plain.mcap", cdr, {.chunked = false, .compression = "", .summary = false}));
+  const std::string bag = ros1_fixture("lz4");
+  ASSERT_FALSE(bag.empty());
+  expect_skip_lands_as_reading_through(bag);
+  expect_skip_lands_as_reading_through(unindexed_copy(bag, "skip_unindexed.bag"));
+  const std::string db = test::fixture("skip.db3");
+  ASSERT_TRUE(test::write_rosbag2_sqlite(db, cdr).ok());
+  expect_skip_lands_as_reading_through(db);
+  for (const char* storage : {"sqlite3", "mcap"})
+    expect_skip_lands_as_reading_through(
+        test::split_rosbag2(std::string("skip_split_") + storage, storage, cdr, 4));
+}
+
+/// The byte offset of the first MCAP record of opcode `op` (the records walked from the magic).
+std::size_t first_mcap_record(const std::string& bytes, uint8_t op) {
+  std::size_t at = 8;
+  while (at + 9 <= bytes.size()) {
+    uint64_t len = 0;
+    std::memcpy(&len, bytes.data() + at + 1, 8);
+    if (static_cast<uint8_t>(bytes[at]) == op) return at;
+    at += 9 + len;
+  }
+  return std::string::npos;
+}
+
+TEST(BagSkip, AnIndexPassesTheChunksBeforeTheFrameUnread) {
+  LIDARQ_REQUIRE_DATA();
+  // The chunks a seek passes are spoilt: reading from the front stumbles on them, skip_to does
+  // not, so it did not read them.
+  std::string path = write_mcap("skip_spoilt.mcap", records_of(test_frames(), MessageEncoding::cdr),
+                                {.compression = "", .messages_per_chunk = 2});
+  std::string bytes = read_bytes(path);
+  const std::size_t chunk = first_mcap_record(bytes, 0x06);
+  ASSERT_NE(chunk, std::string::npos);
+  bytes[chunk + 4000] ^= 0x40;  // the first frame's points: the chunk's CRC fails
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+
+  const std::string good = ros1_fixture("bz2");
+  ASSERT_FALSE(good.empty());
+  std::string bag = read_bytes(good);
+  std::size_t second = bag.find("compression=bz2");
+  second = bag.find("compression=bz2", second + 1);  // the chunk of frame 1
+  ASSERT_NE(second, std::string::npos);
+  for (int k = 0; k < 64; ++k) bag[second + 200 + k] = static_cast<char>(k * 37);
+  const std::string spoilt_bag = test::fixture("skip_spoilt.bag");
+  std::ofstream(spoilt_bag, std::ios::binary) << bag;
+
+  for (const auto& [file, k] : {std::pair{path, 1}, std::pair{spoilt_bag, 2}}) {
+    SCOPED_TRACE(file);
+    auto front = open_frame_source(file, default_frame_setup());
+    ASSERT_TRUE(front.ok());
+    bool stumbled = false;
+    while (auto f = (*front)->next()) stumbled = stumbled || !f->ok();
+    EXPECT_TRUE(stumbled) << "the spoilt chunk is an error when read";
+    auto source = open_frame_source(file, default_frame_setup());
+    ASSERT_TRUE(source.ok());
+    ASSERT_TRUE((*source)->skip_to(k).ok());
+    auto f = (*source)->next();
+    ASSERT_TRUE(f && f->ok()) << (f ? f->error().message : "end");
+    EXPECT_EQ((*f)->frame_index, k);
+    EXPECT_NE((*f)->record_fields.find(std::to_string(stamp_of(k))), std::string::npos)
+        << (*f)->record_fields;
+  }
 }
 
 TEST(Info, ListsTopicsTypesCountsAndTimeRange) {

@@ -70,12 +70,7 @@ class BagFrameSource final : public FrameSource {
     if (!msg) {
       const bool fatal = reader_->fatal();
       if (fatal) done_ = true;
-      std::string fields = topic_fields();
-      if (fatal) {
-        fields.pop_back();
-        fields += fmt::format(", \"stopped_at_byte\": {}}}", reader_->position());
-      }
-      return error(msg.error(), fatal, std::move(fields));
+      return error(msg.error(), fatal, fatal ? stopped_fields() : topic_fields());
     }
     if (!msg->has_value()) {
       done_ = true;
@@ -98,6 +93,22 @@ class BagFrameSource final : public FrameSource {
 
   const std::optional<SourceError>& last_error() const override { return error_; }
   std::string kind() const override { return reader_->kind(); }
+
+  Status skip_to(int64_t index) override {
+    if (!done_ && index > index_) {
+      // The reader passes the messages undecoded, whole chunks at a time where it has an index.
+      auto skipped = reader_->skip(index - index_);
+      if (!skipped) {
+        done_ = true;
+        return error(skipped.error(), true, stopped_fields()).error();
+      }
+      index_ += *skipped;
+    }
+    if (index_ < index || done_)
+      return fail(Errc::invalid_argument,
+                  fmt::format("frame {} is past the end (the source has {} frames)", index, index_));
+    return {};
+  }
 
   Result<std::string> summary_json() override {
     std::string topics;
@@ -127,6 +138,11 @@ class BagFrameSource final : public FrameSource {
  private:
   std::string topic_fields() const {
     return fmt::format(R"({{"topic": {}}})", json_string(topic_.name));
+  }
+  /// After a fatal error: the topic and where the file stopped.
+  std::string stopped_fields() const {
+    return fmt::format(R"({{"topic": {}, "stopped_at_byte": {}}})", json_string(topic_.name),
+                       reader_->position());
   }
 
   Result<SourceFrame> error(const Error& e, bool fatal, std::string fields,

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -100,12 +101,50 @@ class MessageReader {
   /// The next message of the topic; nullopt at the end. An Error is a chunk or record that
   /// could not be read: fatal() says whether reading can go on after it.
   virtual Result<std::optional<BagMessage>> next() = 0;
+  /// Passes up to n messages of the topic without handing them out (FrameSource::skip_to):
+  /// how many it passed, fewer at the end. A reader with an index passes whole chunks by their
+  /// counts, unread; this default reads the messages (an unreadable chunk is passed, a fatal
+  /// error returned).
+  virtual Result<int64_t> skip(int64_t n) {
+    return skip_chunks(n, [] { return std::optional<int64_t>(); }, [] { return Status{}; });
+  }
   virtual bool fatal() const = 0;
   /// Where reading stopped after a fatal error (a byte offset), for the record.
   virtual uint64_t position() const = 0;
   /// Format-specific members of `lidarq info` ("indexed", "chunks", "compression", ...), as
   /// JSON members without braces; "" for none.
   virtual std::string summary_members() { return {}; }
+
+ protected:
+  /// skip() for a reader with an index: while the reader stands before a chunk whose count of
+  /// the topic's messages `counted()` knows and no more than are left to pass, `pass()` moves
+  /// past that chunk unread; the other messages are read and dropped.
+  Result<int64_t> skip_chunks(int64_t n, const std::function<std::optional<int64_t>()>& counted,
+                              const std::function<Status()>& pass) {
+    int64_t done = 0;
+    while (done < n) {
+      if (auto k = counted(); k && *k <= n - done) {
+        LIDARQ_TRY(pass());
+        done += *k;
+        continue;
+      }
+      auto more = drop_next();
+      if (!more) return more.error();
+      if (!*more) break;
+      ++done;
+    }
+    return done;
+  }
+
+  /// Reads the next message and drops it: false at the end. An unreadable chunk is passed
+  /// over; a fatal error is returned.
+  Result<bool> drop_next() {
+    while (true) {
+      auto m = next();
+      if (m) return m->has_value();
+      if (fatal()) return m.error();
+    }
+  }
 };
 
 /// Frames of the PointCloud2 topic `options.topic` (empty: the only one) of `reader`; errors at

@@ -26,6 +26,7 @@ enum Op : uint8_t {
   kChannel = 0x04,
   kMessage = 0x05,
   kChunk = 0x06,
+  kMessageIndex = 0x07,
   kChunkIndex = 0x08,
   kStatistics = 0x0B,
   kDataEnd = 0x0F,
@@ -59,6 +60,7 @@ class McapReader final : public MessageReader {
       channels_.clear();
       stats_.clear();
       chunk_channels_.clear();
+      chunk_message_indexes_.clear();
       scan();
     }
     return {};
@@ -142,6 +144,25 @@ class McapReader final : public MessageReader {
     }
   }
 
+  Result<int64_t> skip(int64_t n) override {
+    // Between chunks, with a summary: a chunk is passed unread, by its message indexes' counts.
+    return skip_chunks(
+        n,
+        [&]() -> std::optional<int64_t> {
+          if (!summary_ || chunk_off_ < chunk_.size() || done_reading_) return std::nullopt;
+          pass_to_messages();
+          if (pos_ >= file_.size()) return std::nullopt;
+          return selected_in_chunk(pos_);
+        },
+        [&]() -> Status {
+          uint8_t op = 0;
+          uint64_t len = 0;
+          if (auto st = record_head(pos_, op, len); !st) return fatal_error(st.error(), pos_);
+          pos_ += 9 + len;
+          return {};
+        });
+  }
+
   bool fatal() const override { return fatal_; }
   uint64_t position() const override { return pos_; }
 
@@ -166,6 +187,38 @@ class McapReader final : public MessageReader {
       return fail(Errc::parse, fmt::format("truncated: the record at byte {} ({} bytes) ends past "
                                            "the end of the file ({} bytes)", at, len, file_.size()));
     return {};
+  }
+
+  /// With a summary (which defines every schema and channel): moves past the records that
+  /// hold no message (header, definitions, message indexes, attachments, ...) to the next chunk,
+  /// message or end of the data.
+  void pass_to_messages() {
+    uint8_t op = 0;
+    uint64_t len = 0;
+    while (pos_ < file_.size() && record_head(pos_, op, len) && op != kMessage && op != kChunk &&
+           op != kDataEnd && op != kFooter)
+      pos_ += 9 + len;
+  }
+
+  /// The messages of the selected channels in the chunk at `offset`: each channel's message
+  /// index (after the chunk) holds 16 bytes per message. nullopt when the summary does not
+  /// index the chunk or an index cannot be read.
+  std::optional<int64_t> selected_in_chunk(uint64_t offset) {
+    auto it = chunk_message_indexes_.find(offset);
+    if (it == chunk_message_indexes_.end()) return std::nullopt;
+    int64_t k = 0;
+    for (const auto& [ch, at] : it->second) {
+      if (!selected_.count(ch)) continue;
+      if (!file_.read_at(at, 9 + 2 + 4, head_)) return std::nullopt;
+      ByteCursor c(head_);
+      const uint8_t op = c.u8();
+      c.u64();  // record length
+      const uint16_t channel = c.u16();
+      const uint32_t bytes = c.u32();
+      if (op != kMessageIndex || channel != ch) return std::nullopt;
+      k += bytes / 16;
+    }
+    return k;
   }
 
   Error fatal_error(const Error& e, uint64_t at) {
@@ -317,12 +370,16 @@ class McapReader final : public MessageReader {
     const std::string_view method = string_field(r);
     if (!r.ok()) return false;
     compressions_.insert(method.empty() ? "none" : std::string(method));
+    // Message indexes are optional: a chunk without them is not known to lack any channel.
+    if (m.left() == 0) return true;
     auto& channels = chunk_channels_[offset];
+    auto& indexes = chunk_message_indexes_[offset];
     while (m.left() > 0) {
       const uint16_t ch = m.u16();
-      m.u64();
+      const uint64_t at = m.u64();
       if (!m.ok()) return false;
       channels.insert(ch);
+      indexes[ch] = at;
       stats_[ch].widen(t0, t1);
     }
     return true;
@@ -382,6 +439,7 @@ class McapReader final : public MessageReader {
   std::map<uint16_t, Channel> channels_;
   std::map<uint16_t, MessageStats> stats_;
   std::map<uint64_t, std::set<uint16_t>> chunk_channels_;
+  std::map<uint64_t, std::map<uint16_t, uint64_t>> chunk_message_indexes_;  // chunk -> channel -> at
   std::set<std::string> compressions_;
   int64_t chunk_count_ = 0;
 

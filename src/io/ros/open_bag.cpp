@@ -11,6 +11,7 @@
 #include "io/ros/mcap.hpp"
 #include "io/ros/ros1_bag.hpp"
 #include "io/ros/rosbag2_sqlite.hpp"
+#include "io/ros/split_bag.hpp"
 
 namespace lidarq::ros {
 
@@ -33,6 +34,19 @@ Result<std::unique_ptr<MessageReader>> open_reader(const std::string& path) {
   return fail(Errc::parse, "not a ROS 1 bag, an MCAP file or a rosbag2 SQLite database");
 }
 
+/// A rosbag2 folder of several storage files: one source, its frames numbered across them.
+Result<std::unique_ptr<FrameSource>> open_split(const std::string& dir,
+                                                const std::vector<std::string>& files,
+                                                const BagOptions& options) {
+  std::vector<std::pair<std::string, std::unique_ptr<MessageReader>>> readers;
+  for (const auto& f : files) {
+    auto reader = open_reader(f);
+    if (!reader) return reader.error().with_context(f);
+    readers.emplace_back(f, std::move(reader).value());
+  }
+  return make_bag_source(split_bag_reader(std::move(readers)), dir, options);
+}
+
 }  // namespace
 
 std::optional<Result<std::unique_ptr<FrameSource>>> open_bag_source(const std::string& path,
@@ -44,12 +58,7 @@ std::optional<Result<std::unique_ptr<FrameSource>>> open_bag_source(const std::s
       return std::nullopt;
     auto files = rosbag2_files(path);
     if (!files) return Result<std::unique_ptr<FrameSource>>(files.error().with_context(path));
-    if (files->size() > 1)
-      return Result<std::unique_ptr<FrameSource>>(
-          fail(Errc::unsupported,
-               fmt::format("the bag is split into {} files; read each of them ({} first)",
-                           files->size(), quote_bytes(files->front())))
-              .with_context(path));
+    if (files->size() > 1) return open_split(path, *files, options);
     file = files->front();
   } else if (!named_as_bag(path)) {
     return std::nullopt;

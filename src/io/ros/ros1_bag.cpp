@@ -152,6 +152,24 @@ class Ros1Reader final : public MessageReader {
     }
   }
 
+  Result<int64_t> skip(int64_t n) override {
+    // Between chunks, with the index: a chunk is passed unread, by its count.
+    return skip_chunks(
+        n,
+        [&]() -> std::optional<int64_t> {
+          if (!indexed_ || chunk_off_ < chunk_.size()) return std::nullopt;
+          pass_to_messages();
+          if (pos_ >= data_end_) return std::nullopt;
+          return selected_in_chunk(pos_);
+        },
+        [&]() -> Status {
+          Record r;
+          if (auto st = read_top(pos_, r); !st) return fatal_error(st.error(), pos_);
+          pos_ = r.end;
+          return {};
+        });
+  }
+
   bool fatal() const override { return fatal_; }
   uint64_t position() const override { return pos_; }
 
@@ -186,6 +204,27 @@ class Ros1Reader final : public MessageReader {
       return fail(Errc::parse, fmt::format("truncated: the record at byte {} ends past the end "
                                            "of the file ({} bytes)", pos, file_.size()));
     return {};
+  }
+
+  /// With the index (which lists every connection): moves past the index data and connection
+  /// records, to the next chunk or message.
+  void pass_to_messages() {
+    Record r;
+    while (pos_ < data_end_ && read_top(pos_, r)) {
+      auto h = HeaderFields::parse(r.header);
+      if (!h || (h->op() != kIndexData && h->op() != kConnection)) return;
+      pos_ = r.end;
+    }
+  }
+
+  /// The messages of the selected topic in the chunk at `offset`, by the index.
+  std::optional<int64_t> selected_in_chunk(uint64_t offset) const {
+    auto it = chunk_counts_.find(offset);
+    if (it == chunk_counts_.end()) return std::nullopt;
+    int64_t k = 0;
+    for (const auto& [conn, count] : it->second)
+      if (selected_.count(conn)) k += count;
+    return k;
   }
 
   Error fatal_error(const Error& e, uint64_t at) {
@@ -237,6 +276,7 @@ class Ros1Reader final : public MessageReader {
           const uint32_t n = c.u32();
           if (!c.ok()) return false;
           conns.insert(conn);
+          chunk_counts_[*chunk_pos][conn] += n;
           stats_[conn].add(n, t0, t1);
         }
         ++chunk_count_;
@@ -349,6 +389,7 @@ class Ros1Reader final : public MessageReader {
   std::map<uint32_t, TopicDef> conns_;
   std::map<uint32_t, MessageStats> stats_;
   std::map<uint64_t, std::set<uint32_t>> chunk_conns_;
+  std::map<uint64_t, std::map<uint32_t, int64_t>> chunk_counts_;  // chunk -> conn -> messages
   std::set<std::string> compressions_;
   int64_t chunk_count_ = 0;
 

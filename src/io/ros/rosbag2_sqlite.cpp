@@ -70,16 +70,20 @@ class SqliteReader final : public MessageReader {
         return fail(Errc::unsupported,
                     fmt::format("topic {} has serialization format '{}' (lidarq reads cdr)",
                                 quote_bytes(name), quote_bytes(format)));
-    // Insertion (rowid) order, which is receive order: ORDER BY timestamp would sort the
-    // whole table first, in memory or temp files, for a 10 GB bag.
-    auto stmt = prepare("SELECT timestamp, data FROM messages WHERE topic_id = ? ORDER BY id");
-    if (!stmt) return stmt.error();
-    int64_t id = -1;
+    topic_id_ = -1;
     for (const auto& [name, i] : ids_)
-      if (name == topic.name) id = i;
-    sqlite3_bind_int64(stmt->get(), 1, id);
-    messages_ = std::move(stmt).value();
-    return {};
+      if (name == topic.name) topic_id_ = i;
+    topic_messages_ = topic.messages;
+    return query(0);
+  }
+
+  Result<int64_t> skip(int64_t n) override {
+    // From the front, SQLite's OFFSET passes the rows without reading their data.
+    if (rows_ > 0 || !messages_ || n <= 0) return MessageReader::skip(n);
+    const int64_t k = std::min(n, topic_messages_);
+    LIDARQ_TRY(query(k));
+    rows_ = k;
+    return k;
   }
 
   Result<std::optional<BagMessage>> next() override {
@@ -108,6 +112,19 @@ class SqliteReader final : public MessageReader {
   uint64_t position() const override { return static_cast<uint64_t>(rows_); }
 
  private:
+  /// The topic's messages from the `offset`-th on. Insertion (rowid) order, which is receive
+  /// order: ORDER BY timestamp would sort the whole table first, in memory or temp files, for
+  /// a 10 GB bag.
+  Status query(int64_t offset) {
+    auto stmt = prepare(
+        "SELECT timestamp, data FROM messages WHERE topic_id = ? ORDER BY id LIMIT -1 OFFSET ?");
+    if (!stmt) return stmt.error();
+    sqlite3_bind_int64(stmt->get(), 1, topic_id_);
+    sqlite3_bind_int64(stmt->get(), 2, offset);
+    messages_ = std::move(stmt).value();
+    return {};
+  }
+
   Result<Stmt> prepare(const char* sql) {
     sqlite3_stmt* s = nullptr;
     if (sqlite3_prepare_v2(db_.get(), sql, -1, &s, nullptr) != SQLITE_OK) {
@@ -124,6 +141,7 @@ class SqliteReader final : public MessageReader {
   std::vector<std::pair<std::string, int64_t>> ids_;
   std::vector<std::pair<std::string, std::string>> formats_;
   Stmt messages_;
+  int64_t topic_id_ = -1, topic_messages_ = 0;
   int64_t rows_ = 0;
   bool fatal_ = false;
 };

@@ -1,0 +1,105 @@
+// The bag tests' recordings (bag_fixtures.hpp).
+
+#include "support/bag_fixtures.hpp"
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <variant>
+
+#include <gtest/gtest.h>
+
+#include "lidarq/io.hpp"
+#include "support/test_env.hpp"
+
+namespace lidarq::test {
+
+const Frames& test_frames() {
+  static const Frames frames = [] {
+    Frames f;
+    for (const char* name : {"kitti_fov_crop/000008.bin",
+                             "nuscenes_hdl32/n015-2018-07-24-11-22-45+0800__LIDAR_TOP__1532402927647951.pcd.bin",
+                             "radiate_fog_hdl32/velo_lidar/000018.csv"}) {
+      f.bins.push_back(data_path(name));
+      auto c = read_frame(f.bins.back());
+      if (c && std::holds_alternative<PointCloud>(*c)) f.clouds.push_back(std::get<PointCloud>(std::move(c).value()));
+    }
+    return f;
+  }();
+  return frames;
+}
+
+std::vector<BagRecord> records_of(const Frames& f, ros::MessageEncoding e, std::size_t n) {
+  std::vector<BagRecord> out;
+  for (std::size_t i = 0; i < n && i < f.clouds.size(); ++i) {
+    const int64_t t = stamp_of(static_cast<int>(i));
+    auto m = cloud2_of(f.clouds[i], static_cast<int32_t>(t / 1000000000), t % 1000000000);
+    if (e == ros::MessageEncoding::cdr) {
+      out.push_back({"/points", "sensor_msgs/msg/PointCloud2", t, serialize_cdr(m)});
+      out.push_back({"/chatter", "std_msgs/msg/String", t + 1, std::string("\0\1\0\0\3\0\0\0hi\0", 11)});
+    } else {
+      out.push_back({"/points", "sensor_msgs/PointCloud2", t, serialize_ros1(m)});
+      out.push_back({"/chatter", "std_msgs/String", t + 1, std::string("\2\0\0\0hi", 6)});
+    }
+  }
+  return out;
+}
+
+std::string write_mcap(const std::string& name, const std::vector<BagRecord>& records,
+                       McapWriter::Options options) {
+  McapWriter w(options);
+  std::map<std::string, uint16_t> channels;
+  for (const auto& r : records)
+    if (!channels.count(r.topic)) channels[r.topic] = w.add_channel(r.topic, r.type);
+  for (const auto& r : records) w.add_message(channels[r.topic], static_cast<uint64_t>(r.time_ns), r.data);
+  const std::string path = fixture(name);
+  std::ofstream(path, std::ios::binary) << w.finish();
+  return path;
+}
+
+std::string two_cloud_topics_mcap(const std::string& name) {
+  auto records = records_of(test_frames(), ros::MessageEncoding::cdr, 2);
+  auto second = records.front();
+  second.topic = "/points_front";
+  records.push_back(second);
+  return write_mcap(name, records, {});
+}
+
+std::string ros1_fixture(const std::string& compression) {
+  static std::map<std::string, bool> written;
+  const std::string path = fixture("run_" + compression + ".bag");
+  if (!written.count(compression)) {
+    auto st = write_ros1_bags({{path, compression}},
+                                    records_of(test_frames(), ros::MessageEncoding::ros1));
+    EXPECT_TRUE(st.ok()) << st.error().message;
+    written[compression] = st.ok();
+  }
+  return written[compression] ? path : std::string();
+}
+
+std::string split_rosbag2(const std::string& name, const std::string& storage,
+                          const std::vector<BagRecord>& records, std::size_t split) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(temp_dir()) / name;
+  fs::create_directories(dir);
+  const std::vector<BagRecord> parts[2] = {
+      {records.begin(), records.begin() + static_cast<std::ptrdiff_t>(split)},
+      {records.begin() + static_cast<std::ptrdiff_t>(split), records.end()}};
+  const std::string ext = storage == "mcap" ? ".mcap" : ".db3";
+  for (int i = 0; i < 2; ++i) {
+    const std::string file = "run_" + std::to_string(i) + ext;
+    if (storage == "mcap") {
+      write_mcap((fs::path(name) / file).string(), parts[i], {});
+    } else if (!write_rosbag2_sqlite((dir / file).string(), parts[i])) {
+      return {};
+    }
+  }
+  // rosbag2's metadata.yaml (version 5), as `ros2 bag record --max-bag-size` leaves it.
+  std::ofstream meta(dir / "metadata.yaml", std::ios::trunc);
+  meta << "rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: "
+       << (storage == "mcap" ? "mcap" : "sqlite3") << "\n  relative_file_paths:\n    - run_0"
+       << ext << "\n    - run_1" << ext << "\n  message_count: " << records.size() << "\n";
+  return meta ? dir.string() : std::string();
+}
+
+}  // namespace lidarq::test
