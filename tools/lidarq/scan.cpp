@@ -20,6 +20,7 @@
 #include "scan_journal.hpp"
 #include "scan_prefetch.hpp"
 #include "scan_progress.hpp"
+#include "scan_resume.hpp"
 #include "scan_record.hpp"
 #include "scan_shard.hpp"
 #include "scan_report.hpp"
@@ -228,18 +229,12 @@ int run_scan(ScanOptions& o) {
   if (!opened) return opened.error().code == Errc::invalid_argument ? usage_error(opened.error().message)
                                                                      : fail_run(opened.error());
   ScanJournal journal = std::move(opened).value();
-  // Done: plain files by source, frames of a capture or bag by source and frame_index.
-  std::set<std::string> done;
-  std::set<std::pair<std::string, int64_t>> done_frames;
-  for (const auto& r : records) {
-    if (r.contains("frame_index") && r["frame_index"].is_number_integer())
-      done_frames.emplace(r.value("source", ""), r["frame_index"].get<int64_t>());
-    else
-      done.insert(r.value("source", ""));
-  }
+  // Done: plain files by source, frames of a capture or bag by source, topic and frame_index.
+  DoneFrames finished;
+  for (const auto& r : records) finished.add(r);
   std::vector<ScanInput> todo;
   for (const auto& s : plan.sequence)
-    if (is_container_file(s.path) || !done.count(s.path)) todo.push_back(s);
+    if (is_container_file(s.path) || !finished.has_file(s.path)) todo.push_back(s);
   if (o.resume)
     std::cerr << fmt::format("lidarq: scan: resuming {}: {} frames done, {} to go\n", o.output,
                              plan.sequence.size() - todo.size(), todo.size());
@@ -298,8 +293,10 @@ int run_scan(ScanOptions& o) {
         while (!flight.empty())
           if (auto ok = retire(); !ok) return fail_run(ok.error());
         Status appended;
-        for_each_frame(next->input->path, plan.setup, plan.sources, 0, [&](InputFrame& f) {
-          if (done_frames.count({next->input->path, f.frame_index})) return g_signal == 0;
+        const std::string& path = next->input->path;
+        const int64_t first = finished.first_to_read(path, plan.sources.bag.topic);
+        for_each_frame(path, plan.setup, plan.sources, first, [&](InputFrame& f) {
+          if (finished.has_frame(path, f.record_fields, f.frame_index)) return g_signal == 0;
           Prefetched p{next->input, std::move(f.image)};
           const auto t = Clock::now();
           auto body = score_frame_now(p, plan, scorer, o.cells);

@@ -35,6 +35,7 @@ struct Options {
   double rate_hz = 10.0;
   int port = 0;      // captures: --port
   std::string meta;  // captures: --meta
+  std::string topic;  // bags: --topic
   cli::SetupCli setup;  // the frame options, as `lidarq scan` takes them
   std::string backend = "auto";
   std::string fallback = "cpu";
@@ -46,6 +47,11 @@ struct Options {
 };
 
 double ms(std::chrono::nanoseconds d) { return std::chrono::duration<double, std::milli>(d).count(); }
+
+// When a frame recorded at `t` is due on the replay clock, in seconds after the first frame
+// (recorded at t0): the recording's own spacing (a bag's header stamps, a capture's sensor
+// time, a timestamp file), divided by --speed.
+double due_s(double t, double t0, double speed) { return (t - t0) / speed; }
 
 std::string score_text(const MonitorReport& r) {
   if (r.score) return fmt::format("{:.4f}", *r.score);
@@ -79,8 +85,10 @@ struct Stats {
 
 class Printer {
  public:
-  Printer(const std::vector<replay::TimedFrame>& frames, bool verbose)
-      : frames_(frames), verbose_(verbose) {}
+  // `paced`: the replay follows the recording's clock at `speed`, and --verbose says when each
+  // frame was due.
+  Printer(const std::vector<replay::TimedFrame>& frames, bool verbose, bool paced, double speed)
+      : frames_(frames), verbose_(verbose), paced_(paced), speed_(speed) {}
   void submitted(std::size_t frame_index) { index_of_sequence_.push_back(frame_index); }
   void print(const MonitorReport& r) {
     stats_.add(r);
@@ -89,11 +97,13 @@ class Printer {
     warnings_.note(f.name, r.warnings);
     if (verbose_)
       std::cout << fmt::format(
-          "frame {} t={:.3f} score={} state={} backend={} latency_ms={:.2f} scoring_ms={:.2f} "
+          "frame {} t={:.3f}{} score={} state={} backend={} latency_ms={:.2f} scoring_ms={:.2f} "
           "projection_ms={:.2f}{}\n",
-          quote_bytes(f.name), r.timestamp, score_text(r), to_string(r.state),
-          r.backend ? to_string(*r.backend) : "none", ms(r.latency), ms(r.scoring), ms(r.projection),
-          level_text(r));
+          quote_bytes(f.name), r.timestamp,
+          paced_ ? fmt::format(" due_s={:.3f}", due_s(f.timestamp, frames_.front().timestamp, speed_))
+                 : "",
+          score_text(r), to_string(r.state), r.backend ? to_string(*r.backend) : "none",
+          ms(r.latency), ms(r.scoring), ms(r.projection), level_text(r));
     if (r.state_changed)
       std::cout << fmt::format("state {} -> {} at frame {} t={:.3f} score={}{}{}\n",
                                to_string(r.previous), to_string(r.state), quote_bytes(f.name),
@@ -106,6 +116,8 @@ class Printer {
  private:
   const std::vector<replay::TimedFrame>& frames_;
   bool verbose_;
+  bool paced_;
+  double speed_;
   std::vector<std::size_t> index_of_sequence_;
   Stats stats_;
   cli::WarningLog warnings_{kName};  // one stderr line per kind per run
@@ -169,6 +181,7 @@ int run(CLI::App& app, Options& o) {
     SourceOptions so;
     so.capture.port = o.port;
     so.capture.meta = o.meta;
+    so.bag.topic = o.topic;
     if (auto it = o.setup.values.find("sensor"); it != o.setup.values.end()) so.capture.sensor = it->second;
     auto opened = open_frame_source(o.dir, setup, so);
     if (!opened) {
@@ -192,7 +205,7 @@ int run(CLI::App& app, Options& o) {
   const BackendChoice choice = mon.backend_choice();
   std::cerr << fmt::format("{}: backend {} ({})\n", kName, to_string(choice.backend),
                            choice.reason);
-  Printer printer(*frames, o.verbose);
+  Printer printer(*frames, o.verbose, !o.fast, o.speed);
   auto drain = [&] {
     while (auto r = mon.poll()) printer.print(*r);
   };
@@ -241,7 +254,7 @@ int run(CLI::App& app, Options& o) {
     if (!o.fast) {
       // Sleep until the frame's time on the replay clock, printing reports as they come.
       const auto due = wall0 + std::chrono::duration_cast<Clock::duration>(
-                                   std::chrono::duration<double>((f.timestamp - *t0) / o.speed));
+                                   std::chrono::duration<double>(due_s(f.timestamp, *t0, o.speed)));
       while (Clock::now() < due)
         if (auto r = mon.wait_for(due - Clock::now())) printer.print(*r);
     }
@@ -290,10 +303,15 @@ int main(int argc, char** argv) {
       "Frame options as `lidarq scan` takes them, --config included (the output of `lidarq "
       "calibrate --out` replays): command line > --config FILE > --sensor preset > the "
       "default, the hdl64 preset with rows from elevation. A RADIATE drive: --sensor hdl32.");
-  app.add_option("DIR", o.dir, "The recorded frames: a directory, or a capture (.pcap, .pcapng)")
+  app.add_option("DIR", o.dir,
+                 "The recorded frames: a directory, a capture (.pcap, .pcapng) or a ROS bag "
+                 "(.bag, .mcap, .db3, a rosbag2 folder; replayed by its header stamps)")
       ->required();
   app.add_option("--port", o.port, "Captures: the sensor's UDP port (default: the vendor's)");
   app.add_option("--meta", o.meta, "Captures: the Ouster metadata JSON (default: NAME.json beside it)");
+  app.add_option("--topic", o.topic,
+                 "Bags: the PointCloud2 topic (default: the only one; with several, the error "
+                 "lists them)");
   app.add_option("--ext", o.ext,
                  "Replay only files with this extension (default: .bin .csv .npy .pcd .ply)");
   app.add_option("--timestamps", o.timestamps,
