@@ -3,11 +3,15 @@
 // every message decoded into a PointCloud. The rate is in frames per second; the target
 // is 50x the recorded 10 Hz, 500 frames/s. Self-registering (no edit to main.cpp): the bags are
 // written to a temp folder on the case's first run, by the tests' spec-following writers (ROS 1
-// bags by python3-rosbag, skipped where it is not installed).
+// bags by python3-rosbag, skipped where it is not installed). decode/bag-<method>-decompress-only
+// times the compression libraries alone on the same message, for what no reader can go below.
 
 #include <benchmark/benchmark.h>
 
+#include <bzlib.h>
+#include <lz4frame.h>
 #include <unistd.h>
+#include <zstd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -15,6 +19,7 @@
 #include <string>
 
 #include "lidarq/frame_setup.hpp"
+#include "io/ros/decompress.hpp"
 #include "lidarq/frame_source.hpp"
 #include "support/ros_writers.hpp"
 
@@ -106,11 +111,61 @@ void decode_bag(benchmark::State& state, const std::string& format) {
   state.SetBytesProcessed(static_cast<int64_t>(std::filesystem::file_size(path)) * state.iterations());
 }
 
+/// The libraries' own cost: one 64-beam message (ROS 2 CDR), compressed as the writers
+/// compress chunks (zstd level 1, an LZ4 frame, bz2 level 9 as python3-rosbag does), decompressed
+/// kMessages times through the readers' Decompressor. Rates in the same units as decode/bag-*.
+void decompress_only(benchmark::State& state, const std::string& method) {
+  auto cloud = read_bin(std::string(LIDARQ_DATA_DIR) + "/kitti_hdl64/000000.bin", BinFields::xyzi);
+  if (!cloud) {
+    state.SkipWithError("no data folder");
+    return;
+  }
+  const std::string raw = test::serialize_cdr(test::cloud2_of(*cloud, 1317000000, 0));
+  std::string packed;
+  if (method == "zstd") {
+    packed.resize(ZSTD_compressBound(raw.size()));
+    packed.resize(ZSTD_compress(packed.data(), packed.size(), raw.data(), raw.size(), 1));
+  } else if (method == "lz4") {
+    packed.resize(LZ4F_compressFrameBound(raw.size(), nullptr));
+    packed.resize(LZ4F_compressFrame(packed.data(), packed.size(), raw.data(), raw.size(), nullptr));
+  } else {
+    auto n = static_cast<unsigned int>(raw.size() + raw.size() / 100 + 600);
+    packed.resize(n);
+    if (BZ2_bzBuffToBuffCompress(packed.data(), &n, const_cast<char*>(raw.data()),
+                                 static_cast<unsigned int>(raw.size()), 9, 0, 0) != BZ_OK) {
+      state.SkipWithError("bz2 compression failed");
+      return;
+    }
+    packed.resize(n);
+  }
+  ros::Decompressor d;
+  int64_t frames = 0;
+  for (auto _ : state) {
+    for (int i = 0; i < kMessages; ++i) {
+      auto out = d.decompress(method, packed, raw.size());
+      if (!out) {
+        state.SkipWithError(out.error().message.c_str());
+        return;
+      }
+      benchmark::DoNotOptimize(out->data());
+      ++frames;
+    }
+  }
+  state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
+  state.counters["x_10hz"] =
+      benchmark::Counter(static_cast<double>(frames) / 10.0, benchmark::Counter::kIsRate);
+  state.SetBytesProcessed(static_cast<int64_t>(raw.size()) * frames);
+}
+
 const bool registered = [] {
   for (const char* f : {"ros1-none", "ros1-lz4", "ros1-bz2", "mcap-none", "mcap-lz4", "mcap-zstd",
                         "rosbag2-sqlite"})
     benchmark::RegisterBenchmark((std::string("decode/bag-") + f).c_str(),
                                  [f](benchmark::State& s) { decode_bag(s, f); })
+        ->Unit(benchmark::kMillisecond);
+  for (const char* m : {"lz4", "bz2", "zstd"})
+    benchmark::RegisterBenchmark((std::string("decode/bag-") + m + "-decompress-only").c_str(),
+                                 [m](benchmark::State& s) { decompress_only(s, m); })
         ->Unit(benchmark::kMillisecond);
   return true;
 }();

@@ -1,6 +1,7 @@
 #pragma once
 // What the container targets share: a reader opened on the input, turned into a source of its
-// only PointCloud2 topic, read to the end; every error one line; every frame consistent.
+// only PointCloud2 topic, read to the end (a seek on the way); every error one line; every frame
+// consistent.
 
 #include <memory>
 
@@ -24,6 +25,11 @@ inline void read_bag(Result<std::unique_ptr<ros::MessageReader>> reader, const s
   auto summary = (*source)->summary_json();
   if (!summary) require_one_line(summary.error().message);
   for (int i = 0; i < 64; ++i) {
+    if (i == 1) {
+      // A seek from the second frame on: the index's counts are input too.
+      auto skipped = (*source)->skip_to(3);
+      if (!skipped) require_one_line(skipped.error().message);
+    }
     auto frame = (*source)->next();
     if (!frame) break;
     if (frame->ok()) {

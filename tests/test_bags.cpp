@@ -136,6 +136,46 @@ TEST(PointCloud2, OrganizedCloudGivesRowsAsRingsAndSkipsRowPadding) {
   }
 }
 
+TEST(PointCloud2, Float32LayoutReadsAsTheGenericDecoderDoes) {
+  // float32 x y z intensity in host order is read by plain loads; the same points with a
+  // float64 x (so the general decoder) must give the same cloud, organized rows as rings.
+  auto make = [](bool f64) {
+    test::Cloud2 m;
+    m.height = 2;
+    m.width = 3;
+    m.point_step = 32;
+    m.row_step = 3 * 32 + 4;
+    m.fields = {{"x", 16, static_cast<uint8_t>(f64 ? 8 : 7)}, {"y", 4, 7}, {"z", 8, 7}, {"intensity", 0, 7}};
+    for (int r = 0; r < 2; ++r) {
+      for (int c = 0; c < 3; ++c) {
+        std::string p;
+        put<float>(p, 0.25f * (r * 3 + c));  // intensity
+        put<float>(p, -1.5f * c);
+        put<float>(p, 2.0f + r);
+        put<float>(p, 0.0f);
+        if (f64) put<double>(p, 10.5 + r * 3 + c);
+        else put<float>(p, 10.5f + r * 3 + c);
+        p.resize(32, '\x11');
+        m.data += p;
+      }
+      m.data.append(4, '\x22');
+    }
+    return m;
+  };
+  for (auto e : kEncodings) {
+    auto fast = decode(make(false), e), general = decode(make(true), e);
+    ASSERT_TRUE(fast.ok() && general.ok());
+    EXPECT_EQ(fast->x, general->x);
+    EXPECT_EQ(fast->y, general->y);
+    EXPECT_EQ(fast->z, general->z);
+    EXPECT_EQ(fast->intensity, general->intensity);
+    EXPECT_EQ(fast->ring, general->ring);
+    EXPECT_EQ(fast->x[4], 14.5f);
+    EXPECT_EQ(fast->intensity[5], 1.25f);
+    EXPECT_EQ(fast->ring, (std::vector<uint16_t>{0, 0, 0, 1, 1, 1}));
+  }
+}
+
 TEST(PointCloud2, FieldNamesOfRealDrivers) {
   // Ouster: intensity and reflectivity both (intensity wins), ring uint16; Hesai/others:
   // `i` and `laser_id`/`channel` of small integer types.

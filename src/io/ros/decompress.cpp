@@ -15,27 +15,34 @@ namespace lidarq::ros {
 
 namespace {
 
-Status bz2(std::string_view in, std::string& out) {
-  auto dest_len = static_cast<unsigned int>(out.size());
-  const int rc = BZ2_bzBuffToBuffDecompress(out.data(), &dest_len, const_cast<char*>(in.data()),
+struct Lz4Free {
+  void operator()(LZ4F_dctx* c) const { LZ4F_freeDecompressionContext(c); }
+};
+struct ZstdFree {
+  void operator()(ZSTD_DCtx* c) const { ZSTD_freeDCtx(c); }
+};
+
+Status bz2(std::string_view in, char* out, std::size_t size) {
+  auto dest_len = static_cast<unsigned int>(size);
+  const int rc = BZ2_bzBuffToBuffDecompress(out, &dest_len, const_cast<char*>(in.data()),
                                             static_cast<unsigned int>(in.size()), 0, 0);
   if (rc != BZ_OK) return fail(Errc::parse, fmt::format("bz2 chunk does not decompress ({})", rc));
-  if (dest_len != out.size())
-    return fail(Errc::parse, fmt::format("bz2 chunk gives {} bytes, not {}", dest_len, out.size()));
+  if (dest_len != size)
+    return fail(Errc::parse, fmt::format("bz2 chunk gives {} bytes, not {}", dest_len, size));
   return {};
 }
 
-Status lz4(std::string_view in, std::string& out) {
-  LZ4F_dctx* raw = nullptr;
-  if (LZ4F_isError(LZ4F_createDecompressionContext(&raw, LZ4F_VERSION)))
-    return fail(Errc::out_of_memory, "cannot make an lz4 decompression context");
-  std::unique_ptr<LZ4F_dctx, decltype(&LZ4F_freeDecompressionContext)> ctx(
-      raw, &LZ4F_freeDecompressionContext);
+Status lz4(LZ4F_dctx* ctx, std::string_view in, char* out, std::size_t size) {
+  LZ4F_resetDecompressionContext(ctx);
   std::size_t done_in = 0, done_out = 0;
   while (done_in < in.size()) {
-    std::size_t src = in.size() - done_in, dst = out.size() - done_out;
-    const std::size_t hint = LZ4F_decompress(ctx.get(), out.data() + done_out, &dst,
-                                             in.data() + done_in, &src, nullptr);
+    std::size_t src = in.size() - done_in, dst = size - done_out;
+    // The whole frame goes to one buffer: linked blocks find their dictionary there, not in a
+    // copy of each block's tail.
+    LZ4F_decompressOptions_t options{};
+    options.stableDst = 1;
+    const std::size_t hint =
+        LZ4F_decompress(ctx, out + done_out, &dst, in.data() + done_in, &src, &options);
     if (LZ4F_isError(hint))
       return fail(Errc::parse,
                   fmt::format("lz4 chunk does not decompress ({})", LZ4F_getErrorName(hint)));
@@ -44,32 +51,42 @@ Status lz4(std::string_view in, std::string& out) {
     if (hint == 0) break;  // frame complete
     if (src == 0 && dst == 0) break;
   }
-  if (done_out != out.size())
-    return fail(Errc::parse, fmt::format("lz4 chunk gives {} bytes, not {}", done_out, out.size()));
+  if (done_out != size)
+    return fail(Errc::parse, fmt::format("lz4 chunk gives {} bytes, not {}", done_out, size));
   return {};
 }
 
-Status zstd(std::string_view in, std::string& out) {
-  const std::size_t got = ZSTD_decompress(out.data(), out.size(), in.data(), in.size());
+Status zstd(ZSTD_DCtx* ctx, std::string_view in, char* out, std::size_t size) {
+  const std::size_t got = ZSTD_decompressDCtx(ctx, out, size, in.data(), in.size());
   if (ZSTD_isError(got))
     return fail(Errc::parse,
                 fmt::format("zstd chunk does not decompress ({})", ZSTD_getErrorName(got)));
-  if (got != out.size())
-    return fail(Errc::parse, fmt::format("zstd chunk gives {} bytes, not {}", got, out.size()));
+  if (got != size)
+    return fail(Errc::parse, fmt::format("zstd chunk gives {} bytes, not {}", got, size));
   return {};
 }
 
 }  // namespace
 
-Status decompress(std::string_view method, std::string_view in, uint64_t size, std::string& out) {
+struct Decompressor::Contexts {
+  std::unique_ptr<LZ4F_dctx, Lz4Free> lz4;
+  std::unique_ptr<ZSTD_DCtx, ZstdFree> zstd;
+};
+
+Decompressor::Decompressor() : contexts_(std::make_unique<Contexts>()) {}
+Decompressor::~Decompressor() = default;
+Decompressor::Decompressor(Decompressor&&) noexcept = default;
+Decompressor& Decompressor::operator=(Decompressor&&) noexcept = default;
+
+Result<std::string_view> Decompressor::decompress(std::string_view method, std::string_view in,
+                                                  uint64_t size) {
   if (size > kMaxChunkBytes)
     return fail(Errc::parse, fmt::format("chunk claims {} bytes uncompressed", size));
   if (method.empty() || method == "none") {
     if (in.size() != size)
       return fail(Errc::parse,
                   fmt::format("uncompressed chunk has {} bytes, not {}", in.size(), size));
-    out.assign(in);
-    return {};
+    return in;
   }
   // lz4 makes at most 255 bytes per byte in, and a zstd frame says its size: a size beyond
   // those is corrupt, and refusing it keeps a forged header from allocating a gigabyte.
@@ -83,12 +100,28 @@ Status decompress(std::string_view method, std::string_view in, uint64_t size, s
     if (framed != ZSTD_CONTENTSIZE_UNKNOWN && framed != size)
       return fail(Errc::parse, fmt::format("zstd chunk holds {} bytes, not {}", framed, size));
   }
-  out.resize(size);
-  if (method == "bz2") return bz2(in, out);
-  if (method == "lz4") return lz4(in, out);
-  if (method == "zstd") return zstd(in, out);
-  return fail(Errc::unsupported, fmt::format("unknown chunk compression '{}'", quote_bytes(
-                                                                                 std::string(method))));
+  if (method != "bz2" && method != "lz4" && method != "zstd")
+    return fail(Errc::unsupported,
+                fmt::format("unknown chunk compression '{}'", quote_bytes(std::string(method))));
+  char* out = out_.resize(size);
+  Status st;
+  if (method == "bz2") {
+    st = bz2(in, out, size);
+  } else if (method == "lz4") {
+    if (!contexts_->lz4) {
+      LZ4F_dctx* raw = nullptr;
+      if (LZ4F_isError(LZ4F_createDecompressionContext(&raw, LZ4F_VERSION)))
+        return fail(Errc::out_of_memory, "cannot make an lz4 decompression context");
+      contexts_->lz4.reset(raw);
+    }
+    st = lz4(contexts_->lz4.get(), in, out, size);
+  } else {
+    if (!contexts_->zstd) contexts_->zstd.reset(ZSTD_createDCtx());
+    if (!contexts_->zstd) return fail(Errc::out_of_memory, "cannot make a zstd decompression context");
+    st = zstd(contexts_->zstd.get(), in, out, size);
+  }
+  if (!st) return st.error();
+  return out_.view();
 }
 
 uint32_t crc32(std::string_view bytes, uint32_t crc) {

@@ -7,6 +7,9 @@
 #include <string>
 #include <string_view>
 
+#include <memory>
+
+#include "io/ros/byte_buffer.hpp"
 #include "lidarq/result.hpp"
 
 namespace lidarq::ros {
@@ -15,9 +18,25 @@ namespace lidarq::ros {
 /// corrupt size field cannot exhaust memory.
 inline constexpr uint64_t kMaxChunkBytes = uint64_t{1} << 30;
 
-/// Decompresses `in` (method "none", "bz2", "lz4" (LZ4 frame) or "zstd"; "" is "none") into
-/// `out`, which must come out exactly `size` bytes. `out` is reused across chunks.
-Status decompress(std::string_view method, std::string_view in, uint64_t size, std::string& out);
+/// Decompresses chunks one after another, reusing its output buffer and the libraries'
+/// contexts (a zstd context is ~100 KiB to set up; a chunk is a few megabytes to clear).
+class Decompressor {
+ public:
+  Decompressor();
+  ~Decompressor();
+  Decompressor(Decompressor&&) noexcept;
+  Decompressor& operator=(Decompressor&&) noexcept;
+
+  /// `in` decompressed (method "none", "bz2", "lz4" (LZ4 frame) or "zstd"; "" is "none"),
+  /// which must come out exactly `size` bytes: `in` itself for "none", else this object's
+  /// buffer, valid until the next call.
+  Result<std::string_view> decompress(std::string_view method, std::string_view in, uint64_t size);
+
+ private:
+  struct Contexts;
+  std::unique_ptr<Contexts> contexts_;
+  ByteBuffer out_;
+};
 
 /// CRC-32 (ISO-HDLC, as zlib's crc32), continued from `crc`.
 uint32_t crc32(std::string_view bytes, uint32_t crc = 0);

@@ -42,7 +42,7 @@ Result<InputFile> InputFile::open(const std::string& path) {
   return f;
 }
 
-Status InputFile::read_at(uint64_t offset, uint64_t n, std::string& out) const {
+Status InputFile::check(uint64_t offset, uint64_t n) const {
   if (offset > size_ || n > size_ - offset)
     return fail(Errc::parse, fmt::format("truncated: {} bytes at byte {} pass the end ({} bytes)",
                                          n, offset, size_));
@@ -50,10 +50,13 @@ Status InputFile::read_at(uint64_t offset, uint64_t n, std::string& out) const {
   if (n > kMaxRead)
     return fail(Errc::parse, fmt::format("a {}-byte record at byte {} is larger than lidarq reads "
                                          "({} bytes)", n, offset, kMaxRead));
-  out.resize(n);
+  return {};
+}
+
+Status InputFile::read_into(uint64_t offset, uint64_t n, char* out) const {
   uint64_t done = 0;
   while (done < n) {
-    const ssize_t got = ::pread(fd_, out.data() + done, n - done, static_cast<off_t>(offset + done));
+    const ssize_t got = ::pread(fd_, out + done, n - done, static_cast<off_t>(offset + done));
     if (got < 0 && errno == EINTR) continue;
     if (got < 0) return fail(Errc::io, fmt::format("cannot read: {}", std::strerror(errno)));
     if (got == 0)
@@ -61,6 +64,17 @@ Status InputFile::read_at(uint64_t offset, uint64_t n, std::string& out) const {
     done += static_cast<uint64_t>(got);
   }
   return {};
+}
+
+Status InputFile::read_at(uint64_t offset, uint64_t n, std::string& out) const {
+  LIDARQ_TRY(check(offset, n));
+  out.resize(n);
+  return read_into(offset, n, out.data());
+}
+
+Status InputFile::read_at(uint64_t offset, uint64_t n, ByteBuffer& out) const {
+  LIDARQ_TRY(check(offset, n));
+  return read_into(offset, n, out.resize(n));
 }
 
 }  // namespace lidarq::ros

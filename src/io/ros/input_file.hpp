@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <string>
 
+#include "io/ros/byte_buffer.hpp"
 #include "lidarq/result.hpp"
 
 namespace lidarq::ros {
@@ -28,8 +29,13 @@ class InputFile {
   /// Reads exactly n bytes at `offset` into `out` (resized); an error past the end says
   /// "truncated" and where.
   Status read_at(uint64_t offset, uint64_t n, std::string& out) const;
+  /// The same into a reused buffer (chunks, messages: nothing is zeroed first).
+  Status read_at(uint64_t offset, uint64_t n, ByteBuffer& out) const;
 
  private:
+  Status check(uint64_t offset, uint64_t n) const;
+  Status read_into(uint64_t offset, uint64_t n, char* out) const;
+
   int fd_ = -1;
   uint64_t size_ = 0;
 };

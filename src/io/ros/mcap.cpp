@@ -90,7 +90,7 @@ class McapReader final : public MessageReader {
     }
     topic_ = topic.name;
     pos_ = kMcapMagic.size();
-    chunk_.clear();
+    chunk_ = {};
     chunk_off_ = 0;
     return {};
   }
@@ -101,7 +101,7 @@ class McapReader final : public MessageReader {
       if (chunk_off_ < chunk_.size()) {
         auto msg = next_record_in(chunk_, chunk_off_);
         if (!msg) {
-          chunk_.clear();
+          chunk_ = {};
           chunk_off_ = 0;
           return msg.error();
         }
@@ -289,9 +289,11 @@ class McapReader final : public MessageReader {
     if (!c.ok()) return fail(Errc::parse, "chunk record shorter than its fields say");
     compressions_.insert(method.empty() ? "none" : method);
     chunk_off_ = 0;
-    LIDARQ_TRY(decompress(method, records, size, chunk_));
+    auto got = decompressor_.decompress(method, records, size);
+    if (!got) return got.error();
+    chunk_ = *got;
     if (crc != 0 && crc32(chunk_) != crc) {
-      chunk_.clear();
+      chunk_ = {};
       return fail(Errc::parse, fmt::format("CRC {:08x} of the uncompressed records is not the "
                                            "chunk's {:08x}", crc32(chunk_), crc));
     }
@@ -406,15 +408,15 @@ class McapReader final : public MessageReader {
         if (!load_chunk(record_)) continue;
         std::size_t off = 0;
         while (off < chunk_.size()) {
-          ByteCursor c(std::string_view(chunk_).substr(off));
+          ByteCursor c(chunk_.substr(off));
           const uint8_t iop = c.u8();
           const uint64_t ilen = c.u64();
           if (!c.ok() || ilen > c.left()) break;
-          ByteCursor d(std::string_view(chunk_).substr(off + 9, ilen));
+          ByteCursor d(chunk_.substr(off + 9, ilen));
           off += 9 + ilen;
           count_or_define(iop, d);
         }
-        chunk_.clear();
+        chunk_ = {};
         chunk_off_ = 0;
       } else {
         ByteCursor d(record_);
@@ -448,7 +450,10 @@ class McapReader final : public MessageReader {
   uint64_t pos_ = 0;
   bool done_reading_ = false;
   bool fatal_ = false;
-  std::string head_, record_, chunk_;
+  std::string head_;
+  ByteBuffer record_;
+  std::string_view chunk_;  // in record_ (uncompressed), or decompressor_'s buffer
+  Decompressor decompressor_;
   std::size_t chunk_off_ = 0;
 };
 

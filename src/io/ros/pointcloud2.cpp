@@ -5,6 +5,7 @@
 #include "io/ros/pointcloud2.hpp"
 
 #include <array>
+#include <cstring>
 #include <limits>
 #include <optional>
 
@@ -130,6 +131,28 @@ Result<Slot> find_slot(const PointCloud2Msg& m, const std::array<std::string_vie
   return Slot{};
 }
 
+/// The layout most drivers publish (float32 x, y, z and intensity in the host's byte order, no
+/// ring field): plain loads, no conversion per value. Rows are rings when `rows_are_rings`.
+void decode_float32(const PointCloud2Msg& m, const Slot& x, const Slot& y, const Slot& z,
+                    const Slot& in, bool rows_are_rings, PointCloud& cloud) {
+  auto load = [](const char* p) {
+    float v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+  };
+  std::size_t k = 0;
+  for (uint32_t row = 0; row < m.height; ++row) {
+    const char* p = m.data.data() + static_cast<std::size_t>(row) * m.row_step;
+    for (uint32_t col = 0; col < m.width; ++col, ++k, p += m.point_step) {
+      cloud.x[k] = load(p + x.offset);
+      cloud.y[k] = load(p + y.offset);
+      cloud.z[k] = load(p + z.offset);
+      cloud.intensity[k] = in.present ? load(p + in.offset) : 0.0f;
+      if (rows_are_rings) cloud.ring[k] = static_cast<uint16_t>(row);
+    }
+  }
+}
+
 }  // namespace
 
 bool is_pointcloud2_type(std::string_view type) {
@@ -186,6 +209,12 @@ Result<PointCloud> decode_pointcloud2(const PointCloud2Msg& m) {
   cloud.intensity.resize(n);
   if (has_ring) cloud.ring.resize(n);
   const bool swap = m.is_bigendian;  // the host is little-endian (scalar.hpp)
+  const auto f32 = io::Scalar::f32;
+  if (!swap && !ring->present && x->type == f32 && y->type == f32 && z->type == f32 &&
+      (!in->present || in->type == f32)) {
+    decode_float32(m, *x, *y, *z, *in, has_ring, cloud);
+    return cloud;
+  }
   std::size_t k = 0;
   for (uint32_t row = 0; row < m.height; ++row) {
     const char* p = m.data.data() + static_cast<std::size_t>(row) * m.row_step;

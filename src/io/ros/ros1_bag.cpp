@@ -108,7 +108,7 @@ class Ros1Reader final : public MessageReader {
       if (c.topic == topic.name) selected_.insert(id);
     topic_ = topic.name;
     pos_ = data_start_;
-    chunk_.clear();
+    chunk_ = {};
     chunk_off_ = 0;
     fatal_ = false;
     return {};
@@ -318,7 +318,7 @@ class Ros1Reader final : public MessageReader {
           if (op == kConnection) add_connection(inner->first, inner->second);
           if (op == kMessage) count_message(inner->first);
         }
-        chunk_.clear();
+        chunk_ = {};
         chunk_off_ = 0;
       }
     }
@@ -332,16 +332,20 @@ class Ros1Reader final : public MessageReader {
   }
 
   Status load_chunk(const HeaderFields& h, const Record& r, uint64_t at) {
-    chunk_.clear();
+    chunk_ = {};
     chunk_off_ = 0;
     const std::string method(h.get("compression").value_or("none"));
     compressions_.insert(method);
     const auto size = h.number<uint32_t>("size");
     Status st = size ? file_.read_at(r.data_pos, r.data_len, compressed_)
                      : fail(Errc::parse, "chunk header has no size");
-    if (st) st = decompress(method, compressed_, size.value_or(0), chunk_);
+    if (st) {
+      auto got = decompressor_.decompress(method, compressed_, size.value_or(0));
+      if (got) chunk_ = *got;
+      else st = got.error();
+    }
     if (!st) {
-      chunk_.clear();
+      chunk_ = {};
       return fail(st.error().code, fmt::format("chunk at byte {}: {}", at, st.error().message));
     }
     return {};
@@ -349,7 +353,7 @@ class Ros1Reader final : public MessageReader {
 
   /// The next record inside the chunk: its header and its data.
   Result<std::pair<HeaderFields, std::string_view>> inner_record() {
-    ByteCursor c(std::string_view(chunk_).substr(chunk_off_));
+    ByteCursor c(chunk_.substr(chunk_off_));
     const uint32_t hl = c.u32();
     std::string_view header = c.bytes(hl);
     const uint32_t dl = c.u32();
@@ -370,7 +374,7 @@ class Ros1Reader final : public MessageReader {
   Result<std::optional<BagMessage>> next_in_chunk() {
     auto inner = inner_record();
     if (!inner) {
-      chunk_.clear();
+      chunk_ = {};
       chunk_off_ = 0;
       return fail(Errc::parse, fmt::format("chunk before byte {}: {}", pos_, inner.error().message));
     }
@@ -396,7 +400,9 @@ class Ros1Reader final : public MessageReader {
   std::string topic_;
   std::set<uint32_t> selected_;
   uint64_t pos_ = 0;
-  std::string compressed_, chunk_, message_;
+  ByteBuffer compressed_, message_;
+  std::string_view chunk_;  // compressed_ itself, or decompressor_'s buffer
+  Decompressor decompressor_;
   std::size_t chunk_off_ = 0;
   bool fatal_ = false;
 };

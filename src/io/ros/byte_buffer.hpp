@@ -1,0 +1,32 @@
+#pragma once
+// Bytes a reader fills again and again (a chunk, a message): resized without being zeroed and
+// kept at their largest size, so a steady read neither allocates nor clears memory that the
+// next pread or decompression overwrites anyway (std::string::resize zero-fills what it adds).
+
+#include <cstddef>
+#include <memory>
+#include <string_view>
+
+namespace lidarq::ros {
+
+class ByteBuffer {
+ public:
+  /// Makes the buffer n bytes long, its contents unspecified; returns where they are.
+  char* resize(std::size_t n) {
+    if (n > capacity_) {
+      data_ = std::make_unique_for_overwrite<char[]>(n);
+      capacity_ = n;
+    }
+    size_ = n;
+    return data_.get();
+  }
+  std::size_t size() const { return size_; }
+  std::string_view view() const { return {data_.get(), size_}; }
+  operator std::string_view() const { return view(); }
+
+ private:
+  std::unique_ptr<char[]> data_;
+  std::size_t size_ = 0, capacity_ = 0;
+};
+
+}  // namespace lidarq::ros
