@@ -1,3 +1,5 @@
+// DoneFrames: what a resumed scan has recorded already (scan_resume.hpp).
+
 #include "scan_resume.hpp"
 
 namespace lidarq::cli {
