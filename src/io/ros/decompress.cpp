@@ -32,11 +32,17 @@ Status bz2(std::string_view in, char* out, std::size_t size) {
   return {};
 }
 
+// The largest LZ4 frame block (block size id 7). LZ4F decodes a block straight into the output
+// only while a whole block fits in what is left of it, else into a buffer of its own and copies
+// out: rosbag's 4 MiB blocks are larger than a whole 2 MB cloud chunk.
+constexpr std::size_t kLz4Slack = std::size_t{4} << 20;
+
+/// `out` has room for size + kLz4Slack bytes; exactly `size` must come out.
 Status lz4(LZ4F_dctx* ctx, std::string_view in, char* out, std::size_t size) {
   LZ4F_resetDecompressionContext(ctx);
   std::size_t done_in = 0, done_out = 0;
   while (done_in < in.size()) {
-    std::size_t src = in.size() - done_in, dst = size - done_out;
+    std::size_t src = in.size() - done_in, dst = size + kLz4Slack - done_out;
     // The whole frame goes to one buffer: linked blocks find their dictionary there, not in a
     // copy of each block's tail.
     LZ4F_decompressOptions_t options{};
@@ -103,7 +109,7 @@ Result<std::string_view> Decompressor::decompress(std::string_view method, std::
   if (method != "bz2" && method != "lz4" && method != "zstd")
     return fail(Errc::unsupported,
                 fmt::format("unknown chunk compression '{}'", quote_bytes(std::string(method))));
-  char* out = out_.resize(size);
+  char* out = out_.resize(method == "lz4" ? size + kLz4Slack : size);
   Status st;
   if (method == "bz2") {
     st = bz2(in, out, size);
@@ -121,7 +127,7 @@ Result<std::string_view> Decompressor::decompress(std::string_view method, std::
     st = zstd(contexts_->zstd.get(), in, out, size);
   }
   if (!st) return st.error();
-  return out_.view();
+  return out_.view().substr(0, size);
 }
 
 uint32_t crc32(std::string_view bytes, uint32_t crc) {
