@@ -160,8 +160,10 @@ void decompress_only(benchmark::State& state, const std::string& method) {
 const bool registered = [] {
   for (const char* f : {"ros1-none", "ros1-lz4", "ros1-bz2", "mcap-none", "mcap-lz4", "mcap-zstd",
                         "rosbag2-sqlite"})
+    // The chunks are decompressed on a second thread: CPU time is the process's, both threads.
     benchmark::RegisterBenchmark((std::string("decode/bag-") + f).c_str(),
                                  [f](benchmark::State& s) { decode_bag(s, f); })
+        ->MeasureProcessCPUTime()
         ->Unit(benchmark::kMillisecond);
   for (const char* m : {"lz4", "bz2", "zstd"})
     benchmark::RegisterBenchmark((std::string("decode/bag-") + m + "-decompress-only").c_str(),

@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 
 #include "io/ros/byte_cursor.hpp"
+#include "io/ros/chunk_prefetch.hpp"
 #include "io/ros/decompress.hpp"
 #include "io/ros/input_file.hpp"
 
@@ -61,6 +62,7 @@ class McapReader final : public MessageReader {
       stats_.clear();
       chunk_channels_.clear();
       chunk_message_indexes_.clear();
+      chunk_offsets_.clear();
       scan();
     }
     return {};
@@ -137,9 +139,13 @@ class McapReader final : public MessageReader {
         if (summary_ && !chunk_may_hold(chunk_channels_, at, selected_)) continue;
         if (len > kMaxChunkBytes)
           return fail(Errc::parse, fmt::format("chunk at byte {} claims {} bytes", at, len));
-        if (auto st = file_.read_at(content, len, record_); !st) return fatal_error(st.error(), at);
-        if (auto st = load_chunk(record_); !st)
-          return fail(st.error().code, fmt::format("chunk at byte {}: {}", at, st.error().message));
+        // Read and decompressed on the prefetch thread while the previous chunk was decoded,
+        // where the summary says which chunk comes next.
+        auto got = prefetch_.take(at, next_chunk_after(at));
+        chunk_off_ = 0;
+        chunk_ = got ? *got : std::string_view();
+        if (!got)
+          return fail(got.error().code, fmt::format("chunk at byte {}: {}", at, got.error().message));
       }
     }
   }
@@ -276,28 +282,60 @@ class McapReader final : public MessageReader {
     return std::optional<BagMessage>();
   }
 
-  /// Checks and decompresses a chunk record's content into chunk_.
-  Status load_chunk(std::string_view content) {
+  /// A chunk record's content checked and decompressed by `d`: its records. `method` gets its
+  /// compression once the fields are read. Touches no member: the prefetch thread runs it too.
+  static Result<std::string_view> decode_chunk(std::string_view content, Decompressor& d,
+                                               std::optional<std::string>* method = nullptr) {
     ByteCursor c(content);
     c.u64();  // message_start_time
     c.u64();  // message_end_time
     const uint64_t size = c.u64();
     const uint32_t crc = c.u32();
-    const std::string method(string_field(c));
+    const std::string_view compression = string_field(c);
     const uint64_t n = c.u64();
     std::string_view records = c.bytes(n);
     if (!c.ok()) return fail(Errc::parse, "chunk record shorter than its fields say");
-    compressions_.insert(method.empty() ? "none" : method);
-    chunk_off_ = 0;
-    auto got = decompressor_.decompress(method, records, size);
+    if (method) *method = std::string(compression);
+    auto got = d.decompress(compression, records, size);
     if (!got) return got.error();
-    chunk_ = *got;
-    if (crc != 0 && crc32(chunk_) != crc) {
-      chunk_ = {};
-      return fail(Errc::parse, fmt::format("CRC {:08x} of the uncompressed records is not the "
-                                           "chunk's {:08x}", crc32(chunk_), crc));
+    if (crc != 0) {
+      if (const uint32_t have = crc32(*got); have != crc)
+        return fail(Errc::parse, fmt::format("CRC {:08x} of the uncompressed records is not the "
+                                             "chunk's {:08x}", have, crc));
     }
-    return {};
+    return got;
+  }
+
+  /// Checks and decompresses a chunk record's content into chunk_ (the scan without a summary).
+  Status load_chunk(std::string_view content) {
+    std::optional<std::string> method;
+    auto got = decode_chunk(content, decompressor_, &method);
+    if (method) compressions_.insert(method->empty() ? "none" : *method);
+    chunk_off_ = 0;
+    chunk_ = got ? *got : std::string_view();
+    return got ? Status{} : Status(got.error());
+  }
+
+  /// Reads the chunk record at `at` into `raw` and decodes it (ChunkPrefetch's load: reads the
+  /// file only).
+  Result<std::string_view> load_chunk_at(uint64_t at, ByteBuffer& raw, Decompressor& d) const {
+    LIDARQ_TRY(file_.read_at(at, 9, raw));
+    ByteCursor c(raw);
+    const uint8_t op = c.u8();
+    const uint64_t len = c.u64();
+    if (op != kChunk || len > kMaxChunkBytes || len > file_.size() - at - 9)
+      return fail(Errc::parse, "not a chunk record that fits in the file");
+    LIDARQ_TRY(file_.read_at(at + 9, len, raw));
+    return decode_chunk(raw, d);
+  }
+
+  /// The next chunk after the one at `at` that may hold the topic, by the summary's chunk
+  /// indexes: what the prefetch thread loads while this one is read.
+  std::optional<uint64_t> next_chunk_after(uint64_t at) const {
+    if (!summary_) return std::nullopt;
+    for (auto it = chunk_offsets_.upper_bound(at); it != chunk_offsets_.end(); ++it)
+      if (chunk_may_hold(chunk_channels_, *it, selected_)) return *it;
+    return std::nullopt;
   }
 
   /// Reads the footer and summary section; false when there is none, it does not pass its CRC
@@ -372,6 +410,7 @@ class McapReader final : public MessageReader {
     const std::string_view method = string_field(r);
     if (!r.ok()) return false;
     compressions_.insert(method.empty() ? "none" : std::string(method));
+    chunk_offsets_.insert(offset);
     // Message indexes are optional: a chunk without them is not known to lack any channel.
     if (m.left() == 0) return true;
     auto& channels = chunk_channels_[offset];
@@ -442,6 +481,7 @@ class McapReader final : public MessageReader {
   std::map<uint16_t, MessageStats> stats_;
   std::map<uint64_t, std::set<uint16_t>> chunk_channels_;
   std::map<uint64_t, std::map<uint16_t, uint64_t>> chunk_message_indexes_;  // chunk -> channel -> at
+  std::set<uint64_t> chunk_offsets_;  // every chunk of the summary
   std::set<std::string> compressions_;
   int64_t chunk_count_ = 0;
 
@@ -455,6 +495,10 @@ class McapReader final : public MessageReader {
   std::string_view chunk_;  // in record_ (uncompressed), or decompressor_'s buffer
   Decompressor decompressor_;
   std::size_t chunk_off_ = 0;
+  // Last: its thread stops before the file it reads closes.
+  ChunkPrefetch prefetch_{[this](uint64_t at, ByteBuffer& raw, Decompressor& d) {
+    return load_chunk_at(at, raw, d);
+  }};
 };
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 
 #include "io/ros/byte_cursor.hpp"
+#include "io/ros/chunk_prefetch.hpp"
 #include "io/ros/decompress.hpp"
 #include "io/ros/input_file.hpp"
 
@@ -138,8 +139,13 @@ class Ros1Reader final : public MessageReader {
         add_connection(*h, r, at);
       } else if (op == kChunk) {
         if (indexed_ && !chunk_may_hold(chunk_conns_, at, selected_)) continue;
-        auto st = load_chunk(*h, r, at);
-        if (!st) return st.error();  // this chunk is lost; the next one is read
+        // Read and decompressed on the prefetch thread while the previous chunk was decoded,
+        // where the index says which chunk comes next.
+        auto got = prefetch_.take(at, next_chunk_after(at));
+        chunk_off_ = 0;
+        chunk_ = got ? *got : std::string_view();
+        if (!got)  // this chunk is lost; the next one is read
+          return fail(got.error().code, fmt::format("chunk at byte {}: {}", at, got.error().message));
       } else if (op == kMessage) {
         auto conn = h->number<uint32_t>("conn");
         if (!conn || !selected_.count(*conn)) continue;
@@ -189,7 +195,7 @@ class Ros1Reader final : public MessageReader {
     uint64_t end = 0;
   };
 
-  Status read_top(uint64_t pos, Record& r) {
+  Status read_top(uint64_t pos, Record& r) const {
     std::string len;
     LIDARQ_TRY(file_.read_at(pos, 4, len));
     const uint32_t header_len = ByteCursor(len).u32();
@@ -351,6 +357,29 @@ class Ros1Reader final : public MessageReader {
     return {};
   }
 
+  /// Reads the chunk record at `at` into `raw` and decompresses it with `d` (ChunkPrefetch's
+  /// load: reads the file only).
+  Result<std::string_view> load_chunk_at(uint64_t at, ByteBuffer& raw, Decompressor& d) const {
+    Record r;
+    LIDARQ_TRY(read_top(at, r));
+    auto h = HeaderFields::parse(r.header);
+    if (!h) return h.error();
+    if (h->op() != kChunk) return fail(Errc::parse, "not a chunk record");
+    const auto size = h->number<uint32_t>("size");
+    if (!size) return fail(Errc::parse, "chunk header has no size");
+    LIDARQ_TRY(file_.read_at(r.data_pos, r.data_len, raw));
+    return d.decompress(h->get("compression").value_or("none"), raw, *size);
+  }
+
+  /// The next chunk after the one at `at` that may hold the topic, by the index: what the
+  /// prefetch thread loads while this one is read.
+  std::optional<uint64_t> next_chunk_after(uint64_t at) const {
+    if (!indexed_) return std::nullopt;
+    for (auto it = chunk_conns_.upper_bound(at); it != chunk_conns_.end(); ++it)
+      if (chunk_may_hold(chunk_conns_, it->first, selected_)) return it->first;
+    return std::nullopt;
+  }
+
   /// The next record inside the chunk: its header and its data.
   Result<std::pair<HeaderFields, std::string_view>> inner_record() {
     ByteCursor c(chunk_.substr(chunk_off_));
@@ -405,6 +434,10 @@ class Ros1Reader final : public MessageReader {
   Decompressor decompressor_;
   std::size_t chunk_off_ = 0;
   bool fatal_ = false;
+  // Last: its thread stops before the file it reads closes.
+  ChunkPrefetch prefetch_{[this](uint64_t at, ByteBuffer& raw, Decompressor& d) {
+    return load_chunk_at(at, raw, d);
+  }};
 };
 
 }  // namespace
