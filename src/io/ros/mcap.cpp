@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 
 #include "io/ros/byte_cursor.hpp"
+#include "io/ros/chunk_prefetch.hpp"
 #include "io/ros/decompress.hpp"
 #include "io/ros/input_file.hpp"
 
@@ -26,6 +27,7 @@ enum Op : uint8_t {
   kChannel = 0x04,
   kMessage = 0x05,
   kChunk = 0x06,
+  kMessageIndex = 0x07,
   kChunkIndex = 0x08,
   kStatistics = 0x0B,
   kDataEnd = 0x0F,
@@ -59,6 +61,8 @@ class McapReader final : public MessageReader {
       channels_.clear();
       stats_.clear();
       chunk_channels_.clear();
+      chunk_message_indexes_.clear();
+      chunk_offsets_.clear();
       scan();
     }
     return {};
@@ -88,7 +92,7 @@ class McapReader final : public MessageReader {
     }
     topic_ = topic.name;
     pos_ = kMcapMagic.size();
-    chunk_.clear();
+    chunk_ = {};
     chunk_off_ = 0;
     return {};
   }
@@ -99,7 +103,7 @@ class McapReader final : public MessageReader {
       if (chunk_off_ < chunk_.size()) {
         auto msg = next_record_in(chunk_, chunk_off_);
         if (!msg) {
-          chunk_.clear();
+          chunk_ = {};
           chunk_off_ = 0;
           return msg.error();
         }
@@ -135,11 +139,34 @@ class McapReader final : public MessageReader {
         if (summary_ && !chunk_may_hold(chunk_channels_, at, selected_)) continue;
         if (len > kMaxChunkBytes)
           return fail(Errc::parse, fmt::format("chunk at byte {} claims {} bytes", at, len));
-        if (auto st = file_.read_at(content, len, record_); !st) return fatal_error(st.error(), at);
-        if (auto st = load_chunk(record_); !st)
-          return fail(st.error().code, fmt::format("chunk at byte {}: {}", at, st.error().message));
+        // Read and decompressed on the prefetch thread while the previous chunk was decoded,
+        // where the summary says which chunk comes next.
+        auto got = prefetch_.take(at, next_chunk_after(at));
+        chunk_off_ = 0;
+        chunk_ = got ? *got : std::string_view();
+        if (!got)
+          return fail(got.error().code, fmt::format("chunk at byte {}: {}", at, got.error().message));
       }
     }
+  }
+
+  Result<int64_t> skip(int64_t n) override {
+    // Between chunks, with a summary: a chunk is passed unread, by its message indexes' counts.
+    return skip_chunks(
+        n,
+        [&]() -> std::optional<int64_t> {
+          if (!summary_ || chunk_off_ < chunk_.size() || done_reading_) return std::nullopt;
+          pass_to_messages();
+          if (pos_ >= file_.size()) return std::nullopt;
+          return selected_in_chunk(pos_);
+        },
+        [&]() -> Status {
+          uint8_t op = 0;
+          uint64_t len = 0;
+          if (auto st = record_head(pos_, op, len); !st) return fatal_error(st.error(), pos_);
+          pos_ += 9 + len;
+          return {};
+        });
   }
 
   bool fatal() const override { return fatal_; }
@@ -166,6 +193,38 @@ class McapReader final : public MessageReader {
       return fail(Errc::parse, fmt::format("truncated: the record at byte {} ({} bytes) ends past "
                                            "the end of the file ({} bytes)", at, len, file_.size()));
     return {};
+  }
+
+  /// With a summary (which defines every schema and channel): moves past the records that
+  /// hold no message (header, definitions, message indexes, attachments, ...) to the next chunk,
+  /// message or end of the data.
+  void pass_to_messages() {
+    uint8_t op = 0;
+    uint64_t len = 0;
+    while (pos_ < file_.size() && record_head(pos_, op, len) && op != kMessage && op != kChunk &&
+           op != kDataEnd && op != kFooter)
+      pos_ += 9 + len;
+  }
+
+  /// The messages of the selected channels in the chunk at `offset`: each channel's message
+  /// index (after the chunk) holds 16 bytes per message. nullopt when the summary does not
+  /// index the chunk or an index cannot be read.
+  std::optional<int64_t> selected_in_chunk(uint64_t offset) {
+    auto it = chunk_message_indexes_.find(offset);
+    if (it == chunk_message_indexes_.end()) return std::nullopt;
+    int64_t k = 0;
+    for (const auto& [ch, at] : it->second) {
+      if (!selected_.count(ch)) continue;
+      if (!file_.read_at(at, 9 + 2 + 4, head_)) return std::nullopt;
+      ByteCursor c(head_);
+      const uint8_t op = c.u8();
+      c.u64();  // record length
+      const uint16_t channel = c.u16();
+      const uint32_t bytes = c.u32();
+      if (op != kMessageIndex || channel != ch) return std::nullopt;
+      k += bytes / 16;
+    }
+    return k;
   }
 
   Error fatal_error(const Error& e, uint64_t at) {
@@ -223,26 +282,60 @@ class McapReader final : public MessageReader {
     return std::optional<BagMessage>();
   }
 
-  /// Checks and decompresses a chunk record's content into chunk_.
-  Status load_chunk(std::string_view content) {
+  /// A chunk record's content checked and decompressed by `d`: its records. `method` gets its
+  /// compression once the fields are read. Touches no member: the prefetch thread runs it too.
+  static Result<std::string_view> decode_chunk(std::string_view content, Decompressor& d,
+                                               std::optional<std::string>* method = nullptr) {
     ByteCursor c(content);
     c.u64();  // message_start_time
     c.u64();  // message_end_time
     const uint64_t size = c.u64();
     const uint32_t crc = c.u32();
-    const std::string method(string_field(c));
+    const std::string_view compression = string_field(c);
     const uint64_t n = c.u64();
     std::string_view records = c.bytes(n);
     if (!c.ok()) return fail(Errc::parse, "chunk record shorter than its fields say");
-    compressions_.insert(method.empty() ? "none" : method);
-    chunk_off_ = 0;
-    LIDARQ_TRY(decompress(method, records, size, chunk_));
-    if (crc != 0 && crc32(chunk_) != crc) {
-      chunk_.clear();
-      return fail(Errc::parse, fmt::format("CRC {:08x} of the uncompressed records is not the "
-                                           "chunk's {:08x}", crc32(chunk_), crc));
+    if (method) *method = std::string(compression);
+    auto got = d.decompress(compression, records, size);
+    if (!got) return got.error();
+    if (crc != 0) {
+      if (const uint32_t have = crc32(*got); have != crc)
+        return fail(Errc::parse, fmt::format("CRC {:08x} of the uncompressed records is not the "
+                                             "chunk's {:08x}", have, crc));
     }
-    return {};
+    return got;
+  }
+
+  /// Checks and decompresses a chunk record's content into chunk_ (the scan without a summary).
+  Status load_chunk(std::string_view content) {
+    std::optional<std::string> method;
+    auto got = decode_chunk(content, decompressor_, &method);
+    if (method) compressions_.insert(method->empty() ? "none" : *method);
+    chunk_off_ = 0;
+    chunk_ = got ? *got : std::string_view();
+    return got ? Status{} : Status(got.error());
+  }
+
+  /// Reads the chunk record at `at` into `raw` and decodes it (ChunkPrefetch's load: reads the
+  /// file only).
+  Result<std::string_view> load_chunk_at(uint64_t at, ByteBuffer& raw, Decompressor& d) const {
+    LIDARQ_TRY(file_.read_at(at, 9, raw));
+    ByteCursor c(raw);
+    const uint8_t op = c.u8();
+    const uint64_t len = c.u64();
+    if (op != kChunk || len > kMaxChunkBytes || len > file_.size() - at - 9)
+      return fail(Errc::parse, "not a chunk record that fits in the file");
+    LIDARQ_TRY(file_.read_at(at + 9, len, raw));
+    return decode_chunk(raw, d);
+  }
+
+  /// The next chunk after the one at `at` that may hold the topic, by the summary's chunk
+  /// indexes: what the prefetch thread loads while this one is read.
+  std::optional<uint64_t> next_chunk_after(uint64_t at) const {
+    if (!summary_) return std::nullopt;
+    for (auto it = chunk_offsets_.upper_bound(at); it != chunk_offsets_.end(); ++it)
+      if (chunk_may_hold(chunk_channels_, *it, selected_)) return *it;
+    return std::nullopt;
   }
 
   /// Reads the footer and summary section; false when there is none, it does not pass its CRC
@@ -317,12 +410,17 @@ class McapReader final : public MessageReader {
     const std::string_view method = string_field(r);
     if (!r.ok()) return false;
     compressions_.insert(method.empty() ? "none" : std::string(method));
+    chunk_offsets_.insert(offset);
+    // Message indexes are optional: a chunk without them is not known to lack any channel.
+    if (m.left() == 0) return true;
     auto& channels = chunk_channels_[offset];
+    auto& indexes = chunk_message_indexes_[offset];
     while (m.left() > 0) {
       const uint16_t ch = m.u16();
-      m.u64();
+      const uint64_t at = m.u64();
       if (!m.ok()) return false;
       channels.insert(ch);
+      indexes[ch] = at;
       stats_[ch].widen(t0, t1);
     }
     return true;
@@ -349,15 +447,15 @@ class McapReader final : public MessageReader {
         if (!load_chunk(record_)) continue;
         std::size_t off = 0;
         while (off < chunk_.size()) {
-          ByteCursor c(std::string_view(chunk_).substr(off));
+          ByteCursor c(chunk_.substr(off));
           const uint8_t iop = c.u8();
           const uint64_t ilen = c.u64();
           if (!c.ok() || ilen > c.left()) break;
-          ByteCursor d(std::string_view(chunk_).substr(off + 9, ilen));
+          ByteCursor d(chunk_.substr(off + 9, ilen));
           off += 9 + ilen;
           count_or_define(iop, d);
         }
-        chunk_.clear();
+        chunk_ = {};
         chunk_off_ = 0;
       } else {
         ByteCursor d(record_);
@@ -382,6 +480,8 @@ class McapReader final : public MessageReader {
   std::map<uint16_t, Channel> channels_;
   std::map<uint16_t, MessageStats> stats_;
   std::map<uint64_t, std::set<uint16_t>> chunk_channels_;
+  std::map<uint64_t, std::map<uint16_t, uint64_t>> chunk_message_indexes_;  // chunk -> channel -> at
+  std::set<uint64_t> chunk_offsets_;  // every chunk of the summary
   std::set<std::string> compressions_;
   int64_t chunk_count_ = 0;
 
@@ -390,8 +490,15 @@ class McapReader final : public MessageReader {
   uint64_t pos_ = 0;
   bool done_reading_ = false;
   bool fatal_ = false;
-  std::string head_, record_, chunk_;
+  std::string head_;
+  ByteBuffer record_;
+  std::string_view chunk_;  // in record_ (uncompressed), or decompressor_'s buffer
+  Decompressor decompressor_;
   std::size_t chunk_off_ = 0;
+  // Last: its thread stops before the file it reads closes.
+  ChunkPrefetch prefetch_{[this](uint64_t at, ByteBuffer& raw, Decompressor& d) {
+    return load_chunk_at(at, raw, d);
+  }};
 };
 
 }  // namespace

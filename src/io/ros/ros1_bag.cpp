@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 
 #include "io/ros/byte_cursor.hpp"
+#include "io/ros/chunk_prefetch.hpp"
 #include "io/ros/decompress.hpp"
 #include "io/ros/input_file.hpp"
 
@@ -108,7 +109,7 @@ class Ros1Reader final : public MessageReader {
       if (c.topic == topic.name) selected_.insert(id);
     topic_ = topic.name;
     pos_ = data_start_;
-    chunk_.clear();
+    chunk_ = {};
     chunk_off_ = 0;
     fatal_ = false;
     return {};
@@ -138,8 +139,13 @@ class Ros1Reader final : public MessageReader {
         add_connection(*h, r, at);
       } else if (op == kChunk) {
         if (indexed_ && !chunk_may_hold(chunk_conns_, at, selected_)) continue;
-        auto st = load_chunk(*h, r, at);
-        if (!st) return st.error();  // this chunk is lost; the next one is read
+        // Read and decompressed on the prefetch thread while the previous chunk was decoded,
+        // where the index says which chunk comes next.
+        auto got = prefetch_.take(at, next_chunk_after(at));
+        chunk_off_ = 0;
+        chunk_ = got ? *got : std::string_view();
+        if (!got)  // this chunk is lost; the next one is read
+          return fail(got.error().code, fmt::format("chunk at byte {}: {}", at, got.error().message));
       } else if (op == kMessage) {
         auto conn = h->number<uint32_t>("conn");
         if (!conn || !selected_.count(*conn)) continue;
@@ -150,6 +156,24 @@ class Ros1Reader final : public MessageReader {
             BagMessage{ros_time_ns(h->number<uint64_t>("time").value_or(0)), message_});
       }
     }
+  }
+
+  Result<int64_t> skip(int64_t n) override {
+    // Between chunks, with the index: a chunk is passed unread, by its count.
+    return skip_chunks(
+        n,
+        [&]() -> std::optional<int64_t> {
+          if (!indexed_ || chunk_off_ < chunk_.size()) return std::nullopt;
+          pass_to_messages();
+          if (pos_ >= data_end_) return std::nullopt;
+          return selected_in_chunk(pos_);
+        },
+        [&]() -> Status {
+          Record r;
+          if (auto st = read_top(pos_, r); !st) return fatal_error(st.error(), pos_);
+          pos_ = r.end;
+          return {};
+        });
   }
 
   bool fatal() const override { return fatal_; }
@@ -171,7 +195,7 @@ class Ros1Reader final : public MessageReader {
     uint64_t end = 0;
   };
 
-  Status read_top(uint64_t pos, Record& r) {
+  Status read_top(uint64_t pos, Record& r) const {
     std::string len;
     LIDARQ_TRY(file_.read_at(pos, 4, len));
     const uint32_t header_len = ByteCursor(len).u32();
@@ -186,6 +210,27 @@ class Ros1Reader final : public MessageReader {
       return fail(Errc::parse, fmt::format("truncated: the record at byte {} ends past the end "
                                            "of the file ({} bytes)", pos, file_.size()));
     return {};
+  }
+
+  /// With the index (which lists every connection): moves past the index data and connection
+  /// records, to the next chunk or message.
+  void pass_to_messages() {
+    Record r;
+    while (pos_ < data_end_ && read_top(pos_, r)) {
+      auto h = HeaderFields::parse(r.header);
+      if (!h || (h->op() != kIndexData && h->op() != kConnection)) return;
+      pos_ = r.end;
+    }
+  }
+
+  /// The messages of the selected topic in the chunk at `offset`, by the index.
+  std::optional<int64_t> selected_in_chunk(uint64_t offset) const {
+    auto it = chunk_counts_.find(offset);
+    if (it == chunk_counts_.end()) return std::nullopt;
+    int64_t k = 0;
+    for (const auto& [conn, count] : it->second)
+      if (selected_.count(conn)) k += count;
+    return k;
   }
 
   Error fatal_error(const Error& e, uint64_t at) {
@@ -237,6 +282,7 @@ class Ros1Reader final : public MessageReader {
           const uint32_t n = c.u32();
           if (!c.ok()) return false;
           conns.insert(conn);
+          chunk_counts_[*chunk_pos][conn] += n;
           stats_[conn].add(n, t0, t1);
         }
         ++chunk_count_;
@@ -278,7 +324,7 @@ class Ros1Reader final : public MessageReader {
           if (op == kConnection) add_connection(inner->first, inner->second);
           if (op == kMessage) count_message(inner->first);
         }
-        chunk_.clear();
+        chunk_ = {};
         chunk_off_ = 0;
       }
     }
@@ -292,24 +338,51 @@ class Ros1Reader final : public MessageReader {
   }
 
   Status load_chunk(const HeaderFields& h, const Record& r, uint64_t at) {
-    chunk_.clear();
+    chunk_ = {};
     chunk_off_ = 0;
     const std::string method(h.get("compression").value_or("none"));
     compressions_.insert(method);
     const auto size = h.number<uint32_t>("size");
     Status st = size ? file_.read_at(r.data_pos, r.data_len, compressed_)
                      : fail(Errc::parse, "chunk header has no size");
-    if (st) st = decompress(method, compressed_, size.value_or(0), chunk_);
+    if (st) {
+      auto got = decompressor_.decompress(method, compressed_, size.value_or(0));
+      if (got) chunk_ = *got;
+      else st = got.error();
+    }
     if (!st) {
-      chunk_.clear();
+      chunk_ = {};
       return fail(st.error().code, fmt::format("chunk at byte {}: {}", at, st.error().message));
     }
     return {};
   }
 
+  /// Reads the chunk record at `at` into `raw` and decompresses it with `d` (ChunkPrefetch's
+  /// load: reads the file only).
+  Result<std::string_view> load_chunk_at(uint64_t at, ByteBuffer& raw, Decompressor& d) const {
+    Record r;
+    LIDARQ_TRY(read_top(at, r));
+    auto h = HeaderFields::parse(r.header);
+    if (!h) return h.error();
+    if (h->op() != kChunk) return fail(Errc::parse, "not a chunk record");
+    const auto size = h->number<uint32_t>("size");
+    if (!size) return fail(Errc::parse, "chunk header has no size");
+    LIDARQ_TRY(file_.read_at(r.data_pos, r.data_len, raw));
+    return d.decompress(h->get("compression").value_or("none"), raw, *size);
+  }
+
+  /// The next chunk after the one at `at` that may hold the topic, by the index: what the
+  /// prefetch thread loads while this one is read.
+  std::optional<uint64_t> next_chunk_after(uint64_t at) const {
+    if (!indexed_) return std::nullopt;
+    for (auto it = chunk_conns_.upper_bound(at); it != chunk_conns_.end(); ++it)
+      if (chunk_may_hold(chunk_conns_, it->first, selected_)) return it->first;
+    return std::nullopt;
+  }
+
   /// The next record inside the chunk: its header and its data.
   Result<std::pair<HeaderFields, std::string_view>> inner_record() {
-    ByteCursor c(std::string_view(chunk_).substr(chunk_off_));
+    ByteCursor c(chunk_.substr(chunk_off_));
     const uint32_t hl = c.u32();
     std::string_view header = c.bytes(hl);
     const uint32_t dl = c.u32();
@@ -330,7 +403,7 @@ class Ros1Reader final : public MessageReader {
   Result<std::optional<BagMessage>> next_in_chunk() {
     auto inner = inner_record();
     if (!inner) {
-      chunk_.clear();
+      chunk_ = {};
       chunk_off_ = 0;
       return fail(Errc::parse, fmt::format("chunk before byte {}: {}", pos_, inner.error().message));
     }
@@ -349,15 +422,22 @@ class Ros1Reader final : public MessageReader {
   std::map<uint32_t, TopicDef> conns_;
   std::map<uint32_t, MessageStats> stats_;
   std::map<uint64_t, std::set<uint32_t>> chunk_conns_;
+  std::map<uint64_t, std::map<uint32_t, int64_t>> chunk_counts_;  // chunk -> conn -> messages
   std::set<std::string> compressions_;
   int64_t chunk_count_ = 0;
 
   std::string topic_;
   std::set<uint32_t> selected_;
   uint64_t pos_ = 0;
-  std::string compressed_, chunk_, message_;
+  ByteBuffer compressed_, message_;
+  std::string_view chunk_;  // compressed_ itself, or decompressor_'s buffer
+  Decompressor decompressor_;
   std::size_t chunk_off_ = 0;
   bool fatal_ = false;
+  // Last: its thread stops before the file it reads closes.
+  ChunkPrefetch prefetch_{[this](uint64_t at, ByteBuffer& raw, Decompressor& d) {
+    return load_chunk_at(at, raw, d);
+  }};
 };
 
 }  // namespace
