@@ -18,7 +18,8 @@ find_package(SQLite3 REQUIRED)
 target_link_libraries(lidarq_test_support PUBLIC fmt::fmt ZLIB::ZLIB SQLite::SQLite3
                                                  PkgConfig::LIDARQ_LZ4 PkgConfig::LIDARQ_ZSTD)
 target_compile_definitions(lidarq_test_support PUBLIC
-  LIDARQ_ROS1_WRITER="${CMAKE_CURRENT_SOURCE_DIR}/support/write_ros1_bag.py")
+  LIDARQ_ROS1_WRITER="${CMAKE_CURRENT_SOURCE_DIR}/support/write_ros1_bag.py"
+  LIDARQ_TEST_CACHE_DIR="${CMAKE_BINARY_DIR}/test-cache")
 
 set(LIDARQ_TEST_ENV
   "VK_DRIVER_FILES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json"

@@ -17,6 +17,7 @@
 
 #include <fmt/format.h>
 
+#include "core/fast_projection.hpp"
 #include "core/rows_cloud.hpp"
 
 namespace lidarq {
@@ -171,6 +172,31 @@ void check_intensity_values(const Cloud& c, std::vector<FrameWarning>& out) {
                                *value)});
 }
 
+// Every point's azimuth and elevation in degrees, by the projection's fast angles (within
+// 1e-4 degrees of atan2: statistics of beam spacings of tenths of a degree do not notice, and
+// they cost a fraction of two libm atan2 a point). In blocks, for clouds not stored as arrays.
+template <class Cloud>
+void angles_deg(const Cloud& c, std::vector<float>& az, std::vector<float>& el) {
+  constexpr std::size_t kBlock = 256;
+  az.resize(c.size());
+  el.resize(c.size());
+  float x[kBlock], y[kBlock], z[kBlock];
+  for (std::size_t i0 = 0; i0 < c.size(); i0 += kBlock) {
+    const std::size_t m = std::min(kBlock, c.size() - i0);
+    for (std::size_t k = 0; k < m; ++k) {
+      x[k] = c.x[i0 + k];
+      y[k] = c.y[i0 + k];
+      z[k] = c.z[i0 + k];
+    }
+    detail::fast_angles(x, y, z, m, az.data() + i0, el.data() + i0);
+  }
+  const float deg = static_cast<float>(kDeg);
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    az[i] *= deg;
+    el[i] *= deg;
+  }
+}
+
 template <class Cloud>
 BeamStats measure_beams_of(const Cloud& c, const ImageGeometry& g) {
   BeamStats out;
@@ -179,18 +205,17 @@ BeamStats measure_beams_of(const Cloud& c, const ImageGeometry& g) {
   // Float math and a subset of rows keep this a few milliseconds a frame.
   // Scratch kept per thread, so a steady stream of frames allocates nothing here.
   thread_local std::vector<int> row, full, slot, measured_row;
-  thread_local std::vector<float> elevation;
+  thread_local std::vector<float> azimuth, elevation;
   thread_local std::vector<std::size_t> count, start, next;
   thread_local std::vector<std::pair<float, float>> sorted;
   thread_local std::vector<double> steps, gaps, d_el, d_az;
   row.resize(c.size());
-  elevation.resize(c.size());
+  angles_deg(c, azimuth, elevation);
   count.assign(static_cast<std::size_t>(g.rows), 0);
   for (std::size_t i = 0; i < c.size(); ++i) {
-    const float h = std::sqrt(c.x[i] * c.x[i] + c.y[i] * c.y[i]);
-    const float el = std::atan2(c.z[i], h) * static_cast<float>(kDeg);
-    elevation[i] = el;
-    row[i] = std::isfinite(el) && h > 0 ? row_of(el, g) : -1;
+    const float el = elevation[i];
+    const bool off_axis = c.x[i] * c.x[i] + c.y[i] * c.y[i] > 0;
+    row[i] = std::isfinite(el) && std::isfinite(azimuth[i]) && off_axis ? row_of(el, g) : -1;
     if (row[i] >= 0) ++count[static_cast<std::size_t>(row[i])];
   }
   full.clear();
@@ -212,8 +237,7 @@ BeamStats measure_beams_of(const Cloud& c, const ImageGeometry& g) {
     if (row[i] < 0) continue;
     const int k = slot[static_cast<std::size_t>(row[i])];
     if (k < 0) continue;
-    sorted[next[static_cast<std::size_t>(k)]++] = {
-        std::atan2(c.y[i], c.x[i]) * static_cast<float>(kDeg), elevation[i]};
+    sorted[next[static_cast<std::size_t>(k)]++] = {azimuth[i], elevation[i]};
   }
 
   steps.clear();

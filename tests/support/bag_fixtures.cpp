@@ -4,10 +4,13 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <variant>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include "lidarq/io.hpp"
 #include "support/test_env.hpp"
@@ -65,14 +68,55 @@ std::string two_cloud_topics_mcap(const std::string& name) {
   return write_mcap(name, records, {});
 }
 
+namespace {
+
+// FNV-1a over what makes a ROS 1 test bag: its records, its compression and the writer script,
+// so a cached bag is used only for exactly the bag it was written as.
+uint64_t ros1_bag_key(const std::vector<BagRecord>& records, const std::string& compression) {
+  uint64_t h = 1469598103934665603ull;
+  auto mix = [&](const std::string& bytes) {
+    for (unsigned char c : bytes) h = (h ^ c) * 1099511628211ull;
+    h = (h ^ 0xff) * 1099511628211ull;  // a separator, so "ab" + "c" differs from "a" + "bc"
+  };
+  for (const auto& r : records) {
+    mix(r.topic);
+    mix(r.type);
+    mix(std::to_string(r.time_ns));
+    mix(r.data);
+  }
+  mix(compression);
+  std::ifstream script(LIDARQ_ROS1_WRITER, std::ios::binary);
+  mix(std::string(std::istreambuf_iterator<char>(script), {}));
+  return h;
+}
+
+}  // namespace
+
 std::string ros1_fixture(const std::string& compression) {
+  namespace fs = std::filesystem;
   static std::map<std::string, bool> written;
   const std::string path = fixture("run_" + compression + ".bag");
   if (!written.count(compression)) {
-    auto st = write_ros1_bags({{path, compression}},
-                                    records_of(test_frames(), ros::MessageEncoding::ros1));
-    EXPECT_TRUE(st.ok()) << st.error().message;
-    written[compression] = st.ok();
+    // python3-rosbag takes about a second a bag, and ctest runs each test in its own process:
+    // the bag is written once per build (in LIDARQ_TEST_CACHE_DIR) and copied from there.
+    const auto records = records_of(test_frames(), ros::MessageEncoding::ros1);
+    const fs::path cached = fs::path(LIDARQ_TEST_CACHE_DIR) /
+                            fmt::format("ros1-{}-{:016x}.bag", compression, ros1_bag_key(records, compression));
+    std::error_code ec;
+    bool ok = fs::copy_file(cached, path, fs::copy_options::overwrite_existing, ec);
+    if (!ok) {
+      auto st = write_ros1_bags({{path, compression}}, records);
+      EXPECT_TRUE(st.ok()) << st.error().message;
+      ok = st.ok();
+      // Another test process may be writing the same bag: each writes its own temporary and
+      // renames it into place, which is atomic, so a reader sees a whole bag or none.
+      if (ok) {
+        fs::create_directories(cached.parent_path(), ec);
+        const fs::path tmp = cached.string() + fmt::format(".{}.tmp", ::getpid());
+        if (fs::copy_file(path, tmp, fs::copy_options::overwrite_existing, ec)) fs::rename(tmp, cached, ec);
+      }
+    }
+    written[compression] = ok;
   }
   return written[compression] ? path : std::string();
 }
