@@ -121,10 +121,62 @@ struct FrameConstants {
   float delta_az;  // degrees per column
 };
 
+// The device projection (project_*.comp, src/vulkan/point_projection.cpp): its own
+// descriptor set, one invocation per point (or pixel) in workgroups of this size.
+LIDARQ_CONST(uint, kProjectWorkgroupSize, 64u);
+LIDARQ_CONST(uint, kProjBindingPoints, 0u);    // float[]: x[n], y[n], z[n], intensity[n]
+LIDARQ_CONST(uint, kProjBindingCodes, 1u);     // int[n]: pixel, or kCode* below
+LIDARQ_CONST(uint, kProjBindingRanges, 2u);    // uint[n]: the bits of each point's float range
+LIDARQ_CONST(uint, kProjBindingBest, 3u);      // uint[pixels]: least range bits (atomicMin)
+LIDARQ_CONST(uint, kProjBindingWinner, 4u);    // uint[pixels]: least point index at that range
+LIDARQ_CONST(uint, kProjBindingImage, 5u);     // float[2 pixels]: ranges, then intensities
+LIDARQ_CONST(uint, kProjBindingFeedback, 6u);  // uint[]: kFeedback* counters, then unsure points
+LIDARQ_CONST(uint, kProjBindingResolved, 7u);  // uvec4[]: (point, code, range bits, 0) from the host
+LIDARQ_CONST(uint, kProjBindingEdges, 8u);     // double[]: beam-table row edges, decreasing
+LIDARQ_CONST(uint, kProjBindingCount, 9u);
+// Point codes besides a pixel index (the host's kOutOfFov and kInvalid, and one for a point
+// the host decides).
+LIDARQ_CONST(int, kCodeOutOfFov, -1);
+LIDARQ_CONST(int, kCodeInvalid, -2);
+LIDARQ_CONST(int, kCodeUnsure, -3);
+// The feedback buffer's counters; the unsure points' indices follow them.
+LIDARQ_CONST(uint, kFeedbackUnsure, 0u);
+LIDARQ_CONST(uint, kFeedbackUsed, 1u);
+LIDARQ_CONST(uint, kFeedbackOutOfFov, 2u);
+LIDARQ_CONST(uint, kFeedbackInvalid, 3u);
+LIDARQ_CONST(uint, kFeedbackFilled, 4u);
+LIDARQ_CONST(uint, kFeedbackHeader, 8u);
+// The bound on the device's float angle error (degrees) within which a point is left to the
+// host: 4x the worst case of Vulkan's precision rules for the polynomial (shaders/README.md),
+// twice the host fast path's kAngleMarginDeg.
+#define LIDARQ_DEVICE_ANGLE_MARGIN_DEG 2e-4
+
+#if defined(__cplusplus) || defined(LIDARQ_FLOAT64)
+// The push constants of the projection passes (doubles first: std430 and C++ agree).
+struct ProjectConstants {
+  double el_max, el_min, az_min, az_max;
+  double col_scale, col_margin;  // columns per degree; the angle margin in columns
+  double row_scale, row_margin;  // rows per degree (uniform rows); the margin in rows
+  double margin_deg;             // LIDARQ_DEVICE_ANGLE_MARGIN_DEG
+  uint points;
+  uint rows;
+  uint cols;
+  uint full_circle;
+  uint row_mode;  // kRowsUniform, kRowsTable (edges), kRowsOne (a one-beam table)
+  uint edges;     // entries of the edge table
+  uint resolved;  // points the host resolved (project_insert)
+  uint has_intensity;
+};
+#endif
+LIDARQ_CONST(uint, kRowsUniform, 0u);
+LIDARQ_CONST(uint, kRowsTable, 1u);
+LIDARQ_CONST(uint, kRowsOne, 2u);
+
 #ifdef __cplusplus
 static_assert(sizeof(FrameConstants) <= 128, "push constants beyond the guaranteed 128 bytes");
 static_assert(sizeof(CellResult) == 16 && sizeof(FrameResult) == 16, "std430 mirror");
 static_assert(sizeof(CellStats) == 24, "std430 mirror");
+static_assert(sizeof(ProjectConstants) == 104, "std430 mirror, within 128 bytes");
 }  // namespace lidarq::shader
 #endif
 

@@ -42,6 +42,7 @@ set_source_files_properties(
   "${CMAKE_CURRENT_SOURCE_DIR}/core/ring_projection.cpp"
   "${CMAKE_CURRENT_SOURCE_DIR}/core/fast_projection.cpp"
   "${CMAKE_CURRENT_SOURCE_DIR}/core/projector.cpp"
+  "${CMAKE_CURRENT_SOURCE_DIR}/vulkan/point_projection.cpp"
   PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 
 # The cpu backend's float GEMMs run about 2.7x faster with AVX2 and FMA than with x86-64's SSE2

@@ -136,4 +136,10 @@ Result<Buffer> make_device_buffer(const Device& device, VkDeviceSize size) {
   return Buffer::create(device, size, kStorageUsage, 0, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
 }
 
+Result<Buffer> make_mapped_buffer(const Device& device, VkDeviceSize size) {
+  return Buffer::create(device, size, kStorageUsage,
+                        VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT,
+                        VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
+}
+
 }  // namespace lidarq::vk

@@ -75,5 +75,8 @@ class HostBuffer {
 
 /// A device-only storage buffer.
 Result<Buffer> make_device_buffer(const Device& device, VkDeviceSize size);
+/// A storage buffer in host-visible, coherent memory, mapped (device-local where possible):
+/// for the few bytes the host and a shader both touch between two submissions.
+Result<Buffer> make_mapped_buffer(const Device& device, VkDeviceSize size);
 
 }  // namespace lidarq::vk

@@ -74,6 +74,10 @@ Result<Device> Device::create(VkPhysicalDevice physical, const DeviceInfo& info)
   create.sType = VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO;
   create.queueCreateInfoCount = 1;
   create.pQueueCreateInfos = &queue;
+  // The device projection computes ranges and pixel coordinates in double, as the host does.
+  VkPhysicalDeviceFeatures features{};
+  features.shaderFloat64 = info.shader_float64 ? VK_TRUE : VK_FALSE;
+  create.pEnabledFeatures = &features;
   LIDARQ_TRY(check(vkCreateDevice(physical, &create, nullptr, &d.device_), "vkCreateDevice"));
   d.info_ = info;
   vkGetDeviceQueue(d.device_, d.family_, 0, &d.queue_);

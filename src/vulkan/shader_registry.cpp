@@ -14,6 +14,10 @@
 #include "lidarq_shaders/empty_spv.h"
 #include "lidarq_shaders/frame_score_shared_spv.h"
 #include "lidarq_shaders/frame_score_subgroup_spv.h"
+#include "lidarq_shaders/project_image_spv.h"
+#include "lidarq_shaders/project_insert_spv.h"
+#include "lidarq_shaders/project_points_spv.h"
+#include "lidarq_shaders/project_winner_spv.h"
 
 namespace lidarq::vk {
 
@@ -51,6 +55,26 @@ std::span<const uint32_t> spirv(Kernel kernel, Reduction reduction) {
     case Kernel::empty: return words(empty_spv);
     case Kernel::cell_finish: return sg ? words(cell_finish_subgroup_spv) : words(cell_finish_shared_spv);
     case Kernel::frame_score: return sg ? words(frame_score_subgroup_spv) : words(frame_score_shared_spv);
+  }
+  return {};
+}
+
+const char* to_string(ProjectionKernel k) {
+  switch (k) {
+    case ProjectionKernel::points: return "project_points";
+    case ProjectionKernel::insert: return "project_insert";
+    case ProjectionKernel::winner: return "project_winner";
+    case ProjectionKernel::image: return "project_image";
+  }
+  return "?";
+}
+
+std::span<const uint32_t> spirv(ProjectionKernel kernel) {
+  switch (kernel) {
+    case ProjectionKernel::points: return words(project_points_spv);
+    case ProjectionKernel::insert: return words(project_insert_spv);
+    case ProjectionKernel::winner: return words(project_winner_spv);
+    case ProjectionKernel::image: return words(project_image_spv);
   }
   return {};
 }

@@ -23,7 +23,13 @@ enum class Reduction {
   shared,    // shared-memory tree only, for devices without subgroup arithmetic in compute
 };
 
+/// The passes of the device projection (vulkan/point_projection.hpp), in their order.
+enum class ProjectionKernel { points, insert, winner, image };
+
 const char* to_string(Kernel k);
+const char* to_string(ProjectionKernel k);
+/// The SPIR-V of a projection pass (it needs shaderFloat64).
+std::span<const uint32_t> spirv(ProjectionKernel kernel);
 const char* to_string(Reduction r);
 /// The SPIR-V of one kernel variant (kernels that do not reduce have one, whatever `reduction`).
 std::span<const uint32_t> spirv(Kernel kernel, Reduction reduction);

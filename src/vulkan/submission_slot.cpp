@@ -126,12 +126,14 @@ Status SubmissionSlot::upload(std::span<const RangeImage> images, int cell_rows)
     const RangeImage& image = images[f];
     std::memcpy(out + f * pixels, image.range.data(), pixels * sizeof(float));
     std::memcpy(out + (frames + f) * pixels, image.intensity.data(), pixels * sizeof(float));
-    const ImageGeometry& g = image.geometry;
-    float* angles = out + 2 * frames * pixels + f * rows;
-    for (int u = 0; u < g.rows; ++u)
-      angles[u] = static_cast<float>(g.row_angle(u) - g.row_angle(u - u % cell_rows));
+    write_angles(image.geometry, out + 2 * frames * pixels + f * rows, cell_rows);
   }
   return inputs_.flush();
+}
+
+void SubmissionSlot::write_angles(const ImageGeometry& g, float* angles, int cell_rows) {
+  for (int u = 0; u < g.rows; ++u)
+    angles[u] = static_cast<float>(g.row_angle(u) - g.row_angle(u - u % cell_rows));
 }
 
 void SubmissionSlot::record_upload(const vk::FramePlan& plan) const {
@@ -190,11 +192,33 @@ Status SubmissionSlot::submit(const vk::FramePlan& plan, std::span<const RangeIm
   LIDARQ_TRY(end_commands());
   plan_ = plan;
   grids_.clear();
-  for (const RangeImage& image : images)
-    grids_.push_back(GridShape{image.rows() / static_cast<int>(c.cell_rows),
-                               static_cast<int>(c.grid_cols), static_cast<int>(c.cell_rows),
-                               static_cast<int>(c.cell_cols)});
+  for (const RangeImage& image : images) grids_.push_back(grid_of(image.rows()));
   return queue_submit();
+}
+
+Status SubmissionSlot::submit_projected(const vk::FramePlan& plan, const ImageGeometry& geometry,
+                                        const RecordKernels& kernels, int& allocations) {
+  if (busy_) return fail(Errc::internal, "submit: the slot's last submission is in flight");
+  const auto& c = plan.constants;
+  LIDARQ_TRY(reserve(plan, allocations));
+  // Only the row angles: the kernels copy the ranges and intensities in on the device.
+  auto* out = static_cast<float*>(inputs_.host());
+  write_angles(geometry, out + c.angle_offset, static_cast<int>(c.cell_rows));
+  LIDARQ_TRY(inputs_.flush());
+  LIDARQ_TRY(begin_commands());
+  record_upload(plan);
+  LIDARQ_TRY(kernels(cmd_, set_));
+  record_readback(plan);
+  LIDARQ_TRY(end_commands());
+  plan_ = plan;
+  grids_.assign(1, grid_of(geometry.rows));
+  return queue_submit();
+}
+
+GridShape SubmissionSlot::grid_of(int rows) const {
+  const auto& c = plan_.constants;
+  return GridShape{rows / static_cast<int>(c.cell_rows), static_cast<int>(c.grid_cols),
+                   static_cast<int>(c.cell_rows), static_cast<int>(c.cell_cols)};
 }
 
 Status SubmissionSlot::submit_probe(const RecordKernels& kernels) {

@@ -40,6 +40,12 @@ class SubmissionSlot {
   /// read_back() has the frames.
   Status submit(const vk::FramePlan& plan, std::span<const RangeImage> images,
                 const RecordKernels& kernels, int& allocations);
+  /// submit() for one frame whose ranges and intensities `kernels` put into inputs_buffer()
+  /// on the device (the device projection): only the row angles of `geometry` are written.
+  Status submit_projected(const vk::FramePlan& plan, const ImageGeometry& geometry,
+                          const RecordKernels& kernels, int& allocations);
+  /// The buffer the scoring kernels read the image from (valid after a submit).
+  VkBuffer inputs_buffer() const { return inputs_.device_buffer(); }
   /// Records `kernels` alone between the timestamps and submits them, with no buffers and no
   /// frames: the empty-submission probe. The slot is busy until wait() returns.
   Status submit_probe(const RecordKernels& kernels);
@@ -63,6 +69,10 @@ class SubmissionSlot {
   Status reserve(const vk::FramePlan& plan, int& allocations);
   // Writes the stacked image of `images` into the input buffer (layout: upload() in the .cpp).
   Status upload(std::span<const RangeImage> images, int cell_rows);
+  // Writes each row's elevation relative to its cell's top row.
+  static void write_angles(const ImageGeometry& g, float* angles, int cell_rows);
+  // The cell grid of a frame of `rows` rows under plan_.
+  GridShape grid_of(int rows) const;
   // Resets and begins the command buffer with the first timestamp.
   Status begin_commands();
   // Records the copy from staging into the input buffer, if staged, and the barrier after it.

@@ -16,6 +16,7 @@
 #include "core/image_checks.hpp"
 #include "vulkan/frame_plan.hpp"
 #include "vulkan/handles.hpp"
+#include "vulkan/point_projection.hpp"
 #include "vulkan/shader_registry.hpp"
 #include "vulkan/submission_slot.hpp"
 
@@ -63,6 +64,7 @@ class VulkanScorerImpl final : public VulkanScorer {
 
   Status init(const ScorerOptions& options, const VulkanTuning& tuning) {
     preferred_ = tuning.force_workgroup_kernels ? vk::PairKernel::pixels : vk::PairKernel::tiled;
+    force_staging_ = tuning.force_staging;
     auto instance = vk::Instance::create(options.validation);
     if (!instance) return instance.error();
     instance_ = std::move(instance).value();
@@ -168,11 +170,59 @@ class VulkanScorerImpl final : public VulkanScorer {
     return ticket;
   }
 
+  Result<Ticket> start_points(const PointCloud& cloud, const ImageGeometry& geometry,
+                              const MetricConfig& config) override {
+    if (lost_) return lost_error();
+    LIDARQ_TRY(validate(geometry));
+    LIDARQ_TRY(validate(config, geometry));
+    LIDARQ_TRY(vk::check_device_projection(cloud, geometry, device_.info()));
+    vk::SubmissionSlot* slot = free_slot();
+    if (!slot) return too_many_in_flight();
+    const vk::FramePlan plan = vk::plan_frame(geometry, config, device_.info(), 1, preferred_);
+    LIDARQ_TRY(check_limits(geometry, plan));
+    LIDARQ_TRY(noting_loss(ensure_projection()));
+    const int index = static_cast<int>(slot - slots_.data());
+    LIDARQ_TRY(noting_loss(projection_->classify(index, cloud, geometry, allocations_)));
+    LIDARQ_TRY(noting_loss(slot->submit_projected(
+        plan, geometry,
+        [&](VkCommandBuffer cmd, VkDescriptorSet set) {
+          projection_->record_image(index, cmd);
+          projection_->record_copy_image(index, cmd, slot->inputs_buffer());
+          return record_kernels(cmd, set, plan);
+        },
+        allocations_)));
+    const Ticket ticket{next_ticket_++};
+    in_flight_.push_back({slot, ticket.id, index});
+    return ticket;
+  }
+
+  std::optional<ProjectionStats> last_projection_stats() const override {
+    return last_projection_stats_;
+  }
+
+  Result<RangeImage> project_on_device(const PointCloud& cloud, const ImageGeometry& geometry,
+                                       ProjectionStats* stats) override {
+    if (lost_) return lost_error();
+    LIDARQ_TRY(validate(geometry));
+    LIDARQ_TRY(vk::check_device_projection(cloud, geometry, device_.info()));
+    vk::SubmissionSlot* slot = free_slot();
+    if (!slot) return too_many_in_flight();
+    LIDARQ_TRY(noting_loss(ensure_projection()));
+    const int index = static_cast<int>(slot - slots_.data());
+    RangeImage image;
+    LIDARQ_TRY(noting_loss(projection_->project(index, cloud, geometry, image, allocations_)));
+    if (stats) *stats = projection_->stats(index);
+    last_transfer_ = {projection_->upload_bytes(index),
+                      static_cast<uint64_t>(geometry.pixels()) * 8};
+    return image;
+  }
+
   Result<FrameScore> collect(Ticket ticket) override {
     if (in_flight_.empty() || in_flight_.front().ticket != ticket.id)
       return fail(Errc::invalid_argument,
                   "collect: not the oldest frame in flight (frames are collected in start order)");
     vk::SubmissionSlot* slot = in_flight_.front().slot;
+    const int projected = in_flight_.front().projection;
     in_flight_.pop_front();
     // Lost while this frame was in flight (collecting the other one, or a start): its results
     // are not to be trusted even if its fence signals, and a second bounded wait on a device
@@ -180,6 +230,15 @@ class VulkanScorerImpl final : public VulkanScorer {
     // reuses it).
     if (lost_) return lost_error();
     LIDARQ_TRY(noting_loss(finish(*slot)));
+    last_projection_stats_.reset();
+    if (projected >= 0) {
+      // The image came from the points: what crossed to the device is them, the host's
+      // decisions and the row angles.
+      last_projection_stats_ = projection_->stats(projected);
+      const vk::FramePlan& plan = slot->plan();
+      last_transfer_.upload = projection_->upload_bytes(projected) +
+                              (plan.input_floats - plan.constants.angle_offset) * sizeof(float);
+    }
     return slot->read_back(0);
   }
 
@@ -335,6 +394,16 @@ class VulkanScorerImpl final : public VulkanScorer {
     return {};
   }
 
+  // The device projection, made on first use (its kernels need shaderFloat64: callers check
+  // check_device_projection first).
+  Status ensure_projection() {
+    if (projection_) return {};
+    auto p = vk::DeviceProjection::create(device_, kSlots, force_staging_);
+    if (!p) return p.error();
+    projection_ = std::move(p).value();
+    return {};
+  }
+
   // Declaration order is teardown order reversed: everything below the device dies first,
   // the instance (and the validation log it keeps alive) last.
   vk::Instance instance_;
@@ -348,9 +417,13 @@ class VulkanScorerImpl final : public VulkanScorer {
   vk::CommandPool command_pool_;
   vk::QueryPool timestamps_;
   std::vector<vk::SubmissionSlot> slots_;        // kSlots, made in init; never reallocated
+  std::optional<vk::DeviceProjection> projection_;  // one set of buffers per slot
+  bool force_staging_ = false;
+  std::optional<ProjectionStats> last_projection_stats_;
   struct InFlight {
     vk::SubmissionSlot* slot;
     uint64_t ticket;
+    int projection = -1;  // the device projection's slot, for a start_points frame
   };
   std::deque<InFlight> in_flight_;  // started with start(), in start order
   uint64_t next_ticket_ = 1;

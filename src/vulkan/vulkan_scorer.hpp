@@ -7,6 +7,8 @@
 #include <optional>
 
 #include "lidarq/devices.hpp"
+#include "lidarq/point_cloud.hpp"
+#include "lidarq/projection.hpp"
 #include "lidarq/scorer.hpp"
 
 namespace lidarq {
@@ -25,7 +27,7 @@ struct VulkanTuning {
 
 /// Bytes one submission moved between host and device memory.
 struct TransferBytes {
-  uint64_t upload = 0;    // ranges, intensities and row angles
+  uint64_t upload = 0;    // ranges, intensities and row angles; or points, host-decided points and row angles
   uint64_t readback = 0;  // per-cell and per-frame results
 };
 
@@ -47,6 +49,20 @@ class VulkanScorer : public Scorer {
   virtual Result<double> empty_submission_ms() = 0;
   /// True when the kernels reduce with subgroup arithmetic (else shared memory only).
   virtual bool uses_subgroups() const = 0;
+  /// start() for a point cloud projected on the device (point_projection.hpp): the points
+  /// are uploaded, the image is built and scored there and never exists on the host; it is
+  /// the image lidarq::Projector makes, pixel for pixel. Rows from elevation only. Fails
+  /// with Errc::unsupported where the device cannot (no shaderFloat64, a cloud beyond its
+  /// buffers): project on the host then. Waits for the device's classification of the points
+  /// (one short round trip) before it returns.
+  virtual Result<Ticket> start_points(const PointCloud& cloud, const ImageGeometry& geometry,
+                                      const MetricConfig& config) = 0;
+  /// The projection statistics of the frame collect() returned last, if start_points began it.
+  virtual std::optional<ProjectionStats> last_projection_stats() const = 0;
+  /// The device projection alone, its image read back: for tests and benchmarks.
+  virtual Result<RangeImage> project_on_device(const PointCloud& cloud,
+                                               const ImageGeometry& geometry,
+                                               ProjectionStats* stats = nullptr) = 0;
   /// Device buffers allocated so far: constant once frames stop growing.
   virtual int buffer_allocations() const = 0;
 };
