@@ -24,6 +24,7 @@
 #include "lidarq/projector.hpp"
 #include "lidarq/scorer.hpp"
 #include "lidarq/sensors.hpp"
+#include "vulkan/vulkan_scorer.hpp"
 
 namespace lidarq::bench {
 namespace {
@@ -233,7 +234,50 @@ void run_e2e(benchmark::State& state, const E2eInput& in, const FrameSetup& setu
   using benchmark::Counter;
   state.counters["frames/s"] = Counter(1, Counter::kIsIterationInvariantRate);
   state.counters["points/s"] = Counter(points, Counter::kIsRate);
+  if (auto* vk = dynamic_cast<VulkanScorer*>(&scorer))
+    state.counters["upload_bytes/frame"] = static_cast<double>(vk->last_transfer_bytes().upload);
   state.SetLabel(fmt::format("{} files", in.paths.size()));
+}
+
+// e2e/kitti-bin/hdl64/vulkan/device-projection: each .bin read into a reused cloud and
+// projected and scored on the device (start_points), two frames in flight; the host builds no
+// image. No input checks (FrameReader's check_cloud needs the host's statistics).
+void run_e2e_device(benchmark::State& state, const std::vector<std::string>& paths,
+                    const FrameSetup& setup, VulkanScorer& scorer) {
+  const MetricConfig& config = setup.metric;
+  const ImageGeometry& g = setup.geometry;
+  PointCloud cloud;
+  ReadBuffers buffers;
+  auto fail = [&](const Error& e) { state.SkipWithError(e.message.c_str()); };
+  std::optional<Ticket> pending;
+  std::size_t f = 0;
+  double points = 0;
+  auto frame = [&]() -> Status {
+    LIDARQ_TRY(read_bin_into(paths[f++ % paths.size()], BinFields::xyzi, cloud, buffers));
+    points += static_cast<double>(cloud.size());
+    auto t = scorer.start_points(cloud, g, config);  // the cloud is free once it returns
+    if (!t) return t.error();
+    if (pending) {
+      auto score = scorer.collect(*pending);
+      if (!score) return score.error();
+      benchmark::DoNotOptimize(score->moran.data());
+    }
+    pending = *t;
+    return {};
+  };
+  for (std::size_t warm = 0; warm < 2 * paths.size(); ++warm)
+    if (auto ok = frame(); !ok) return fail(ok.error());
+  points = 0;
+  const Usage usage;
+  for (auto _ : state)
+    if (auto ok = frame(); !ok) return fail(ok.error());
+  if (pending) (void)scorer.collect(*pending);
+  usage.report(state, static_cast<double>(state.iterations()));
+  using benchmark::Counter;
+  state.counters["frames/s"] = Counter(1, Counter::kIsIterationInvariantRate);
+  state.counters["points/s"] = Counter(points, Counter::kIsRate);
+  state.counters["upload_bytes/frame"] = static_cast<double>(scorer.last_transfer_bytes().upload);
+  state.SetLabel(fmt::format("{} files", paths.size()));
 }
 
 std::string scratch_dir() {
@@ -307,6 +351,18 @@ void register_pipeline_cases() {
         ->UseRealTime()
         ->Unit(benchmark::kMillisecond);
   }
+  // The Vulkan path with the projection on the device, beside e2e/kitti-bin/hdl64/vulkan.
+  static std::unique_ptr<VulkanScorer> device_scorer;
+  if (auto devices = list_devices(); devices && !devices->empty())
+    if (auto vk = make_vulkan_scorer({}, VulkanTuning{}); vk && (*vk)->device_info().shader_float64)
+      device_scorer = std::move(vk).value();
+  if (device_scorer)
+    benchmark::RegisterBenchmark("e2e/kitti-bin/hdl64/vulkan/device-projection",
+                                 [kitti](benchmark::State& st) {
+                                   run_e2e_device(st, kitti, setup, *device_scorer);
+                                 })
+        ->UseRealTime()
+        ->Unit(benchmark::kMillisecond);
   for (const E2eInput& in : inputs) {
     if (in.paths.empty()) continue;
     for (auto& [backend, scorer] : scorers)

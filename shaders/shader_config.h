@@ -122,8 +122,10 @@ struct FrameConstants {
 };
 
 // The device projection (project_*.comp, src/vulkan/point_projection.cpp): its own
-// descriptor set, one invocation per point (or pixel) in workgroups of this size.
-LIDARQ_CONST(uint, kProjectWorkgroupSize, 64u);
+// descriptor set, one invocation per point (or pixel) in workgroups of this size: the most
+// every device takes (maxComputeWorkGroupInvocations >= 128); on lavapipe 64 cost 1.8x the
+// time of 256 in the image pass (a cost per workgroup).
+LIDARQ_CONST(uint, kProjectWorkgroupSize, 128u);
 LIDARQ_CONST(uint, kProjBindingPoints, 0u);    // float[]: x[n], y[n], z[n], intensity[n]
 LIDARQ_CONST(uint, kProjBindingCodes, 1u);     // int[n]: pixel, or kCode* below
 LIDARQ_CONST(uint, kProjBindingRanges, 2u);    // uint[n]: the bits of each point's float range
