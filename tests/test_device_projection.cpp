@@ -163,6 +163,7 @@ TEST(DeviceProjection, TiesGoToTheFirstPointAndStagedBuffersAgree) {
       PointCloud bare = cloud;
       bare.intensity.clear();
       expect_same_as_host(scorer, bare, preset->geometry, what + ", no intensities");
+      expect_same_as_host(scorer, PointCloud{}, preset->geometry, what + ", no points");
     });
   }
 }

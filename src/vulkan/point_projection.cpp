@@ -240,7 +240,7 @@ Status DeviceProjection::classify(int slot, const PointCloud& cloud,
   vkCmdFillBuffer(cmd, s.feedback.get(), 0, shader::kFeedbackHeader * 4, 0);
   vkCmdFillBuffer(cmd, s.best.get(), 0, pixels * 4, 0xffffffffu);
   vkCmdFillBuffer(cmd, s.winner.get(), 0, pixels * 4, 0xffffffffu);
-  if (s.points.staged()) {
+  if (s.points.staged() && n > 0) {  // a copy of no bytes is invalid
     const VkBufferCopy region{0, 0, n * kPointBytes};
     vkCmdCopyBuffer(cmd, s.points.staging()->get(), s.points.device_buffer(), 1, &region);
   }
