@@ -16,6 +16,8 @@
 #include <string>
 
 #include "lidarq/backend.hpp"
+#include "lidarq/frame_setup.hpp"
+#include "lidarq/projector.hpp"
 #include "lidarq/scorer.hpp"
 
 namespace lidarq {
@@ -29,7 +31,18 @@ struct ScoredFrame {
   /// One line when the fallback touched this frame: the frame whose failure made the switch,
   /// or one rescored after it; also why a device error could not be rescored. Else empty.
   std::string warning;
+  /// True when the device projected the frame's points (start_points on Vulkan); false when
+  /// the host did, or the frame came as an image.
+  bool device_projection = false;
 };
+
+/// Where a run projects its point clouds (--projection): on the host (Projector), on the device
+/// (FallbackScorer::start_points), or automatic: the device on a hardware GPU with
+/// shaderFloat64, the host elsewhere (on lavapipe the host's projection is the faster).
+enum class Projection { host, device, automatic };
+const char* to_string(Projection p);
+/// Parses "host", "device" or "auto"; nullopt otherwise.
+std::optional<Projection> parse_projection(const std::string& name);
 
 /// How to build a FallbackScorer.
 struct FallbackOptions {
@@ -56,6 +69,15 @@ class FallbackScorer final : public Scorer {
   Result<Ticket> start(const RangeImage& image, const MetricConfig& config) override;
   /// The same, keeping `image` without a copy while a fallback is pending.
   Result<Ticket> start(RangeImage&& image, const MetricConfig& config);
+  /// start() for a frame whose points the scorer projects (VulkanScorer::start_points, the
+  /// device projection): `frame.cloud` holds them, in the sensor frame; `geometry` is the
+  /// setup's (rows from elevation). collect_frame() then fills frame.image and frame.stats
+  /// from the device (read back after scoring: the host never builds the image). Where the
+  /// active scorer cannot (not Vulkan, no shaderFloat64, a cloud beyond its buffers), and
+  /// after a device error, the kept cloud is projected on the host (Projector): the same
+  /// image. `frame` and `geometry` must outlive the collect.
+  Result<Ticket> start_points(SetupFrame& frame, const ImageGeometry& geometry,
+                              const MetricConfig& config);
   Result<FrameScore> collect(Ticket ticket) override;
   /// The active backend's batch; after a device error, the whole batch on the fallback.
   Result<std::vector<FrameScore>> score_batch(std::span<const RangeImage> images,
@@ -73,6 +95,9 @@ class FallbackScorer final : public Scorer {
 
   /// What the request became and why (for records: "auto: NVIDIA H100 (discrete GPU)").
   const BackendChoice& choice() const { return choice_; }
+  /// Whether `request` sends clouds to the device on the active scorer: a Vulkan device with
+  /// shaderFloat64, and, for automatic, a hardware GPU (not a CPU device such as lavapipe).
+  bool projects_on_device(Projection request) const;
   /// True once frames go to the fallback.
   bool on_fallback() const { return switched_; }
   /// The line that says the scorer switched to the fallback (at creation or after a failure),
@@ -89,6 +114,9 @@ class FallbackScorer final : public Scorer {
     uint64_t generation = 0;
     Backend started_on = Backend::cpu;
     ScoredFrame result;            // final when !ticket
+    SetupFrame* points = nullptr;  // start_points: the frame whose image collect fills
+    const ImageGeometry* geometry = nullptr;  // start_points: what its cloud is projected onto
+    bool on_device = false;        // start_points: the device projects it
   };
 
   FallbackScorer() = default;
@@ -102,6 +130,13 @@ class FallbackScorer final : public Scorer {
   // The score, or error, of a frame on the active scorer.
   ScoredFrame on_active(Result<FrameScore> score) const;
   bool keeps_images() const { return fallback_.has_value(); }
+  // Projects a start_points frame's cloud on the host into its image and statistics.
+  Status project_on_host(const Frame& f);
+  // Scores a failed frame again on the active scorer (its cloud projected on the host first
+  // when the device was to project it).
+  void rescore(const Frame& f, ScoredFrame& out);
+  // Creates the frame record of a start in frames_, or fails when no more may be in flight.
+  Result<Frame*> new_frame(const MetricConfig& config);
 
   std::unique_ptr<Scorer> active_;
   std::optional<Backend> fallback_;  // pending; nullopt once used, or when there is none
@@ -112,6 +147,7 @@ class FallbackScorer final : public Scorer {
   std::deque<Frame> frames_;            // started, in start order
   uint64_t next_id_ = 1;
   uint64_t generation_ = 0;  // bumped when active_ is replaced; older tickets are void
+  std::unique_ptr<Projector> projector_;  // made on the first host projection of a cloud
 };
 
 }  // namespace lidarq

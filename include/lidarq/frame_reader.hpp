@@ -20,12 +20,20 @@ class FrameReader {
   /// an earlier frame recycles its image).
   Status load(const std::string& path, SetupFrame& out);
 
+  /// With `on`, load() leaves a cloud unprojected for the device to project
+  /// (FallbackScorer::start_points): out.cloud holds its points in the sensor frame (labels
+  /// attached), out.image and out.stats are left for the scorer to fill, and out.warnings is
+  /// empty: the input checks need the projection's statistics (check_cloud after scoring).
+  /// Only for rows from elevation; range images load as ever.
+  void keep_points(bool on) { keep_points_ = on; }
+
  private:
   const FrameSetup& setup_;
   ReadOptions read_;  // the setup's, without the beam table (as read_frame(path, setup))
   ReadBuffers buffers_;
   Frame frame_;
   Projector projector_;
+  bool keep_points_ = false;
 };
 
 }  // namespace lidarq

@@ -176,6 +176,11 @@ struct SetupFrame {
 /// extrinsic; rows from rings when it says so), checks the grid and runs the input checks
 /// (check_input): a cloud without usable intensity is an error when the multiplier is on.
 Result<SetupFrame> frame_image(const PointCloud& cloud, const FrameSetup& setup);
+/// frame_image without the projection, for a scorer that projects on the device
+/// (FallbackScorer::start_points): the cloud moved into the sensor frame and its intensity
+/// checked, kept in out.cloud; the image, statistics and warnings (check_cloud) come once it is
+/// projected. Rows from elevation only: a setup with rings is an error.
+Result<SetupFrame> frame_points(PointCloud cloud, const FrameSetup& setup);
 /// Takes a range image as it is (a .npy frame) and checks the grid against its size.
 Result<SetupFrame> frame_image(RangeImage image, const FrameSetup& setup);
 /// Reads `path` as the setup says (its field layout; a .npy image gets the setup's angles:

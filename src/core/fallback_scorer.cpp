@@ -4,6 +4,8 @@
 
 #include <fmt/format.h>
 
+#include "vulkan/vulkan_scorer.hpp"
+
 namespace lidarq {
 
 Result<std::unique_ptr<FallbackScorer>> FallbackScorer::create(Backend requested,
@@ -38,6 +40,28 @@ Result<std::unique_ptr<FallbackScorer>> FallbackScorer::create(Backend requested
   s->choice_.reason += fmt::format("; {} could not be made, {} instead", to_string(primary),
                                    to_string(fallback));
   return s;
+}
+
+const char* to_string(Projection p) {
+  switch (p) {
+    case Projection::host: return "host";
+    case Projection::device: return "device";
+    case Projection::automatic: return "auto";
+  }
+  return "?";
+}
+
+std::optional<Projection> parse_projection(const std::string& name) {
+  for (Projection p : {Projection::host, Projection::device, Projection::automatic})
+    if (name == to_string(p)) return p;
+  return std::nullopt;
+}
+
+bool FallbackScorer::projects_on_device(Projection request) const {
+  const auto* device = dynamic_cast<const VulkanScorer*>(active_.get());
+  if (request == Projection::host || !device || !device->device_info().shader_float64)
+    return false;
+  return request == Projection::device || device->device_info().type != DeviceType::cpu;
 }
 
 int FallbackScorer::max_in_flight() const { return active_->max_in_flight(); }
@@ -112,18 +136,25 @@ Result<Ticket> FallbackScorer::start(RangeImage&& image, const MetricConfig& con
   return start_frame(std::move(image), nullptr, config);
 }
 
-Result<Ticket> FallbackScorer::start_frame(RangeImage kept, const RangeImage* image,
-                                           const MetricConfig& config) {
+Result<FallbackScorer::Frame*> FallbackScorer::new_frame(const MetricConfig& config) {
   if (static_cast<int>(frames_.size()) >= max_in_flight())
     return fail(Errc::invalid_argument,
                 fmt::format("{} frame(s) started and not collected; collect one first",
                             frames_.size()));
   Frame& f = frames_.emplace_back();
   f.id = next_id_++;
-  f.image = std::move(kept);
   f.config = config;
   f.generation = generation_;
   f.started_on = active_->backend();
+  return &f;
+}
+
+Result<Ticket> FallbackScorer::start_frame(RangeImage kept, const RangeImage* image,
+                                           const MetricConfig& config) {
+  auto made = new_frame(config);
+  if (!made) return made.error();
+  Frame& f = **made;
+  f.image = std::move(kept);
   const RangeImage& frame = image ? *image : f.image;
   auto t = active_->start(frame, config);
   if (t) {
@@ -133,6 +164,65 @@ Result<Ticket> FallbackScorer::start_frame(RangeImage kept, const RangeImage* im
   // Not started: the result is final now, rescored on the fallback if the device failed.
   f.result = on_active(t.error());
   if (fall_back(t.error(), f.result)) score_now(frame, config, f.result);
+  return Ticket{f.id};
+}
+
+Status FallbackScorer::project_on_host(const Frame& f) {
+  if (!projector_) projector_ = std::make_unique<Projector>();
+  SetupFrame& frame = *f.points;
+  frame.stats = {};
+  frame.projected = true;
+  return projector_->project(*frame.cloud, *f.geometry, nullptr, frame.image, &frame.stats);
+}
+
+void FallbackScorer::rescore(const Frame& f, ScoredFrame& out) {
+  if (f.points && f.on_device)
+    if (auto ok = project_on_host(f); !ok) {
+      std::string warning = std::move(out.warning);
+      out = on_active(ok.error());
+      out.warning = std::move(warning);
+      return;
+    }
+  score_now(f.points ? f.points->image : f.image, f.config, out);
+}
+
+Result<Ticket> FallbackScorer::start_points(SetupFrame& frame, const ImageGeometry& geometry,
+                                            const MetricConfig& config) {
+  if (!frame.cloud)
+    return fail(Errc::invalid_argument, "start_points: the frame holds no points to project");
+  auto made = new_frame(config);
+  if (!made) return made.error();
+  Frame& f = **made;
+  f.points = &frame;
+  f.geometry = &geometry;
+  if (auto* device = dynamic_cast<VulkanScorer*>(active_.get())) {
+    auto t = device->start_points(*frame.cloud, geometry, config, /*read_back_image=*/true);
+    if (t) {
+      f.ticket = *t;
+      f.on_device = true;
+      return Ticket{f.id};
+    }
+    if (t.error().code != Errc::unsupported) {
+      // The device failed: on the fallback, from the host's projection, or not at all.
+      f.result = on_active(t.error());
+      f.on_device = true;
+      if (fall_back(t.error(), f.result)) rescore(f, f.result);
+      f.on_device = false;
+      return Ticket{f.id};
+    }
+  }
+  // A scorer that cannot project this cloud: the host projects it, the scorer scores it.
+  if (auto ok = project_on_host(f); !ok) {
+    f.result = on_active(ok.error());
+    return Ticket{f.id};
+  }
+  auto t = active_->start(frame.image, config);
+  if (t) {
+    f.ticket = *t;
+    return Ticket{f.id};
+  }
+  f.result = on_active(t.error());
+  if (fall_back(t.error(), f.result)) score_now(frame.image, config, f.result);
   return Ticket{f.id};
 }
 
@@ -148,11 +238,21 @@ ScoredFrame FallbackScorer::collect_frame(Ticket ticket) {
     // Started on a scorer that has since failed and been replaced: rescore on the fallback.
     out.warning = fmt::format("backend {} failed before this frame finished; rescored on {}",
                               to_string(f.started_on), to_string(active_->backend()));
-    score_now(f.image, f.config, out);
+    rescore(f, out);
     return out;
   }
   out = on_active(active_->collect(*f.ticket));
-  if (!out.score && fall_back(out.score.error(), out)) score_now(f.image, f.config, out);
+  if (out.score && f.on_device) {
+    // The device's image and statistics, for the records' input checks and trouble map.
+    const auto* device = dynamic_cast<const VulkanScorer*>(active_.get());
+    f.points->projected = true;
+    f.points->stats = device->last_projection_stats().value_or(ProjectionStats{});
+    if (auto ok = device->last_projected_image(*f.geometry, f.points->image); !ok)
+      out.score = ok.error();
+    else
+      out.device_projection = true;
+  }
+  if (!out.score && fall_back(out.score.error(), out)) rescore(f, out);
   return out;
 }
 

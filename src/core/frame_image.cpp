@@ -37,6 +37,17 @@ Result<SetupFrame> frame_image(const PointCloud& data_cloud, const FrameSetup& s
   return out;
 }
 
+Result<SetupFrame> frame_points(PointCloud cloud, const FrameSetup& setup) {
+  if (setup.rings)
+    return fail(Errc::invalid_argument, "rows from rings are projected on the host only");
+  if (setup.extrinsic) cloud = to_sensor_frame(cloud, *setup.extrinsic);
+  LIDARQ_TRY(check_intensity(cloud, setup));
+  LIDARQ_TRY(validate(setup.metric, setup.geometry));
+  SetupFrame out;
+  out.cloud = std::move(cloud);
+  return out;
+}
+
 Result<SetupFrame> frame_image(RangeImage image, const FrameSetup& setup) {
   LIDARQ_TRY(validate(setup.metric, image.geometry));
   SetupFrame out;

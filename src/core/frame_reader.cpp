@@ -44,6 +44,15 @@ Status FrameReader::load(const std::string& path, SetupFrame& out) {
   if (setup_.labels)
     if (auto ok = attach_labels(cloud, label_path_for(path)); !ok)
       return ok.error().with_context(path);
+  if (keep_points_ && !setup_.rings) {
+    if (auto ok = validate(setup_.metric, setup_.geometry); !ok)
+      return ok.error().with_context(path);
+    out.projected = true;
+    out.stats = {};
+    out.warnings.clear();
+    out.cloud = cloud;  // assigned, not made: the vectors of a recycled frame are reused
+    return {};
+  }
   const RingMapping* rings = setup_.rings ? &*setup_.rings : nullptr;
   if (auto ok = projector_.project(cloud, setup_.geometry, rings, out.image, &out.stats); !ok)
     return ok.error().with_context(path);

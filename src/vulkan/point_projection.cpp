@@ -315,33 +315,33 @@ void DeviceProjection::record_copy_image(int slot, VkCommandBuffer cmd, VkBuffer
                  VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_TRANSFER_READ_BIT);
 }
 
-Status DeviceProjection::project(int slot, const PointCloud& cloud,
-                                 const ImageGeometry& geometry, RangeImage& out,
-                                 int& allocations) {
-  LIDARQ_TRY(check_device_projection(cloud, geometry, device_->info()));
-  LIDARQ_TRY(classify(slot, cloud, geometry, allocations));
+Status DeviceProjection::reserve_readback(int slot, std::size_t pixels, int& allocations) {
   Slot& s = slots_[static_cast<std::size_t>(slot)];
-  const auto pixels = static_cast<std::size_t>(geometry.pixels());
-  if (s.readback.size() < pixels * 8) {
-    s.readback = HostBuffer();
-    auto b = HostBuffer::create(*device_, grown(pixels * 8), HostAccess::read, force_staging_);
-    if (!b) return b.error();
-    s.readback = std::move(b).value();
-    ++allocations;
-  }
-  const VkCommandBuffer cmd = s.cmd;
-  LIDARQ_TRY(begin(cmd));
-  record_image(slot, cmd);
+  if (s.readback.size() >= pixels * 8) return {};
+  s.readback = HostBuffer();
+  auto b = HostBuffer::create(*device_, grown(pixels * 8), HostAccess::read, force_staging_);
+  if (!b) return b.error();
+  s.readback = std::move(b).value();
+  ++allocations;
+  return {};
+}
+
+void DeviceProjection::record_readback(int slot, VkCommandBuffer cmd) const {
+  const Slot& s = slots_[static_cast<std::size_t>(slot)];
   record_copy_image(slot, cmd, s.readback.device_buffer());
   if (s.readback.staged()) {
-    const VkBufferCopy region{0, 0, pixels * 8};
+    const VkBufferCopy region{0, 0, uint64_t{s.constants.rows} * s.constants.cols * 8};
     vkCmdCopyBuffer(cmd, s.readback.device_buffer(), s.readback.staging()->get(), 1, &region);
   }
   memory_barrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
                  VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
-  LIDARQ_TRY(check(vkEndCommandBuffer(cmd), "vkEndCommandBuffer"));
-  LIDARQ_TRY(submit_and_wait(s));
+}
+
+Status DeviceProjection::read_image(int slot, const ImageGeometry& geometry,
+                                    RangeImage& out) const {
+  const Slot& s = slots_[static_cast<std::size_t>(slot)];
   LIDARQ_TRY(s.readback.invalidate());
+  const auto pixels = static_cast<std::size_t>(geometry.pixels());
   const auto* image = static_cast<const float*>(s.readback.host());
   out.geometry = geometry;
   out.range.resize(pixels);
@@ -349,6 +349,22 @@ Status DeviceProjection::project(int slot, const PointCloud& cloud,
   std::memcpy(out.range.data(), image, pixels * sizeof(float));
   std::memcpy(out.intensity.data(), image + pixels, pixels * sizeof(float));
   return {};
+}
+
+Status DeviceProjection::project(int slot, const PointCloud& cloud,
+                                 const ImageGeometry& geometry, RangeImage& out,
+                                 int& allocations) {
+  LIDARQ_TRY(check_device_projection(cloud, geometry, device_->info()));
+  LIDARQ_TRY(classify(slot, cloud, geometry, allocations));
+  Slot& s = slots_[static_cast<std::size_t>(slot)];
+  LIDARQ_TRY(reserve_readback(slot, static_cast<std::size_t>(geometry.pixels()), allocations));
+  const VkCommandBuffer cmd = s.cmd;
+  LIDARQ_TRY(begin(cmd));
+  record_image(slot, cmd);
+  record_readback(slot, cmd);
+  LIDARQ_TRY(check(vkEndCommandBuffer(cmd), "vkEndCommandBuffer"));
+  LIDARQ_TRY(submit_and_wait(s));
+  return read_image(slot, geometry, out);
 }
 
 ProjectionStats DeviceProjection::stats(int slot) const {

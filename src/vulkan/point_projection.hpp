@@ -44,6 +44,14 @@ class DeviceProjection {
   void record_image(int slot, VkCommandBuffer cmd) const;
   /// Records the copy of the image into `dst` (at offset 0) after record_image.
   void record_copy_image(int slot, VkCommandBuffer cmd, VkBuffer dst) const;
+  /// Grows the slot's host-readable copy of the image to `pixels` (before record_readback).
+  Status reserve_readback(int slot, std::size_t pixels, int& allocations);
+  /// Records the copy of the image into the slot's host-readable buffer, after record_image,
+  /// ending with it visible to the host: for callers that need the image after scoring.
+  void record_readback(int slot, VkCommandBuffer cmd) const;
+  /// The image record_readback copied, once its submission has finished, into `out`
+  /// (reusing its vectors).
+  Status read_image(int slot, const ImageGeometry& geometry, RangeImage& out) const;
   /// Projects into `out` on the device (both steps, then a read-back): for tests and
   /// benchmarks that compare the device's image with the host's.
   Status project(int slot, const PointCloud& cloud, const ImageGeometry& geometry,

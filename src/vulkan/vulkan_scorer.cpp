@@ -171,7 +171,7 @@ class VulkanScorerImpl final : public VulkanScorer {
   }
 
   Result<Ticket> start_points(const PointCloud& cloud, const ImageGeometry& geometry,
-                              const MetricConfig& config) override {
+                              const MetricConfig& config, bool read_back_image) override {
     if (lost_) return lost_error();
     LIDARQ_TRY(validate(geometry));
     LIDARQ_TRY(validate(config, geometry));
@@ -183,21 +183,33 @@ class VulkanScorerImpl final : public VulkanScorer {
     LIDARQ_TRY(noting_loss(ensure_projection()));
     const int index = static_cast<int>(slot - slots_.data());
     LIDARQ_TRY(noting_loss(projection_->classify(index, cloud, geometry, allocations_)));
+    if (read_back_image)
+      LIDARQ_TRY(noting_loss(projection_->reserve_readback(
+          index, static_cast<std::size_t>(geometry.pixels()), allocations_)));
     LIDARQ_TRY(noting_loss(slot->submit_projected(
         plan, geometry,
         [&](VkCommandBuffer cmd, VkDescriptorSet set) {
           projection_->record_image(index, cmd);
           projection_->record_copy_image(index, cmd, slot->inputs_buffer());
+          if (read_back_image) projection_->record_readback(index, cmd);
           return record_kernels(cmd, set, plan);
         },
         allocations_)));
     const Ticket ticket{next_ticket_++};
-    in_flight_.push_back({slot, ticket.id, index});
+    in_flight_.push_back({slot, ticket.id, index, read_back_image});
     return ticket;
   }
 
   std::optional<ProjectionStats> last_projection_stats() const override {
     return last_projection_stats_;
+  }
+
+  Status last_projected_image(const ImageGeometry& geometry, RangeImage& out) const override {
+    if (last_image_ < 0)
+      return fail(Errc::invalid_argument,
+                  "last_projected_image: the last frame collected was not started by "
+                  "start_points with read_back_image");
+    return projection_->read_image(last_image_, geometry, out);
   }
 
   Result<RangeImage> project_on_device(const PointCloud& cloud, const ImageGeometry& geometry,
@@ -223,7 +235,9 @@ class VulkanScorerImpl final : public VulkanScorer {
                   "collect: not the oldest frame in flight (frames are collected in start order)");
     vk::SubmissionSlot* slot = in_flight_.front().slot;
     const int projected = in_flight_.front().projection;
+    const bool read_back = in_flight_.front().read_back_image;
     in_flight_.pop_front();
+    last_image_ = -1;
     // Lost while this frame was in flight (collecting the other one, or a start): its results
     // are not to be trusted even if its fence signals, and a second bounded wait on a device
     // that may never signal would stall the caller again (the slot stays busy; nothing
@@ -235,6 +249,7 @@ class VulkanScorerImpl final : public VulkanScorer {
       // The image came from the points: what crossed to the device is them, the host's
       // decisions and the row angles.
       last_projection_stats_ = projection_->stats(projected);
+      if (read_back) last_image_ = projected;
       const vk::FramePlan& plan = slot->plan();
       last_transfer_.upload = projection_->upload_bytes(projected) +
                               (plan.input_floats - plan.constants.angle_offset) * sizeof(float);
@@ -424,7 +439,9 @@ class VulkanScorerImpl final : public VulkanScorer {
     vk::SubmissionSlot* slot;
     uint64_t ticket;
     int projection = -1;  // the device projection's slot, for a start_points frame
+    bool read_back_image = false;
   };
+  int last_image_ = -1;  // the projection slot holding the last collected frame's image
   std::deque<InFlight> in_flight_;  // started with start(), in start order
   uint64_t next_ticket_ = 1;
   vk::PairKernel preferred_ = vk::PairKernel::tiled;

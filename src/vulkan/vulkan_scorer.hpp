@@ -54,9 +54,15 @@ class VulkanScorer : public Scorer {
   /// the image lidarq::Projector makes, pixel for pixel. Rows from elevation only. Fails
   /// with Errc::unsupported where the device cannot (no shaderFloat64, a cloud beyond its
   /// buffers): project on the host then. Waits for the device's classification of the points
-  /// (one short round trip) before it returns.
+  /// (one short round trip) before it returns. With `read_back_image` the image is also
+  /// copied back after scoring, for last_projected_image.
   virtual Result<Ticket> start_points(const PointCloud& cloud, const ImageGeometry& geometry,
-                                      const MetricConfig& config) = 0;
+                                      const MetricConfig& config,
+                                      bool read_back_image = false) = 0;
+  /// The image of the start_points frame collect() returned last, when it was started with
+  /// read_back_image, into `out` (its vectors reused; `geometry` the frame's); valid until the
+  /// next start. For the records' trouble map: the host reads the image, never builds it.
+  virtual Status last_projected_image(const ImageGeometry& geometry, RangeImage& out) const = 0;
   /// The projection statistics of the frame collect() returned last, if start_points began it.
   virtual std::optional<ProjectionStats> last_projection_stats() const = 0;
   /// The device projection alone, its image read back: for tests and benchmarks.

@@ -38,6 +38,36 @@ void add_backend_options(CLI::App& app, BackendOptions& o) {
       ->group(group);
 }
 
+void add_projection_option(CLI::App& app, Projection& projection) {
+  app.add_option_function<std::string>(
+         "--projection",
+         [&projection](const std::string& name) { projection = parse_projection(name).value(); },
+         "Where clouds are projected: host, device (the Vulkan device, --backend vulkan), auto "
+         "(default: the device on a hardware GPU with shaderFloat64, else the host); range "
+         "images and captures are never projected")
+      ->check(CLI::IsMember({"host", "device", "auto"}))
+      ->group("Backend");
+}
+
+Result<bool> use_device_projection(Projection projection, const FallbackScorer& scorer,
+                                   const FrameSetup& setup) {
+  if (projection != Projection::device)
+    return setup.rows_from == RowsFrom::elevation && scorer.projects_on_device(projection);
+  if (setup.rows_from != RowsFrom::elevation)
+    return fail(Errc::invalid_argument,
+                "--projection device: rows from rings are projected on the host (use "
+                "--projection host or auto)");
+  if (scorer.on_fallback()) return false;  // Vulkan could not be made: cpu, as --backend auto
+  if (scorer.backend() != Backend::vulkan)
+    return fail(Errc::invalid_argument,
+                fmt::format("--projection device needs --backend vulkan (the {} backend "
+                            "projects on the host)", to_string(scorer.backend())));
+  if (!scorer.projects_on_device(projection))
+    return fail(Errc::invalid_argument,
+                fmt::format("--projection device: {} has no shaderFloat64", scorer.device()));
+  return true;
+}
+
 void add_frame_input_options(CLI::App& app, FrameInputOptions& o) {
   add_setup_options(app, o.setup);
   app.add_option("--topic", o.bag.topic,

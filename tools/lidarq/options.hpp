@@ -43,6 +43,14 @@ struct BackendOptions {
 /// Adds --backend (parsed by parse_backend; auto by default) and --device.
 void add_backend_options(CLI::App& app, BackendOptions& options);
 
+/// Adds --projection host|device|auto (score, scan): where clouds are projected.
+void add_projection_option(CLI::App& app, Projection& projection);
+/// Whether the run's clouds go to the device (FallbackScorer::start_points) under --projection:
+/// auto decides by the device (projects_on_device); device is a usage error with a backend
+/// other than vulkan or rows from rings, and the host's after the scorer fell back to cpu.
+Result<bool> use_device_projection(Projection projection, const FallbackScorer& scorer,
+                                   const FrameSetup& setup);
+
 /// The inputs of every command that reads and scores frames: --config and the setup options
 /// (tools/common/setup_cli.hpp). frame_loader.hpp's resolve_frame_inputs turns them into the
 /// run's FrameSetup. Commands that choose their own backends (calibrate, validate) take these

@@ -33,6 +33,7 @@ namespace {
 
 struct ScanOptions {
   ScoringOptions scoring;
+  Projection projection = Projection::automatic;
   SourceCli sources;
   std::vector<std::string> inputs;
   std::string files_from;
@@ -136,6 +137,7 @@ Result<Json> score_frame(Prefetched& p, ScoredFrame& scored, const Plan& plan,
                            {st.points_in, st.points_used, st.out_of_fov, st.invalid},
                            {&config, scored.backend, scored.device, &scorer.choice(), cells,
                             &plan.setup_json});
+  body["projection"] = scored.device_projection ? "device" : "host";
   if (frame.cloud) add_label_counts(body, *frame.cloud);
   add_verdict(body, plan.verdicts, &*scored.score);
   add_input_findings(body, frame, *scored.score, config);
@@ -254,13 +256,15 @@ int run_scan(ScanOptions& o) {
     g_signal = 0;
     Progress progress(todo.size());
     if (o.queue > 0) keep_frame_buffers_in_heap();
-    FramePrefetcher frames(todo, plan.setup, o.queue);
+    auto on_device = use_device_projection(o.projection, scorer, plan.setup);
+    if (!on_device) return usage_error(on_device.error().message);
+    FramePrefetcher frames(todo, plan.setup, o.queue, *on_device);
     using Clock = std::chrono::steady_clock;
     Clock::duration waited{}, scoring{};  // where the time went, for the final line
     std::size_t scored = 0;
     // Frames go through start/collect, as many in flight as the scorer takes (two on Vulkan:
     // the next is uploaded and submitted while this one computes).
-    InFlightFrames flight(scorer, plan.setup.metric);
+    InFlightFrames flight(scorer, plan.setup.metric, *on_device ? &plan.setup : nullptr);
     auto retire = [&]() -> Status {
       const auto t = Clock::now();
       auto [done, score] = flight.collect();
@@ -361,6 +365,7 @@ Command add_scan_command(CLI::App& parent) {
       "scan", "Score a recorded sequence (directories, files, a list), resumably, into JSON Lines");
   app->footer(kFooter);
   add_scoring_options(*app, o->scoring);
+  add_projection_option(*app, o->projection);
   add_source_options(*app, o->sources);
   const char* in = "Sequence";
   app->add_option("--files-from", o->files_from, "Also the frames listed in FILE, one per line ('-': stdin)")

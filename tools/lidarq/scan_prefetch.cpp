@@ -1,13 +1,16 @@
 #include "scan_prefetch.hpp"
 
+#include "lidarq/input_checks.hpp"
+
 namespace lidarq::cli {
 
 FramePrefetcher::FramePrefetcher(const std::vector<ScanInput>& inputs,
-                                 const FrameSetup& setup, int depth)
+                                 const FrameSetup& setup, int depth, bool keep_points)
     : inputs_(inputs),
       setup_(setup),
       depth_(depth > 0 ? static_cast<std::size_t>(depth) : 0),
       frame_reader_(setup) {
+  frame_reader_.keep_points(keep_points);
   if (depth_ > 0) reader_ = std::thread([this] { run(); });
 }
 
@@ -72,18 +75,31 @@ void FramePrefetcher::recycle(Prefetched&& done) {
 }
 
 void InFlightFrames::start(Prefetched p) {
-  Result<Ticket> ticket = fail(Errc::internal, "not started");
-  if (p.frame) ticket = scorer_.start(p.frame->image, config_);
-  frames_.push_back({std::move(p), std::move(ticket)});
+  // In the queue first: start_points keeps a pointer to the frame until it is collected
+  // (a deque's elements stay put as it grows).
+  Started& s = frames_.emplace_back(Started{std::move(p), fail(Errc::internal, "not started")});
+  if (!s.frame.frame) return;
+  SetupFrame& frame = *s.frame.frame;
+  // A cloud the reader kept unprojected (range images come projected: projected is false).
+  s.points = points_setup_ && frame.projected && frame.cloud;
+  s.ticket = s.points ? scorer_.start_points(frame, points_setup_->geometry, config_)
+                      : scorer_.start(frame.image, config_);
 }
 
 std::pair<Prefetched, ScoredFrame> InFlightFrames::collect() {
-  Started s = std::move(frames_.front());
-  frames_.pop_front();
   ScoredFrame scored;
-  if (!s.frame.frame) return {std::move(s.frame), std::move(scored)};  // its error is the load's
-  if (s.ticket) scored = scorer_.collect_frame(*s.ticket);
-  else scored.score = s.ticket.error();
+  Started& front = frames_.front();
+  if (front.frame.frame) {  // else its error is the load's
+    // Collected in place: the scorer fills the frame's image and statistics (start_points).
+    if (front.ticket) scored = scorer_.collect_frame(*front.ticket);
+    else scored.score = front.ticket.error();
+    // The input checks need the projection's statistics, known only now.
+    if (front.points && scored.score)
+      front.frame.frame->warnings =
+          check_cloud(*front.frame.frame->cloud, *points_setup_, front.frame.frame->stats);
+  }
+  Started s = std::move(front);
+  frames_.pop_front();
   return {std::move(s.frame), std::move(scored)};
 }
 

@@ -30,8 +30,10 @@ struct Prefetched {
 class FramePrefetcher {
  public:
   /// Starts loading `inputs` in order; depth 0 loads each frame in next() instead (no thread).
-  /// `inputs` and `setup` must outlive the prefetcher.
-  FramePrefetcher(const std::vector<ScanInput>& inputs, const FrameSetup& setup, int depth);
+  /// `inputs` and `setup` must outlive the prefetcher. With `keep_points` clouds are left
+  /// unprojected for the device (FrameReader::keep_points).
+  FramePrefetcher(const std::vector<ScanInput>& inputs, const FrameSetup& setup, int depth,
+                  bool keep_points = false);
   FramePrefetcher(const FramePrefetcher&) = delete;
   FramePrefetcher& operator=(const FramePrefetcher&) = delete;
   /// Stops the reader after the frame it is loading and joins it.
@@ -65,9 +67,12 @@ class FramePrefetcher {
 /// (max_in_flight: two on Vulkan, one on the host backends), collected in start order.
 class InFlightFrames {
  public:
-  /// `scorer` and `config` must outlive this.
-  InFlightFrames(FallbackScorer& scorer, const MetricConfig& config)
-      : scorer_(scorer), config_(config) {}
+  /// `scorer` and `config` must outlive this. With `points_setup` (which must outlive it too)
+  /// the clouds a FramePrefetcher kept unprojected are projected by the scorer
+  /// (start_points) and their input checks run once collected.
+  InFlightFrames(FallbackScorer& scorer, const MetricConfig& config,
+                 const FrameSetup* points_setup = nullptr)
+      : scorer_(scorer), config_(config), points_setup_(points_setup) {}
 
   /// True when the scorer takes no more frames before the oldest is collected.
   bool full() const {
@@ -83,9 +88,11 @@ class InFlightFrames {
   struct Started {
     Prefetched frame;
     Result<Ticket> ticket;
+    bool points = false;  // started with start_points
   };
   FallbackScorer& scorer_;
   const MetricConfig& config_;
+  const FrameSetup* points_setup_;
   std::deque<Started> frames_;
 };
 

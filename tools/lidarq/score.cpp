@@ -6,6 +6,7 @@
 #include <variant>
 
 #include "commands.hpp"
+#include "lidarq/input_checks.hpp"
 #include "frame_loader.hpp"
 #include "output.hpp"
 #include "record.hpp"
@@ -19,6 +20,7 @@ namespace {
 
 struct ScoreOptions {
   ScoringOptions scoring;
+  Projection projection = Projection::automatic;
   SourceCli sources;
   bool cells = false;
   std::string output;
@@ -72,18 +74,30 @@ struct Batch {
   std::optional<VerdictRule> verdicts;
   WarningLog* warnings = nullptr;  // one stderr line per kind per run
   SourceOptions sources;
+  bool device_projection = false;  // plain files' clouds are projected by the scorer
 };
 
 Result<Json> score_frame(const std::string& path, const Batch& batch, FallbackScorer& scorer,
                          Result<SetupFrame>& frame) {
   const MetricConfig& config = batch.setup.metric;
   if (!frame) return frame.error();
-  const ProjectionStats& stats = frame->stats;
-  const PointCounts counts{stats.points_in, stats.points_used, stats.out_of_fov, stats.invalid};
-  ScoredFrame frame_score = scorer.score_frame(frame->image, config);
+  // A cloud left unprojected (for_each_frame's keep_points; containers come as images).
+  const bool points = batch.device_projection && frame->cloud && frame->image.range.empty();
+  ScoredFrame frame_score;
+  if (points) {
+    auto ticket = scorer.start_points(*frame, batch.setup.geometry, config);
+    if (ticket) frame_score = scorer.collect_frame(*ticket);
+    else frame_score.score = ticket.error();
+  } else {
+    frame_score = scorer.score_frame(frame->image, config);
+  }
   print_fallback_warning(scorer);  // once, at the switch
   const Result<FrameScore>& scored = frame_score.score;
   if (!scored) return scored.error().with_context(path);
+  // The input checks need the projection's statistics, known only now.
+  if (points) frame->warnings = check_cloud(*frame->cloud, batch.setup, frame->stats);
+  const ProjectionStats& stats = frame->stats;
+  const PointCounts counts{stats.points_in, stats.points_used, stats.out_of_fov, stats.invalid};
   if (scored->status == FrameStatus::non_finite)
     std::cerr << "lidarq: " << quote_bytes(path)
               << ": warning: a cell's value is not finite (corrupt intensity or range?); score "
@@ -91,6 +105,7 @@ Result<Json> score_frame(const std::string& path, const Batch& batch, FallbackSc
   Json record = frame_record(path, *scored, counts,
                              {&config, frame_score.backend, frame_score.device, &scorer.choice(),
                               batch.cells, &batch.setup_json});
+  record["projection"] = frame_score.device_projection ? "device" : "host";
   if (frame->cloud) add_label_counts(record, *frame->cloud);
   add_verdict(record, batch.verdicts, &*scored);
   add_input_findings(record, *frame, *scored, config);
@@ -125,6 +140,9 @@ int run_score(ScoreOptions& o) {
     return kExitFailed;
   }
   return run_with_scorer(o.scoring.backend, [&](FallbackScorer& scorer) {
+    auto on_device = use_device_projection(o.projection, scorer, batch.setup);
+    if (!on_device) return usage_error(on_device.error().message);
+    batch.device_projection = *on_device;
     int failed = 0;
     bool write_failed = false;
     for (const auto& path : o.files) {
@@ -144,7 +162,7 @@ int run_score(ScoreOptions& o) {
           write_failed = true;
         }
         return !write_failed;
-      });
+      }, batch.device_projection);
       if (write_failed) return static_cast<int>(kExitFailed);
     }
     if (auto ok = sink.commit(); !ok) {
@@ -162,6 +180,7 @@ Command add_score_command(CLI::App& parent) {
   CLI::App* app = parent.add_subcommand("score", "Score LiDAR frames, one JSON line per file");
   app->footer(kFooter);
   add_scoring_options(*app, o->scoring);
+  add_projection_option(*app, o->projection);
   add_source_options(*app, o->sources);
   app->add_flag("--cells", o->cells, "Include the per-cell arrays in each record")
       ->group("Output");

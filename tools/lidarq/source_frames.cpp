@@ -53,7 +53,7 @@ namespace {
 
 // A frame of a source under the setup, as load_frame turns a file's frame into its image.
 Result<SetupFrame> to_image(Frame frame, const FrameSetup& setup, const std::string& path,
-                            bool container) {
+                            bool container, bool keep_points) {
   if (auto* image = std::get_if<RangeImage>(&frame)) {
     if (setup.labels && !container)
       return fail(Errc::invalid_argument,
@@ -67,6 +67,11 @@ Result<SetupFrame> to_image(Frame frame, const FrameSetup& setup, const std::str
   if (labels)
     if (auto ok = attach_labels(cloud, label_path_for(path)); !ok)
       return ok.error().with_context(path);
+  if (keep_points && !container) {
+    auto out = frame_points(std::move(cloud), setup);
+    if (!out) return out.error().with_context(path);
+    return out;
+  }
   auto out = frame_image(cloud, setup);
   if (!out) return out.error().with_context(path);
   if (labels) out->cloud = std::move(cloud);
@@ -77,7 +82,7 @@ Result<SetupFrame> to_image(Frame frame, const FrameSetup& setup, const std::str
 
 void for_each_frame(const std::string& path, const FrameSetup& setup,
                     const SourceOptions& options, int64_t first,
-                    const std::function<bool(InputFrame&)>& body) {
+                    const std::function<bool(InputFrame&)>& body, bool keep_points) {
   const bool container = is_container_file(path);
   auto source = open_frame_source(path, setup, options);
   if (!source) {
@@ -119,7 +124,7 @@ void for_each_frame(const std::string& path, const FrameSetup& setup,
     f.timestamp = sf.timestamp;
     f.record_fields = std::move(sf.record_fields);
     f.warnings = std::move(sf.warnings);
-    f.image = to_image(std::move(sf.frame), setup, path, container);
+    f.image = to_image(std::move(sf.frame), setup, path, container, keep_points);
     if (!body(f)) return;
   }
   if (!any && first > 0) {  // skip_to stopped exactly at the end

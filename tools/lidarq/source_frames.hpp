@@ -42,10 +42,12 @@ struct InputFrame {
 /// Reads every frame of `path` in order, from frame `first` on, and calls `body` with each
 /// (a frame that could not be read or turned into its image included, as an error; a fatal
 /// one ends the input). `body` returns false to stop. An input that cannot be opened at all is
-/// one error frame. Plain files: labels attached as load_frame does.
+/// one error frame. Plain files: labels attached as load_frame does. With `keep_points`, a
+/// plain file's cloud is left unprojected for the device (lidarq::frame_points): its frame
+/// holds the cloud, its image and warnings come once projected.
 void for_each_frame(const std::string& path, const FrameSetup& setup,
                     const SourceOptions& options, int64_t first,
-                    const std::function<bool(InputFrame&)>& body);
+                    const std::function<bool(InputFrame&)>& body, bool keep_points = false);
 
 /// Merges a source's record_fields (a JSON object text) into a record, and its warnings as
 /// "warnings": [{"kind", "message"}].
