@@ -32,8 +32,8 @@ constexpr const char* kFooter = R"(Records: one JSON object per line and per FIL
 written to FILE.tmp and renamed when the batch is done):
   {"source", "status": "ok" | "no_returns" | "non_finite", "score" (null unless ok), "grid",
    "cells_occupied", "points_in", "points_used", "points_dropped": {"out_of_fov", "invalid"},
-   "backend", "device", "intensity_multiplier" ({"gamma_ref", "scale", "mode"}, or "off"
-   without --gamma-ref), "weights", "empty_cells", "setup" (every setting that made the score:
+   "backend", "device", "projection" ("device" or "host": what built the image),
+   "intensity_multiplier" ({"gamma_ref", "scale", "mode"}, or "off" without --gamma-ref), "weights", "empty_cells", "setup" (every setting that made the score:
    "sensor", "beams", "rows", "cols", "fov_up", "fov_down", "az_min", "az_max", "cell",
    "weights", "intensity", "gamma_ref", "k", "empty_cells", "rows_from", "fields"),
    "lidarq_version", "cells" (with --cells: "n", "moran", "multiplier" (K),
