@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "bench/alloc_counter.hpp"
@@ -101,6 +102,31 @@ TEST(FrameReader, SteadyStateFramesAllocateNothing) {
   for (int i = 0; i < 3; ++i) ASSERT_TRUE(images.load(npy, out));
   EXPECT_EQ(allocation_count() - npy_before, 0u) << "allocations in 3 .npy frames";
   EXPECT_FALSE(out.projected);
+}
+
+TEST(FrameReader, KeptPointsAreTheFilesAndAllocateNothingOnceWarm) {
+  LIDARQ_REQUIRE_DATA();
+  const FrameSetup& setup = default_frame_setup();
+  const std::vector<std::string> paths = kitti_frames();
+  FrameReader reader(setup, 2);
+  reader.keep_points(true);
+  SetupFrame out;
+  for (const std::string& p : paths) {
+    ASSERT_TRUE(reader.load(p, out)) << p;
+    // The points as read, for the device to project; no image, no checks yet.
+    auto read = read_frame(p, setup);
+    ASSERT_TRUE(read) << p;
+    const auto& cloud = std::get<PointCloud>(*read);
+    ASSERT_TRUE(out.cloud) << p;
+    EXPECT_EQ(out.cloud->x, cloud.x) << p;
+    EXPECT_EQ(out.cloud->intensity, cloud.intensity) << p;
+    EXPECT_TRUE(out.image.range.empty()) << p;
+    EXPECT_EQ(out.stats.points_in, 0u) << p;
+    EXPECT_TRUE(out.warnings.empty()) << p;
+  }
+  const uint64_t before = allocation_count();
+  for (const std::string& p : paths) ASSERT_TRUE(reader.load(p, out)) << p;
+  EXPECT_EQ(allocation_count() - before, 0u) << "allocations in " << paths.size() << " frames";
 }
 
 TEST(FrameReader, CountsAllocationsAtAll) {
