@@ -41,6 +41,7 @@ Json frame_record(const std::string& source, const FrameScore& frame, const Poin
   r["points_dropped"] = {{"out_of_fov", counts.out_of_fov}, {"invalid", counts.invalid}};
   r["backend"] = to_string(context.backend);
   r["device"] = context.device;
+  r["projection"] = context.device_projection ? "device" : "host";
   if (context.choice) add_backend_choice(r, *context.choice);
   if (config.gamma_ref)
     r["intensity_multiplier"] = {

@@ -31,6 +31,7 @@ struct ScoreContext {
   const BackendChoice* choice = nullptr;  // what --backend became and why
   bool cells = false;  // include the per-cell arrays
   const Json* setup = nullptr;  // the run's setup_json, for "setup" and "lidarq_version"
+  bool device_projection = false;  // "projection": the device built the image, not the host
 };
 
 /// {"source", "status", "score", "grid", ..., "setup", "lidarq_version", "cells"?} for a

@@ -136,8 +136,7 @@ Result<Json> score_frame(Prefetched& p, ScoredFrame& scored, const Plan& plan,
   Json body = frame_record(p.input->path, *scored.score,
                            {st.points_in, st.points_used, st.out_of_fov, st.invalid},
                            {&config, scored.backend, scored.device, &scorer.choice(), cells,
-                            &plan.setup_json});
-  body["projection"] = scored.device_projection ? "device" : "host";
+                            &plan.setup_json, scored.device_projection});
   if (frame.cloud) add_label_counts(body, *frame.cloud);
   add_verdict(body, plan.verdicts, &*scored.score);
   add_input_findings(body, frame, *scored.score, config);

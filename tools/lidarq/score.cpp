@@ -33,7 +33,8 @@ written to FILE.tmp and renamed when the batch is done):
   {"source", "status": "ok" | "no_returns" | "non_finite", "score" (null unless ok), "grid",
    "cells_occupied", "points_in", "points_used", "points_dropped": {"out_of_fov", "invalid"},
    "backend", "device", "projection" ("device" or "host": what built the image),
-   "intensity_multiplier" ({"gamma_ref", "scale", "mode"}, or "off" without --gamma-ref), "weights", "empty_cells", "setup" (every setting that made the score:
+   "intensity_multiplier" ({"gamma_ref", "scale", "mode"}, or "off" without --gamma-ref),
+   "weights", "empty_cells", "setup" (every setting that made the score:
    "sensor", "beams", "rows", "cols", "fov_up", "fov_down", "az_min", "az_max", "cell",
    "weights", "intensity", "gamma_ref", "k", "empty_cells", "rows_from", "fields"),
    "lidarq_version", "cells" (with --cells: "n", "moran", "multiplier" (K),
@@ -104,8 +105,7 @@ Result<Json> score_frame(const std::string& path, const Batch& batch, FallbackSc
                  "null\n";
   Json record = frame_record(path, *scored, counts,
                              {&config, frame_score.backend, frame_score.device, &scorer.choice(),
-                              batch.cells, &batch.setup_json});
-  record["projection"] = frame_score.device_projection ? "device" : "host";
+                              batch.cells, &batch.setup_json, frame_score.device_projection});
   if (frame->cloud) add_label_counts(record, *frame->cloud);
   add_verdict(record, batch.verdicts, &*scored);
   add_input_findings(record, *frame, *scored, config);
