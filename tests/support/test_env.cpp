@@ -104,7 +104,12 @@ std::string temp_dir() {
   static fs::path dir = [] {
     std::string tmpl = (fs::temp_directory_path() / "lidarq-test-XXXXXX").string();
     char* made = mkdtemp(tmpl.data());
-    fs::path p = made ? fs::path(made) : fs::temp_directory_path();
+    // Never fall back to a shared directory: it is removed whole at exit.
+    if (!made) {
+      std::fprintf(stderr, "test_env: cannot make a directory like %s\n", tmpl.c_str());
+      std::exit(1);
+    }
+    fs::path p(made);
     std::atexit([] {
       std::error_code ec;
       fs::remove_all(dir, ec);
