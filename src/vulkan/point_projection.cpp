@@ -199,10 +199,12 @@ Status DeviceProjection::classify(int slot, const PointCloud& cloud,
 
   auto* points = static_cast<float*>(s.points.host());
   const bool has_intensity = cloud.intensity.size() == n;
-  std::memcpy(points, cloud.x.data(), n * sizeof(float));
-  std::memcpy(points + n, cloud.y.data(), n * sizeof(float));
-  std::memcpy(points + 2 * n, cloud.z.data(), n * sizeof(float));
-  if (has_intensity) std::memcpy(points + 3 * n, cloud.intensity.data(), n * sizeof(float));
+  if (n > 0) {  // an empty cloud's vectors may have no storage: memcpy from null is undefined
+    std::memcpy(points, cloud.x.data(), n * sizeof(float));
+    std::memcpy(points + n, cloud.y.data(), n * sizeof(float));
+    std::memcpy(points + 2 * n, cloud.z.data(), n * sizeof(float));
+    if (has_intensity) std::memcpy(points + 3 * n, cloud.intensity.data(), n * sizeof(float));
+  }
   LIDARQ_TRY(s.points.flush());
   auto* edge = static_cast<double*>(s.edges.mapped());
   for (std::size_t u = 1; u < table.size(); ++u) edge[u - 1] = (table[u - 1] + table[u]) / 2;
