@@ -12,6 +12,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <variant>
 
@@ -133,6 +134,24 @@ TEST(PointCloud2, OrganizedCloudGivesRowsAsRingsAndSkipsRowPadding) {
     EXPECT_EQ(cloud->ring[0], 0);
     EXPECT_EQ(cloud->ring[3], 1);
     EXPECT_EQ(cloud->ring[5], 2);
+  }
+}
+
+TEST(PointCloud2, NoPointsIsAnEmptyCloudWhateverTheHeight) {
+  // Width 0 under the largest height: an empty cloud at once, in either decoder (a float32
+  // layout and one with a ring field), not four billion empty rows walked.
+  for (bool with_ring : {false, true}) {
+    test::Cloud2 m;
+    m.height = std::numeric_limits<uint32_t>::max();
+    m.width = 0;
+    m.point_step = with_ring ? 18 : 16;
+    m.fields = {{"x", 0, 7, 1}, {"y", 4, 7, 1}, {"z", 8, 7, 1}, {"intensity", 12, 7, 1}};
+    if (with_ring) m.fields.push_back({"ring", 16, 4, 1});
+    for (auto e : kEncodings) {
+      auto cloud = decode(m, e);
+      ASSERT_TRUE(cloud.ok()) << cloud.error().message;
+      EXPECT_EQ(cloud->size(), 0u);
+    }
   }
 }
 

@@ -200,6 +200,8 @@ Result<PointCloud> decode_pointcloud2(const PointCloud2Msg& m) {
     return fail(Errc::parse, "PointCloud2 has no x, y and z fields");
 
   const std::size_t n = static_cast<std::size_t>(m.width) * m.height;
+  // No points, whatever the height: walking 2^32 empty rows took the fuzzer past its timeout.
+  if (n == 0) return PointCloud{};
   const bool organized = m.height > 1;
   const bool has_ring = ring->present || (organized && m.height <= 65536);
   PointCloud cloud;
