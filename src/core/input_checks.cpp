@@ -17,6 +17,7 @@
 
 #include <fmt/format.h>
 
+#include "core/beam_rows.hpp"
 #include "core/fast_projection.hpp"
 #include "core/rows_cloud.hpp"
 
@@ -34,23 +35,12 @@ constexpr int kMinRows = 8;
 constexpr double kMinRangeForOffset = 1.5;  // m: nearer points are the vehicle's own
 constexpr double kDeg = 180.0 / std::numbers::pi;
 
-double median(std::vector<double>& v) {
+template <class T>
+double median(std::vector<T>& v) {
   if (v.empty()) return 0;
   auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
   std::nth_element(v.begin(), mid, v.end());
   return *mid;
-}
-
-// The row of elevation `el` (nearest beam, or uniform rows), -1 outside the field of view.
-int row_of(double el, const ImageGeometry& g) {
-  if (el > g.el_max_deg || el < g.el_min_deg) return -1;
-  const auto& t = g.row_elevation_deg;
-  if (t.empty()) return std::clamp(static_cast<int>((g.el_max_deg - el) / g.delta_el()), 0, g.rows - 1);
-  // t is decreasing: the first entry not above el, or its upper neighbour.
-  auto it = std::lower_bound(t.begin(), t.end(), el, [](double a, double b) { return a > b; });
-  if (it == t.end()) return g.rows - 1;
-  if (it != t.begin() && std::abs(*(it - 1) - el) < std::abs(*it - el)) --it;
-  return static_cast<int>(it - t.begin());
 }
 
 // The spacing of row u's beam from its nearest neighbour.
@@ -207,17 +197,35 @@ BeamStats measure_beams_of(const Cloud& c, const ImageGeometry& g) {
   thread_local std::vector<int> row, full, slot, measured_row;
   thread_local std::vector<float> azimuth, elevation;
   thread_local std::vector<std::size_t> count, start, next;
-  thread_local std::vector<std::pair<float, float>> sorted;
-  thread_local std::vector<double> steps, gaps, d_el, d_az;
+  thread_local std::vector<std::pair<float, float>> sorted, sort_scratch;
+  thread_local std::vector<uint32_t> sort_count;
+  thread_local std::vector<double> steps, gaps;
+  thread_local std::vector<float> d_el, d_az;  // differences of floats: exact as floats
+  thread_local detail::RowLookup rows_of;
+  rows_of.prepare(g);
   row.resize(c.size());
   angles_deg(c, azimuth, elevation);
-  count.assign(static_cast<std::size_t>(g.rows), 0);
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    const float el = elevation[i];
+  // Four histograms, point i in the (i % 4)th: neighbouring points share a row, and one counter
+  // incremented point after point waits on its own last store each time.
+  const auto nrows = static_cast<std::size_t>(g.rows);
+  count.assign(4 * nrows, 0);
+  // The thread_local vectors through plain pointers: the compiler re-read their TLS address
+  // every point otherwise.
+  int* const rows = row.data();
+  std::size_t* const counts = count.data();
+  const float* const az = azimuth.data();
+  const float* const els = elevation.data();
+  const detail::RowLookup& lookup = rows_of;
+  const std::size_t n = c.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const float el = els[i];
     const bool off_axis = c.x[i] * c.x[i] + c.y[i] * c.y[i] > 0;
-    row[i] = std::isfinite(el) && std::isfinite(azimuth[i]) && off_axis ? row_of(el, g) : -1;
-    if (row[i] >= 0) ++count[static_cast<std::size_t>(row[i])];
+    const int r = std::isfinite(el) && std::isfinite(az[i]) && off_axis ? lookup.row(el) : -1;
+    rows[i] = r;
+    if (r >= 0) ++counts[(i & 3) * nrows + static_cast<std::size_t>(r)];
   }
+  for (std::size_t u = 0; u < nrows; ++u)
+    count[u] += count[nrows + u] + count[2 * nrows + u] + count[3 * nrows + u];
   full.clear();
   for (int u = 0; u < g.rows; ++u)
     if (count[static_cast<std::size_t>(u)] >= kMinPointsPerRow) full.push_back(u);
@@ -233,11 +241,16 @@ BeamStats measure_beams_of(const Cloud& c, const ImageGeometry& g) {
   }
   sorted.resize(start.back());
   next.assign(start.begin(), start.end() - 1);
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    if (row[i] < 0) continue;
-    const int k = slot[static_cast<std::size_t>(row[i])];
-    if (k < 0) continue;
-    sorted[next[static_cast<std::size_t>(k)]++] = {azimuth[i], elevation[i]};
+  {
+    const int* const slots = slot.data();
+    std::size_t* const at = next.data();
+    std::pair<float, float>* const out = sorted.data();
+    for (std::size_t i = 0; i < n; ++i) {
+      if (rows[i] < 0) continue;
+      const int k = slots[rows[i]];
+      if (k < 0) continue;
+      out[at[k]++] = {az[i], els[i]};
+    }
   }
 
   steps.clear();
@@ -246,15 +259,25 @@ BeamStats measure_beams_of(const Cloud& c, const ImageGeometry& g) {
     const int u = measured_row[k];
     auto first = sorted.begin() + static_cast<std::ptrdiff_t>(start[k]);
     auto last = sorted.begin() + static_cast<std::ptrdiff_t>(start[k + 1]);
-    std::sort(first, last);
-    d_el.clear();
-    d_az.clear();
-    for (auto p = first + 1; p != last; ++p) {
-      d_el.push_back(std::abs(p->second - (p - 1)->second));
-      if (const double d = p->first - (p - 1)->first; d > 1e-6) d_az.push_back(d);
+    detail::sort_row(&*first, &*first + (last - first), sort_scratch, sort_count);
+    const std::size_t m = static_cast<std::size_t>(last - first);
+    d_el.resize(m);
+    d_az.resize(m);
+    std::size_t n_el = 0, n_az = 0;
+    {
+      const std::pair<float, float>* p = &*first;
+      float* const de = d_el.data();
+      float* const da = d_az.data();
+      for (std::size_t j = 1; j < m; ++j) {
+        de[n_el++] = std::abs(p[j].second - p[j - 1].second);
+        const float d = p[j].first - p[j - 1].first;
+        if (d > 1e-6) da[n_az++] = d;
+      }
     }
-    steps.push_back(median(d_el) / row_spacing(u, g));
-    if (!d_az.empty()) gaps.push_back(median(d_az));
+    d_el.resize(n_el);
+    d_az.resize(n_az);
+    steps.push_back(detail::median_of_nonnegative(d_el) / row_spacing(u, g));
+    if (!d_az.empty()) gaps.push_back(detail::median_of_nonnegative(d_az));
   }
   out.rows_measured = static_cast<int>(steps.size());
   out.row_elevation_step = median(steps);

@@ -1,0 +1,102 @@
+#include "core/beam_rows.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+namespace lidarq::detail {
+
+int row_of_elevation_deg(double el, const ImageGeometry& g) {
+  if (el > g.el_max_deg || el < g.el_min_deg) return -1;
+  const auto& t = g.row_elevation_deg;
+  if (t.empty()) return std::clamp(static_cast<int>((g.el_max_deg - el) / g.delta_el()), 0, g.rows - 1);
+  // t is decreasing: the first entry not above el, or its upper neighbour.
+  auto it = std::lower_bound(t.begin(), t.end(), el, [](double a, double b) { return a > b; });
+  if (it == t.end()) return g.rows - 1;
+  if (it != t.begin() && std::abs(*(it - 1) - el) < std::abs(*it - el)) --it;
+  return static_cast<int>(it - t.begin());
+}
+
+void RowLookup::prepare(const ImageGeometry& g) {
+  if (ready_ && g.rows == g_.rows && g.el_max_deg == g_.el_max_deg &&
+      g.el_min_deg == g_.el_min_deg && g.row_elevation_deg == g_.row_elevation_deg)
+    return;
+  g_ = g;
+  ready_ = true;
+  bins_.clear();
+  if (g.row_elevation_deg.empty()) return;  // uniform rows: the definition is a division
+  constexpr std::size_t kBins = 8192;
+  constexpr double kSlack = 1e-9;  // degrees; the bin index's rounding is ~1e-13
+  const double width = (g.el_max_deg - g.el_min_deg) / kBins;
+  scale_ = 1.0 / width;
+  last_ = static_cast<double>(kBins - 1);
+  bins_.resize(kBins);
+  for (std::size_t b = 0; b < kBins; ++b) {
+    const double lo = g.el_min_deg + static_cast<double>(b) * width - kSlack;
+    const double hi = g.el_min_deg + static_cast<double>(b + 1) * width + kSlack;
+    const int a = row_of_elevation_deg(std::max(lo, g.el_min_deg), g);
+    const int c = row_of_elevation_deg(std::min(hi, g.el_max_deg), g);
+    bins_[b] = static_cast<int16_t>(a == c ? a : -1);
+  }
+}
+
+std::size_t RowLookup::edge_bins() const {
+  return static_cast<std::size_t>(std::count(bins_.begin(), bins_.end(), int16_t{-1}));
+}
+
+void sort_row(std::pair<float, float>* first, std::pair<float, float>* last,
+              std::vector<std::pair<float, float>>& scratch, std::vector<uint32_t>& count) {
+  constexpr std::size_t kBuckets = 4096;
+  const auto n = static_cast<std::size_t>(last - first);
+  if (n < 64) {
+    std::sort(first, last);
+    return;
+  }
+  auto bucket = [](float az) {
+    const double b = (static_cast<double>(az) + 180.0) * (kBuckets / 360.0);
+    return static_cast<std::size_t>(std::clamp(b, 0.0, kBuckets - 1.0));
+  };
+  count.assign(kBuckets + 1, 0);
+  for (auto* p = first; p != last; ++p) ++count[bucket(p->first) + 1];
+  for (std::size_t b = 0; b < kBuckets; ++b) count[b + 1] += count[b];
+  scratch.resize(n);
+  for (auto* p = first; p != last; ++p) scratch[count[bucket(p->first)]++] = *p;
+  for (std::size_t i = 1; i < n; ++i) {
+    const auto v = scratch[i];
+    std::size_t j = i;
+    for (; j > 0 && v < scratch[j - 1]; --j) scratch[j] = scratch[j - 1];
+    scratch[j] = v;
+  }
+  std::copy(scratch.begin(), scratch.end(), first);
+}
+
+float median_of_nonnegative(std::vector<float>& v) {
+  if (v.empty()) return 0;
+  thread_local std::vector<uint32_t> key_store;
+  thread_local std::vector<uint32_t> count_store;
+  key_store.resize(v.size());
+  count_store.resize(1u << 11);
+  uint32_t* const keys = key_store.data();  // plain pointers: no TLS lookup in the loops
+  uint32_t* const count = count_store.data();
+  std::memcpy(keys, v.data(), v.size() * sizeof(float));
+  std::size_t rank = v.size() / 2;
+  std::size_t n = v.size();
+  // Bits 31..21, 20..10, 9..0: the bucket of the wanted rank at each level, then only its keys.
+  for (const int shift : {21, 10, 0}) {
+    const uint32_t buckets = shift == 0 ? 1u << 10 : 1u << 11;
+    std::fill(count, count + buckets, 0u);
+    for (std::size_t i = 0; i < n; ++i) ++count[(keys[i] >> shift) & (buckets - 1)];
+    uint32_t b = 0;
+    while (rank >= count[b]) rank -= count[b++];
+    std::size_t kept = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      if (((keys[i] >> shift) & (buckets - 1)) == b) keys[kept++] = keys[i];
+    n = kept;
+    if (n == 1) break;
+  }
+  float out;
+  std::memcpy(&out, &keys[0], sizeof out);  // after the last level the n keys are equal
+  return out;
+}
+
+}  // namespace lidarq::detail
