@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 #include <fmt/format.h>
@@ -71,10 +72,19 @@ TroubleMap trouble_map(const FrameScore& f, const RangeImage& image, const Metri
 std::array<double, kSectors> no_return_by_sector(const RangeImage& image) {
   const ImageGeometry& g = image.geometry;
   std::array<int, kSectors> empty_s{}, pix_s{};
+  // Row by row, as the image lies in memory (column by column strode a row's length a pixel:
+  // ~5 % of a scan). Kept per thread: a stream of frames allocates nothing here.
+  thread_local std::vector<uint8_t> sector_of_col;
+  sector_of_col.resize(static_cast<std::size_t>(g.cols));
   for (int v = 0; v < g.cols; ++v) {
     const auto sector = static_cast<std::size_t>(sector_of(g.col_angle(v)));
+    sector_of_col[static_cast<std::size_t>(v)] = static_cast<uint8_t>(sector);
     pix_s[sector] += g.rows;
-    for (int u = 0; u < g.rows; ++u) empty_s[sector] += !(image.range_at(u, v) > 0);
+  }
+  for (int u = 0; u < g.rows; ++u) {
+    const float* row = image.range.data() + static_cast<std::size_t>(u) * g.cols;
+    for (int v = 0; v < g.cols; ++v)
+      empty_s[sector_of_col[static_cast<std::size_t>(v)]] += !(row[v] > 0);
   }
   std::array<double, kSectors> out{};
   for (int s = 0; s < kSectors; ++s) out[s] = share(empty_s[s], pix_s[s]);
