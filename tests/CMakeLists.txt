@@ -52,8 +52,10 @@ add_test(NAME Consumer.find_package
     "-DBUILD_TYPE=${CMAKE_BUILD_TYPE}"
     -P "${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake")
 
-# test_scan_progress checks scan's progress line (tools/lidarq/scan_progress.*) directly.
+# test_scan_progress and test_scan_prefetch check scan's progress line and reader threads
+# (tools/lidarq/scan_progress.*, scan_prefetch.*) directly.
 target_link_libraries(test_scan_progress PRIVATE lidarq_cli_lib)
+target_link_libraries(test_scan_prefetch PRIVATE lidarq_cli_lib)
 
 # test_frame_reader counts allocations with the benchmark's replacement operator new.
 target_sources(test_frame_reader PRIVATE "${CMAKE_SOURCE_DIR}/bench/alloc_counter.cpp")

@@ -10,6 +10,7 @@
 #include <iostream>
 #include <memory>
 #include <set>
+#include <thread>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -50,6 +51,7 @@ struct ScanOptions {
   std::string timeline;
   double threshold = 0;
   int queue = 3;
+  int readers = 0;  // 0: one per core
   bool cells = false;
 };
 
@@ -162,6 +164,8 @@ Result<Plan> make_plan(ScanOptions& o) {
   if (o.every < 1) return fail(Errc::invalid_argument, fmt::format("--every {} is not >= 1", o.every));
   if (o.queue < 0 || o.queue > 64)
     return fail(Errc::invalid_argument, fmt::format("--queue {} is not in 0..64", o.queue));
+  if (o.readers < 0 || o.readers > 64)
+    return fail(Errc::invalid_argument, fmt::format("--readers {} is not in 0..64", o.readers));
   if (o.resume && o.output.empty())
     return fail(Errc::invalid_argument, "--resume needs --output: the records to continue");
   if (o.resume && o.force) return fail(Errc::invalid_argument, "--resume and --force contradict");
@@ -254,7 +258,9 @@ int run_scan(ScanOptions& o) {
     if (o.queue > 0) keep_frame_buffers_in_heap();
     auto on_device = use_device_projection(o.projection, scorer, plan.setup);
     if (!on_device) return usage_error(on_device.error().message);
-    FramePrefetcher frames(todo, plan.setup, o.queue, *on_device);
+    const int readers =
+        o.readers > 0 ? o.readers : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    FramePrefetcher frames(todo, plan.setup, o.queue, *on_device, readers);
     using Clock = std::chrono::steady_clock;
     Clock::duration waited{}, scoring{};  // where the time went, for the final line
     std::size_t scored = 0;
@@ -382,6 +388,10 @@ Command add_scan_command(CLI::App& parent) {
       ->type_name("I/N")->group(in);
   app->add_option("--queue", o->queue,
                   "Frames read and projected ahead of the scorer (0: no reader thread)")
+      ->capture_default_str()->group(in);
+  app->add_option("--readers", o->readers,
+                  "Threads reading and projecting frames ahead, each a frame of its own (at most "
+                  "--queue; 0: one per core)")
       ->capture_default_str()->group(in);
   const char* out = "Output";
   app->add_option("--output", o->output, "JSON Lines of the records (default: stdout)")->group(out);

@@ -1,17 +1,25 @@
 #include "scan_prefetch.hpp"
 
+#include <algorithm>
+
 #include "lidarq/input_checks.hpp"
 
 namespace lidarq::cli {
 
 FramePrefetcher::FramePrefetcher(const std::vector<ScanInput>& inputs,
-                                 const FrameSetup& setup, int depth, bool keep_points)
-    : inputs_(inputs),
-      setup_(setup),
-      depth_(depth > 0 ? static_cast<std::size_t>(depth) : 0),
-      frame_reader_(setup) {
-  frame_reader_.keep_points(keep_points);
-  if (depth_ > 0) reader_ = std::thread([this] { run(); });
+                                 const FrameSetup& setup, int depth, bool keep_points,
+                                 int readers)
+    : inputs_(inputs), depth_(depth > 0 ? static_cast<std::size_t>(depth) : 0), ready_(depth_) {
+  const int threads = depth_ == 0 ? 1 : std::clamp(readers, 1, static_cast<int>(depth_));
+  for (int k = 0; k < threads; ++k) {
+    // One reader: its projection takes every core, as the prefetcher's one thread did.
+    // Several: a thread each, the readers themselves being the parallelism.
+    frame_readers_.push_back(std::make_unique<FrameReader>(setup, threads == 1 ? 0 : 1));
+    frame_readers_.back()->keep_points(keep_points);
+  }
+  if (depth_ > 0)
+    for (auto& reader : frame_readers_)
+      readers_.emplace_back([this, r = reader.get()] { run(*r); });
 }
 
 FramePrefetcher::~FramePrefetcher() {
@@ -20,20 +28,24 @@ FramePrefetcher::~FramePrefetcher() {
     stop_ = true;
   }
   changed_.notify_all();
-  if (reader_.joinable()) reader_.join();
+  for (auto& t : readers_) t.join();
 }
 
-void FramePrefetcher::run() {
-  for (const ScanInput& input : inputs_) {
+void FramePrefetcher::run(FrameReader& reader) {
+  for (;;) {
+    std::size_t i = 0;
     {
       std::unique_lock lock(mutex_);
-      changed_.wait(lock, [&] { return stop_ || ready_.size() < depth_; });
-      if (stop_) return;
+      changed_.wait(lock, [&] {
+        return stop_ || claimed_ >= inputs_.size() || claimed_ < taken_ + depth_;
+      });
+      if (stop_ || claimed_ >= inputs_.size()) return;
+      i = claimed_++;
     }
-    Prefetched p = load(input);
+    Prefetched p = load(reader, inputs_[i]);
     {
       std::lock_guard lock(mutex_);
-      ready_.push_back(std::move(p));
+      ready_[i % depth_].emplace(std::move(p));
     }
     changed_.notify_all();
   }
@@ -41,18 +53,19 @@ void FramePrefetcher::run() {
 
 std::optional<Prefetched> FramePrefetcher::next() {
   if (taken_ >= inputs_.size()) return std::nullopt;
-  const ScanInput& input = inputs_[taken_++];
-  if (depth_ == 0) return load(input);
+  if (depth_ == 0) return load(*frame_readers_.front(), inputs_[taken_++]);
   std::unique_lock lock(mutex_);
-  changed_.wait(lock, [&] { return !ready_.empty(); });
-  Prefetched p = std::move(ready_.front());
-  ready_.pop_front();
+  std::optional<Prefetched>& slot = ready_[taken_ % depth_];
+  changed_.wait(lock, [&] { return slot.has_value(); });
+  Prefetched p = std::move(*slot);
+  slot.reset();
+  ++taken_;
   lock.unlock();
   changed_.notify_all();
   return p;
 }
 
-Prefetched FramePrefetcher::load(const ScanInput& input) {
+Prefetched FramePrefetcher::load(FrameReader& reader, const ScanInput& input) {
   LoadedFrame frame;
   {
     std::lock_guard lock(mutex_);
@@ -61,7 +74,7 @@ Prefetched FramePrefetcher::load(const ScanInput& input) {
       spare_.pop_back();
     }
   }
-  auto ok = frame_reader_.load(input.path, frame);
+  auto ok = reader.load(input.path, frame);
   if (!ok) return Prefetched{&input, ok.error()};
   return Prefetched{&input, std::move(frame)};
 }
@@ -69,9 +82,9 @@ Prefetched FramePrefetcher::load(const ScanInput& input) {
 void FramePrefetcher::recycle(Prefetched&& done) {
   if (!done.frame) return;
   std::lock_guard lock(mutex_);
-  // Enough for every frame in circulation (queued, being read, being scored); any more would
-  // only hold memory.
-  if (spare_.size() < depth_ + 2) spare_.push_back(std::move(done.frame).value());
+  // Enough for every frame in circulation (queued, being read, two in flight on the scorer);
+  // any more would only hold memory.
+  if (spare_.size() < depth_ + 3) spare_.push_back(std::move(done.frame).value());
 }
 
 void InFlightFrames::start(Prefetched p) {

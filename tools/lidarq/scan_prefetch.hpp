@@ -1,13 +1,15 @@
 #pragma once
-// The reader side of `lidarq scan`'s pipeline: a thread that reads and projects the next
-// frames while the scorer works on the current one, at most `depth` frames ahead so memory
-// stays bounded (a projected 64 x 2048 frame is about 1 MB, its cloud about 2 MB). Frames
-// handed back through recycle() are read into again, so a steady scan allocates no frame.
+// The reader side of `lidarq scan`'s pipeline: threads that read and project the next frames
+// while the scorer works on the current one, each reader a frame of its own (frames come out
+// in input order whatever order they finish in), at most `depth` frames ahead so memory stays
+// bounded (a projected 64 x 2048 frame is about 1 MB, its cloud about 2 MB). Frames handed
+// back through recycle() are read into again, so a steady scan allocates no frame.
 
 #include <algorithm>
 #include <condition_variable>
 #include <cstddef>
 #include <deque>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <thread>
@@ -29,14 +31,15 @@ struct Prefetched {
 
 class FramePrefetcher {
  public:
-  /// Starts loading `inputs` in order; depth 0 loads each frame in next() instead (no thread).
-  /// `inputs` and `setup` must outlive the prefetcher. With `keep_points` clouds are left
-  /// unprojected for the device (FrameReader::keep_points).
+  /// Starts loading `inputs` on `readers` threads (at least 1, at most `depth`); depth 0
+  /// loads each frame in next() instead (no thread). `inputs` and `setup` must outlive the
+  /// prefetcher. With `keep_points` clouds are left unprojected for the device
+  /// (FrameReader::keep_points).
   FramePrefetcher(const std::vector<ScanInput>& inputs, const FrameSetup& setup, int depth,
-                  bool keep_points = false);
+                  bool keep_points = false, int readers = 1);
   FramePrefetcher(const FramePrefetcher&) = delete;
   FramePrefetcher& operator=(const FramePrefetcher&) = delete;
-  /// Stops the reader after the frame it is loading and joins it.
+  /// Stops the readers after the frames they are loading and joins them.
   ~FramePrefetcher();
 
   /// The next frame in input order; nullopt after the last.
@@ -45,22 +48,26 @@ class FramePrefetcher {
   void recycle(Prefetched&& done);
 
  private:
-  void run();
+  // One reader thread: claims the next input while fewer than depth_ are ahead of next().
+  void run(FrameReader& reader);
   // Loads one input into a recycled frame (or a new one while none is spare).
-  Prefetched load(const ScanInput& input);
+  Prefetched load(FrameReader& reader, const ScanInput& input);
 
   const std::vector<ScanInput>& inputs_;
-  const FrameSetup& setup_;
   const std::size_t depth_;
-  std::size_t taken_ = 0;  // frames handed out by next()
+  std::size_t taken_ = 0;    // frames handed out by next()
+  std::size_t claimed_ = 0;  // inputs a reader has started on (guarded by mutex_)
 
   std::mutex mutex_;
   std::condition_variable changed_;
-  std::deque<Prefetched> ready_;
+  // Loaded frames, input i in slot i % depth_ (at most depth_ are ahead of next()).
+  std::vector<std::optional<Prefetched>> ready_;
   std::vector<LoadedFrame> spare_;  // recycled frames, read into next
-  FrameReader frame_reader_;  // used by one thread: the reader, or next()'s caller
+  // One a reader thread (or one for next()'s caller with depth 0): a FrameReader keeps its
+  // buffers and projector between frames and runs one frame at a time.
+  std::vector<std::unique_ptr<FrameReader>> frame_readers_;
   bool stop_ = false;
-  std::thread reader_;
+  std::vector<std::thread> readers_;
 };
 
 /// Frames started on the scorer and not yet collected, at most as many as it takes
