@@ -164,27 +164,48 @@ void check_intensity_values(const Cloud& c, std::vector<FrameWarning>& out) {
 
 // Every point's azimuth and elevation in degrees, by the projection's fast angles (within
 // 1e-4 degrees of atan2: statistics of beam spacings of tenths of a degree do not notice, and
-// they cost a fraction of two libm atan2 a point). In blocks, for clouds not stored as arrays.
+// they cost a fraction of two libm atan2 a point), and its row (-1: none: off the field of view,
+// on the axis, not finite), counted per row into `count` (rows entries). In blocks: the points
+// are read once, for clouds stored as arrays or not.
 template <class Cloud>
-void angles_deg(const Cloud& c, std::vector<float>& az, std::vector<float>& el) {
+void angles_and_rows(const Cloud& c, const detail::RowLookup& lookup, std::vector<float>& az,
+                     std::vector<float>& el, std::vector<int>& row, std::vector<std::size_t>& count) {
   constexpr std::size_t kBlock = 256;
-  az.resize(c.size());
-  el.resize(c.size());
-  float x[kBlock], y[kBlock], z[kBlock];
-  for (std::size_t i0 = 0; i0 < c.size(); i0 += kBlock) {
-    const std::size_t m = std::min(kBlock, c.size() - i0);
+  const std::size_t n = c.size();
+  az.resize(n);
+  el.resize(n);
+  row.resize(n);
+  // Four histograms, point i in the (i % 4)th: neighbouring points share a row, and one
+  // counter incremented point after point would wait on its own last store each time.
+  const std::size_t rows = count.size();
+  thread_local std::vector<std::size_t> counts4;
+  counts4.assign(4 * rows, 0);
+  std::size_t* const counts = counts4.data();  // plain pointers: no TLS lookup per point
+  float* const az_out = az.data();
+  float* const el_out = el.data();
+  int* const row_out = row.data();
+  const float deg = static_cast<float>(kDeg);
+  float x[kBlock], y[kBlock], z[kBlock], a[kBlock], e[kBlock];
+  for (std::size_t i0 = 0; i0 < n; i0 += kBlock) {
+    const std::size_t m = std::min(kBlock, n - i0);
     for (std::size_t k = 0; k < m; ++k) {
       x[k] = c.x[i0 + k];
       y[k] = c.y[i0 + k];
       z[k] = c.z[i0 + k];
     }
-    detail::fast_angles(x, y, z, m, az.data() + i0, el.data() + i0);
+    detail::fast_angles(x, y, z, m, a, e);
+    for (std::size_t k = 0; k < m; ++k) {
+      const float azk = a[k] * deg, elk = e[k] * deg;
+      az_out[i0 + k] = azk;
+      el_out[i0 + k] = elk;
+      const bool off_axis = x[k] * x[k] + y[k] * y[k] > 0;
+      const int r = std::isfinite(elk) && std::isfinite(azk) && off_axis ? lookup.row(elk) : -1;
+      row_out[i0 + k] = r;
+      if (r >= 0) ++counts[(k & 3) * rows + static_cast<std::size_t>(r)];
+    }
   }
-  const float deg = static_cast<float>(kDeg);
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    az[i] *= deg;
-    el[i] *= deg;
-  }
+  for (std::size_t u = 0; u < rows; ++u)
+    count[u] = counts[u] + counts[rows + u] + counts[2 * rows + u] + counts[3 * rows + u];
 }
 
 template <class Cloud>
@@ -203,29 +224,12 @@ BeamStats measure_beams_of(const Cloud& c, const ImageGeometry& g) {
   thread_local std::vector<float> d_el, d_az;  // differences of floats: exact as floats
   thread_local detail::RowLookup rows_of;
   rows_of.prepare(g);
-  row.resize(c.size());
-  angles_deg(c, azimuth, elevation);
-  // Four histograms, point i in the (i % 4)th: neighbouring points share a row, and one counter
-  // incremented point after point waits on its own last store each time.
-  const auto nrows = static_cast<std::size_t>(g.rows);
-  count.assign(4 * nrows, 0);
-  // The thread_local vectors through plain pointers: the compiler re-read their TLS address
-  // every point otherwise.
-  int* const rows = row.data();
-  std::size_t* const counts = count.data();
+  count.assign(static_cast<std::size_t>(g.rows), 0);
+  angles_and_rows(c, rows_of, azimuth, elevation, row, count);
+  const int* const rows = row.data();
   const float* const az = azimuth.data();
   const float* const els = elevation.data();
-  const detail::RowLookup& lookup = rows_of;
   const std::size_t n = c.size();
-  for (std::size_t i = 0; i < n; ++i) {
-    const float el = els[i];
-    const bool off_axis = c.x[i] * c.x[i] + c.y[i] * c.y[i] > 0;
-    const int r = std::isfinite(el) && std::isfinite(az[i]) && off_axis ? lookup.row(el) : -1;
-    rows[i] = r;
-    if (r >= 0) ++counts[(i & 3) * nrows + static_cast<std::size_t>(r)];
-  }
-  for (std::size_t u = 0; u < nrows; ++u)
-    count[u] += count[nrows + u] + count[2 * nrows + u] + count[3 * nrows + u];
   full.clear();
   for (int u = 0; u < g.rows; ++u)
     if (count[static_cast<std::size_t>(u)] >= kMinPointsPerRow) full.push_back(u);
