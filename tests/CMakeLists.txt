@@ -15,7 +15,7 @@ target_link_libraries(lidarq_test_support PUBLIC lidarq GTest::gtest)
 # SQLite, and python3-rosbag for ROS 1 bags.
 find_package(ZLIB REQUIRED)
 find_package(SQLite3 REQUIRED)
-target_link_libraries(lidarq_test_support PUBLIC fmt::fmt ZLIB::ZLIB SQLite::SQLite3
+target_link_libraries(lidarq_test_support PUBLIC fmt::fmt nlohmann_json::nlohmann_json ZLIB::ZLIB SQLite::SQLite3
                                                  PkgConfig::LIDARQ_LZ4 PkgConfig::LIDARQ_ZSTD)
 target_compile_definitions(lidarq_test_support PUBLIC
   LIDARQ_ROS1_WRITER="${CMAKE_CURRENT_SOURCE_DIR}/support/write_ros1_bag.py"

@@ -18,6 +18,7 @@
 
 #include "support/bag_fixtures.hpp"
 #include "support/test_env.hpp"
+#include "support/text_files.hpp"
 
 namespace lidarq {
 namespace {
@@ -29,21 +30,8 @@ using test::run_cli;
 
 std::string quoted(const std::string& s) { return "'" + s + "'"; }
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
-
-std::vector<json> parse_lines(const std::string& text) {
-  std::vector<json> out;
-  std::istringstream in(text);
-  for (std::string line; std::getline(in, line);) {
-    auto j = json::parse(line, nullptr, false);
-    EXPECT_TRUE(j.is_object()) << "not a JSON record: " << line;
-    out.push_back(j);
-  }
-  return out;
-}
+std::string slurp(const std::string& path) { return test::read_text(path); }
+std::vector<json> parse_lines(const std::string& text) { return test::json_lines(text); }
 
 /// The three bags of the test frames, one per container: kind -> path.
 const std::map<std::string, std::string>& bags() {

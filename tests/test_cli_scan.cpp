@@ -24,6 +24,7 @@
 
 #include "lidarq/sensors.hpp"
 #include "support/test_env.hpp"
+#include "support/text_files.hpp"
 
 namespace lidarq {
 namespace {
@@ -68,17 +69,7 @@ std::string slurp(const fs::path& p) {
   return s.str();
 }
 
-// Every line of a JSON Lines text; a line that is not a JSON object fails the test.
-std::vector<json> parse_lines(const std::string& text) {
-  std::vector<json> out;
-  std::istringstream in(text);
-  for (std::string line; std::getline(in, line);) {
-    auto j = json::parse(line, nullptr, false);
-    EXPECT_TRUE(j.is_object()) << "not a JSON record: " << line;
-    out.push_back(j);
-  }
-  return out;
-}
+std::vector<json> parse_lines(const std::string& text) { return test::json_lines(text); }
 std::vector<json> read_records(const fs::path& p) { return parse_lines(slurp(p)); }
 
 // source -> score of the records, failing the test on a source seen twice.

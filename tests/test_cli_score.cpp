@@ -17,6 +17,7 @@
 #include "lidarq/pcd.hpp"
 #include "lidarq/ply.hpp"
 #include "support/test_env.hpp"
+#include "support/text_files.hpp"
 
 namespace lidarq {
 namespace {
@@ -36,17 +37,7 @@ ImageGeometry grid(int rows, int cols) {
 
 std::string quoted(const std::string& s) { return "'" + s + "'"; }
 
-// Every line of stdout as JSON; a line that is not JSON fails the test.
-std::vector<json> records(const std::string& out) {
-  std::vector<json> r;
-  std::istringstream in(out);
-  for (std::string line; std::getline(in, line);) {
-    auto j = json::parse(line, nullptr, false);
-    EXPECT_FALSE(j.is_discarded()) << "not JSON: " << line;
-    r.push_back(j);
-  }
-  return r;
-}
+std::vector<json> records(const std::string& out) { return test::json_lines(out); }
 
 int lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
 
