@@ -185,15 +185,10 @@ Status SubmissionSlot::submit(const vk::FramePlan& plan, std::span<const RangeIm
   const auto& c = plan.constants;
   LIDARQ_TRY(reserve(plan, allocations));
   LIDARQ_TRY(upload(images, static_cast<int>(c.cell_rows)));
-  LIDARQ_TRY(begin_commands());
-  record_upload(plan);
-  LIDARQ_TRY(kernels(cmd_, set_));
-  record_readback(plan);
-  LIDARQ_TRY(end_commands());
-  plan_ = plan;
+  LIDARQ_TRY(record_and_submit(plan, kernels));
   grids_.clear();
   for (const RangeImage& image : images) grids_.push_back(grid_of(image.rows()));
-  return queue_submit();
+  return {};
 }
 
 Status SubmissionSlot::submit_projected(const vk::FramePlan& plan, const ImageGeometry& geometry,
@@ -205,13 +200,18 @@ Status SubmissionSlot::submit_projected(const vk::FramePlan& plan, const ImageGe
   auto* out = static_cast<float*>(inputs_.host());
   write_angles(geometry, out + c.angle_offset, static_cast<int>(c.cell_rows));
   LIDARQ_TRY(inputs_.flush());
+  LIDARQ_TRY(record_and_submit(plan, kernels));
+  grids_.assign(1, grid_of(geometry.rows));
+  return {};
+}
+
+Status SubmissionSlot::record_and_submit(const vk::FramePlan& plan, const RecordKernels& kernels) {
   LIDARQ_TRY(begin_commands());
   record_upload(plan);
   LIDARQ_TRY(kernels(cmd_, set_));
   record_readback(plan);
   LIDARQ_TRY(end_commands());
-  plan_ = plan;
-  grids_.assign(1, grid_of(geometry.rows));
+  plan_ = plan;  // before grid_of, which reads it
   return queue_submit();
 }
 

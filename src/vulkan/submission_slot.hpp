@@ -84,6 +84,8 @@ class SubmissionSlot {
   void record_readback(const vk::FramePlan& plan) const;
   // Ends the command buffer with the second timestamp.
   Status end_commands();
+  // The commands of a frame (upload, `kernels`, readback) recorded, the plan kept, submitted.
+  Status record_and_submit(const vk::FramePlan& plan, const RecordKernels& kernels);
   // Submits the recorded command buffer; the slot is busy until wait() returns.
   Status queue_submit();
 
