@@ -5,7 +5,9 @@
 # them, since a loaded machine inflates the wall clock.
 #
 #   bench/scan_e2e.sh [BUILD_DIR] [FRAMES]      (defaults: build, 1000)
-# Rows: cpu with one reader thread (--readers 1), cpu and vulkan with the default (one per core).
+# Rows: cpu with one reader thread (--readers 1), cpu and vulkan with the default (one per core);
+# then a ROS 1 bag (lz4) of 100 of the frames (bench/make_kitti_bag.py, python3-rosbag), read
+# on the scorer's thread (--queue 0) and on a thread of its own (the default).
 set -euo pipefail
 build=${1:-build}
 frames=${2:-1000}
@@ -32,4 +34,20 @@ for run in "cpu 1" "cpu 0" "vulkan 0"; do
   [ "$readers" = 0 ] && label="$(nproc) (default)"
   awk -v b="$backend" -v r="$label" -v w="$wall" -v u="$user" -v s="$sys" -v n="$frames" -v l="$load" \
     'BEGIN { printf "| %s | %s | %.2f | %.2f | %.0f | %.2f | %s |\n", b, r, w, u + s, n / w, 1000 * (u + s) / n, l }'
+done
+
+[ -x /usr/bin/python3 ] && /usr/bin/python3 -c 'import rosbag' 2>/dev/null || exit 0
+/usr/bin/python3 "$here/make_kitti_bag.py" "$data" "$dir/run.bag" 100 lz4
+echo
+echo "| input | --queue | wall s | user+sys CPU s | frames/s (wall) | CPU ms/frame | load (1 min) |"
+echo "|---|---:|---:|---:|---:|---:|---:|"
+for queue in 0 3; do
+  "$build/lidarq" scan "$dir/run.bag" --sensor hdl64 --backend cpu --queue "$queue" \
+    --output "$dir/out.jsonl" --force >/dev/null 2>&1
+  /usr/bin/time -f '%e %U %S' -o "$dir/time" "$build/lidarq" scan "$dir/run.bag" --sensor hdl64 \
+    --backend cpu --queue "$queue" --output "$dir/out.jsonl" --force >/dev/null 2>&1
+  read -r wall user sys <"$dir/time"
+  load=$(cut -d' ' -f1 /proc/loadavg)
+  awk -v q="$queue" -v w="$wall" -v u="$user" -v s="$sys" -v l="$load" \
+    'BEGIN { printf "| ROS 1 bag, lz4, 100 frames, cpu | %s | %.2f | %.2f | %.0f | %.2f | %s |\n", q, w, u + s, 100 / w, 10 * (u + s), l }'
 done

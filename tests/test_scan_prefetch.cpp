@@ -1,7 +1,8 @@
-// scan's reader side (tools/lidarq/scan_prefetch.*): however many reader threads and however
-// deep the queue, frames come out in input order and each is what one FrameReader reading
-// the inputs in turn gives, failures included, in their places; a prefetcher destroyed
-// mid-sequence joins its readers. Run under ThreadSanitizer by tools/tsan.sh.
+// scan's reader side (tools/lidarq/scan_prefetch.*, container_prefetch.*): however many
+// reader threads and however deep the queue, frames come out in input order and each is what
+// reading the inputs in turn on one thread gives, failures included, in their places; a
+// prefetcher destroyed mid-sequence joins its readers. Run under ThreadSanitizer by
+// tools/tsan.sh.
 
 #include <gtest/gtest.h>
 
@@ -14,7 +15,9 @@
 #include "lidarq/frame_reader.hpp"
 #include "lidarq/frame_setup.hpp"
 #include "lidarq/io.hpp"
+#include "container_prefetch.hpp"
 #include "scan_prefetch.hpp"
+#include "support/bag_fixtures.hpp"
 #include "support/test_env.hpp"
 
 namespace lidarq::cli {
@@ -138,6 +141,73 @@ TEST(ScanPrefetch, DestroyedMidSequenceJoinsItsReaders) {
     EXPECT_EQ(second->input, &inputs[1]);
     // Not recycled, not drained: the destructor stops readers that wait for room and readers
     // that are loading.
+  }
+}
+
+// An MCAP recording of `n` synthetic clouds of different sizes on /points (zstd chunks of two).
+std::string synthetic_mcap(int n) {
+  std::vector<test::BagRecord> records;
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<float> az(-3.1f, 3.1f), el(-0.4f, 0.03f), range(2.0f, 60.0f);
+  for (int k = 0; k < n; ++k) {
+    PointCloud c;
+    for (int i = 0; i < 1500 + 400 * k; ++i) {
+      const float a = az(rng), e = el(rng), r = range(rng);
+      c.x.push_back(r * std::cos(e) * std::cos(a));
+      c.y.push_back(r * std::cos(e) * std::sin(a));
+      c.z.push_back(r * std::sin(e));
+      c.intensity.push_back(static_cast<float>(i % 61));
+    }
+    c.has_intensity_field = true;
+    const int64_t t = test::stamp_of(k);
+    auto m = test::cloud2_of(c, static_cast<int32_t>(t / 1000000000), t % 1000000000);
+    records.push_back({"/points", "sensor_msgs/msg/PointCloud2", t, test::serialize_cdr(m)});
+  }
+  return test::write_mcap("container_prefetch.mcap", records, {});
+}
+
+struct SeenFrame {
+  int64_t index = 0;
+  bool ok = false;
+  std::vector<float> range;
+  bool operator==(const SeenFrame&) const = default;
+};
+
+SeenFrame seen(const InputFrame& f) {
+  SeenFrame s{f.frame_index, f.image.ok()};
+  if (s.ok) s.range = f.image->image.range;
+  return s;
+}
+
+TEST(ContainerPrefetch, GivesTheFramesForEachFrameGivesInOrderSkippingTheDoneOnes) {
+  const std::string path = synthetic_mcap(9);
+  const FrameSetup& setup = default_frame_setup();
+  const SourceOptions options;
+  auto odd = [](const InputFrame& f) { return f.frame_index % 2 == 1; };
+  for (const int64_t first : {0, 4}) {
+    std::vector<SeenFrame> want;
+    for_each_frame(path, setup, options, first, [&](InputFrame& f) {
+      if (!odd(f)) want.push_back(seen(f));
+      return true;
+    });
+    ASSERT_EQ(want.size(), first == 0 ? 5u : 3u);
+    for (std::size_t depth : {1u, 2u, 5u}) {
+      ContainerFrames frames(path, setup, options, first, depth, odd);
+      std::vector<SeenFrame> got;
+      while (auto f = frames.next()) got.push_back(seen(*f));
+      EXPECT_EQ(got, want) << "depth " << depth << ", from frame " << first;
+    }
+  }
+}
+
+TEST(ContainerPrefetch, DestroyedMidContainerJoinsItsReader) {
+  const std::string path = synthetic_mcap(9);
+  for (std::size_t depth : {1u, 3u}) {
+    ContainerFrames frames(path, default_frame_setup(), SourceOptions{}, 0, depth, nullptr);
+    auto f = frames.next();
+    ASSERT_TRUE(f);
+    EXPECT_EQ(f->frame_index, 0);
+    // The reader is blocked on a full queue or reading the next frame: the destructor stops it.
   }
 }
 

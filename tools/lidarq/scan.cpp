@@ -16,6 +16,7 @@
 #include <fmt/ranges.h>
 
 #include "commands.hpp"
+#include "container_prefetch.hpp"
 #include "frame_loader.hpp"
 #include "scan_inputs.hpp"
 #include "scan_journal.hpp"
@@ -108,10 +109,11 @@ class SignalGuard {
   struct sigaction old_int_ {}, old_term_ {};
 };
 
-// Frames cross threads (read on one, freed on the other) in buffers of megabytes, which glibc
-// gives by mmap and returns by munmap each time: every frame then pays its page faults again
-// (KITTI on the cpu backend, 2 busy cores: 38 frames/s without the reader thread, 24 with it;
-// 33-35 with it once such buffers stay in the heap). The bounded queue bounds the memory.
+// Frames come in buffers of megabytes, which glibc gives by mmap and returns by munmap each
+// time: every frame then pays its page faults again (KITTI on the cpu backend, 2 busy cores:
+// 38 frames/s without the reader thread, 24 with it; 33-35 with it once such buffers stay in
+// the heap; a bag's frames read with --queue 0 spent 0.5 s of 1.3 s in the kernel). The
+// bounded queue bounds the memory.
 void keep_frame_buffers_in_heap() {
   mallopt(M_MMAP_THRESHOLD, 64 << 20);
   mallopt(M_TRIM_THRESHOLD, 128 << 20);
@@ -255,7 +257,7 @@ int run_scan(ScanOptions& o) {
     const auto containers = static_cast<std::size_t>(std::count_if(
         todo.begin(), todo.end(), [](const ScanInput& s) { return is_container_file(s.path); }));
     Progress progress(todo.size(), -1, containers);
-    if (o.queue > 0) keep_frame_buffers_in_heap();
+    keep_frame_buffers_in_heap();
     auto on_device = use_device_projection(o.projection, scorer, plan.setup);
     if (!on_device) return usage_error(on_device.error().message);
     const int readers =
@@ -306,8 +308,11 @@ int run_scan(ScanOptions& o) {
         Status appended;
         const std::string& path = next->input->path;
         const int64_t first = finished.first_to_read(path, plan.sources.bag.topic);
-        for_each_frame(path, plan.setup, plan.sources, first, [&](InputFrame& f) {
-          if (finished.has_frame(path, f.record_fields, f.frame_index)) return g_signal == 0;
+        auto done = [&](const InputFrame& f) {
+          return finished.has_frame(path, f.record_fields, f.frame_index);
+        };
+        // One frame scored and recorded; false to stop (a signal, or the output failing).
+        auto score_one = [&](InputFrame& f) {
           Prefetched p{next->input, std::move(f.image)};
           const auto t = Clock::now();
           auto body = score_frame_now(p, plan, scorer, o.cells);
@@ -327,7 +332,22 @@ int run_scan(ScanOptions& o) {
           records.push_back(std::move(record));
           progress.frame_done(true);
           return g_signal == 0;
-        });
+        };
+        if (o.queue > 0) {
+          // Read, decoded and projected on a thread of its own while the frame before scores.
+          ContainerFrames frames(path, plan.setup, plan.sources, first,
+                                 static_cast<std::size_t>(o.queue), done);
+          for (;;) {
+            const auto t0 = Clock::now();
+            auto f = frames.next();
+            waited += Clock::now() - t0;
+            if (!f || !score_one(*f)) break;
+          }
+        } else {
+          for_each_frame(path, plan.setup, plan.sources, first, [&](InputFrame& f) {
+            return done(f) ? g_signal == 0 : score_one(f);
+          });
+        }
         if (!appended) return fail_run(appended.error());
         progress.container_done();
         continue;

@@ -1,0 +1,49 @@
+#pragma once
+// The frames of one container (capture, bag) read, decoded and projected on a thread of their
+// own, at most `depth` ahead of the caller, so that `lidarq scan` scores frame k while frame
+// k+1 is read: the container counterpart of FramePrefetcher (scan_prefetch.hpp).
+
+#include <condition_variable>
+#include <cstddef>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "source_frames.hpp"
+
+namespace lidarq::cli {
+
+class ContainerFrames {
+ public:
+  /// Which frames to leave out (already recorded): called on the reading thread.
+  using Skip = std::function<bool(const InputFrame&)>;
+
+  /// Starts reading `path` from frame `first` on (for_each_frame's arguments, which must
+  /// outlive this, as must `skip`).
+  ContainerFrames(const std::string& path, const FrameSetup& setup, const SourceOptions& options,
+                  int64_t first, std::size_t depth, Skip skip);
+  ContainerFrames(const ContainerFrames&) = delete;
+  ContainerFrames& operator=(const ContainerFrames&) = delete;
+  /// Stops reading after the frame being read and joins the thread.
+  ~ContainerFrames();
+
+  /// The next frame in the container's order (errors included, as for_each_frame gives
+  /// them); nullopt after the last.
+  std::optional<InputFrame> next();
+
+ private:
+  const std::size_t depth_;
+  Skip skip_;
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::deque<InputFrame> ready_;
+  bool done_ = false;  // the reader has given its last frame
+  bool stop_ = false;  // the caller wants no more
+  std::thread reader_;
+};
+
+}  // namespace lidarq::cli
