@@ -1,61 +1,184 @@
-// ChunkPrefetch: one chunk loaded ahead on a second thread.
+// ChunkPrefetch: up to `depth` chunks loaded ahead on a few worker threads.
 
 #include "io/ros/chunk_prefetch.hpp"
 
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+
 namespace lidarq::ros {
+
+namespace {
+
+std::atomic<int> g_depth{-1}, g_threads{-1};  // set_prefetch_shape's override; -1: none
+
+// Slots of closed readers kept for the next one (a split bag's next file, the next bag of a
+// scan): their buffers are already mapped and their decompression contexts made, where fresh
+// ones cost page faults and, with worker threads, TLB shootdowns when they are unmapped. At
+// most kPoolSlots, each of at most kPoolSlotBytes: a few chunks, whatever was read.
+constexpr std::size_t kPoolSlots = 8;
+constexpr std::size_t kPoolSlotBytes = std::size_t{32} << 20;
+std::mutex g_pool_mutex;
+
+}  // namespace
+
+PrefetchShape default_prefetch_shape() {
+  if (const int d = g_depth.load(); d >= 0) return {d, g_threads.load()};
+  // LIDARQ_BAG_PREFETCH=depth,threads (e.g. "1,1": the earlier one chunk ahead on one thread;
+  // "0,0": none), for timing shapes against each other on a given machine.
+  if (const char* env = std::getenv("LIDARQ_BAG_PREFETCH")) {
+    int d = 0, t = 0;
+    if (std::sscanf(env, "%d,%d", &d, &t) == 2 && d >= 0 && t >= 0) return {d, t};
+  }
+  // Three ahead keeps two or three cores decompressing while the reader decodes; the reader's
+  // own thread takes the rest of a core.
+  constexpr int kDepth = 3;
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  return {kDepth, std::min(kDepth, cores)};
+}
+
+void set_prefetch_shape(std::optional<PrefetchShape> shape) {
+  g_threads = shape ? shape->threads : -1;
+  g_depth = shape ? shape->depth : -1;
+}
+
+namespace {
+template <class Slot>
+std::vector<std::unique_ptr<Slot>>& pool() {
+  static std::vector<std::unique_ptr<Slot>> slots;
+  return slots;
+}
+}  // namespace
+
+std::unique_ptr<ChunkPrefetch::Slot> ChunkPrefetch::acquire() {
+  {
+    std::lock_guard lock(g_pool_mutex);
+    auto& slots = pool<Slot>();
+    if (!slots.empty()) {
+      auto s = std::move(slots.back());
+      slots.pop_back();
+      return s;
+    }
+  }
+  return std::make_unique<Slot>();
+}
+
+void ChunkPrefetch::release(std::unique_ptr<Slot> slot) {
+  if (slot->raw.capacity() + slot->decompressor.capacity() > kPoolSlotBytes) return;
+  *slot = Slot{std::move(slot->raw), std::move(slot->decompressor)};  // no chunk, no error text
+  std::lock_guard lock(g_pool_mutex);
+  if (pool<Slot>().size() < kPoolSlots) pool<Slot>().push_back(std::move(slot));
+}
+
+ChunkPrefetch::ChunkPrefetch(Load load, Next next, PrefetchShape shape)
+    : load_(std::move(load)), next_(std::move(next)), shape_(shape) {
+  shape_.depth = std::max(0, shape_.depth);
+  shape_.threads = std::clamp(shape_.threads, shape_.depth > 0 ? 1 : 0, shape_.depth);
+  for (int i = 0; i <= shape_.depth; ++i) slots_.push_back(acquire());
+}
 
 ChunkPrefetch::~ChunkPrefetch() {
   {
     std::lock_guard lock(mutex_);
     stop_ = true;
   }
-  changed_.notify_all();
-  if (thread_.joinable()) thread_.join();
+  queued_.notify_all();
+  for (auto& t : threads_) t.join();
+  for (auto& s : slots_) release(std::move(s));
 }
 
-Result<std::string_view> ChunkPrefetch::take(uint64_t offset, std::optional<uint64_t> next) {
-  const int other = 1 - current_;
-  bool ahead = false;
+ChunkPrefetch::Slot* ChunkPrefetch::find(uint64_t offset) {
+  for (auto& s : slots_)
+    if (s.get() != held_ && !s->discard && s->offset == offset &&
+        (s->state == State::queued || s->state == State::loading || s->state == State::ready))
+      return s.get();
+  return nullptr;
+}
+
+ChunkPrefetch::Slot* ChunkPrefetch::free_slot() {
+  for (auto& s : slots_)
+    if (s->state == State::free) return s.get();
+  return nullptr;
+}
+
+void ChunkPrefetch::plan(const std::vector<uint64_t>& wanted) {
+  // What is no longer wanted (the reader went elsewhere: a skip, a chunk it passed) is dropped;
+  // a load in progress is dropped when it ends.
+  for (auto& s : slots_) {
+    if (s.get() == held_ || s->state == State::free) continue;
+    if (std::find(wanted.begin(), wanted.end(), s->offset) != wanted.end() && !s->discard) continue;
+    if (s->state == State::loading) s->discard = true;
+    else s->state = State::free;
+  }
+  bool queued = false;
+  for (uint64_t w : wanted) {
+    if (find(w)) continue;
+    Slot* s = free_slot();
+    if (!s) break;  // no room now: the next take queues it
+    s->offset = w;
+    s->order = order_++;
+    s->state = State::queued;
+    queued = true;
+  }
+  if (!queued) return;
+  while (static_cast<int>(threads_.size()) < shape_.threads) threads_.emplace_back([this] { work(); });
+  queued_.notify_all();
+}
+
+Result<std::string_view> ChunkPrefetch::take(uint64_t offset) {
+  std::vector<uint64_t> wanted;
+  for (uint64_t at = offset; static_cast<int>(wanted.size()) < shape_.depth;) {
+    auto n = next_(at);
+    if (!n) break;
+    wanted.push_back(at = *n);
+  }
+  Slot* s = nullptr;
+  bool load_here = false;
   {
     std::unique_lock lock(mutex_);
-    changed_.wait(lock, [&] { return !pending_; });  // the second thread leaves the slot alone
-    ahead = ready_ && slots_[other].offset == offset;
-    ready_ = false;
-  }
-  if (ahead) {
-    current_ = other;
-  } else {
-    Slot& s = slots_[current_];
-    s.offset = offset;
-    s.chunk = load_(offset, s.raw, s.decompressor);
-  }
-  Result<std::string_view> out = slots_[current_].chunk;
-  if (next) {
-    {
-      std::lock_guard lock(mutex_);
-      slots_[1 - current_].offset = *next;
-      pending_ = true;
+    if (held_) held_->state = State::free;
+    held_ = nullptr;
+    s = find(offset);
+    if (!s) {
+      // At most depth slots are queued, loading or ready: the one just released is free.
+      s = free_slot();
+      s->offset = offset;
+      load_here = true;
+    } else if (s->state == State::queued) {
+      load_here = true;  // no worker has it yet: loaded here, the workers start on the next ones
     }
-    if (!thread_.joinable()) thread_ = std::thread([this] { work(); });
-    changed_.notify_all();
+    held_ = s;
+    if (load_here) s->state = State::held;
+    plan(wanted);
+    if (!load_here) loaded_.wait(lock, [&] { return s->state == State::ready; });
+    s->state = State::held;
   }
-  return out;
+  // The held slot is this thread's alone: no worker takes a slot that is not queued.
+  if (load_here) s->chunk = load_(offset, s->raw, s->decompressor);
+  return s->chunk;
 }
 
 void ChunkPrefetch::work() {
   std::unique_lock lock(mutex_);
   while (true) {
-    changed_.wait(lock, [&] { return stop_ || pending_; });
+    Slot* s = nullptr;
+    queued_.wait(lock, [&] {
+      if (stop_) return true;
+      for (auto& slot : slots_)
+        if (slot->state == State::queued && (!s || slot->order < s->order)) s = slot.get();
+      return s != nullptr;
+    });
     if (stop_) return;
-    Slot& s = slots_[1 - current_];
-    const uint64_t offset = s.offset;
+    s->state = State::loading;
+    const uint64_t offset = s->offset;
     lock.unlock();
-    Result<std::string_view> chunk = load_(offset, s.raw, s.decompressor);
+    Result<std::string_view> chunk = load_(offset, s->raw, s->decompressor);
     lock.lock();
-    s.chunk = std::move(chunk);
-    pending_ = false;
-    ready_ = true;
-    changed_.notify_all();
+    s->chunk = std::move(chunk);
+    s->state = s->discard ? State::free : State::ready;
+    s->discard = false;
+    loaded_ahead_.fetch_add(1, std::memory_order_relaxed);
+    loaded_.notify_all();
   }
 }
 

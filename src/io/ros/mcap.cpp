@@ -141,7 +141,7 @@ class McapReader final : public MessageReader {
           return fail(Errc::parse, fmt::format("chunk at byte {} claims {} bytes", at, len));
         // Read and decompressed on the prefetch thread while the previous chunk was decoded,
         // where the summary says which chunk comes next.
-        auto got = prefetch_.take(at, next_chunk_after(at));
+        auto got = prefetch_.take(at);
         chunk_off_ = 0;
         chunk_ = got ? *got : std::string_view();
         if (!got)
@@ -496,9 +496,9 @@ class McapReader final : public MessageReader {
   Decompressor decompressor_;
   std::size_t chunk_off_ = 0;
   // Last: its thread stops before the file it reads closes.
-  ChunkPrefetch prefetch_{[this](uint64_t at, ByteBuffer& raw, Decompressor& d) {
-    return load_chunk_at(at, raw, d);
-  }};
+  ChunkPrefetch prefetch_{
+      [this](uint64_t at, ByteBuffer& raw, Decompressor& d) { return load_chunk_at(at, raw, d); },
+      [this](uint64_t at) { return next_chunk_after(at); }};
 };
 
 }  // namespace

@@ -141,7 +141,7 @@ class Ros1Reader final : public MessageReader {
         if (indexed_ && !chunk_may_hold(chunk_conns_, at, selected_)) continue;
         // Read and decompressed on the prefetch thread while the previous chunk was decoded,
         // where the index says which chunk comes next.
-        auto got = prefetch_.take(at, next_chunk_after(at));
+        auto got = prefetch_.take(at);
         chunk_off_ = 0;
         chunk_ = got ? *got : std::string_view();
         if (!got)  // this chunk is lost; the next one is read
@@ -435,9 +435,9 @@ class Ros1Reader final : public MessageReader {
   std::size_t chunk_off_ = 0;
   bool fatal_ = false;
   // Last: its thread stops before the file it reads closes.
-  ChunkPrefetch prefetch_{[this](uint64_t at, ByteBuffer& raw, Decompressor& d) {
-    return load_chunk_at(at, raw, d);
-  }};
+  ChunkPrefetch prefetch_{
+      [this](uint64_t at, ByteBuffer& raw, Decompressor& d) { return load_chunk_at(at, raw, d); },
+      [this](uint64_t at) { return next_chunk_after(at); }};
 };
 
 }  // namespace
