@@ -93,10 +93,10 @@ std::vector<std::string> take_all(FakeFile& file, PrefetchShape shape,
 
 const PrefetchShape kShapes[] = {{0, 0}, {1, 1}, {2, 1}, {3, 2}, {3, 3}, {8, 4}};
 
-TEST(ChunkPrefetch, ChunksAndErrorsComeInTheReadersOrderWhateverTheShape) {
-  std::vector<uint64_t> order;
-  for (uint64_t k = 0; k < kChunks; ++k) order.push_back(k);
-  const std::vector<uint64_t> bad = {3, 4, 17, kChunks - 1};
+/// The chunks at `order` taken with every shape: each as loading it alone gives, bad ones as
+/// their errors. A reader going forward (`sequential`) has no chunk loaded beyond depth ahead.
+void expect_taken_in_order(const std::vector<uint64_t>& order, const std::vector<uint64_t>& bad,
+                           bool sequential) {
   std::vector<std::string> want;
   for (uint64_t k : order) want.push_back(expected(k, bad));
   for (const auto& shape : kShapes) {
@@ -104,27 +104,23 @@ TEST(ChunkPrefetch, ChunksAndErrorsComeInTheReadersOrderWhateverTheShape) {
     FakeFile file;
     file.bad = bad;
     file.delay = std::chrono::microseconds(200);
-    EXPECT_EQ(take_all(file, shape, order, true), want);
-    EXPECT_EQ(file.too_far, 0) << "a chunk was loaded more than depth ahead";
+    EXPECT_EQ(take_all(file, shape, order, sequential), want);
+    if (sequential) EXPECT_EQ(file.too_far, 0) << "a chunk was loaded more than depth ahead";
     EXPECT_LE(file.most_running, std::max(1, shape.threads + 1))
         << "the workers and the reader, no more";
   }
 }
 
+TEST(ChunkPrefetch, ChunksAndErrorsComeInTheReadersOrderWhateverTheShape) {
+  std::vector<uint64_t> order;
+  for (uint64_t k = 0; k < kChunks; ++k) order.push_back(k);
+  expect_taken_in_order(order, {3, 4, 17, kChunks - 1}, true);
+}
+
 TEST(ChunkPrefetch, AReaderThatJumpsOrGoesBackIsServed) {
   // A skip passes chunks unread (dropping what was loaded for them); a reopened topic starts
   // again from the front.
-  const std::vector<uint64_t> order = {0, 1, 2, 9, 10, 11, 30, 31, 5, 6, 7, 8, 39, 0, 1, 20};
-  const std::vector<uint64_t> bad = {10, 31};
-  std::vector<std::string> want;
-  for (uint64_t k : order) want.push_back(expected(k, bad));
-  for (const auto& shape : kShapes) {
-    SCOPED_TRACE(fmt::format("depth {} threads {}", shape.depth, shape.threads));
-    FakeFile file;
-    file.bad = bad;
-    file.delay = std::chrono::microseconds(300);
-    EXPECT_EQ(take_all(file, shape, order), want);
-  }
+  expect_taken_in_order({0, 1, 2, 9, 10, 11, 30, 31, 5, 6, 7, 8, 39, 0, 1, 20}, {10, 31}, false);
 }
 
 TEST(ChunkPrefetch, DestructionMidReadJoinsTheWorkers) {
@@ -198,15 +194,21 @@ std::vector<std::size_t> mcap_records(const std::string& bytes, uint8_t op) {
   return out;
 }
 
-TEST(ChunkPrefetch, McapReadsAsWithNoPrefetchBadChunksIncluded) {
-  LIDARQ_REQUIRE_DATA();
-  // Twelve frames, a chunk each (and one for each /chatter message between).
+/// The three test frames four times over (a second apart), with /chatter between.
+std::vector<test::BagRecord> twelve_frames() {
   std::vector<test::BagRecord> records;
   for (int round = 0; round < 4; ++round)
     for (auto r : test::records_of(test::test_frames(), ros::MessageEncoding::cdr)) {
       r.time_ns += round * 1000000000LL;
       records.push_back(r);
     }
+  return records;
+}
+
+TEST(ChunkPrefetch, McapReadsAsWithNoPrefetchBadChunksIncluded) {
+  LIDARQ_REQUIRE_DATA();
+  // Twelve frames, a chunk each (and one for each /chatter message between).
+  const auto records = twelve_frames();
   for (const char* compression : {"zstd", "lz4", ""}) {
     const std::string path = test::write_mcap(fmt::format("prefetch_{}.mcap", compression), records,
                                               {.compression = compression, .messages_per_chunk = 1});
@@ -242,12 +244,7 @@ TEST(ChunkPrefetch, Ros1BagReadsAsWithNoPrefetchBadChunksIncluded) {
 
 TEST(ChunkPrefetch, ABagClosedMidReadJoinsCleanly) {
   LIDARQ_REQUIRE_DATA();
-  std::vector<test::BagRecord> records;
-  for (int round = 0; round < 4; ++round)
-    for (auto r : test::records_of(test::test_frames(), ros::MessageEncoding::cdr)) {
-      r.time_ns += round * 1000000000LL;
-      records.push_back(r);
-    }
+  const auto records = twelve_frames();
   const std::string path = test::write_mcap("prefetch_close.mcap", records,
                                             {.compression = "zstd", .messages_per_chunk = 1});
   ros::set_prefetch_shape(PrefetchShape{3, 3});

@@ -15,9 +15,9 @@ std::atomic<int> g_depth{-1}, g_threads{-1};  // set_prefetch_shape's override; 
 // Slots of closed readers kept for the next one (a split bag's next file, the next bag of a
 // scan): their buffers are already mapped and their decompression contexts made, where fresh
 // ones cost page faults and, with worker threads, TLB shootdowns when they are unmapped. At
-// most kPoolSlots, each of at most kPoolSlotBytes: a few chunks, whatever was read.
-constexpr std::size_t kPoolSlots = 8;
-constexpr std::size_t kPoolSlotBytes = std::size_t{32} << 20;
+// most kPoolSlots (one reader's), each of at most kPoolSlotBytes: 64 MiB at most retained.
+constexpr std::size_t kPoolSlots = 4;
+constexpr std::size_t kPoolSlotBytes = std::size_t{16} << 20;
 std::mutex g_pool_mutex;
 
 }  // namespace
