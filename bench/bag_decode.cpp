@@ -13,6 +13,7 @@
 #include <unistd.h>
 #include <zstd.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -88,6 +89,7 @@ void decode_bag(benchmark::State& state, const std::string& format) {
   }
   int64_t frames = 0;
   std::size_t points = 0;
+  const auto t0 = std::chrono::steady_clock::now();
   for (auto _ : state) {
     auto source = open_frame_source(path, default_frame_setup());
     if (!source) {
@@ -104,9 +106,13 @@ void decode_bag(benchmark::State& state, const std::string& format) {
       ++frames;
     }
   }
+  // The rates above are over the process's CPU time (all its threads); this one is over the
+  // wall clock, what a pipelined read on several threads gives (meaningful on an idle machine).
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
   state.counters["x_10hz"] =
       benchmark::Counter(static_cast<double>(frames) / 10.0, benchmark::Counter::kIsRate);
+  state.counters["x_10hz_wall"] = wall > 0 ? static_cast<double>(frames) / 10.0 / wall : 0.0;
   state.counters["points"] = static_cast<double>(points);
   state.SetBytesProcessed(static_cast<int64_t>(std::filesystem::file_size(path)) * state.iterations());
 }
@@ -160,7 +166,7 @@ void decompress_only(benchmark::State& state, const std::string& method) {
 const bool registered = [] {
   for (const char* f : {"ros1-none", "ros1-lz4", "ros1-bz2", "mcap-none", "mcap-lz4", "mcap-zstd",
                         "rosbag2-sqlite"})
-    // The chunks are decompressed on a second thread: CPU time is the process's, both threads.
+    // The chunks are decompressed on worker threads: CPU time is the process's, all threads.
     benchmark::RegisterBenchmark((std::string("decode/bag-") + f).c_str(),
                                  [f](benchmark::State& s) { decode_bag(s, f); })
         ->MeasureProcessCPUTime()

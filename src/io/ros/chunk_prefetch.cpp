@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <new>
 
 namespace lidarq::ros {
 
@@ -135,7 +136,14 @@ void ChunkPrefetch::work() {
     s->state = State::loading;
     const uint64_t offset = s->offset;
     lock.unlock();
-    Result<std::string_view> chunk = load_(offset, s->raw, s->decompressor);
+    Result<std::string_view> chunk = Error{};
+    try {
+      chunk = load_(offset, s->raw, s->decompressor);
+    } catch (const std::bad_alloc&) {
+      // Not thrown out of a worker (that would end the process): the reader's error for this
+      // chunk, where loading it on the reader's own thread would have thrown to the caller.
+      chunk = fail(Errc::out_of_memory, "out of memory loading the chunk");
+    }
     lock.lock();
     s->chunk = std::move(chunk);
     s->state = s->discard ? State::free : State::ready;
