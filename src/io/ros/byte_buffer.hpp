@@ -21,6 +21,8 @@ class ByteBuffer {
     return data_.get();
   }
   std::size_t size() const { return size_; }
+  /// The bytes it holds allocated (its largest size so far).
+  std::size_t capacity() const { return capacity_; }
   std::string_view view() const { return {data_.get(), size_}; }
   operator std::string_view() const { return view(); }
 

@@ -13,6 +13,16 @@ namespace {
 
 std::atomic<int> g_depth{-1}, g_threads{-1};  // set_prefetch_shape's override; -1: none
 
+// Slots of closed readers kept for the next one (a split bag's next file, the next bag of a
+// scan): their buffers are already mapped and their decompression contexts made, where glibc
+// hands buffers this large back to the system and fresh ones cost a page fault per 4 KiB:
+// reopening a bag of ten 2 MB lz4 messages, 3 ahead, took 155k faults and twice the CPU time
+// without the pool, 66k with it (as one ahead does without), on this 2-core VM. At
+// most kPoolSlots (one reader's), each of at most kPoolSlotBytes: 64 MiB at most retained.
+constexpr std::size_t kPoolSlots = 4;
+constexpr std::size_t kPoolSlotBytes = std::size_t{16} << 20;
+std::mutex g_pool_mutex;
+
 }  // namespace
 
 PrefetchShape default_prefetch_shape() {
@@ -35,11 +45,39 @@ void set_prefetch_shape(std::optional<PrefetchShape> shape) {
   g_depth = shape ? shape->depth : -1;
 }
 
+namespace {
+template <class Slot>
+std::vector<std::unique_ptr<Slot>>& pool() {
+  static std::vector<std::unique_ptr<Slot>> slots;
+  return slots;
+}
+}  // namespace
+
+std::unique_ptr<ChunkPrefetch::Slot> ChunkPrefetch::acquire() {
+  {
+    std::lock_guard lock(g_pool_mutex);
+    auto& slots = pool<Slot>();
+    if (!slots.empty()) {
+      auto s = std::move(slots.back());
+      slots.pop_back();
+      return s;
+    }
+  }
+  return std::make_unique<Slot>();
+}
+
+void ChunkPrefetch::release(std::unique_ptr<Slot> slot) {
+  if (slot->raw.capacity() + slot->decompressor.capacity() > kPoolSlotBytes) return;
+  *slot = Slot{std::move(slot->raw), std::move(slot->decompressor)};  // no chunk, no error text
+  std::lock_guard lock(g_pool_mutex);
+  if (pool<Slot>().size() < kPoolSlots) pool<Slot>().push_back(std::move(slot));
+}
+
 ChunkPrefetch::ChunkPrefetch(Load load, Next next, PrefetchShape shape)
     : load_(std::move(load)), next_(std::move(next)), shape_(shape) {
   shape_.depth = std::max(0, shape_.depth);
   shape_.threads = std::clamp(shape_.threads, shape_.depth > 0 ? 1 : 0, shape_.depth);
-  for (int i = 0; i <= shape_.depth; ++i) slots_.push_back(std::make_unique<Slot>());
+  for (int i = 0; i <= shape_.depth; ++i) slots_.push_back(acquire());
 }
 
 ChunkPrefetch::~ChunkPrefetch() {
@@ -49,6 +87,7 @@ ChunkPrefetch::~ChunkPrefetch() {
   }
   queued_.notify_all();
   for (auto& t : threads_) t.join();
+  for (auto& s : slots_) release(std::move(s));
 }
 
 ChunkPrefetch::Slot* ChunkPrefetch::find(uint64_t offset) {

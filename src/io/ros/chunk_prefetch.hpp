@@ -70,6 +70,8 @@ class ChunkPrefetch {
     State state = State::free;
     Result<std::string_view> chunk = Error{};
   };
+  static std::unique_ptr<Slot> acquire();
+  static void release(std::unique_ptr<Slot> slot);
   Slot* find(uint64_t offset);
   Slot* free_slot();
   void plan(const std::vector<uint64_t>& wanted);

@@ -32,6 +32,9 @@ class Decompressor {
   /// buffer, valid until the next call.
   Result<std::string_view> decompress(std::string_view method, std::string_view in, uint64_t size);
 
+  /// The bytes its output buffer holds allocated.
+  std::size_t capacity() const { return out_.capacity(); }
+
  private:
   struct Contexts;
   std::unique_ptr<Contexts> contexts_;
