@@ -3,7 +3,8 @@
 // chunk k are decoded, chunks k+1 .. k+depth (the next ones the index says hold the topic) are
 // read and decompressed, several at once where there are cores for it, so decompression is no
 // longer capped by one core. At most `depth` chunks are held beyond the one being read, so
-// memory stays that of depth + 1 chunks whatever the size of the file.
+// memory stays that of depth + 1 chunks whatever the size of the file (and a closed reader's
+// buffers, up to 4 x 16 MiB, are kept for the next reader).
 
 #include <atomic>
 #include <condition_variable>
