@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <memory>
+#include <optional>
 #include <string>
 #include <variant>
 #include <vector>
@@ -161,6 +162,28 @@ TEST(FrameReader, SteadyStateScoresIntoAKeptResultAllocateNothing) {
       for (const RangeImage& im : images) ASSERT_TRUE((*counted)->score_into(im, setup.metric, kept));
       EXPECT_EQ(allocation_count() - before, 0u)
           << to_string(backend) << ": allocations in " << images.size() << " frames";
+      // Through start/collect_into too (the host backends' tickets: a ring, and the caller's
+      // old result scored into next), two frames apart as a pipeline runs them.
+      auto start_collect = [&] {
+        std::optional<Ticket> pending;
+        for (const RangeImage& im : images) {
+          auto t = (*counted)->start(im, setup.metric);
+          ASSERT_TRUE(t) << t.error().message;
+          if ((*counted)->max_in_flight() < 2 && !pending) {
+            ASSERT_TRUE((*counted)->collect_into(*t, kept));
+            continue;
+          }
+          if (pending) ASSERT_TRUE((*counted)->collect_into(*pending, kept));
+          pending = *t;
+        }
+        if (pending) ASSERT_TRUE((*counted)->collect_into(*pending, kept));
+      };
+      start_collect();
+      const uint64_t piped = allocation_count();
+      start_collect();
+      EXPECT_EQ(allocation_count() - piped, 0u)
+          << to_string(backend) << ": allocations in " << images.size()
+          << " frames through start/collect_into";
     }
     auto scorer = test::make_checked_scorer(backend, log);
     ASSERT_TRUE(scorer) << to_string(backend);
