@@ -11,6 +11,7 @@
 #include "cpu/cpu_scorer.hpp"
 #include "frame_loader.hpp"
 #include "lidarq/fallback_scorer.hpp"
+#include "lidarq/frame_reader.hpp"
 #include "lidarq/validation_log.hpp"
 #include "scan_journal.hpp"
 #include "scan_record.hpp"
@@ -69,7 +70,8 @@ class PyScorer {
       : setup_(setup_of(options, config, elevation_table)),
         setup_json_(cli::setup_json(setup_)),
         call_(value_or_raise(call_options(source_setup.value_or(options), sources, config,
-                                          threshold, calibration, setup_))) {
+                                          threshold, calibration, setup_))),
+        threads_(threads) {
     if (!call_.warning.empty())
       PyErr_WarnEx(PyExc_RuntimeWarning, ("lidarq: warning: " + call_.warning).c_str(), 1);
     const Backend requested = value_or_raise(parse_backend(backend));
@@ -212,8 +214,11 @@ class PyScorer {
     std::lock_guard lock(mutex_);
     live();
     if (!is_container_file(path)) {
-      Result<SetupFrame> frame = load_frame(path, setup_);
-      out.push_back(cli::dump_line(cli::sequence_record(input, record_of(path, frame, cells).first)));
+      // As scan reads its files: into one kept frame, projected on the scorer's threads.
+      if (!reader_) reader_ = std::make_unique<FrameReader>(setup_, threads_);
+      Status loaded = reader_->load(path, file_frame_);
+      Json record = loaded ? record_of(path, file_frame_, cells).first : error_of(path, loaded.error()).first;
+      out.push_back(cli::dump_line(cli::sequence_record(input, record)));
       return out;
     }
     int64_t read = 0;
@@ -267,16 +272,21 @@ class PyScorer {
   // verdict of a failure, when it has no image or cannot be scored), and its score.
   std::pair<Json, std::optional<FrameScore>> record_of(const std::string& path,
                                                        const Result<SetupFrame>& frame, bool cells) {
-    auto error = [&](const Error& e) {
-      Json r = cli::error_record(path, e, &setup_json_, &scorer_->choice());
-      cli::add_verdict(r, call_.verdicts, nullptr);
-      return std::pair<Json, std::optional<FrameScore>>{std::move(r), std::nullopt};
-    };
-    if (!frame) return error(frame.error());
-    ScoredFrame s = scorer_->score_frame(frame->image, setup_.metric);
+    if (!frame) return error_of(path, frame.error());
+    return record_of(path, *frame, cells);
+  }
+  std::pair<Json, std::optional<FrameScore>> record_of(const std::string& path,
+                                                       const SetupFrame& frame, bool cells) {
+    ScoredFrame s = scorer_->score_frame(frame.image, setup_.metric);
     take_warning();
-    if (!s.score) return error(s.score.error().with_context(path));
-    return {body(path, *frame, s, cells), *s.score};
+    if (!s.score) return error_of(path, s.score.error().with_context(path));
+    return {body(path, frame, s, cells), *s.score};
+  }
+  // Called with the lock held: scan's error record of a frame, with the verdict of a failure.
+  std::pair<Json, std::optional<FrameScore>> error_of(const std::string& path, const Error& e) {
+    Json r = cli::error_record(path, e, &setup_json_, &scorer_->choice());
+    cli::add_verdict(r, call_.verdicts, nullptr);
+    return {std::move(r), std::nullopt};
   }
 
   // Makes the frame's image and scores it without the GIL, one call at a time; `add_fields`
@@ -351,6 +361,10 @@ class PyScorer {
   CallOptions call_;
   std::shared_ptr<ValidationLog> log_;
   std::unique_ptr<FallbackScorer> scorer_;
+  int threads_;  // the cpu scorer's threads, and the projection's (0: one per core)
+  // scan_records' frame files, read as scan reads them (made on the first)
+  std::unique_ptr<FrameReader> reader_;
+  SetupFrame file_frame_;
   std::mutex mutex_;
   std::vector<std::string> warnings_;
 };
