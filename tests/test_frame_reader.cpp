@@ -70,6 +70,26 @@ TEST(FrameReader, GivesWhatLoadFrameGivesForBinPcdBinAndNpy) {
   }
 }
 
+TEST(FrameReader, ImageOfACloudIsFrameImages) {
+  // A capture's or bag's frame (the fleet worker's): frame_image's image, statistics and
+  // warnings on the reader's own projector, here of one thread.
+  LIDARQ_REQUIRE_DATA();
+  const FrameSetup& setup = default_frame_setup();
+  FrameReader reader(setup, 1);
+  SetupFrame out;
+  for (const std::string& path : kitti_frames()) {
+    auto frame = read_frame(path, setup);
+    ASSERT_TRUE(frame) << path;
+    const auto& cloud = std::get<PointCloud>(*frame);
+    auto want = frame_image(cloud, setup);
+    ASSERT_TRUE(want) << path;
+    ASSERT_TRUE(reader.image_of(cloud, out)) << path;
+    expect_same(out, *want, path);
+    EXPECT_EQ(out.warnings.size(), want->warnings.size()) << path;
+    EXPECT_FALSE(out.cloud) << path;
+  }
+}
+
 using bench::allocation_count;
 using bench::minor_page_faults;
 

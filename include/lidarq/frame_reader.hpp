@@ -20,6 +20,11 @@ class FrameReader {
   /// an earlier frame recycles its image).
   Status load(const std::string& path, SetupFrame& out);
 
+  /// frame_image(cloud, setup) into `out` on the reader's projector (its thread count, not one
+  /// per core): a cloud read elsewhere, a capture's or bag's frame (no labels, and errors
+  /// without a path, as frame_image's).
+  Status image_of(const PointCloud& cloud, SetupFrame& out);
+
   /// With `on`, load() leaves a cloud unprojected for the device to project
   /// (FallbackScorer::start_points): out.cloud holds its points in the sensor frame (labels
   /// attached), out.image and out.stats are left for the scorer to fill, and out.warnings is
@@ -28,6 +33,9 @@ class FrameReader {
   void keep_points(bool on) { keep_points_ = on; }
 
  private:
+  // The projection, the grid check and the input checks of a cloud in the sensor frame.
+  Status project(const PointCloud& cloud, SetupFrame& out);
+
   const FrameSetup& setup_;
   ReadOptions read_;  // the setup's, without the beam table (as read_frame(path, setup))
   ReadBuffers buffers_;

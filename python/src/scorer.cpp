@@ -127,7 +127,7 @@ class PyScorer {
         cli::add_source_fields(record, f);
         records.emplace_back(std::move(record), std::move(score));
         return true;
-      });
+      }, false, &reader());
     }
     warn();
     for (auto& [record, score] : records) out.append(to_dict(record, score ? &*score : nullptr));
@@ -214,10 +214,10 @@ class PyScorer {
     std::lock_guard lock(mutex_);
     live();
     if (!is_container_file(path)) {
-      // As scan reads its files: into one kept frame, projected on the scorer's threads.
-      if (!reader_) reader_ = std::make_unique<FrameReader>(setup_, threads_);
-      Status loaded = reader_->load(path, file_frame_);
-      Json record = loaded ? record_of(path, file_frame_, cells).first : error_of(path, loaded.error()).first;
+      // As scan reads its files: into one kept frame.
+      Status loaded = reader().load(path, file_frame_);
+      Json record = loaded ? record_of(path, file_frame_, cells).first
+                           : error_of(path, loaded.error()).first;
       out.push_back(cli::dump_line(cli::sequence_record(input, record)));
       return out;
     }
@@ -227,7 +227,7 @@ class PyScorer {
       cli::add_source_fields(record, f);
       out.push_back(cli::dump_line(record));
       return count < 0 || ++read < count;
-    });
+    }, false, &reader());
     return out;
   }
 
@@ -260,6 +260,13 @@ class PyScorer {
   // With or without the GIL: a C++ exception, translated once the GIL is back.
   void live() const {
     if (!scorer_) throw py::value_error("the Scorer is closed");
+  }
+
+  // Called with the lock held: the reader every cloud of a path is projected by, on the
+  // scorer's threads (not on the process's projector of one thread per core).
+  FrameReader& reader() {
+    if (!reader_) reader_ = std::make_unique<FrameReader>(setup_, threads_);
+    return *reader_;
   }
 
   // A Frame's image under the setup.

@@ -1,5 +1,6 @@
 #include "lidarq/frame_reader.hpp"
 
+#include <optional>
 #include <utility>
 #include <variant>
 
@@ -53,15 +54,28 @@ Status FrameReader::load(const std::string& path, SetupFrame& out) {
     out.cloud = cloud;  // assigned, not made: the vectors of a recycled frame are reused
     return {};
   }
-  const RingMapping* rings = setup_.rings ? &*setup_.rings : nullptr;
-  if (auto ok = projector_.project(cloud, setup_.geometry, rings, out.image, &out.stats); !ok)
-    return ok.error().with_context(path);
-  if (auto ok = validate(setup_.metric, out.image.geometry); !ok)
-    return ok.error().with_context(path);
-  out.projected = true;
-  out.warnings = check_cloud(cloud, setup_, out.stats);
+  if (auto ok = project(cloud, out); !ok) return ok.error().with_context(path);
   if (setup_.labels) out.cloud = cloud;
   else out.cloud.reset();
+  return {};
+}
+
+Status FrameReader::image_of(const PointCloud& data_cloud, SetupFrame& out) {
+  std::optional<PointCloud> moved;
+  if (setup_.extrinsic) moved = to_sensor_frame(data_cloud, *setup_.extrinsic);
+  const PointCloud& cloud = moved ? *moved : data_cloud;
+  LIDARQ_TRY(check_intensity(cloud, setup_));
+  LIDARQ_TRY(project(cloud, out));
+  out.cloud.reset();
+  return {};
+}
+
+Status FrameReader::project(const PointCloud& cloud, SetupFrame& out) {
+  const RingMapping* rings = setup_.rings ? &*setup_.rings : nullptr;
+  LIDARQ_TRY(projector_.project(cloud, setup_.geometry, rings, out.image, &out.stats));
+  LIDARQ_TRY(validate(setup_.metric, out.image.geometry));
+  out.projected = true;
+  out.warnings = check_cloud(cloud, setup_, out.stats);
   return {};
 }
 

@@ -53,7 +53,7 @@ namespace {
 
 // A frame of a source under the setup, as load_frame turns a file's frame into its image.
 Result<SetupFrame> to_image(Frame frame, const FrameSetup& setup, const std::string& path,
-                            bool container, bool keep_points) {
+                            bool container, bool keep_points, FrameReader* reader) {
   if (auto* image = std::get_if<RangeImage>(&frame)) {
     if (setup.labels && !container)
       return fail(Errc::invalid_argument,
@@ -72,6 +72,11 @@ Result<SetupFrame> to_image(Frame frame, const FrameSetup& setup, const std::str
     if (!out) return out.error().with_context(path);
     return out;
   }
+  if (reader && container) {
+    SetupFrame out;
+    if (auto ok = reader->image_of(cloud, out); !ok) return ok.error().with_context(path);
+    return out;
+  }
   auto out = frame_image(cloud, setup);
   if (!out) return out.error().with_context(path);
   if (labels) out->cloud = std::move(cloud);
@@ -82,7 +87,8 @@ Result<SetupFrame> to_image(Frame frame, const FrameSetup& setup, const std::str
 
 void for_each_frame(const std::string& path, const FrameSetup& setup,
                     const SourceOptions& options, int64_t first,
-                    const std::function<bool(InputFrame&)>& body, bool keep_points) {
+                    const std::function<bool(InputFrame&)>& body, bool keep_points,
+                    FrameReader* reader) {
   const bool container = is_container_file(path);
   auto source = open_frame_source(path, setup, options);
   if (!source) {
@@ -124,7 +130,7 @@ void for_each_frame(const std::string& path, const FrameSetup& setup,
     f.timestamp = sf.timestamp;
     f.record_fields = std::move(sf.record_fields);
     f.warnings = std::move(sf.warnings);
-    f.image = to_image(std::move(sf.frame), setup, path, container, keep_points);
+    f.image = to_image(std::move(sf.frame), setup, path, container, keep_points, reader);
     if (!body(f)) return;
   }
   if (!any && first > 0) {  // skip_to stopped exactly at the end

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "lidarq/frame_reader.hpp"
 #include "lidarq/frame_source.hpp"
 #include "options.hpp"
 #include "record.hpp"
@@ -44,10 +45,12 @@ struct InputFrame {
 /// one ends the input). `body` returns false to stop. An input that cannot be opened at all is
 /// one error frame. Plain files: labels attached as load_frame does. With `keep_points`, a
 /// plain file's cloud is left unprojected for the device (lidarq::frame_points): its frame
-/// holds the cloud, its image and warnings come once projected.
+/// holds the cloud, its image and warnings come once projected. With a `reader` (made for
+/// `setup`), a container's clouds are projected on its projector, on its threads.
 void for_each_frame(const std::string& path, const FrameSetup& setup,
                     const SourceOptions& options, int64_t first,
-                    const std::function<bool(InputFrame&)>& body, bool keep_points = false);
+                    const std::function<bool(InputFrame&)>& body, bool keep_points = false,
+                    FrameReader* reader = nullptr);
 
 /// Merges a source's record_fields (a JSON object text) into a record, and its warnings as
 /// "warnings": [{"kind", "message"}].
