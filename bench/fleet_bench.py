@@ -46,7 +46,8 @@ def main():
     ap.add_argument("--frames", type=int, default=600)
     ap.add_argument("--repeats", type=int, default=1)
     ap.add_argument("--workers", default="1,2", help="LocalCluster sizes, comma-separated")
-    ap.add_argument("--files-per-task", type=int, default=4)
+    ap.add_argument("--files-per-task", type=int, default=None,
+                    help="the fleet's --files-per-task (default: the fleet's own default)")
     ap.add_argument("--cli", default=str(ROOT / "build" / "lidarq"))
     a = ap.parse_args()
     counts = [int(w) for w in a.workers.split(",") if w]
@@ -62,8 +63,8 @@ def main():
         for w in counts:
             runs[f"fleet {w} worker{'s' if w > 1 else ''} x1"] = [
                 sys.executable, "-m", "lidarq.fleet", str(d), "--workers", str(w),
-                "--threads-per-worker", "1", "--files-per-task", str(a.files_per_task),
-                "--no-progress"]
+                "--threads-per-worker", "1", "--no-progress"] + (
+                    ["--files-per-task", str(a.files_per_task)] if a.files_per_task else [])
         print(f"{a.frames} KITTI frames (hdl64 setup, cpu backend), {os.cpu_count()} cores, "
               f"load average {os.getloadavg()[0]:.1f} at the start, best of {a.repeats}")
         print(f"{'run':<20} {'wall s':>8} {'frames/s':>9} {'after start-up':>15} "

@@ -46,7 +46,7 @@ struct FleetOptions {
   std::string scheduler;
   int workers = 0;
   int threads_per_worker = 0;
-  int files_per_task = 4;
+  int files_per_task = 16;
   int frames_per_task = 32;
   bool no_progress = false;
 };
@@ -84,7 +84,11 @@ void add_fleet_options(CLI::App& app, FleetOptions& o) {
                  "Threads of each worker's cpu scorer (default: cores / workers on a "
                  "LocalCluster, all of a machine's cores on a --scheduler's workers)")
       ->group(cluster);
-  app.add_option("--files-per-task", o.files_per_task, "Frame files per Dask task")
+  // A task costs Dask ~5 ms of CPU (scheduler, client, worker) whatever its size: at 4
+  // KITTI files a task that was a fifth of the job's CPU, at 16 a twentieth.
+  app.add_option("--files-per-task", o.files_per_task,
+                 "Frame files per Dask task (a task costs Dask milliseconds: fewer, larger "
+                 "tasks spend less on it, more, smaller ones lose less to a dead worker)")
       ->capture_default_str()->group(cluster);
   app.add_option("--frames-per-task", o.frames_per_task,
                  "Frames of a capture or bag per Dask task (a container is cut into ranges of "
