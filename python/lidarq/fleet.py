@@ -107,6 +107,16 @@ def _connect(plan: dict):
     # Dask's profiler samples each worker's Python stack every 10 ms; a fleet task spends its
     # time in C++ without the GIL, so the samples say nothing and only take CPU from scoring.
     dask.config.set({"distributed.worker.profile.enabled": False})
+    # Dask's periodic work, timed rather than per task, on the event loops of this process
+    # (scheduler, nannies, client) and of each worker: with the defaults it took ~7 % of a core
+    # here and ~4 % in each worker, CPU the workers' scoring lacks once they fill the cores.
+    # The fleet's tasks are uniform and queued on the scheduler, so stealing has nothing to
+    # balance; the loop health check, the memory monitor (a worker's memory limit is still
+    # enforced, within a second) and the system monitor (dashboard statistics) run less often.
+    dask.config.set({"distributed.scheduler.work-stealing": False,
+                     "distributed.admin.tick.interval": "500ms",
+                     "distributed.worker.memory.monitor-interval": "1s",
+                     "distributed.admin.system-monitor.interval": "5s"})
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                            dashboard_address=None, silence_logs=40)
     return Client(cluster), cluster
