@@ -15,7 +15,7 @@ target_link_libraries(lidarq_test_support PUBLIC lidarq GTest::gtest)
 # SQLite, and python3-rosbag for ROS 1 bags.
 find_package(ZLIB REQUIRED)
 find_package(SQLite3 REQUIRED)
-target_link_libraries(lidarq_test_support PUBLIC fmt::fmt ZLIB::ZLIB SQLite::SQLite3
+target_link_libraries(lidarq_test_support PUBLIC fmt::fmt nlohmann_json::nlohmann_json ZLIB::ZLIB SQLite::SQLite3
                                                  PkgConfig::LIDARQ_LZ4 PkgConfig::LIDARQ_ZSTD)
 target_compile_definitions(lidarq_test_support PUBLIC
   LIDARQ_ROS1_WRITER="${CMAKE_CURRENT_SOURCE_DIR}/support/write_ros1_bag.py"
@@ -52,8 +52,10 @@ add_test(NAME Consumer.find_package
     "-DBUILD_TYPE=${CMAKE_BUILD_TYPE}"
     -P "${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake")
 
-# test_scan_progress checks scan's progress line (tools/lidarq/scan_progress.*) directly.
+# test_scan_progress and test_scan_prefetch check scan's progress line and reader threads
+# (tools/lidarq/scan_progress.*, scan_prefetch.*) directly.
 target_link_libraries(test_scan_progress PRIVATE lidarq_cli_lib)
+target_link_libraries(test_scan_prefetch PRIVATE lidarq_cli_lib)
 
 # test_frame_reader counts allocations with the benchmark's replacement operator new.
 target_sources(test_frame_reader PRIVATE "${CMAKE_SOURCE_DIR}/bench/alloc_counter.cpp")

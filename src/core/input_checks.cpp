@@ -17,6 +17,7 @@
 
 #include <fmt/format.h>
 
+#include "core/beam_rows.hpp"
 #include "core/fast_projection.hpp"
 #include "core/rows_cloud.hpp"
 
@@ -34,23 +35,12 @@ constexpr int kMinRows = 8;
 constexpr double kMinRangeForOffset = 1.5;  // m: nearer points are the vehicle's own
 constexpr double kDeg = 180.0 / std::numbers::pi;
 
-double median(std::vector<double>& v) {
+template <class T>
+double median(std::vector<T>& v) {
   if (v.empty()) return 0;
   auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
   std::nth_element(v.begin(), mid, v.end());
   return *mid;
-}
-
-// The row of elevation `el` (nearest beam, or uniform rows), -1 outside the field of view.
-int row_of(double el, const ImageGeometry& g) {
-  if (el > g.el_max_deg || el < g.el_min_deg) return -1;
-  const auto& t = g.row_elevation_deg;
-  if (t.empty()) return std::clamp(static_cast<int>((g.el_max_deg - el) / g.delta_el()), 0, g.rows - 1);
-  // t is decreasing: the first entry not above el, or its upper neighbour.
-  auto it = std::lower_bound(t.begin(), t.end(), el, [](double a, double b) { return a > b; });
-  if (it == t.end()) return g.rows - 1;
-  if (it != t.begin() && std::abs(*(it - 1) - el) < std::abs(*it - el)) --it;
-  return static_cast<int>(it - t.begin());
 }
 
 // The spacing of row u's beam from its nearest neighbour.
@@ -174,27 +164,48 @@ void check_intensity_values(const Cloud& c, std::vector<FrameWarning>& out) {
 
 // Every point's azimuth and elevation in degrees, by the projection's fast angles (within
 // 1e-4 degrees of atan2: statistics of beam spacings of tenths of a degree do not notice, and
-// they cost a fraction of two libm atan2 a point). In blocks, for clouds not stored as arrays.
+// they cost a fraction of two libm atan2 a point), and its row (-1: none: off the field of view,
+// on the axis, not finite), counted per row into `count` (rows entries). In blocks: the points
+// are read once, for clouds stored as arrays or not.
 template <class Cloud>
-void angles_deg(const Cloud& c, std::vector<float>& az, std::vector<float>& el) {
+void angles_and_rows(const Cloud& c, const detail::RowLookup& lookup, std::vector<float>& az,
+                     std::vector<float>& el, std::vector<int>& row, std::vector<std::size_t>& count) {
   constexpr std::size_t kBlock = 256;
-  az.resize(c.size());
-  el.resize(c.size());
-  float x[kBlock], y[kBlock], z[kBlock];
-  for (std::size_t i0 = 0; i0 < c.size(); i0 += kBlock) {
-    const std::size_t m = std::min(kBlock, c.size() - i0);
+  const std::size_t n = c.size();
+  az.resize(n);
+  el.resize(n);
+  row.resize(n);
+  // Four histograms, point i in the (i % 4)th: neighbouring points share a row, and one
+  // counter incremented point after point would wait on its own last store each time.
+  const std::size_t rows = count.size();
+  thread_local std::vector<std::size_t> counts4;
+  counts4.assign(4 * rows, 0);
+  std::size_t* const counts = counts4.data();  // plain pointers: no TLS lookup per point
+  float* const az_out = az.data();
+  float* const el_out = el.data();
+  int* const row_out = row.data();
+  const float deg = static_cast<float>(kDeg);
+  float x[kBlock], y[kBlock], z[kBlock], a[kBlock], e[kBlock];
+  for (std::size_t i0 = 0; i0 < n; i0 += kBlock) {
+    const std::size_t m = std::min(kBlock, n - i0);
     for (std::size_t k = 0; k < m; ++k) {
       x[k] = c.x[i0 + k];
       y[k] = c.y[i0 + k];
       z[k] = c.z[i0 + k];
     }
-    detail::fast_angles(x, y, z, m, az.data() + i0, el.data() + i0);
+    detail::fast_angles(x, y, z, m, a, e);
+    for (std::size_t k = 0; k < m; ++k) {
+      const float azk = a[k] * deg, elk = e[k] * deg;
+      az_out[i0 + k] = azk;
+      el_out[i0 + k] = elk;
+      const bool off_axis = x[k] * x[k] + y[k] * y[k] > 0;
+      const int r = std::isfinite(elk) && std::isfinite(azk) && off_axis ? lookup.row(elk) : -1;
+      row_out[i0 + k] = r;
+      if (r >= 0) ++counts[(k & 3) * rows + static_cast<std::size_t>(r)];
+    }
   }
-  const float deg = static_cast<float>(kDeg);
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    az[i] *= deg;
-    el[i] *= deg;
-  }
+  for (std::size_t u = 0; u < rows; ++u)
+    count[u] = counts[u] + counts[rows + u] + counts[2 * rows + u] + counts[3 * rows + u];
 }
 
 template <class Cloud>
@@ -207,17 +218,18 @@ BeamStats measure_beams_of(const Cloud& c, const ImageGeometry& g) {
   thread_local std::vector<int> row, full, slot, measured_row;
   thread_local std::vector<float> azimuth, elevation;
   thread_local std::vector<std::size_t> count, start, next;
-  thread_local std::vector<std::pair<float, float>> sorted;
-  thread_local std::vector<double> steps, gaps, d_el, d_az;
-  row.resize(c.size());
-  angles_deg(c, azimuth, elevation);
+  thread_local std::vector<std::pair<float, float>> sorted, sort_scratch;
+  thread_local std::vector<uint32_t> sort_count;
+  thread_local std::vector<double> steps, gaps;
+  thread_local std::vector<float> d_el, d_az;  // differences of floats: exact as floats
+  thread_local detail::RowLookup rows_of;
+  rows_of.prepare(g);
   count.assign(static_cast<std::size_t>(g.rows), 0);
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    const float el = elevation[i];
-    const bool off_axis = c.x[i] * c.x[i] + c.y[i] * c.y[i] > 0;
-    row[i] = std::isfinite(el) && std::isfinite(azimuth[i]) && off_axis ? row_of(el, g) : -1;
-    if (row[i] >= 0) ++count[static_cast<std::size_t>(row[i])];
-  }
+  angles_and_rows(c, rows_of, azimuth, elevation, row, count);
+  const int* const rows = row.data();
+  const float* const az = azimuth.data();
+  const float* const els = elevation.data();
+  const std::size_t n = c.size();
   full.clear();
   for (int u = 0; u < g.rows; ++u)
     if (count[static_cast<std::size_t>(u)] >= kMinPointsPerRow) full.push_back(u);
@@ -233,11 +245,16 @@ BeamStats measure_beams_of(const Cloud& c, const ImageGeometry& g) {
   }
   sorted.resize(start.back());
   next.assign(start.begin(), start.end() - 1);
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    if (row[i] < 0) continue;
-    const int k = slot[static_cast<std::size_t>(row[i])];
-    if (k < 0) continue;
-    sorted[next[static_cast<std::size_t>(k)]++] = {azimuth[i], elevation[i]};
+  {
+    const int* const slots = slot.data();
+    std::size_t* const at = next.data();
+    std::pair<float, float>* const out = sorted.data();
+    for (std::size_t i = 0; i < n; ++i) {
+      if (rows[i] < 0) continue;
+      const int k = slots[rows[i]];
+      if (k < 0) continue;
+      out[at[k]++] = {az[i], els[i]};
+    }
   }
 
   steps.clear();
@@ -246,15 +263,25 @@ BeamStats measure_beams_of(const Cloud& c, const ImageGeometry& g) {
     const int u = measured_row[k];
     auto first = sorted.begin() + static_cast<std::ptrdiff_t>(start[k]);
     auto last = sorted.begin() + static_cast<std::ptrdiff_t>(start[k + 1]);
-    std::sort(first, last);
-    d_el.clear();
-    d_az.clear();
-    for (auto p = first + 1; p != last; ++p) {
-      d_el.push_back(std::abs(p->second - (p - 1)->second));
-      if (const double d = p->first - (p - 1)->first; d > 1e-6) d_az.push_back(d);
+    detail::sort_row(&*first, &*first + (last - first), sort_scratch, sort_count);
+    const std::size_t m = static_cast<std::size_t>(last - first);
+    d_el.resize(m);
+    d_az.resize(m);
+    std::size_t n_el = 0, n_az = 0;
+    {
+      const std::pair<float, float>* p = &*first;
+      float* const de = d_el.data();
+      float* const da = d_az.data();
+      for (std::size_t j = 1; j < m; ++j) {
+        de[n_el++] = std::abs(p[j].second - p[j - 1].second);
+        const float d = p[j].first - p[j - 1].first;
+        if (d > 1e-6) da[n_az++] = d;
+      }
     }
-    steps.push_back(median(d_el) / row_spacing(u, g));
-    if (!d_az.empty()) gaps.push_back(median(d_az));
+    d_el.resize(n_el);
+    d_az.resize(n_az);
+    steps.push_back(detail::median_of_nonnegative(d_el) / row_spacing(u, g));
+    if (!d_az.empty()) gaps.push_back(detail::median_of_nonnegative(d_az));
   }
   out.rows_measured = static_cast<int>(steps.size());
   out.row_elevation_step = median(steps);
