@@ -6,12 +6,13 @@ worker, each nanny) and per thread of each, against `lidarq scan` on the same in
         [--workers 1,2] [--threads 1] [--files-per-task N] [--repeats 1]
 
 Links the KITTI frames N times into a temporary directory (as bench/fleet_bench.py), runs
-`lidarq scan --threads`-alike (scan on `taskset` of --threads cores) and the fleet job on a
-LocalCluster of each --workers count, sampling every process of the job's tree every 0.1 s
-(psutil: user+sys per process and per thread, the last sample before a process exits). Prints
-each run's wall time, its CPU seconds by process role and by thread name, and the frames per
-CPU second (frames / the whole tree's user+sys: what the wall-clock rate would be on an idle
-machine with the cores that time was spent on), so that runs on a busy machine still compare.
+`lidarq scan --readers T` pinned to T cores (taskset; T = --threads) and the fleet job on a
+LocalCluster of each --workers count with T-thread scorers, --repeats times interleaved,
+sampling every process of each run's tree and the records in its output every 0.1 s (psutil:
+user+sys per process and per thread). Prints each run's CPU seconds by process (the client
+with the scheduler and nannies, each worker) and its busiest threads, over the whole run and
+over its steady span (from 20 % of the records to 90 %), and the frames per CPU second there,
+which compare on a busy machine where wall-clock rates do not; then the medians and ratios.
 Measures; asserts nothing.
 """
 
@@ -164,8 +165,9 @@ def main():
         print(f"{a.frames} KITTI frames, load average {os.getloadavg()[0]:.1f} at the start")
         out = str(pathlib.Path(tmp) / "out.jsonl")
         cores = ",".join(str(c) for c in sorted(os.sched_getaffinity(0))[:a.threads])
-        runs = {"scan": ["taskset", "-c", cores, a.cli, "scan", str(d), "--output", out,
-                         "--force"]}
+        # scan on as many cores as a worker has threads, with as many readers.
+        runs = {"scan": ["taskset", "-c", cores, a.cli, "scan", str(d), "--readers",
+                         str(a.threads), "--output", out, "--force"]}
         for w in [int(x) for x in a.workers.split(",") if x]:
             runs[w] = [sys.executable, "-m", "lidarq.fleet", str(d), "--workers", str(w),
                        "--threads-per-worker", str(a.threads), "--no-progress", "--output", out,
