@@ -65,6 +65,17 @@ def _tasks(items: list, files_per_task: int) -> list[list]:
     return tasks
 
 
+def _files_per_task(items: list, workers: int, given: int) -> int:
+    """--files-per-task, or by default 16 (a Dask task costs ~5 ms of CPU between the
+    scheduler, the client and the worker: at 4 KITTI files a task that was a fifth of the
+    job's CPU, at 16 a twentieth), fewer when that would leave a worker under 4 tasks (the
+    last ones keep every worker busy to the end)."""
+    if given > 0:
+        return given
+    files = sum(1 for item in items if item[4] < 0 and not _lidarq.is_container_file(item[0]))
+    return max(1, min(16, files // (4 * max(1, workers))))
+
+
 def _split(chunk: list) -> list[list]:
     """A task that killed its workers, cut smaller to find what kills them: one item each, a
     range of frames one frame each; [] when it is one already."""
@@ -179,7 +190,8 @@ def run(plan: dict) -> int:
     pending: dict = {}
     # with_results: Dask fetches each result as its task ends, in the background, rather than
     # one round trip per task from this loop (which made the job ~2x slower than its workers).
-    stream = as_completed([submit(c) for c in _tasks(todo, plan["files_per_task"])],
+    per_task = _files_per_task(todo, workers, plan["files_per_task"])
+    stream = as_completed([submit(c) for c in _tasks(todo, per_task)],
                           with_results=True, raise_errors=False)
 
     def error_lines(chunk, message):

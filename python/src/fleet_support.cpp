@@ -46,7 +46,7 @@ struct FleetOptions {
   std::string scheduler;
   int workers = 0;
   int threads_per_worker = 0;
-  int files_per_task = 16;
+  int files_per_task = 0;  // 0: fleet.py picks (_files_per_task)
   int frames_per_task = 32;
   bool no_progress = false;
 };
@@ -84,12 +84,11 @@ void add_fleet_options(CLI::App& app, FleetOptions& o) {
                  "Threads of each worker's cpu scorer (default: cores / workers on a "
                  "LocalCluster, all of a machine's cores on a --scheduler's workers)")
       ->group(cluster);
-  // A task costs Dask ~5 ms of CPU (scheduler, client, worker) whatever its size: at 4
-  // KITTI files a task that was a fifth of the job's CPU, at 16 a twentieth.
   app.add_option("--files-per-task", o.files_per_task,
-                 "Frame files per Dask task (a task costs Dask milliseconds: fewer, larger "
-                 "tasks spend less on it, more, smaller ones lose less to a dead worker)")
-      ->capture_default_str()->group(cluster);
+                 "Frame files per Dask task (default: 16, fewer when that would leave a "
+                 "worker under 4 tasks; a task costs Dask milliseconds: larger tasks spend "
+                 "less on it, smaller ones balance better and lose less to a dead worker)")
+      ->group(cluster);
   app.add_option("--frames-per-task", o.frames_per_task,
                  "Frames of a capture or bag per Dask task (a container is cut into ranges of "
                  "frames; a reader that cannot seek reads and drops the frames before a range, "
@@ -163,7 +162,7 @@ py::dict plan(const std::vector<std::string>& argv) {
   cli::SetupCli& cli = o.scoring.setup;
   if (!cli.config.empty()) check(cli::apply_config_file(app, cli.config));
   if (o.every < 1) raise_error(usage(fmt::format("--every {} is not >= 1", o.every)));
-  if (o.files_per_task < 1)
+  if (o.files_per_task < 0 || (o.files_per_task == 0 && cli::given(app, "--files-per-task")))
     raise_error(usage(fmt::format("--files-per-task {} is not >= 1", o.files_per_task)));
   if (o.frames_per_task < 1)
     raise_error(usage(fmt::format("--frames-per-task {} is not >= 1", o.frames_per_task)));
