@@ -65,15 +65,15 @@ def _tasks(items: list, files_per_task: int) -> list[list]:
     return tasks
 
 
-def _files_per_task(items: list, workers: int, given: int) -> int:
+def _files_per_task(items: list, slots: int, given: int) -> int:
     """--files-per-task, or by default 16 (a Dask task costs ~5 ms of CPU between the
     scheduler, the client and the worker: at 4 KITTI files a task that was a fifth of the
-    job's CPU, at 16 a twentieth), fewer when that would leave a worker under 4 tasks (the
-    last ones keep every worker busy to the end)."""
+    job's CPU, at 16 a twentieth), fewer when that would leave a worker thread (a slot) under
+    4 tasks (the last ones keep every worker busy to the end)."""
     if given > 0:
         return given
     files = sum(1 for item in items if item[4] < 0 and not _lidarq.is_container_file(item[0]))
-    return max(1, min(16, files // (4 * max(1, workers))))
+    return max(1, min(16, files // (4 * max(1, slots))))
 
 
 def _split(chunk: list) -> list[list]:
@@ -128,16 +128,27 @@ def _connect(plan: dict):
                      "distributed.admin.tick.interval": "500ms",
                      "distributed.worker.memory.monitor-interval": "1s",
                      "distributed.admin.system-monitor.interval": "5s"})
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+    # A worker of T threads scores T frames at once, each thread with a Scorer of one thread
+    # (as scan's readers: a frame each), rather than one frame at a time on a T-thread Scorer,
+    # whose pools wait on each other within every frame (1 worker x 2 threads: 32 % more CPU
+    # a frame than scan on 2 cores; the scan_records call runs without the GIL).
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=_local_threads(plan, workers),
+                           processes=True,
                            dashboard_address=None, silence_logs=40)
     return Client(cluster), cluster
 
 
-def _job(plan: dict, workers: int) -> dict:
+def _local_threads(plan: dict, workers: int) -> int:
+    """The threads of each LocalCluster worker: --threads-per-worker, by default the cores
+    shared out."""
+    return plan["threads_per_worker"] or max(1, (os.cpu_count() or 1) // max(1, workers))
+
+
+def _job(plan: dict) -> dict:
     """What each task needs to make its worker's Scorer and records."""
-    threads = plan["threads_per_worker"]
-    if threads == 0 and not plan["scheduler"]:
-        threads = max(1, (os.cpu_count() or 1) // max(1, workers))
+    # A LocalCluster's workers run a thread per frame (_connect); a --scheduler's score each
+    # frame on --threads-per-worker threads (0: one per core).
+    threads = 1 if not plan["scheduler"] else plan["threads_per_worker"]
     return {"backend": plan["backend"], "device": plan["device"], "threads": threads,
             "options": [list(o) for o in plan["options"]],
             "elevation_table": plan["elevation_table"], "cells": plan["cells"],
@@ -172,8 +183,10 @@ def run(plan: dict) -> int:
         _say(f"resuming {plan['output']}: {len(items) - len(todo)} inputs done, "
              f"{len(todo)} to go")
     client, cluster = _connect(plan)
-    workers = len(client.scheduler_info().get("workers", {})) or 1
-    job = _job(plan, workers)
+    info = client.scheduler_info().get("workers", {})
+    workers = len(info) or 1
+    slots = sum(w.get("nthreads", 1) for w in info.values()) or 1  # tasks run at once
+    job = _job(plan)
     progress = _Progress(len(todo), plan["progress"])
     written = failed = anomalous = 0
     threshold = plan["threshold"]
@@ -190,7 +203,7 @@ def run(plan: dict) -> int:
     pending: dict = {}
     # with_results: Dask fetches each result as its task ends, in the background, rather than
     # one round trip per task from this loop (which made the job ~2x slower than its workers).
-    per_task = _files_per_task(todo, workers, plan["files_per_task"])
+    per_task = _files_per_task(todo, slots, plan["files_per_task"])
     stream = as_completed([submit(c) for c in _tasks(todo, per_task)],
                           with_results=True, raise_errors=False)
 

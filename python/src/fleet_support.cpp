@@ -81,12 +81,13 @@ void add_fleet_options(CLI::App& app, FleetOptions& o) {
                  "Worker processes of the LocalCluster (default: one per core)")
       ->group(cluster);
   app.add_option("--threads-per-worker", o.threads_per_worker,
-                 "Threads of each worker's cpu scorer (default: cores / workers on a "
-                 "LocalCluster, all of a machine's cores on a --scheduler's workers)")
+                 "Threads of each worker: on a LocalCluster, frames each worker scores at "
+                 "once, one thread each (default: cores / workers); on a --scheduler's "
+                 "workers, the threads of each frame's cpu scorer (default: all the cores)")
       ->group(cluster);
   app.add_option("--files-per-task", o.files_per_task,
                  "Frame files per Dask task (default: 16, fewer when that would leave a "
-                 "worker under 4 tasks; a task costs Dask milliseconds: larger tasks spend "
+                 "worker thread under 4 tasks; a task costs Dask milliseconds: larger tasks spend "
                  "less on it, smaller ones balance better and lose less to a dead worker)")
       ->group(cluster);
   app.add_option("--frames-per-task", o.frames_per_task,
