@@ -8,8 +8,10 @@ Without --scheduler the job starts a LocalCluster of --workers processes on this
 one it runs on that cluster, whose workers must import this package (the same lidarq build on
 PYTHONPATH) and read the inputs at the same paths. The sequence is cut into tasks of
 --files-per-task frame files, and each capture or bag into ranges of --frames-per-task frames
-(read from their first frame on, FrameSource::skip_to); each worker process keeps one Scorer
-for the whole job. The capture and bag options (--topic, --port, --meta, --calibration,
+(read from their first frame on, FrameSource::skip_to); each worker thread keeps one Scorer
+for the whole job (a LocalCluster's workers run --threads-per-worker threads, a frame each on a
+Scorer of one thread; a --scheduler's workers score each frame on --threads-per-worker
+threads). The capture and bag options (--topic, --port, --meta, --calibration,
 --return, --cut-azimuth) and the verdicts (--threshold, a calibration in --config) are scan's.
 Records reach --output as tasks finish, each written once: a worker killed mid-task has its
 tasks run again elsewhere (by Dask) and a record that arrives twice is dropped by (source,
