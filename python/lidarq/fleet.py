@@ -8,8 +8,10 @@ Without --scheduler the job starts a LocalCluster of --workers processes on this
 one it runs on that cluster, whose workers must import this package (the same lidarq build on
 PYTHONPATH) and read the inputs at the same paths. The sequence is cut into tasks of
 --files-per-task frame files, and each capture or bag into ranges of --frames-per-task frames
-(read from their first frame on, FrameSource::skip_to); each worker process keeps one Scorer
-for the whole job. The capture and bag options (--topic, --port, --meta, --calibration,
+(read from their first frame on, FrameSource::skip_to); each worker thread keeps one Scorer
+for the whole job (a LocalCluster's workers run --threads-per-worker threads, a frame each on a
+Scorer of one thread; a --scheduler's workers score each frame on --threads-per-worker
+threads). The capture and bag options (--topic, --port, --meta, --calibration,
 --return, --cut-azimuth) and the verdicts (--threshold, a calibration in --config) are scan's.
 Records reach --output as tasks finish, each written once: a worker killed mid-task has its
 tasks run again elsewhere (by Dask) and a record that arrives twice is dropped by (source,
@@ -65,6 +67,17 @@ def _tasks(items: list, files_per_task: int) -> list[list]:
     return tasks
 
 
+def _files_per_task(items: list, slots: int, given: int) -> int:
+    """--files-per-task, or by default 16 (a Dask task costs ~5 ms of CPU between the
+    scheduler, the client and the worker: at 4 KITTI files a task that was a fifth of the
+    job's CPU, at 16 a twentieth), fewer when that would leave a worker thread (a slot) under
+    4 tasks (the last ones keep every worker busy to the end)."""
+    if given > 0:
+        return given
+    files = sum(1 for item in items if item[4] < 0 and not _lidarq.is_container_file(item[0]))
+    return max(1, min(16, files // (4 * max(1, slots))))
+
+
 def _split(chunk: list) -> list[list]:
     """A task that killed its workers, cut smaller to find what kills them: one item each, a
     range of frames one frame each; [] when it is one already."""
@@ -107,16 +120,37 @@ def _connect(plan: dict):
     # Dask's profiler samples each worker's Python stack every 10 ms; a fleet task spends its
     # time in C++ without the GIL, so the samples say nothing and only take CPU from scoring.
     dask.config.set({"distributed.worker.profile.enabled": False})
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+    # Dask's periodic work, timed rather than per task, on the event loops of this process
+    # (scheduler, nannies, client) and of each worker: with the defaults it took ~7 % of a core
+    # here and ~4 % in each worker, CPU the workers' scoring lacks once they fill the cores.
+    # The fleet's tasks are uniform and queued on the scheduler, so stealing has nothing to
+    # balance; the loop health check, the memory monitor (a worker's memory limit is still
+    # enforced, within a second) and the system monitor (dashboard statistics) run less often.
+    dask.config.set({"distributed.scheduler.work-stealing": False,
+                     "distributed.admin.tick.interval": "500ms",
+                     "distributed.worker.memory.monitor-interval": "1s",
+                     "distributed.admin.system-monitor.interval": "5s"})
+    # A worker of T threads scores T frames at once, each thread with a Scorer of one thread
+    # (as scan's readers: a frame each), rather than one frame at a time on a T-thread Scorer,
+    # whose pools wait on each other within every frame (1 worker x 2 threads: 32 % more CPU
+    # a frame than scan on 2 cores; the scan_records call runs without the GIL).
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=_local_threads(plan, workers),
+                           processes=True,
                            dashboard_address=None, silence_logs=40)
     return Client(cluster), cluster
 
 
-def _job(plan: dict, workers: int) -> dict:
+def _local_threads(plan: dict, workers: int) -> int:
+    """The threads of each LocalCluster worker: --threads-per-worker, by default the cores
+    shared out."""
+    return plan["threads_per_worker"] or max(1, (os.cpu_count() or 1) // max(1, workers))
+
+
+def _job(plan: dict) -> dict:
     """What each task needs to make its worker's Scorer and records."""
-    threads = plan["threads_per_worker"]
-    if threads == 0 and not plan["scheduler"]:
-        threads = max(1, (os.cpu_count() or 1) // max(1, workers))
+    # A LocalCluster's workers run a thread per frame (_connect); a --scheduler's score each
+    # frame on --threads-per-worker threads (0: one per core).
+    threads = 1 if not plan["scheduler"] else plan["threads_per_worker"]
     return {"backend": plan["backend"], "device": plan["device"], "threads": threads,
             "options": [list(o) for o in plan["options"]],
             "elevation_table": plan["elevation_table"], "cells": plan["cells"],
@@ -151,8 +185,10 @@ def run(plan: dict) -> int:
         _say(f"resuming {plan['output']}: {len(items) - len(todo)} inputs done, "
              f"{len(todo)} to go")
     client, cluster = _connect(plan)
-    workers = len(client.scheduler_info().get("workers", {})) or 1
-    job = _job(plan, workers)
+    info = client.scheduler_info().get("workers", {})
+    workers = len(info) or 1
+    slots = sum(w.get("nthreads", 1) for w in info.values()) or 1  # tasks run at once
+    job = _job(plan)
     progress = _Progress(len(todo), plan["progress"])
     written = failed = anomalous = 0
     threshold = plan["threshold"]
@@ -169,7 +205,8 @@ def run(plan: dict) -> int:
     pending: dict = {}
     # with_results: Dask fetches each result as its task ends, in the background, rather than
     # one round trip per task from this loop (which made the job ~2x slower than its workers).
-    stream = as_completed([submit(c) for c in _tasks(todo, plan["files_per_task"])],
+    per_task = _files_per_task(todo, slots, plan["files_per_task"])
+    stream = as_completed([submit(c) for c in _tasks(todo, per_task)],
                           with_results=True, raise_errors=False)
 
     def error_lines(chunk, message):
