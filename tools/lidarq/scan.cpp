@@ -51,7 +51,9 @@ struct ScanOptions {
   std::string summary;
   std::string timeline;
   double threshold = 0;
-  int queue = 3;
+  // Frames read ahead. 8: two readers on 2 idle cores, 1000 KITTI frames: 2.42 s at 3, 2.25 at
+  // 5, 2.12 at 8, no better at 12 or 16 (lavapipe: 7.4 s at 3, 5.8 at 8); ~1 MB a frame.
+  int queue = 8;
   int readers = 0;  // 0: one per core
   bool cells = false;
 };
