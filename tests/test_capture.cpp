@@ -18,7 +18,9 @@
 
 #include "io/pcap/udp_capture.hpp"
 #include "io/velodyne/hdl64_calibration.hpp"
+#include "lidarq/frame_setup.hpp"
 #include "lidarq/frame_source.hpp"
+#include "lidarq/sensors.hpp"
 #include "support/test_env.hpp"
 
 namespace lidarq {
@@ -63,6 +65,14 @@ bool has_warning(const SourceFrame& f, const std::string& kind) {
   return std::any_of(f.warnings.begin(), f.warnings.end(),
                      [&](const FrameWarning& w) { return w.kind == kind; });
 }
+// The decoder's warnings: all but the setup's ("sensor_preset", which read_all's default
+// hdl64 setup gives every capture of another sensor; tested on its own below).
+std::vector<FrameWarning> decoder_warnings(const SourceFrame& f) {
+  std::vector<FrameWarning> out;
+  for (const auto& w : f.warnings)
+    if (w.kind != "sensor_preset") out.push_back(w);
+  return out;
+}
 
 // ---- Ouster, real captures ------------------------------------------------------------------
 
@@ -103,7 +113,7 @@ TEST(OusterCapture, EveryCaptureGivesItsFramesWithTheMetadataBeams) {
       EXPECT_EQ(fields["sensor"]["model"], meta["prod_line"]);
       EXPECT_EQ(fields["completeness"]["columns_present"], 1024);
       EXPECT_EQ(fields["completeness"]["packets"], 64);
-      EXPECT_TRUE(f.warnings.empty());
+      EXPECT_TRUE(decoder_warnings(f).empty());
       const auto returns = std::count_if(im.range.begin(), im.range.end(), [](float v) { return v > 0; });
       EXPECT_GT(returns, im.range.size() / 4) << "most pixels have a return";
       EXPECT_TRUE(f.timestamp.has_value());
@@ -202,7 +212,7 @@ TEST(OusterCapture, TruncatedCaptureMarksItsLastFrame) {
   const Read r = read_all(cut.string(), options);
   ASSERT_FALSE(r.error) << r.error->message;
   ASSERT_EQ(r.frames.size(), 3u);
-  EXPECT_TRUE(r.frames[0].warnings.empty());
+  EXPECT_TRUE(decoder_warnings(r.frames[0]).empty());
   const SourceFrame& last = r.frames.back();
   EXPECT_TRUE(has_warning(last, "truncated_capture"));
   EXPECT_EQ(fields_of(last)["completeness"]["partial_rotation"], "last");
@@ -367,7 +377,7 @@ TEST(VelodyneCapture, Vlp16FullRotationsDecodeToTheBuiltPixels) {
   for (int k = 0; k < 2; ++k) {
     SCOPED_TRACE(k);
     const SourceFrame& f = r.frames[static_cast<std::size_t>(k)];
-    EXPECT_TRUE(f.warnings.empty()) << f.warnings.front().message;
+    EXPECT_TRUE(decoder_warnings(f).empty()) << decoder_warnings(f).front().message;
     const Json c = fields_of(f)["completeness"];
     EXPECT_EQ(c["columns_expected"], firings_per_rotation);
     EXPECT_EQ(c["columns_present"], firings_per_rotation);
@@ -691,7 +701,7 @@ TEST(VelodyneCapture, RotationSpeedChangeMeasuresTheColumnsAgain) {
   ASSERT_EQ(r.frames.size(), 6u);  // 75 packets, 45 + 15, then 37.5 per rotation
   const auto cols = [&](std::size_t k) { return image_of(r.frames[k]).cols(); };
   const auto expected = [&](std::size_t k) { return fields_of(r.frames[k])["completeness"]["columns_expected"]; };
-  EXPECT_TRUE(r.frames[0].warnings.empty());
+  EXPECT_TRUE(decoder_warnings(r.frames[0]).empty());
   EXPECT_EQ(cols(0), 1856);
   // The frame the change falls in: the old grid, marked.
   EXPECT_TRUE(has_warning(r.frames[1], "rotation_speed_change"));
@@ -699,15 +709,15 @@ TEST(VelodyneCapture, RotationSpeedChangeMeasuresTheColumnsAgain) {
   EXPECT_EQ(expected(1), 1800);
   // The next: 900 firings in 960 columns (the default cell's 64 divide them), marked as new.
   EXPECT_TRUE(has_warning(r.frames[2], "rotation_speed_change"));
-  EXPECT_NE(r.frames[2].warnings.front().message.find("900 firings per rotation in 960 columns (was 1800 in 1856)"),
+  EXPECT_NE(decoder_warnings(r.frames[2]).front().message.find("900 firings per rotation in 960 columns (was 1800 in 1856)"),
             std::string::npos)
-      << r.frames[2].warnings.front().message;
+      << decoder_warnings(r.frames[2]).front().message;
   for (std::size_t k = 2; k < 5; ++k) {
     SCOPED_TRACE(k);
     EXPECT_EQ(cols(k), 960);
     EXPECT_EQ(expected(k), 900);
     EXPECT_EQ(fields_of(r.frames[k])["completeness"]["columns_present"], 900);
-    for (const auto& w : r.frames[k].warnings) EXPECT_EQ(w.kind, k == 2 ? "rotation_speed_change" : "") << w.message;
+    for (const auto& w : decoder_warnings(r.frames[k])) EXPECT_EQ(w.kind, k == 2 ? "rotation_speed_change" : "") << w.message;
     EXPECT_FALSE(has_warning(r.frames[k], "missing_packets"));
   }
   // Every firing of frame 3 in its column: firing i at azimuth[i].
@@ -730,18 +740,89 @@ TEST(VelodyneCapture, RotationSpeedChangeMeasuresTheColumnsAgain) {
   const Read slower = read_all(write("vlp16_slower.pcap", velodyne_packets(60 + 150, 16, 2, 80, kVlp16Block_us, 0x22, 0x37, 60, 40)));
   ASSERT_FALSE(slower.error) << slower.error->message;
   ASSERT_EQ(slower.frames.size(), 4u);
-  EXPECT_TRUE(slower.frames[0].warnings.empty());
+  EXPECT_TRUE(decoder_warnings(slower.frames[0]).empty());
   EXPECT_EQ(image_of(slower.frames[0]).cols(), 960);
   EXPECT_TRUE(has_warning(slower.frames[1], "rotation_speed_change"));
-  ASSERT_FALSE(slower.frames[2].warnings.empty());
-  EXPECT_EQ(slower.frames[2].warnings.front().message,
+  const auto changed = decoder_warnings(slower.frames[2]);
+  ASSERT_EQ(changed.size(), 1u);
+  EXPECT_EQ(changed.front().message,
             "the rotation speed changed: 1800 firings per rotation in 1856 columns (was 900 in 960)");
-  EXPECT_EQ(slower.frames[2].warnings.size(), 1u);
   EXPECT_EQ(image_of(slower.frames[2]).cols(), 1856);
   EXPECT_EQ(fields_of(slower.frames[2])["completeness"]["columns_present"], 1800);
 }
 
 // ---- Bad input ----------------------------------------------------------------------------
+
+// ---- The setup against the capture's sensor ---------------------------------------------
+
+Result<FrameSetup> setup_of(const std::string& sensor) {
+  SetupRequest request;
+  request.flags.sensor = sensor;
+  return make_frame_setup(request);
+}
+
+TEST(CaptureSetup, PresetForModelNamesTheModelsPresets) {
+  EXPECT_EQ(preset_for_model("velodyne", "HDL-32E"), "hdl32");
+  EXPECT_EQ(preset_for_model("velodyne", "HDL-64E"), "hdl64");
+  EXPECT_EQ(preset_for_model("velodyne", "VLP-16"), "vlp16");
+  EXPECT_EQ(preset_for_model("velodyne", "VLP-32C"), "vlp32c");
+  EXPECT_EQ(preset_for_model("ouster", "OS-1-128"), "os1-128");
+  EXPECT_EQ(preset_for_model("ouster", "OS-0-128-U1"), "os0-128");
+  EXPECT_EQ(preset_for_model("ouster", "OS-2-32-U0"), "os2-32");
+  for (auto [vendor, model] : {std::pair{"velodyne", "VLS-128"}, std::pair{"ouster", "OS-1-16"},
+                               std::pair{"ouster", "OS-3-128"}, std::pair{"ouster", "OSDome-128"},
+                               std::pair{"ouster", "OS-1-128x"}, std::pair{"hesai", "Pandar64"}})
+    EXPECT_EQ(preset_for_model(vendor, model), "") << vendor << " " << model;
+}
+
+TEST(CaptureSetup, AnotherPresetsSetupIsAWarningOnEveryFrameNamingTheSensorToGive) {
+  // A VLP-16 capture: under the default (hdl64) setup every frame says so; under vlp16's, none.
+  const std::string path = write("setup_vlp16.pcap", velodyne_packets(2 * 75 + 10, 16, 2, 40, kVlp16Block_us, 0x22));
+  const Read loose = read_all(path);
+  ASSERT_FALSE(loose.error) << loose.error->message;
+  ASSERT_EQ(loose.frames.size(), 3u);
+  for (const SourceFrame& f : loose.frames) {
+    ASSERT_TRUE(has_warning(f, "sensor_preset"));
+    const std::string& m = f.warnings.back().message;
+    EXPECT_NE(m.find("VLP-16"), std::string::npos) << m;
+    EXPECT_NE(m.find("hdl64's (cells 4x64)"), std::string::npos) << m;
+    EXPECT_NE(m.find("--sensor vlp16"), std::string::npos) << m;
+  }
+  auto vlp16 = setup_of("vlp16");
+  ASSERT_TRUE(vlp16) << vlp16.error().message;
+  auto source = open_frame_source(path, *vlp16);
+  ASSERT_TRUE(source) << source.error().message;
+  int frames = 0;
+  while (auto f = (*source)->next()) {
+    ASSERT_TRUE(*f) << f->error().message;
+    EXPECT_FALSE(has_warning(**f, "sensor_preset"));
+    ++frames;
+  }
+  EXPECT_EQ(frames, 3);
+}
+
+TEST(CaptureSetup, OusterCaptureUnderItsPresetHasNoSetupWarning) {
+  const std::string pcap = ouster_dir() + "/OS-1-128_v2.3.0_1024x10_lb_n3.pcap";
+  if (!fs::exists(pcap)) GTEST_SKIP() << "no " << pcap;
+  SourceOptions options;
+  options.capture.meta = ouster_dir() + "/OS-1-128_v2.3.0_1024x10.json";
+  const Read loose = read_all(pcap, options);
+  ASSERT_FALSE(loose.error) << loose.error->message;
+  ASSERT_FALSE(loose.frames.empty());
+  EXPECT_TRUE(has_warning(loose.frames[0], "sensor_preset"));
+  EXPECT_NE(loose.frames[0].warnings.back().message.find("--sensor os1-128"), std::string::npos);
+  auto os1 = setup_of("os1-128");
+  ASSERT_TRUE(os1) << os1.error().message;
+  auto source = open_frame_source(pcap, *os1, options);
+  ASSERT_TRUE(source) << source.error().message;
+  int frames = 0;
+  while (auto f = (*source)->next()) {
+    ASSERT_TRUE(*f) << f->error().message;
+    EXPECT_TRUE((**f).warnings.empty()) << (**f).warnings.front().message;
+    ++frames;
+  }
+  EXPECT_EQ(frames, 3);
+}
 
 TEST(CaptureErrors, EachBadInputIsOneLineNamingTheFile) {
   const fs::path corrupt = scratch("corrupt.pcap");
@@ -865,7 +946,14 @@ TEST(CaptureCli, Vlp32cPresetAndAutodetectionGiveTheSameRecords) {
     SCOPED_TRACE(k);
     EXPECT_EQ(b[k]["sensor"]["model"], "VLP-32C");
     EXPECT_EQ(b[k]["grid"]["rows"], 8);  // 32 beams in the preset's cells of 4 rows
-    // The same record but for the setup it names: the image is the capture's own either way.
+    // The same record but for the setup it names (and the warning that it is not the
+    // capture's sensor's): the image is the capture's own either way.
+    ASSERT_TRUE(a[k]["warnings"].is_array());
+    ASSERT_FALSE(a[k]["warnings"].empty());
+    EXPECT_EQ(a[k]["warnings"].back()["kind"], "sensor_preset");
+    EXPECT_NE(a[k]["warnings"].back()["message"].get<std::string>().find("--sensor vlp32c"),
+              std::string::npos);
+    a[k]["warnings"].erase(a[k]["warnings"].size() - 1);
     a[k].erase("setup");
     b[k].erase("setup");
     EXPECT_EQ(a[k], b[k]);

@@ -42,6 +42,10 @@ std::vector<std::string> sensor_names();
 /// it (it must be one of allowed_cols where the preset has them).
 Result<SensorPreset> sensor_preset(const std::string& name, int cols = 0);
 
+/// The preset of a sensor as a capture identifies it (vendor "velodyne" model "HDL-32E":
+/// "hdl32"; "ouster" "OS-1-128": "os1-128"), or "" when lidarq has no preset of that model.
+std::string preset_for_model(const std::string& vendor, const std::string& model);
+
 /// Reads beam elevations in degrees, one per line ('#' starts a comment, blank lines skipped),
 /// in any order, and returns them sorted highest first: the table for ImageGeometry's
 /// row_elevation_deg. Two equal angles are an error (two rows would have one angle).

@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cstdio>
 #include <span>
 
 #include <fmt/format.h>
@@ -229,6 +230,27 @@ Result<SensorPreset> sensor_preset(const std::string& name, int cols) {
   }
   if (auto ok = validate(p.geometry); !ok) return ok.error().with_context(name);
   return p;
+}
+
+std::string preset_for_model(const std::string& vendor, const std::string& model) {
+  std::string name;
+  if (vendor == "velodyne") {
+    static const std::pair<const char*, const char*> kVelodyne[] = {
+        {"HDL-32E", "hdl32"}, {"HDL-64E", "hdl64"}, {"VLP-16", "vlp16"}, {"VLP-32C", "vlp32c"}};
+    for (const auto& [m, preset] : kVelodyne)
+      if (model == m) name = preset;
+  } else if (vendor == "ouster") {
+    // "OS-1-128", also with a suffix ("OS-0-128-U1"): the family digit and the beams.
+    int family = -1, beams = 0;
+    char tail = 0;
+    const int got = std::sscanf(model.c_str(), "OS-%d-%d%c", &family, &beams, &tail);
+    if ((got == 2 || (got == 3 && tail == '-')) && family >= 0 && family <= 2)
+      name = fmt::format("os{}-{}", family, beams);
+  }
+  if (name.empty()) return {};
+  const auto& all = presets();
+  const bool known = std::any_of(all.begin(), all.end(), [&](const SensorPreset& p) { return p.name == name; });
+  return known ? name : std::string();
 }
 
 }  // namespace lidarq

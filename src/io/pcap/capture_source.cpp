@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -13,6 +14,7 @@
 
 #include "io/pcap/lidar_stream.hpp"
 #include "io/pcap/udp_capture.hpp"
+#include "lidarq/sensors.hpp"
 
 namespace lidarq::pcap {
 
@@ -47,7 +49,9 @@ class CaptureSource final : public FrameSource {
           f.warnings.push_back({"truncated_capture", truncated_->message});
           if (f.completeness.partial.empty()) f.completeness.partial = "last";
         }
-        return Result<SourceFrame>(to_source_frame(std::move(f), index_++, stream_->identity()));
+        const SensorIdentity id = stream_->identity();
+        if (auto w = preset_warning(id)) f.warnings.push_back(*w);
+        return Result<SourceFrame>(to_source_frame(std::move(f), index_++, id));
       }
       if (done_) return std::nullopt;
       if (auto failed = pump(); !failed) return error(failed.error());
@@ -84,6 +88,20 @@ class CaptureSource final : public FrameSource {
   }
 
  private:
+  // A frame of a sensor that has a preset, scored with another preset's setup (no --sensor, or
+  // the wrong one): its cell, calibration and beam checks are not this sensor's. None for a
+  // custom setup (--elevations, --rows, ...), which the user chose.
+  std::optional<FrameWarning> preset_warning(const SensorIdentity& id) const {
+    const std::string preset = preset_for_model(id.vendor, id.model);
+    if (preset.empty() || preset == setup_.sensor || setup_.sensor == kCustomSensor) return {};
+    return FrameWarning{
+        "sensor_preset",
+        fmt::format("the capture is a {} {}, lidarq's preset {}, but the setup is {}'s (cells "
+                    "{}x{}): give --sensor {} for this sensor's cell and beam table",
+                    id.vendor == "ouster" ? "Ouster" : "Velodyne", id.model, preset,
+                    setup_.sensor, setup_.metric.cell_rows, setup_.metric.cell_cols, preset)};
+  }
+
   Result<SourceFrame> error(const Error& e) {
     done_ = true;
     error_ = SourceError{index_, e, true, "{}"};
