@@ -97,6 +97,16 @@ TEST(BeamRows, SortRowGivesStdSortsOrderTiesAndBucketEdgesIncluded) {
     sort_row(v.data(), v.data() + v.size(), scratch, count);
     EXPECT_EQ(v, want) << n << " points";
   }
+  // A row at one azimuth (a sensor at standstill): one bucket holds every point, which the
+  // insertion sort would take quadratic time over; sorted all the same.
+  for (int n : {33, 5000}) {
+    std::vector<std::pair<float, float>> v(static_cast<std::size_t>(n));
+    for (auto& p : v) p = {12.5f, el(rng)};
+    auto want = v;
+    std::sort(want.begin(), want.end());
+    sort_row(v.data(), v.data() + v.size(), scratch, count);
+    EXPECT_EQ(v, want) << n << " points at one azimuth";
+  }
 }
 
 TEST(BeamRows, MedianOfNonnegativeIsNthElementsAtHalf) {

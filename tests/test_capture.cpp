@@ -771,7 +771,8 @@ TEST(CaptureSetup, PresetForModelNamesTheModelsPresets) {
   EXPECT_EQ(preset_for_model("ouster", "OS-2-32-U0"), "os2-32");
   for (auto [vendor, model] : {std::pair{"velodyne", "VLS-128"}, std::pair{"ouster", "OS-1-16"},
                                std::pair{"ouster", "OS-3-128"}, std::pair{"ouster", "OSDome-128"},
-                               std::pair{"ouster", "OS-1-128x"}, std::pair{"hesai", "Pandar64"}})
+                               std::pair{"ouster", "OS-1-128x"}, std::pair{"hesai", "Pandar64"},
+                               std::pair{"ouster", "OS-1-99999999999"}, std::pair{"ouster", "OS-1-"}})
     EXPECT_EQ(preset_for_model(vendor, model), "") << vendor << " " << model;
 }
 

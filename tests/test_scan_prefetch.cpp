@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
 #include <fstream>
 #include <random>
@@ -198,6 +199,24 @@ TEST(ContainerPrefetch, GivesTheFramesForEachFrameGivesInOrderSkippingTheDoneOne
       EXPECT_EQ(got, want) << "depth " << depth << ", from frame " << first;
     }
   }
+}
+
+TEST(ContainerPrefetch, StopsWhenToldEvenWhilePassingOverDoneFrames) {
+  // Every frame done (skipped) and a stop after the third is asked about: the reader stops
+  // there, rather than reading the whole container to find a frame to give.
+  const std::string path = synthetic_mcap(9);
+  std::atomic<int> asked{0};
+  int64_t last_seen = -1;
+  ContainerFrames frames(
+      path, default_frame_setup(), SourceOptions{}, 0, 2,
+      [&](const InputFrame& f) {
+        last_seen = f.frame_index;
+        return true;
+      },
+      [&] { return ++asked <= 3; });
+  EXPECT_FALSE(frames.next());
+  EXPECT_EQ(asked.load(), 4);
+  EXPECT_EQ(last_seen, 2) << "frames 0..2 passed over, the fourth never looked at";
 }
 
 TEST(ContainerPrefetch, DestroyedMidContainerJoinsItsReader) {

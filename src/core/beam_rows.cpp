@@ -57,7 +57,16 @@ void sort_row(std::pair<float, float>* first, std::pair<float, float>* last,
     return static_cast<std::size_t>(std::clamp(b, 0.0, kBuckets - 1.0));
   };
   count.assign(kBuckets + 1, 0);
-  for (auto* p = first; p != last; ++p) ++count[bucket(p->first) + 1];
+  uint32_t fullest = 0;
+  for (auto* p = first; p != last; ++p) fullest = std::max(fullest, ++count[bucket(p->first) + 1]);
+  // The insertion sort moves each point past the points of its bucket before it: linear while
+  // buckets hold a few points (a row's are spread over its 360 degrees), quadratic if one
+  // holds many (a sensor at standstill: one azimuth). Then the comparison sort.
+  constexpr uint32_t kMaxBucket = 32;
+  if (fullest > kMaxBucket) {
+    std::sort(first, last);
+    return;
+  }
   for (std::size_t b = 0; b < kBuckets; ++b) count[b + 1] += count[b];
   scratch.resize(n);
   for (auto* p = first; p != last; ++p) scratch[count[bucket(p->first)]++] = *p;

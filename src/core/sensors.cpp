@@ -11,8 +11,9 @@
 
 #include <algorithm>
 #include <array>
-#include <cstdio>
+#include <charconv>
 #include <span>
+#include <string_view>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -241,11 +242,14 @@ std::string preset_for_model(const std::string& vendor, const std::string& model
       if (model == m) name = preset;
   } else if (vendor == "ouster") {
     // "OS-1-128", also with a suffix ("OS-0-128-U1"): the family digit and the beams.
-    int family = -1, beams = 0;
-    char tail = 0;
-    const int got = std::sscanf(model.c_str(), "OS-%d-%d%c", &family, &beams, &tail);
-    if ((got == 2 || (got == 3 && tail == '-')) && family >= 0 && family <= 2)
-      name = fmt::format("os{}-{}", family, beams);
+    const std::string_view m = model;
+    int beams = 0;
+    if (m.size() > 5 && m.substr(0, 3) == "OS-" && m[3] >= '0' && m[3] <= '2' && m[4] == '-') {
+      const char* end = m.data() + m.size();
+      auto [at, ec] = std::from_chars(m.data() + 5, end, beams);
+      if (ec == std::errc() && (at == end || *at == '-'))
+        name = fmt::format("os{}-{}", m[3], beams);
+    }
   }
   if (name.empty()) return {};
   const auto& all = presets();

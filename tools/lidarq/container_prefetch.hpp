@@ -21,23 +21,28 @@ class ContainerFrames {
  public:
   /// Which frames to leave out (already recorded): called on the reading thread.
   using Skip = std::function<bool(const InputFrame&)>;
+  /// Whether to read on (false after a signal): asked on the reading thread at every frame,
+  /// skipped ones included, so a stop is seen while done frames are passed over.
+  using KeepGoing = std::function<bool()>;
 
   /// Starts reading `path` from frame `first` on (for_each_frame's arguments, which must
-  /// outlive this, as must `skip`).
+  /// outlive this, as must `skip` and `keep_going`; either may be empty).
   ContainerFrames(const std::string& path, const FrameSetup& setup, const SourceOptions& options,
-                  int64_t first, std::size_t depth, Skip skip);
+                  int64_t first, std::size_t depth, Skip skip, KeepGoing keep_going = nullptr);
   ContainerFrames(const ContainerFrames&) = delete;
   ContainerFrames& operator=(const ContainerFrames&) = delete;
   /// Stops reading after the frame being read and joins the thread.
   ~ContainerFrames();
 
   /// The next frame in the container's order (errors included, as for_each_frame gives
-  /// them); nullopt after the last.
+  /// them, and an exception on the reading thread as an error frame that ends the input);
+  /// nullopt after the last.
   std::optional<InputFrame> next();
 
  private:
   const std::size_t depth_;
   Skip skip_;
+  KeepGoing keep_going_;
   std::mutex mutex_;
   std::condition_variable changed_;
   std::deque<InputFrame> ready_;

@@ -338,12 +338,14 @@ int run_scan(ScanOptions& o) {
         if (o.queue > 0) {
           // Read, decoded and projected on a thread of its own while the frame before scores.
           ContainerFrames frames(path, plan.setup, plan.sources, first,
-                                 static_cast<std::size_t>(o.queue), done);
+                                 static_cast<std::size_t>(o.queue), done,
+                                 [] { return g_signal == 0; });
           for (;;) {
             const auto t0 = Clock::now();
             auto f = frames.next();
             waited += Clock::now() - t0;
-            if (!f || !score_one(*f)) break;
+            // After a signal, the frames read ahead are left for --resume: none is begun.
+            if (!f || g_signal != 0 || !score_one(*f)) break;
           }
         } else {
           for_each_frame(path, plan.setup, plan.sources, first, [&](InputFrame& f) {

@@ -1,6 +1,8 @@
 #include "scan_prefetch.hpp"
 
 #include <algorithm>
+#include <exception>
+#include <new>
 
 #include "lidarq/input_checks.hpp"
 
@@ -74,7 +76,13 @@ Prefetched FramePrefetcher::load(FrameReader& reader, const ScanInput& input) {
       spare_.pop_back();
     }
   }
-  auto ok = reader.load(input.path, frame);
+  Status ok;
+  try {
+    ok = reader.load(input.path, frame);
+  } catch (const std::exception& e) {  // on a reader thread, it would end the process
+    ok = fail(dynamic_cast<const std::bad_alloc*>(&e) ? Errc::out_of_memory : Errc::internal,
+              input.path + ": " + e.what());
+  }
   if (!ok) return Prefetched{&input, ok.error()};
   return Prefetched{&input, std::move(frame)};
 }

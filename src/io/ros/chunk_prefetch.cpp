@@ -182,6 +182,8 @@ void ChunkPrefetch::work() {
       // Not thrown out of a worker (that would end the process): the reader's error for this
       // chunk, where loading it on the reader's own thread would have thrown to the caller.
       chunk = fail(Errc::out_of_memory, "out of memory loading the chunk");
+    } catch (const std::exception& e) {
+      chunk = fail(Errc::internal, std::string("loading the chunk: ") + e.what());
     }
     lock.lock();
     s->chunk = std::move(chunk);
