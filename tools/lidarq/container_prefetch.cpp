@@ -12,10 +12,13 @@ namespace lidarq::cli {
 ContainerFrames::ContainerFrames(const std::string& path, const FrameSetup& setup,
                                  const SourceOptions& options, int64_t first, std::size_t depth,
                                  Skip skip, KeepGoing keep_going)
-    : depth_(std::max<std::size_t>(1, depth)),
+    : path_(path),
+      setup_(setup),
+      options_(options),
+      depth_(std::max<std::size_t>(1, depth)),
       skip_(std::move(skip)),
       keep_going_(std::move(keep_going)) {
-  reader_ = std::thread([this, &path, &setup, &options, first] {
+  reader_ = std::thread([this, first] {
     auto queue = [&](InputFrame&& f) {
       std::unique_lock lock(mutex_);
       changed_.wait(lock, [&] { return stop_ || ready_.size() < depth_; });
@@ -27,7 +30,7 @@ ContainerFrames::ContainerFrames(const std::string& path, const FrameSetup& setu
     };
     int64_t last = first;
     try {
-      for_each_frame(path, setup, options, first, [&](InputFrame& f) {
+      for_each_frame(path_, setup_, options_, first, [&](InputFrame& f) {
         last = f.frame_index;
         if (keep_going_ && !keep_going_()) return false;
         if (skip_ && skip_(f)) {
@@ -42,7 +45,7 @@ ContainerFrames::ContainerFrames(const std::string& path, const FrameSetup& setu
       f.container = true;
       f.frame_index = last + 1;
       f.image = fail(dynamic_cast<const std::bad_alloc*>(&e) ? Errc::out_of_memory : Errc::internal,
-                     fmt::format("{}: reading stopped: {}", path, e.what()));
+                     fmt::format("{}: reading stopped: {}", path_, e.what()));
       queue(std::move(f));
     }
     {

@@ -25,8 +25,8 @@ class ContainerFrames {
   /// skipped ones included, so a stop is seen while done frames are passed over.
   using KeepGoing = std::function<bool()>;
 
-  /// Starts reading `path` from frame `first` on (for_each_frame's arguments, which must
-  /// outlive this, as must `skip` and `keep_going`; either may be empty).
+  /// Starts reading `path` from frame `first` on (for_each_frame's arguments, copied: the
+  /// reading thread holds its own; `skip` and `keep_going` may be empty).
   ContainerFrames(const std::string& path, const FrameSetup& setup, const SourceOptions& options,
                   int64_t first, std::size_t depth, Skip skip, KeepGoing keep_going = nullptr);
   ContainerFrames(const ContainerFrames&) = delete;
@@ -40,6 +40,9 @@ class ContainerFrames {
   std::optional<InputFrame> next();
 
  private:
+  const std::string path_;
+  const FrameSetup setup_;
+  const SourceOptions options_;
   const std::size_t depth_;
   Skip skip_;
   KeepGoing keep_going_;
