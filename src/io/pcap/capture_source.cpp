@@ -96,9 +96,9 @@ class CaptureSource final : public FrameSource {
     if (preset.empty() || preset == setup_.sensor || setup_.sensor == kCustomSensor) return {};
     return FrameWarning{
         "sensor_preset",
-        fmt::format("the capture is a {} {}, lidarq's preset {}, but the setup is {}'s (cells "
+        fmt::format("the capture is {} {}, lidarq's preset {}, but the setup is {}'s (cells "
                     "{}x{}): give --sensor {} for this sensor's cell and beam table",
-                    id.vendor == "ouster" ? "Ouster" : "Velodyne", id.model, preset,
+                    id.vendor == "ouster" ? "an Ouster" : "a Velodyne", id.model, preset,
                     setup_.sensor, setup_.metric.cell_rows, setup_.metric.cell_cols, preset)};
   }
 
