@@ -5,6 +5,7 @@
 #include "lidarq/projector.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <optional>
 #include <vector>
 
@@ -103,19 +104,24 @@ Status Projector::project(const PointCloud& cloud, const ImageGeometry& geometry
     std::fill(range + lo, range + hi, 0.0f);
     std::fill(intensity + lo, intensity + hi, 0.0f);
     const int32_t* code = m.code.data();
-    const float* r = m.range.data();
     const float* g = has_intensity ? cloud.intensity.data() : nullptr;
-    // Without branches on the data: a pixel's first point and a nearer one are stored, a
-    // farther one rewrites what is there (a tie keeps the first: nearest-wins in input order).
+    // Without branches on the data (a pixel met before or not is a coin toss the branch
+    // predictor loses): a stored range is a positive float, so its bits order as it does, and
+    // with an empty pixel's 0 taken as the largest value one unsigned comparison decides. A
+    // pixel's first point and a nearer one are stored; a farther one, or a tie, rewrites what
+    // is there (nearest-wins in input order).
+    const float* r = m.range.data();
     const auto span = static_cast<uint32_t>(hi - lo);
     uint64_t filled = 0;
     for (std::size_t i = 0; i < n; ++i) {
       const int32_t p = code[i];
       if (static_cast<uint32_t>(p - lo) >= span) continue;  // another band's, or no pixel
-      const float old = range[p];
-      const bool take = old == 0.0f || r[i] < old;
-      filled += old == 0.0f;
-      range[p] = take ? r[i] : old;
+      const auto ri = std::bit_cast<uint32_t>(r[i]);
+      const auto old = std::bit_cast<uint32_t>(range[p]);
+      const uint32_t ceiling = old - 1u;  // 0 (empty) wraps to the largest
+      const bool take = ri <= ceiling;
+      filled += old == 0u;
+      range[p] = std::bit_cast<float>(take ? ri : old);
       if (g) intensity[p] = take ? g[i] : intensity[p];
     }
     m.band_filled[static_cast<std::size_t>(b)] = filled;
