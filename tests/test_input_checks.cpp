@@ -15,6 +15,7 @@
 #include "lidarq/input_checks.hpp"
 #include "lidarq/pcd.hpp"
 #include "lidarq/plot.hpp"
+#include "lidarq/projector.hpp"
 #include "lidarq/trouble_map.hpp"
 #include "support/test_env.hpp"
 
@@ -79,6 +80,54 @@ TEST(InputChecks, WrongPresetAndTooFineGridWarn) {
   const BeamStats b = measure_beams(cloud_of(kitti), default_frame_setup().geometry);
   EXPECT_NEAR(b.returns_per_beam, 2022, 40);
   EXPECT_LT(b.row_elevation_step, 0.05);
+}
+
+// The streaming path (FrameReader) measures the beams from where its Projector put the points
+// instead of computing every angle and row again; its answers are those of measure_beams on
+// the cloud alone (only points within 1e-4 degrees of a row edge can differ), on every real
+// frame, right preset or wrong, and on the grid too fine for the sensor.
+TEST(InputChecks, BeamsMeasuredFromTheProjectionsLandingMatchTheirOwnMeasure) {
+  LIDARQ_REQUIRE_DATA();
+  const std::pair<const char*, std::vector<std::pair<std::string, std::string>>> cases[] = {
+      {"kitti_hdl64/000000.bin", {{"sensor", "hdl64"}}},
+      {"kitti_hdl64/000003.bin", {{"sensor", "hdl32"}}},
+      {"kitti_hdl64/000005.bin", {{"sensor", "hdl64"}, {"cols", "4096"}}},
+      {"kitti_fov_crop/000008.bin", {{"sensor", "hdl64"}}},
+      {kNuscenes, {{"sensor", "hdl32"}}},
+      {"wads_snow_sample/sample.bin", {{"sensor", "wads"}}},
+      {"wads_snow_sample/sample.bin", {{"sensor", "hdl64"}}},
+      {"radiate_fog_hdl32/velo_lidar/000018.csv", {{"sensor", "hdl32"}}}};
+  Projector projector(1);
+  for (const auto& [file, options] : cases) {
+    SCOPED_TRACE(std::string(file) + " " + options.front().second);
+    const FrameSetup setup = setup_of(options);
+    PointCloud cloud = cloud_of(data_path(file), setup);
+    cloud.ring.clear();  // rows from elevation, as the landing's must be
+    RangeImage image;
+    ProjectionStats stats;
+    ASSERT_TRUE(projector.project(cloud, setup.geometry, nullptr, image, &stats));
+    const PointLanding landing = projector.last_landing();
+    ASSERT_EQ(landing.code.size(), cloud.size());
+    const BeamStats own = measure_beams(cloud, setup.geometry);
+    const BeamStats landed = measure_beams(cloud, setup.geometry, &landing);
+    EXPECT_EQ(landed.rows_measured, own.rows_measured);
+    EXPECT_GE(own.rows_measured, 8);
+    EXPECT_NEAR(landed.returns_per_beam, own.returns_per_beam, 2e-3 * own.returns_per_beam);
+    EXPECT_NEAR(landed.row_elevation_step, own.row_elevation_step, 0.01);
+    std::vector<std::string> own_kinds, landed_kinds;
+    for (const auto& w : check_cloud(cloud, setup, stats)) own_kinds.push_back(w.kind);
+    for (const auto& w : check_cloud(cloud, setup, stats, &landing)) landed_kinds.push_back(w.kind);
+    EXPECT_EQ(landed_kinds, own_kinds);
+  }
+  // A landing of another frame (another size) is not used: the cloud's own measure is.
+  const FrameSetup hdl64 = setup_of({{"sensor", "hdl64"}});
+  const PointCloud other = cloud_of(data_path("kitti_hdl64/000001.bin"), hdl64);
+  const PointLanding stale = projector.last_landing();
+  ASSERT_NE(stale.code.size(), other.size());
+  const BeamStats a = measure_beams(other, hdl64.geometry);
+  const BeamStats b = measure_beams(other, hdl64.geometry, &stale);
+  EXPECT_EQ(a.returns_per_beam, b.returns_per_beam);
+  EXPECT_EQ(a.row_elevation_step, b.row_elevation_step);
 }
 
 TEST(InputChecks, BinFilesOfAnotherLayoutWarn) {

@@ -21,6 +21,7 @@
 #include "lidarq/point_cloud.hpp"
 #include "lidarq/point_rows.hpp"
 #include "lidarq/projection.hpp"
+#include "lidarq/projector.hpp"
 #include "lidarq/result.hpp"
 
 namespace lidarq {
@@ -38,12 +39,19 @@ struct BeamStats {
   int rows_measured = 0;   // rows with enough points for the two row statistics
   int rings_measured = 0;  // rings with enough points for the offset
 };
-/// Measures a cloud's beam structure under a geometry (rows by nearest beam elevation).
-BeamStats measure_beams(const PointCloud& cloud, const ImageGeometry& geometry);
+/// Measures a cloud's beam structure under a geometry (rows by nearest beam elevation). With
+/// `landing`, where a Projector just put this cloud's points under this geometry (rows from
+/// elevation), the rows are their pixels' and the angles the projection's: no angle is
+/// computed again, and only a point within 1e-4 degrees of a row edge can be counted in
+/// another row than without (tests/test_input_checks.cpp compares the two).
+BeamStats measure_beams(const PointCloud& cloud, const ImageGeometry& geometry,
+                        const PointLanding* landing = nullptr);
 
-/// Every warning for a cloud (in the sensor frame) projected under `setup` with `stats`.
+/// Every warning for a cloud (in the sensor frame) projected under `setup` with `stats`;
+/// `landing`, when given, as measure_beams takes it.
 std::vector<FrameWarning> check_cloud(const PointCloud& cloud, const FrameSetup& setup,
-                                      const ProjectionStats& stats);
+                                      const ProjectionStats& stats,
+                                      const PointLanding* landing = nullptr);
 /// check_cloud of points in rows (a NumPy array scored in place): what it gives for a
 /// PointCloud holding the same values.
 std::vector<FrameWarning> check_cloud(const PointRows& points, const FrameSetup& setup,

@@ -75,7 +75,8 @@ Status FrameReader::project(const PointCloud& cloud, SetupFrame& out) {
   LIDARQ_TRY(projector_.project(cloud, setup_.geometry, rings, out.image, &out.stats));
   LIDARQ_TRY(validate(setup_.metric, out.image.geometry));
   out.projected = true;
-  out.warnings = check_cloud(cloud, setup_, out.stats);
+  const PointLanding landing = projector_.last_landing();
+  out.warnings = check_cloud(cloud, setup_, out.stats, &landing);
   return {};
 }
 

@@ -208,8 +208,35 @@ void angles_and_rows(const Cloud& c, const detail::RowLookup& lookup, std::vecto
     count[u] = counts[u] + counts[rows + u] + counts[2 * rows + u] + counts[3 * rows + u];
 }
 
+// angles_and_rows from where the projection put the points (rows from elevation): a point's
+// row is its pixel's, so only points the image holds count, and a point within the fast
+// angle's error of a row edge gets the definition's row (the lookup might give its
+// neighbour). No angle is computed: the landing's are the ones angles_and_rows computes.
+void rows_of_landing(const PointLanding& landing, std::vector<int>& row,
+                     std::vector<std::size_t>& count) {
+  const std::size_t n = landing.code.size();
+  row.resize(n);
+  const std::size_t rows = count.size();
+  thread_local std::vector<std::size_t> counts4;
+  counts4.assign(4 * rows, 0);
+  std::size_t* const counts = counts4.data();
+  const int32_t* const code = landing.code.data();
+  int* const row_out = row.data();
+  // code / cols without a division: the quotient of code + 1/2 lies 1/(2 cols) inside an
+  // integer interval, far beyond a double's rounding of codes below 2^31.
+  const double per_col = 1.0 / landing.cols, half = 0.5;
+  for (std::size_t i = 0; i < n; ++i) {
+    const int32_t p = code[i];
+    const int r = p >= 0 ? static_cast<int>((p + half) * per_col) : -1;
+    row_out[i] = r;
+    if (r >= 0) ++counts[(i & 3) * rows + static_cast<std::size_t>(r)];
+  }
+  for (std::size_t u = 0; u < rows; ++u)
+    count[u] = counts[u] + counts[rows + u] + counts[2 * rows + u] + counts[3 * rows + u];
+}
+
 template <class Cloud>
-BeamStats measure_beams_of(const Cloud& c, const ImageGeometry& g) {
+BeamStats measure_beams_of(const Cloud& c, const ImageGeometry& g, const PointLanding* landing) {
   BeamStats out;
   // Every point's elevation and row; then, for at most kMaxRows rows spread over those with
   // enough points, their points as (azimuth, elevation) grouped by row (a counting sort).
@@ -223,37 +250,59 @@ BeamStats measure_beams_of(const Cloud& c, const ImageGeometry& g) {
   thread_local std::vector<double> steps, gaps;
   thread_local std::vector<float> d_el, d_az;  // differences of floats: exact as floats
   thread_local detail::RowLookup rows_of;
-  rows_of.prepare(g);
   count.assign(static_cast<std::size_t>(g.rows), 0);
-  angles_and_rows(c, rows_of, azimuth, elevation, row, count);
-  const int* const rows = row.data();
-  const float* const az = azimuth.data();
-  const float* const els = elevation.data();
   const std::size_t n = c.size();
+  // The landing's angles are in radians; angles_and_rows' in degrees, as the same float
+  // product of the same fast angles.
+  const bool landed = landing && !landing->rows_from_rings && landing->code.size() == n &&
+                      landing->cols == g.cols;
+  float to_deg = 1;
+  const float *az = nullptr, *els = nullptr;
+  if (landed) {
+    rows_of_landing(*landing, row, count);
+    az = landing->azimuth_rad.data();
+    els = landing->elevation_rad.data();
+    to_deg = static_cast<float>(kDeg);
+  } else {
+    rows_of.prepare(g);
+    angles_and_rows(c, rows_of, azimuth, elevation, row, count);
+    az = azimuth.data();
+    els = elevation.data();
+  }
+  const int* const rows = row.data();
   full.clear();
   for (int u = 0; u < g.rows; ++u)
     if (count[static_cast<std::size_t>(u)] >= kMinPointsPerRow) full.push_back(u);
-  slot.assign(static_cast<std::size_t>(g.rows), -1);  // row -> measured row
+  // row + 1 -> measured row, or `trash` (row -1 included): the placing loop below has no
+  // branch on the data, since which points belong to the measured rows is a coin toss the
+  // branch predictor loses (it was a third of the checks' time).
   const std::size_t measured = std::min(full.size(), kMaxRows);
-  start.assign(measured + 1, 0);
+  const int trash = static_cast<int>(measured);
+  slot.assign(static_cast<std::size_t>(g.rows) + 1, trash);
+  start.assign(measured + 2, 0);
   measured_row.resize(measured);
   for (std::size_t k = 0; k < measured; ++k) {
     const int u = full[k * full.size() / measured];
     measured_row[k] = u;
-    slot[static_cast<std::size_t>(u)] = static_cast<int>(k);
+    slot[static_cast<std::size_t>(u) + 1] = static_cast<int>(k);
     start[k + 1] = start[k] + count[static_cast<std::size_t>(u)];
   }
-  sorted.resize(start.back());
+  start[measured + 1] = start[measured];  // the trash: one place, written over and over
+  sorted.resize(start.back() + 1);
   next.assign(start.begin(), start.end() - 1);
   {
     const int* const slots = slot.data();
     std::size_t* const at = next.data();
     std::pair<float, float>* const out = sorted.data();
     for (std::size_t i = 0; i < n; ++i) {
-      if (rows[i] < 0) continue;
-      const int k = slots[rows[i]];
-      if (k < 0) continue;
-      out[at[k]++] = {az[i], els[i]};
+      const int k = slots[rows[i] + 1];
+      const float a = az[i] * to_deg, e = els[i] * to_deg;
+      // A landed point on the z axis has a pixel (the definition's azimuth 0) but no fast
+      // azimuth; angles_and_rows never gives those a row. Such a point is written where the
+      // row's next point goes (there is room: it was counted) and not kept.
+      const bool keep = k != trash && (!landed || (std::isfinite(a) && std::isfinite(e)));
+      out[at[k]] = {a, e};
+      at[k] += keep;
     }
   }
 
@@ -262,7 +311,7 @@ BeamStats measure_beams_of(const Cloud& c, const ImageGeometry& g) {
   for (std::size_t k = 0; k < measured; ++k) {
     const int u = measured_row[k];
     auto first = sorted.begin() + static_cast<std::ptrdiff_t>(start[k]);
-    auto last = sorted.begin() + static_cast<std::ptrdiff_t>(start[k + 1]);
+    auto last = sorted.begin() + static_cast<std::ptrdiff_t>(next[k]);  // the points placed
     detail::sort_row(&*first, &*first + (last - first), sort_scratch, sort_count);
     const std::size_t m = static_cast<std::size_t>(last - first);
     d_el.resize(m);
@@ -293,7 +342,8 @@ BeamStats measure_beams_of(const Cloud& c, const ImageGeometry& g) {
 
 template <class Cloud>
 std::vector<FrameWarning> check_cloud_of(const Cloud& c, const FrameSetup& setup,
-                                         const ProjectionStats& stats) {
+                                         const ProjectionStats& stats,
+                                         const PointLanding* landing = nullptr) {
   std::vector<FrameWarning> out;
   check_intensity_values(c, out);
   check_layout(c, out);
@@ -308,7 +358,7 @@ std::vector<FrameWarning> check_cloud_of(const Cloud& c, const FrameSetup& setup
                                  percent(share), g.el_min_deg, g.el_max_deg, g.az_min_deg,
                                  g.az_max_deg)});
   }
-  const BeamStats b = measure_beams_of(c, g);
+  const BeamStats b = measure_beams_of(c, g, landing);
   if (b.rows_measured >= kMinRows) {
     if (b.returns_per_beam > 0 && g.cols > kFinerGridRatio * b.returns_per_beam)
       out.push_back({"grid_finer_than_sensor",
@@ -351,13 +401,14 @@ Status check_intensity_of(const Cloud& c, const FrameSetup& setup) {
 
 }  // namespace
 
-BeamStats measure_beams(const PointCloud& cloud, const ImageGeometry& geometry) {
-  return measure_beams_of(cloud, geometry);
+BeamStats measure_beams(const PointCloud& cloud, const ImageGeometry& geometry,
+                        const PointLanding* landing) {
+  return measure_beams_of(cloud, geometry, landing);
 }
 
 std::vector<FrameWarning> check_cloud(const PointCloud& cloud, const FrameSetup& setup,
-                                      const ProjectionStats& stats) {
-  return check_cloud_of(cloud, setup, stats);
+                                      const ProjectionStats& stats, const PointLanding* landing) {
+  return check_cloud_of(cloud, setup, stats, landing);
 }
 
 std::vector<FrameWarning> check_cloud(const PointRows& points, const FrameSetup& setup,

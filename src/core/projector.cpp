@@ -42,6 +42,7 @@ struct Projector::Impl {
   std::vector<detail::ClassifyCounts> chunk_counts;
   std::vector<uint64_t> band_filled;
   uint64_t exact = 0;
+  std::size_t points = 0;  // of the last frame (code, range, az and el may hold more)
 
   void prepare(const ImageGeometry& g, const RingMapping* r) {
     const bool same_rings = r ? rings && rings->ring_to_row == r->ring_to_row : !rings;
@@ -59,10 +60,22 @@ Projector::~Projector() = default;
 
 uint64_t Projector::exact_points() const { return impl_->exact; }
 
+PointLanding Projector::last_landing() const {
+  const Impl& m = *impl_;
+  PointLanding out;
+  out.code = {m.code.data(), m.points};
+  out.azimuth_rad = {m.az.data(), m.points};
+  out.elevation_rad = {m.el.data(), m.points};
+  out.cols = m.geometry.cols;
+  out.rows_from_rings = m.rings.has_value();
+  return out;
+}
+
 Status Projector::project(const PointCloud& cloud, const ImageGeometry& geometry,
                           const RingMapping* rings, RangeImage& out, ProjectionStats* stats) {
-  LIDARQ_TRY(detail::check_inputs(cloud, geometry, rings));
   Impl& m = *impl_;
+  m.points = 0;
+  LIDARQ_TRY(detail::check_inputs(cloud, geometry, rings));
   m.prepare(geometry, rings);
   const std::size_t n = cloud.size();
   // Growing only: a frame no larger than the largest so far touches no allocator.
@@ -129,6 +142,7 @@ Status Projector::project(const PointCloud& cloud, const ImageGeometry& geometry
   if (parallel) m.pool.run(bands, scatter);
   else scatter(0, 0);
 
+  m.points = n;
   ProjectionStats s;
   s.points_in = n;
   m.exact = 0;
