@@ -63,6 +63,24 @@ Status read_bin_records(std::string_view bytes, const std::string& file_path, Bi
   cloud.ring.resize(fields == BinFields::xyzir ? n : 0);
   cloud.label.clear();
   // NaN or infinite coordinates are kept: projection drops and counts them as invalid.
+  if (fields != BinFields::xyzir) {
+    // Plain pointers, and a copy of the bytes to a local record: stores through the vectors'
+    // own pointers, which the file's bytes (char) may alias for the compiler, made it reload
+    // them for every value (this loop was ~5 % of a scan).
+    float* const x = cloud.x.data();
+    float* const y = cloud.y.data();
+    float* const z = cloud.z.data();
+    float* const g = cloud.intensity.data();
+    for (std::size_t i = 0; i < n; ++i) {
+      float v[4];
+      std::memcpy(v, data + i * record, sizeof v);
+      x[i] = v[0];
+      y[i] = v[1];
+      z[i] = v[2];
+      g[i] = v[3];
+    }
+    return {};
+  }
   for (std::size_t i = 0; i < n; ++i) {
     cloud.x[i] = value(i, 0);
     cloud.y[i] = value(i, 1);
