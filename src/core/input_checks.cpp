@@ -11,6 +11,7 @@
 #include "lidarq/input_checks.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <numbers>
 #include <optional>
@@ -86,10 +87,14 @@ void measure_offset(const Cloud& c, BeamStats& out) {
 
 std::string percent(double share) { return fmt::format("{:.1f} %", 100.0 * share); }
 
-// Values that no float32 frame holds: what the low words of float64 values look like.
-bool implausible(float v) {
-  const float a = std::abs(v);
-  return !std::isfinite(v) || a > 1e5f || (a != 0 && a < 1e-12f);
+// Values that no float32 frame holds: what the low words of float64 values look like. Not
+// finite, |v| beyond 1e5, or nonzero below 1e-12, decided on the bits (the magnitude's bits
+// order as it does, NaN and infinity above every finite value) without a branch: in branches
+// the mix of plausible and not in a float64 file was most of the checks' layout pass.
+inline unsigned implausible(float v) {
+  constexpr uint32_t kLarge = std::bit_cast<uint32_t>(1e5f), kSmall = std::bit_cast<uint32_t>(1e-12f);
+  const uint32_t a = std::bit_cast<uint32_t>(v) & 0x7fffffffu;
+  return static_cast<unsigned>(a > kLarge) | static_cast<unsigned>(a - 1u < kSmall - 1u);
 }
 
 // The layout tests are shares: about 20,000 points of a frame tell them as well as all.
@@ -123,7 +128,8 @@ bool looks_like_five_floats(const Cloud& c) {
 template <class Cloud>
 void check_layout(const Cloud& c, std::vector<FrameWarning>& out) {
   std::size_t bad = 0, seen = 0;
-  for (std::size_t i = 0; i < c.size(); i += sample_step(c.size()), ++seen)
+  const std::size_t step = sample_step(c.size());
+  for (std::size_t i = 0; i < c.size(); i += step, ++seen)
     bad += implausible(c.x[i]) + implausible(c.y[i]) + implausible(c.z[i]) +
            implausible(c.intensity[i]);
   const double share = seen ? static_cast<double>(bad) / (4.0 * static_cast<double>(seen)) : 0;
