@@ -375,5 +375,46 @@ TEST(TroubleMap, LowCellsAndBlockedSectorsAreLocated) {
   EXPECT_EQ(trouble_phrase(m), "no returns in sector 5 (blocked window?)");
 }
 
+// Cells taller than the horizon band (16 rows of an OS-1-128, ~5.7 degrees): no cell row's
+// mean lies within +-2 degrees, and the cell rows whose rows reach into it are the horizon.
+TEST(TroubleMap, CellsTallerThanTheHorizonBandStillGiveItARow) {
+  const FrameSetup os = setup_of({{"sensor", "os1-128"}});
+  const ImageGeometry& g = os.geometry;
+  RangeImage image = RangeImage::empty(g);
+  for (auto& r : image.range) r = 5;
+  const int cell_rows = 16, cell_cols = g.cols / 8;
+  FrameScore f;
+  f.grid = {g.rows / cell_rows, 8, cell_rows, cell_cols};
+  const std::size_t cells = static_cast<std::size_t>(f.grid.rows * f.grid.cols);
+  f.n.assign(cells, 100);
+  f.moran.assign(cells, 0.7);
+  f.multiplier.assign(cells, 1.0);
+  // The cell rows with a row within +-2 degrees, found independently of trouble_map: low.
+  int reaching = 0;
+  for (int cu = 0; cu < f.grid.rows; ++cu) {
+    bool in = false;
+    for (int r = 0; r < cell_rows; ++r) in |= std::abs(g.row_angle(cu * cell_rows + r)) <= 2.0;
+    if (!in) continue;
+    ++reaching;
+    for (int cv = 0; cv < 8; ++cv) f.moran[static_cast<std::size_t>(cu * 8 + cv)] = 0.05;
+  }
+  ASSERT_GE(reaching, 1);
+  const TroubleMap m = trouble_map(f, image, MetricConfig{});
+  EXPECT_EQ(m.low_by_band[static_cast<int>(Band::horizon)], 1.0);
+  EXPECT_EQ(m.low_by_band[static_cast<int>(Band::ground)], 0.0);
+  EXPECT_EQ(m.low_by_band[static_cast<int>(Band::sky)], 0.0);
+  // On the finer KITTI grid the centres decide as before: 4-row cells, some within +-2.
+  const FrameSetup hdl64 = setup_of({{"sensor", "hdl64"}});
+  FrameScore k;
+  k.grid = {16, 8, 4, hdl64.geometry.cols / 8};
+  k.n.assign(128, 100);
+  k.moran.assign(128, 0.7);
+  k.multiplier.assign(128, 1.0);
+  RangeImage kitti = RangeImage::empty(hdl64.geometry);
+  for (auto& r : kitti.range) r = 5;
+  const TroubleMap n = trouble_map(k, kitti, MetricConfig{});
+  EXPECT_EQ(n.low_by_band[static_cast<int>(Band::horizon)], 0.0);  // occupied, not NaN
+}
+
 }  // namespace
 }  // namespace lidarq

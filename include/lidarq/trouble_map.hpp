@@ -17,7 +17,8 @@ namespace lidarq {
 inline constexpr double kLowCellTerm = 0.2;
 inline constexpr int kSectors = 8;
 /// Elevation bands by a cell's centre elevation (degrees): ground below -2, horizon -2..+2,
-/// sky above +2.
+/// sky above +2. When cells are taller than the horizon band and no centre falls within it,
+/// the cell rows whose rows reach into -2..+2 are the horizon band.
 inline constexpr double kHorizonBelowDeg = -2.0;
 inline constexpr double kHorizonAboveDeg = 2.0;
 enum class Band { ground, horizon, sky };

@@ -97,10 +97,32 @@ TroubleMap trouble_map(const FrameScore& f, const ImageGeometry& g, const Metric
   const GridShape& grid = f.grid;
   std::array<int, kSectors> low_s{}, occ_s{};
   std::array<int, 3> low_b{}, occ_b{};
+  // Each cell row's band by its mean row elevation; when no mean falls within the horizon band
+  // (cells taller than it: 16 rows of an Ouster are ~5.7 degrees), the cell rows whose rows
+  // reach into it are the horizon, so that band is not empty by the grid alone.
+  thread_local std::vector<Band> band_of_row;
+  thread_local std::vector<char> reaches_horizon;
+  band_of_row.assign(static_cast<std::size_t>(std::max(grid.rows, 0)), Band::ground);
+  reaches_horizon.assign(band_of_row.size(), 0);
+  bool horizon = false;
   for (int cu = 0; cu < grid.rows; ++cu) {
-    double el = 0;
-    for (int r = 0; r < grid.cell_rows; ++r) el += g.row_angle(cu * grid.cell_rows + r);
-    const auto band = static_cast<std::size_t>(band_of(el / grid.cell_rows));
+    double el = 0, top = -INFINITY, bottom = INFINITY;
+    for (int r = 0; r < grid.cell_rows; ++r) {
+      const double a = g.row_angle(cu * grid.cell_rows + r);
+      el += a;
+      top = std::max(top, a);
+      bottom = std::min(bottom, a);
+    }
+    const auto k = static_cast<std::size_t>(cu);
+    band_of_row[k] = band_of(el / grid.cell_rows);
+    horizon |= band_of_row[k] == Band::horizon;
+    reaches_horizon[k] = top >= kHorizonBelowDeg && bottom <= kHorizonAboveDeg;
+  }
+  if (!horizon)
+    for (std::size_t k = 0; k < band_of_row.size(); ++k)
+      if (reaches_horizon[k]) band_of_row[k] = Band::horizon;
+  for (int cu = 0; cu < grid.rows; ++cu) {
+    const auto band = static_cast<std::size_t>(band_of_row[static_cast<std::size_t>(cu)]);
     for (int cv = 0; cv < grid.cols; ++cv) {
       const std::size_t c = static_cast<std::size_t>(cu) * grid.cols + cv;
       const double centre = g.az_max_deg - (cv + 0.5) * grid.cell_cols * g.delta_az();
