@@ -76,7 +76,8 @@ struct MonitorRun {
   int exit_code = -1;
 };
 
-MonitorRun run_live(const std::string& name, const std::string& replay_args) {
+MonitorRun run_live(const std::string& name, const std::string& replay_args,
+                    const std::vector<std::string>& monitor_args = {}) {
   MonitorRun run;
   const fs::path dir = fs::path(test::temp_dir()) / name;
   fs::create_directories(dir);
@@ -86,6 +87,7 @@ MonitorRun run_live(const std::string& name, const std::string& replay_args) {
   std::vector<std::string> args = {LIDARQ_CLI, "monitor", "--backend", "cpu", "--udp", endpoint,
                                    "--meta", test::data_path(kMeta), "--stale-after", "0.5",
                                    "--duration", "20", "--exit-when-stale"};
+  args.insert(args.end(), monitor_args.begin(), monitor_args.end());
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -169,6 +171,33 @@ TEST(LiveUdp, DroppedReorderedAndJunkPacketsAreMarkedAndTheMonitorGoesOn) {
   const auto states = of_type(live.lines, "state");
   ASSERT_FALSE(states.empty());
   EXPECT_EQ(states.back()["to"], "stale");
+}
+
+// With a threshold the live records carry the verdict as `lidarq score`'s do, and each state
+// line its DiagnosticStatus level and where the trouble is. The capture's frames score 0.5616,
+// 0.5668 and 0.5565: a threshold of 0.559 judges the third anomalous (level 2 ERROR), and as
+// the debounce's T_enter it needs three low frames, so the state stays nominal until stale.
+TEST(LiveUdp, AThresholdJudgesEachFrameAndStateLinesCarryTheirLevel) {
+  if (!fs::exists(test::data_path(kCapture))) GTEST_SKIP() << "no " << test::data_path(kCapture);
+  const MonitorRun live = run_live("verdicts", "", {"--threshold", "0.559"});
+  EXPECT_EQ(live.exit_code, 0) << live.err;
+  const auto frames = of_type(live.lines, "frame");
+  ASSERT_EQ(frames.size(), 3u) << live.err;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    EXPECT_EQ(frames[i]["threshold"], 0.559);
+    EXPECT_EQ(frames[i]["anomalous"], i == 2) << frames[i];
+    EXPECT_EQ(frames[i]["level"], i == 2 ? 2 : 0) << frames[i];
+  }
+  const auto states = of_type(live.lines, "state");
+  ASSERT_EQ(states.size(), 2u) << live.err;
+  EXPECT_EQ(states[0]["to"], "nominal");
+  EXPECT_EQ(states[0]["level"], 0);
+  EXPECT_EQ(states[0]["level_name"], "OK");
+  EXPECT_TRUE(states[0]["trouble"].is_string()) << states[0];
+  EXPECT_EQ(states[0]["frame_level"], 0);
+  EXPECT_EQ(states[1]["to"], "stale");
+  EXPECT_EQ(states[1]["level"], 3);
+  EXPECT_EQ(states[1]["level_name"], "STALE");
 }
 
 }  // namespace

@@ -2,11 +2,13 @@
 // Monitor, one JSON line per scored frame and one per state change. Silence for longer than
 // --stale-after is a state of its own, "stale".
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <iostream>
 #include <map>
 #include <memory>
+#include <optional>
 
 #include <fmt/format.h>
 
@@ -16,6 +18,8 @@
 #include "lidarq/packet_stream.hpp"
 #include "source_frames.hpp"
 #include "udp_socket.hpp"
+#include "verdict_record.hpp"
+#include "warning_log.hpp"
 
 namespace lidarq::cli {
 
@@ -33,15 +37,23 @@ struct MonitorCliOptions {
   double stale_after = 1.0;
   double duration = 0;
   bool exit_when_stale = false;
+  std::optional<double> threshold;  // --threshold: the verdicts' ERROR threshold
 };
 
 constexpr const char* kFooter = R"(Listens to a sensor's UDP stream (Velodyne autodetected; Ouster with --meta), assembles
 frames and scores each with the health monitor. stdout, one JSON object per line:
   {"type": "frame", "source", "frame_index", "timestamp", "status", "score", "state",
-   "sensor", "completeness", "warnings"} per scored frame (as `lidarq score` of a capture);
-  {"type": "state", "from", "to", "frame_index", "timestamp"} per state change, "stale" when
+   "sensor", "completeness", "warnings"} per scored frame (as `lidarq score` of a capture),
+   with --threshold or a calibration in --config also its verdict (as `lidarq score`:
+   "threshold", "warn_threshold", "anomalous", "percentile", "z_score", "level");
+  {"type": "state", "from", "to", "frame_index", "timestamp", "level", "level_name",
+   "trouble"} per state change: "level" the new state's ROS DiagnosticStatus level (nominal
+   0 OK, degraded and fault 2 ERROR, no_returns and stale 3 STALE), "trouble" where it is
+   ("rain-like scatter in sectors 2-4, ground band", "" when nothing stands out), and with a
+   verdict the frame's "frame_level", "threshold", "anomalous", "percentile"; "stale" when
    the sensor has been silent for --stale-after seconds (the frame in progress is scored
-   first), and back when packets come again.
+   first), and back when packets come again. A calibration's ERROR and WARN thresholds are
+   the debounce's T_enter and T_exit. Each warning kind is also printed once on stderr.
 Runs until SIGINT/SIGTERM, --duration, or with --exit-when-stale the first stale.)";
 
 // What a submitted frame's line says besides the monitor's report.
@@ -80,20 +92,39 @@ class LiveMonitor {
     line["status"] = r.status ? to_string(*r.status) : "error";
     line["score"] = r.score ? number_or_null(*r.score) : Json(nullptr);
     line["state"] = to_string(r.state);
-    add_fields_and_warnings(line, p.record_fields, p.warnings);
+    // The monitor's input checks, then the source's (completeness), each finding once.
+    std::vector<FrameWarning> warnings = r.warnings;
+    for (auto& w : p.warnings)
+      if (std::none_of(warnings.begin(), warnings.end(), [&](const FrameWarning& x) {
+            return x.kind == w.kind && x.message == w.message;
+          }))
+        warnings.push_back(std::move(w));
+    add_fields_and_warnings(line, p.record_fields, warnings);
+    log_.note(source_, warnings);
+    if (r.verdict) add_verdict(line, *r.verdict);
     if (r.error) line["error"] = r.error->message;
     std::cout << line.dump(-1, ' ', false, Json::error_handler_t::replace) << '\n';
-    if (r.state_changed) state_line(to_string(r.previous), to_string(r.state), p.frame_index, r.timestamp);
+    if (r.state_changed) {
+      Json change = state_json(to_string(r.previous), to_string(r.state), diagnostic_level(r.state),
+                               p.frame_index, r.timestamp);
+      change["trouble"] = r.trouble;
+      if (r.verdict) {
+        Json v;
+        add_verdict(v, *r.verdict);
+        for (auto& [k, value] : v.items()) change[k == "level" ? "frame_level" : k] = value;
+      }
+      std::cout << change.dump(-1, ' ', false, Json::error_handler_t::replace) << '\n';
+    }
     state_ = to_string(r.state);
+    level_of_state_ = diagnostic_level(r.state);
     last_time_ = r.timestamp;
     std::cout.flush();
   }
 
+  // A state line of the stale state machine (going stale, or back to `to`'s state).
   void state_line(const std::string& from, const std::string& to, int64_t index, double t) {
-    std::cout << Json{{"type", "state"}, {"from", from}, {"to", to}, {"frame_index", index},
-                      {"timestamp", t}}
-                     .dump()
-              << '\n';
+    const DiagnosticLevel level = to == "stale" ? DiagnosticLevel::stale : level_of_state_;
+    std::cout << state_json(from, to, level, index, t).dump() << '\n';
     std::cout.flush();
   }
 
@@ -112,11 +143,20 @@ class LiveMonitor {
   double last_time() const { return last_time_; }
 
  private:
+  static Json state_json(const std::string& from, const std::string& to, DiagnosticLevel level,
+                         int64_t index, double t) {
+    return Json{{"type", "state"}, {"from", from},      {"to", to},
+                {"frame_index", index}, {"timestamp", t}, {"level", static_cast<int>(level)},
+                {"level_name", to_string(level)}};
+  }
+
   Monitor& mon_;
   std::string source_;
   uint64_t submitted_ = 0;
   std::map<uint64_t, Pending> pending_;  // bounded by the monitor's own queue
   std::string state_ = "unknown";
+  DiagnosticLevel level_of_state_ = diagnostic_level(HealthState::unknown);
+  WarningLog log_;  // one stderr line per warning kind per run
   int64_t last_index_ = -1;
   double last_time_ = 0;
 };
@@ -135,11 +175,16 @@ int run_monitor(MonitorCliOptions& o) {
   if (!(o.stale_after > 0)) return usage_error("--stale-after must be > 0");
   auto stream = PacketStream::open(sources->capture, *setup);
   if (!stream) return usage_error(stream.error().message);
+  auto verdicts = resolve_verdict_rule(o.scoring, o.threshold, *setup);
+  if (!verdicts) return usage_error(verdicts.error().message);
   auto socket = UdpSocket::bind(*at);
   if (!socket) return failed(socket.error().message);
 
   MonitorOptions mo;
   mo.setup = *setup;
+  mo.verdicts = std::move(verdicts).value();
+  // A calibration (or --threshold) sets the debounce thresholds, as in the replay.
+  if (mo.verdicts) mo.thresholds = thresholds_of(*mo.verdicts, mo.thresholds);
   mo.backend = o.scoring.backend.backend;
   mo.fallback_backend = o.scoring.backend.fallback;
   mo.scorer = scorer_options(o.scoring.backend);
@@ -220,6 +265,10 @@ Command add_monitor_command(CLI::App& parent) {
       ->group("Live");
   app->add_flag("--exit-when-stale", o->exit_when_stale,
                 "Stop at the first stale state (a replay or a scripted check)")
+      ->group("Live");
+  app->add_option("--threshold", o->threshold,
+                  "Judge each frame: anomalous below T, level 2 (ERROR), and T the debounce's "
+                  "T_enter and T_exit; overrides the calibration of --config")
       ->group("Live");
   return {app, [o] { return run_monitor(*o); }};
 }
