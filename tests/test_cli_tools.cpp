@@ -48,6 +48,8 @@ TEST(Render, SnowFrameOutlinesExactlyTheLowMoranCellsAndTheyAreSnowy) {
   auto r = run_cli("render " + q(data_path(kSnow)) + " --sensor wads --out " + q(png) +
                    " --scale " + std::to_string(scale) + " --threshold " + std::to_string(kThreshold));
   ASSERT_EQ(r.exit_code, 0) << r.err;
+  // The outlines judge the term the score averages (I, K-weighted with --gamma-ref), not I.
+  EXPECT_NE(r.out.find("occupied cells with term < "), std::string::npos) << r.out;
   auto cells = run_cli("score --cells --sensor wads " + q(data_path(kSnow)));
   ASSERT_EQ(cells.exit_code, 0) << cells.err;
   const json rec = json::parse(cells.out);

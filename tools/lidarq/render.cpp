@@ -179,7 +179,8 @@ int run_render(RenderOptions& o) {
     draw_ticks(pic, im.geometry, s);
     const int bar_y = image_bottom + 26;
     if (o.color == "term")
-      draw_colour_bar(pic, map, bar_y, "cell term (I, K-weighted)", "-1", "1");
+      draw_colour_bar(pic, map, bar_y, config.gamma_ref ? "cell term (I, K-weighted)" : "cell term (I)",
+                      "-1", "1");
     else
       draw_colour_bar(pic, map, bar_y, o.color == "range" ? "range, m (log)" : "intensity",
                       fmt::format("{:.3g}", shade.value_at(0)), fmt::format("{:.3g}", shade.value_at(1)));
@@ -195,7 +196,7 @@ int run_render(RenderOptions& o) {
                                 g.cell_rows, g.cell_cols),
                     kHeaderText, kTextScale);
     if (auto ok = plot::write_png(o.out, pic); !ok) return failed(ok.error().message);
-    fmt::print("wrote {} ({}x{}): score {}, {} of {} occupied cells with I < {:g} outlined\n", o.out,
+    fmt::print("wrote {} ({}x{}): score {}, {} of {} occupied cells with term < {:g} outlined\n", o.out,
                pic.width, pic.height, score, outlined, scored->cells_occupied, o.threshold);
     return static_cast<int>(kExitOk);
   });
