@@ -76,7 +76,24 @@ TEST(InputChecks, WrongPresetAndTooFineGridWarn) {
   // 4096 columns on a sensor with about 2000 firings a turn.
   EXPECT_EQ(kinds_of(kitti, setup_of({{"cols", "4096"}, {"sensor", "hdl64"}})),
             std::vector<std::string>{"grid_finer_than_sensor"});
+  // 4096 x 4096 (the case): rows and columns both finer than the sensor, one finding
+  // naming both; not "several beams share each row", which is the opposite mistake.
+  FrameSetup fine = setup_of({{"rows", "4096"}, {"cols", "4096"}});
+  EXPECT_EQ(kinds_of(kitti, fine), std::vector<std::string>{"grid_finer_than_sensor"});
+  auto f = load_frame(kitti, fine);
+  ASSERT_TRUE(f);
+  ASSERT_EQ(f->warnings.size(), 1u);
+  EXPECT_NE(f->warnings[0].message.find("4096 image rows"), std::string::npos) << f->warnings[0].message;
+  EXPECT_NE(f->warnings[0].message.find("4096 image columns"), std::string::npos) << f->warnings[0].message;
+  // 128 rows for RADIATE's 32 beams: most rows between the lowest and highest beam are empty.
+  const std::string fog = data_path("radiate_fog_hdl32/velo_lidar/000018.csv");
+  const FrameSetup hdl32_128 = setup_of({{"sensor", "hdl32"}, {"rows", "128"}});
+  EXPECT_EQ(kinds_of(fog, hdl32_128), std::vector<std::string>{"grid_finer_than_sensor"});
+  const BeamStats rows128 = measure_beams(cloud_of(fog), hdl32_128.geometry);
+  EXPECT_LT(rows128.rows_with_points, rows128.rows_spanned / 2);
   const BeamStats b = measure_beams(cloud_of(kitti), default_frame_setup().geometry);
+  EXPECT_EQ(b.rows_with_points, 64);
+  EXPECT_EQ(b.rows_spanned, 64);
   EXPECT_NEAR(b.returns_per_beam, 2022, 40);
   EXPECT_LT(b.row_elevation_step, 0.05);
 }

@@ -8,7 +8,8 @@
 //   no_intensity           the file has no intensity field (read as 0)
 //   constant_intensity     every point has the same intensity (all zero included)
 //   out_of_fov             more than 10 % of the points lie outside the field of view
-//   grid_finer_than_sensor more image columns than the sensor has returns per beam
+//   grid_finer_than_sensor more image columns than the sensor has returns per beam, or more
+//                          rows than beams (most rows between the lowest and highest beam empty)
 //   ring_elevation_spread  a row's (or ring's) elevations spread far more than one beam: several
 //                          beams share a row (wrong --sensor), or points not in the sensor frame
 //   bin_layout             values that look like float64 read as float32, or 5 floats a point
@@ -36,6 +37,10 @@ struct BeamStats {
   /// how each ring's elevation changes with range (median over rings); 0 in the sensor frame.
   double origin_offset_m = 0;
   int rows_measured = 0;   // rows with enough points for the two row statistics
+  /// Rows from the lowest to the highest one with enough points, and how many of them have
+  /// enough: a grid with more rows than the sensor has beams leaves most of the span empty.
+  int rows_spanned = 0;
+  int rows_with_points = 0;
   int rings_measured = 0;  // rings with enough points for the offset
 };
 /// Measures a cloud's beam structure under a geometry (rows by nearest beam elevation).

@@ -28,6 +28,7 @@ namespace {
 constexpr double kOutOfFovShare = 0.10;
 constexpr double kRowStepLimit = 0.1;     // beam spacings
 constexpr double kFinerGridRatio = 1.25;  // columns / returns per beam
+constexpr double kEmptyRowShare = 0.5;    // of the rows between the lowest and highest beam
 constexpr double kOffsetLimitM = 0.1;
 constexpr std::size_t kMinPointsPerRow = 50;
 constexpr std::size_t kMaxRows = 16;  // rows measured for the row statistics
@@ -233,6 +234,8 @@ BeamStats measure_beams_of(const Cloud& c, const ImageGeometry& g) {
   full.clear();
   for (int u = 0; u < g.rows; ++u)
     if (count[static_cast<std::size_t>(u)] >= kMinPointsPerRow) full.push_back(u);
+  out.rows_with_points = static_cast<int>(full.size());
+  out.rows_spanned = full.empty() ? 0 : full.back() - full.front() + 1;
   slot.assign(static_cast<std::size_t>(g.rows), -1);  // row -> measured row
   const std::size_t measured = std::min(full.size(), kMaxRows);
   start.assign(measured + 1, 0);
@@ -309,13 +312,25 @@ std::vector<FrameWarning> check_cloud_of(const Cloud& c, const FrameSetup& setup
                                  g.az_max_deg)});
   }
   const BeamStats b = measure_beams_of(c, g);
+  // Most rows between the lowest and the highest beam empty: more rows than beams. Then a row
+  // holds part of one beam, and the spread of its elevations says nothing of several beams.
+  // Rows and columns finer than the sensor are one finding, one message.
+  const bool rows_finer = b.rows_with_points >= kMinRows &&
+                          b.rows_with_points < (1.0 - kEmptyRowShare) * b.rows_spanned;
+  std::string finer;
+  if (rows_finer)
+    finer = fmt::format("{} image rows, but only {} of the {} rows between the lowest and the "
+                        "highest beam hold points: rows between beams stay empty; use no more "
+                        "--rows than the sensor has beams, or its --sensor preset",
+                        g.rows, b.rows_with_points, b.rows_spanned);
+  if (b.rows_measured >= kMinRows && b.returns_per_beam > 0 &&
+      g.cols > kFinerGridRatio * b.returns_per_beam)
+    finer += fmt::format("{}{} image columns but about {:.0f} returns per beam: pixels between "
+                         "returns stay empty; use --cols {:.0f} or fewer",
+                         finer.empty() ? "" : "; ", g.cols, b.returns_per_beam, b.returns_per_beam);
+  if (!finer.empty()) out.push_back({"grid_finer_than_sensor", std::move(finer)});
   if (b.rows_measured >= kMinRows) {
-    if (b.returns_per_beam > 0 && g.cols > kFinerGridRatio * b.returns_per_beam)
-      out.push_back({"grid_finer_than_sensor",
-                     fmt::format("{} image columns but about {:.0f} returns per beam: pixels "
-                                 "between returns stay empty; use --cols {:.0f} or fewer",
-                                 g.cols, b.returns_per_beam, b.returns_per_beam)});
-    if (b.row_elevation_step > kRowStepLimit)
+    if (!rows_finer && b.row_elevation_step > kRowStepLimit)
       out.push_back({"ring_elevation_spread",
                      fmt::format("neighbouring points of a row differ in elevation by {:.2f} of "
                                  "its beam spacing: several beams share each row (a sensor with "
