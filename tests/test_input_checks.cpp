@@ -195,6 +195,12 @@ TEST(IntensityField, CommonNamesAreReadAndNamedOnesChosen) {
   ASSERT_FALSE(missing);
   EXPECT_NE(missing.error().message.find("no field 'signal' (--intensity-field)"), std::string::npos)
       << missing.error().message;
+  // A coordinate named as the intensity: the error says what the field is, not that it is
+  // missing from a list that holds it.
+  auto coordinate = read_pcd(ouster, "z");
+  ASSERT_FALSE(coordinate);
+  EXPECT_NE(coordinate.error().message.find("field 'z' is read as z"), std::string::npos)
+      << coordinate.error().message;
   auto none = read_pcd(pcd_with("normal_x", "xyz.pcd"));
   ASSERT_TRUE(none);
   EXPECT_FALSE(none->has_intensity_field);

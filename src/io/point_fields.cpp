@@ -70,6 +70,15 @@ Status pick_intensity(std::vector<Channel>& channels, const std::vector<std::str
     return {};
   }
   if (wanted.empty()) return {};
+  // A field the reader takes as a coordinate or the ring cannot be the intensity as well.
+  for (std::size_t k = 0; k < names.size(); ++k)
+    if (names[k] == wanted && channels[k] != Channel::none)
+      return fail(Errc::parse,
+                  fmt::format("field '{}' is read as {}, so it cannot be the intensity "
+                              "(--intensity-field); the fields are {}",
+                              quote_bytes(wanted, kQuotedBytes),
+                              kChannelNames[static_cast<std::size_t>(channels[k])],
+                              quote_bytes(fmt::format("{}", fmt::join(names, ", ")), kQuotedBytes)));
   return fail(Errc::parse, fmt::format("no field '{}' (--intensity-field); the fields are {}",
                                        quote_bytes(wanted, kQuotedBytes),
                                        quote_bytes(fmt::format("{}", fmt::join(names, ", ")),
