@@ -183,5 +183,26 @@ TEST(CliVerdicts, CalibrateOnACaptureWritesTheUnitsModelAndSerial) {
   EXPECT_EQ(scored.exit_code, 0) << scored.err;
 }
 
+// Frames of two units in one calibration (two Ouster captures, two serials) would give
+// thresholds that fit neither (docs/EVALUATION.md section 8): an error naming both, no file.
+TEST(CliVerdicts, CalibrateRefusesFramesOfSeveralUnits) {
+  LIDARQ_REQUIRE_DATA();
+  const std::string a = test::data_path("ouster_pcaps/OS-1-128_v2.3.0_1024x10_lb_n3.pcap");
+  const std::string b = test::data_path("ouster_pcaps/OS-0-128-U1_v2.3.0_1024x10.pcap");
+  const std::string config = scratch("two_units.toml");
+  std::filesystem::remove(config);
+  auto r = test::run_cli("calibrate --sensor os1-128 --fpr none --out " + q(config) + " " + q(a) +
+                         " " + q(b));
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("2 units (OS-1-128 (serial 122201000998), OS-0-128 (serial 122150000150))"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(std::filesystem::exists(config));
+  // One unit's frames, from one capture, are fine.
+  EXPECT_EQ(test::run_cli("calibrate --sensor os1-128 --fpr none --out " + q(config) + " " + q(a))
+                .exit_code,
+            0);
+}
+
 }  // namespace
 }  // namespace lidarq

@@ -5,6 +5,7 @@
 // with --config.
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -13,6 +14,8 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "commands.hpp"
 #include "lidarq/calibration.hpp"
@@ -116,7 +119,8 @@ std::string calibration_text(const Calibration& c) {
 // The sensor the calibration is for: the model and serial a capture's frames name ("sensor" in
 // their record_fields), else the setup's preset.
 struct SeenSensor {
-  std::string model, serial;
+  std::string model, serial;       // the first unit's
+  std::vector<std::string> units;  // every distinct unit, "MODEL (serial S)"
 };
 void set_identity(Calibration& c, const FrameSetup& setup, const SeenSensor& seen) {
   c.model = seen.model.empty() ? setup.sensor : seen.model;
@@ -128,6 +132,12 @@ void note_sensor(const std::string& record_fields, SeenSensor& seen) {
   const Json& s = fields["sensor"];
   if (seen.model.empty() && s.value("model", Json()).is_string()) seen.model = s["model"];
   if (seen.serial.empty() && s.value("serial", Json()).is_string()) seen.serial = s["serial"];
+  const std::string model = s.value("model", Json()).is_string() ? s["model"].get<std::string>() : "";
+  const std::string serial = s.value("serial", Json()).is_string() ? s["serial"].get<std::string>() : "";
+  if (model.empty() && serial.empty()) return;
+  const std::string unit = serial.empty() ? model : fmt::format("{} (serial {})", model, serial);
+  if (std::find(seen.units.begin(), seen.units.end(), unit) == seen.units.end())
+    seen.units.push_back(unit);
 }
 
 bool is_number(const std::string& s) {
@@ -299,6 +309,13 @@ int run_calibrate(CalibrateOptions& o) {
                summary_text(fs), summary_text(cs), gamma_ref);
     if (calibration) std::cout << calibration_text(*calibration);
   }
+  // Frames of several units: what is normal differs by unit (docs/EVALUATION.md section 8), so
+  // one calibration of them all would fit none; the statistics are shown, nothing is written.
+  if (seen.units.size() > 1)
+    return failed(fmt::format("calibrate: the frames come from {} units ({}); a calibration is "
+                              "for one unit, whose nominal scores differ from another's: "
+                              "calibrate each unit on its own frames",
+                              seen.units.size(), fmt::join(seen.units, ", ")));
   // Too few frames for a rate: the statistics above are still shown, but no config is written,
   // since its thresholds would claim a false-alarm rate the frames cannot support.
   if (!calibration)
@@ -348,11 +365,13 @@ Command add_calibrate_command(CLI::App& parent) {
               "median, MAD and percentiles, and per --fpr rate the threshold that many "
               "nominal frames score below (with n frames and k = floor(rate*n), midway "
               "between the k-th and the k+1-th lowest score). The config (--out) holds the setup, gamma-ref and these (calibration-* "
-              "keys: model, frames, median, mad, quantiles p0..p100, fpr, thresholds); score, "
+              "keys: model, serial where the data names one, frames, median, mad, quantiles "
+              "p0..p100, fpr, thresholds); score, "
               "scan and lidarq-monitor-replay --config then judge each frame: level 2 ERROR "
               "below the smallest rate's threshold, 1 WARN below the largest's. Exit status: "
-              "0 ok, 1 a file failed (the others are still used) or too few frames for a "
-              "rate (nothing written), 2 bad options.");
+              "0 ok, 1 a file failed (the others are still used), too few frames for a "
+              "rate, or frames of several units (captures naming different models or serials; "
+              "nothing written), 2 bad options.");
   return {app, [o] { return run_calibrate(*o); }};
 }
 
