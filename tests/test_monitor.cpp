@@ -1028,5 +1028,54 @@ TEST(Monitor, ReportsSayWhereTheTroubleIsAndWhatIsWrongWithTheInput) {
   EXPECT_NE(std::find(k2.begin(), k2.end(), "constant_intensity"), k2.end());
 }
 
+// MonitorOptions::verdicts judges every report by its rule, as score's records are judged:
+// a frame's verdict follows its own score against the rule's thresholds, a frame without
+// returns is STALE, and a monitor without a rule gives no verdicts.
+TEST(Monitor, VerdictsJudgeEachReportByTheRule) {
+  LIDARQ_REQUIRE_DATA();
+  auto frame = read_frame(test::data_path("kitti_hdl64/000000.bin"));
+  ASSERT_TRUE(frame.ok()) << frame.error().message;
+  const PointCloud clean = std::get<PointCloud>(*frame);
+  const PointCloud nothing;  // no returns at all
+  auto run = [&](std::optional<VerdictRule> rule) {
+    MonitorOptions o;
+    o.backend = Backend::cpu;
+    o.backpressure = Backpressure::block;
+    o.verdicts = std::move(rule);
+    auto mon = Monitor::create(std::move(o));
+    EXPECT_TRUE(mon.ok()) << mon.error().message;
+    std::vector<MonitorReport> reports;
+    if (!mon.ok()) return reports;
+    EXPECT_TRUE((*mon)->submit(clean, 0.0).ok());
+    EXPECT_TRUE((*mon)->submit(nothing, 0.1).ok());
+    (*mon)->close();
+    while (auto r = (*mon)->poll()) reports.push_back(std::move(*r));
+    return reports;
+  };
+  const auto plain = run(std::nullopt);
+  ASSERT_EQ(plain.size(), 2u);
+  ASSERT_TRUE(plain[0].score);
+  EXPECT_FALSE(plain[0].verdict);
+  const double s = *plain[0].score;
+  // ERROR below s - 0.1, WARN below s + 0.01: the clean frame is WARN, not anomalous.
+  const auto warned = run(VerdictRule{s - 0.1, s + 0.01, std::nullopt});
+  ASSERT_EQ(warned.size(), 2u);
+  ASSERT_TRUE(warned[0].verdict);
+  EXPECT_EQ(warned[0].verdict->level, DiagnosticLevel::warn);
+  EXPECT_EQ(warned[0].verdict->anomalous, false);
+  EXPECT_EQ(warned[0].verdict->threshold, s - 0.1);
+  ASSERT_TRUE(warned[1].verdict);
+  EXPECT_EQ(warned[1].verdict->level, DiagnosticLevel::stale);
+  EXPECT_FALSE(warned[1].verdict->anomalous);
+  // ERROR below s + 0.01: the same frame is anomalous; below s - 0.1 alone it is OK.
+  const auto failed = run(VerdictRule{s + 0.01, std::nullopt, std::nullopt});
+  ASSERT_TRUE(failed[0].verdict);
+  EXPECT_EQ(failed[0].verdict->level, DiagnosticLevel::error);
+  EXPECT_EQ(failed[0].verdict->anomalous, true);
+  const auto fine = run(VerdictRule{s - 0.1, std::nullopt, std::nullopt});
+  ASSERT_TRUE(fine[0].verdict);
+  EXPECT_EQ(fine[0].verdict->level, DiagnosticLevel::ok);
+}
+
 }  // namespace
 }  // namespace lidarq
