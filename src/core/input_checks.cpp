@@ -250,6 +250,7 @@ BeamStats measure_beams_of(const Cloud& c, const ImageGeometry& g, const PointLa
   // Float math and a subset of rows keep this a few milliseconds a frame.
   // Scratch kept per thread, so a steady stream of frames allocates nothing here.
   thread_local std::vector<int> row, full, slot, measured_row;
+  thread_local std::vector<uint32_t> picked;
   thread_local std::vector<float> azimuth, elevation;
   thread_local std::vector<std::size_t> count, start, next;
   thread_local std::vector<std::pair<float, float>> sorted, sort_scratch;
@@ -301,18 +302,37 @@ BeamStats measure_beams_of(const Cloud& c, const ImageGeometry& g, const PointLa
   next.assign(start.begin(), start.end() - 1);
   {
     const int* const slots = slot.data();
+    // First the points of the measured rows, in order: one counter in a register (counters
+    // in memory, one a row, made each point wait on the last one's store).
+    picked.resize(n);
+    uint32_t* const pick = picked.data();
+    std::size_t m = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      pick[m] = static_cast<uint32_t>(i);
+      m += slots[rows[i] + 1] != trash;
+    }
+    // Then each into its row. Neighbouring points mostly share a row, so the row's next place
+    // is kept at hand while they do.
     std::size_t* const at = next.data();
     std::pair<float, float>* const out = sorted.data();
-    for (std::size_t i = 0; i < n; ++i) {
+    int current = trash;
+    std::size_t place = at[trash];
+    for (std::size_t j = 0; j < m; ++j) {
+      const std::size_t i = pick[j];
       const int k = slots[rows[i] + 1];
+      if (k != current) {
+        at[current] = place;
+        current = k;
+        place = at[k];
+      }
       const float a = az[i] * to_deg, e = els[i] * to_deg;
       // A landed point on the z axis has a pixel (the definition's azimuth 0) but no fast
       // azimuth; angles_and_rows never gives those a row. Such a point is written where the
       // row's next point goes (there is room: it was counted) and not kept.
-      const bool keep = k != trash && (!landed || (std::isfinite(a) && std::isfinite(e)));
-      out[at[k]] = {a, e};
-      at[k] += keep;
+      out[place] = {a, e};
+      place += !landed || (std::isfinite(a) && std::isfinite(e));
     }
+    at[current] = place;
   }
 
   steps.clear();
