@@ -83,35 +83,36 @@ float median_of_nonnegative(std::vector<float>& v) {
   if (v.empty()) return 0;
   thread_local std::vector<uint32_t> key_store;
   thread_local std::vector<uint32_t> count_store;
-  constexpr uint32_t kBuckets = 1u << 11;
   key_store.resize(v.size());
-  count_store.resize(4 * kBuckets);
+  count_store.resize(1u << 12);
   uint32_t* const keys = key_store.data();  // plain pointers: no TLS lookup in the loops
   uint32_t* const count = count_store.data();
   std::memcpy(keys, v.data(), v.size() * sizeof(float));
   std::size_t rank = v.size() / 2;
   std::size_t n = v.size();
-  // Bits 31..21, 20..10, 9..0: the bucket of the wanted rank at each level, then only its keys.
-  // Four histograms, key i in the (i % 4)th: a row's steps share their top bits, and one
-  // counter incremented key after key would wait on its own last store each time. The keys
-  // are kept without a branch, which a mix of kept and not would mispredict.
+  // Bits 30..21 (bit 31, the sign, is 0), 20..10, 9..0: the bucket of the wanted rank at each
+  // level, then only its keys. The first level counts into four histograms, key i in the
+  // (i % 4)th: a row's steps share their top bits, and one counter incremented key after key
+  // would wait on its own last store each time; below it the keys are spread. Keys are kept
+  // without a branch, which a mix of kept and not would mispredict.
   for (const int shift : {21, 10, 0}) {
-    const uint32_t buckets = shift == 0 ? 1u << 10 : kBuckets;
+    const uint32_t buckets = shift == 10 ? 1u << 11 : 1u << 10;
     const uint32_t mask = buckets - 1;
-    std::fill(count, count + 4 * kBuckets, 0u);
+    const uint32_t copies = shift == 21 ? 4 : 1;
+    std::fill(count, count + copies * buckets, 0u);
     std::size_t i = 0;
-    for (; i + 4 <= n; i += 4) {
-      ++count[(keys[i] >> shift) & mask];
-      ++count[kBuckets + ((keys[i + 1] >> shift) & mask)];
-      ++count[2 * kBuckets + ((keys[i + 2] >> shift) & mask)];
-      ++count[3 * kBuckets + ((keys[i + 3] >> shift) & mask)];
-    }
+    if (copies == 4)
+      for (; i + 4 <= n; i += 4) {
+        ++count[(keys[i] >> shift) & mask];
+        ++count[buckets + ((keys[i + 1] >> shift) & mask)];
+        ++count[2 * buckets + ((keys[i + 2] >> shift) & mask)];
+        ++count[3 * buckets + ((keys[i + 3] >> shift) & mask)];
+      }
     for (; i < n; ++i) ++count[(keys[i] >> shift) & mask];
+    for (uint32_t c = 1; c < copies; ++c)
+      for (uint32_t k = 0; k < buckets; ++k) count[k] += count[c * buckets + k];
     uint32_t b = 0;
-    auto in = [&](uint32_t k) {
-      return count[k] + count[kBuckets + k] + count[2 * kBuckets + k] + count[3 * kBuckets + k];
-    };
-    for (uint32_t c = in(0); rank >= c; c = in(++b)) rank -= c;
+    while (rank >= count[b]) rank -= count[b++];
     std::size_t kept = 0;
     for (i = 0; i < n; ++i) {
       const uint32_t k = keys[i];
