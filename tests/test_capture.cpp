@@ -197,6 +197,48 @@ TEST(OusterCapture, MetadataOfAnotherSensorIsAnErrorNamingBoth) {
   EXPECT_NE(r.error->message.find("does not match"), std::string::npos) << r.error->message;
 }
 
+// The capture's own metadata with its lidar_mode and column count changed: metadata of the same
+// profile and beams, paired with a capture of another mode. Without the check it read as frames
+// missing half their columns (2048) or as whole frames of the first half (512, the rest dropped
+// as stragglers).
+TEST(OusterCapture, MetadataOfAnotherModeIsAnErrorNamingBoth) {
+  const std::string pcap = ouster_dir() + "/OS-1-32-G_v2.1.1_1024x10.pcap";  // 1024 x 10 Hz
+  if (!fs::exists(pcap)) GTEST_SKIP() << "no " << pcap;
+  std::ifstream in(ouster_dir() + "/OS-1-32-G_v2.1.1_1024x10.json");
+  const Json own = Json::parse(in);
+  struct Case {
+    std::string mode;
+    int cols;
+    std::string says;
+  };
+  for (const Case& k : {Case{"2048x10", 2048, "2048 columns at 10 Hz"},
+                        Case{"512x10", 512, "512 columns at 10 Hz"},
+                        Case{"1024x20", 1024, "1024 columns at 20 Hz"},
+                        // The same column period as the capture's: its column numbers tell.
+                        Case{"512x20", 512, "512 columns per frame, a packet carries column 512"}}) {
+    Json meta = own;
+    meta["lidar_mode"] = k.mode;
+    meta["data_format"]["columns_per_frame"] = k.cols;
+    meta["data_format"]["column_window"] = {0, k.cols - 1};
+    const fs::path path = scratch("meta_" + k.mode + ".json");
+    std::ofstream(path) << meta.dump();
+    SourceOptions options;
+    options.capture.meta = path.string();
+    const Read r = read_all(pcap, options);
+    ASSERT_TRUE(r.error) << k.mode << ": " << r.frames.size() << " frames";
+    EXPECT_NE(r.error->message.find("OS-1-32-G_v2.1.1_1024x10.pcap"), std::string::npos);
+    EXPECT_NE(r.error->message.find("meta_" + k.mode + ".json does not match"), std::string::npos)
+        << r.error->message;
+    EXPECT_NE(r.error->message.find(k.says), std::string::npos) << r.error->message;
+  }
+  // Another unit's metadata of the same shape but 20 Hz.
+  SourceOptions options;
+  options.capture.meta = ouster_dir() + "/OS-2-32-U0_v2.0.0_1024x10.json";
+  const Read r = read_all(pcap, options);
+  ASSERT_TRUE(r.error);
+  EXPECT_NE(r.error->message.find("97.6 us apart"), std::string::npos) << r.error->message;
+}
+
 TEST(OusterCapture, TruncatedCaptureMarksItsLastFrame) {
   const std::string pcap = ouster_dir() + "/OS-1-128_v2.3.0_1024x10_lb_n3.pcap";
   if (!fs::exists(pcap)) GTEST_SKIP() << "no " << pcap;

@@ -57,6 +57,10 @@ int Meta::window_columns() const {
                                     : cols - window_start + window_end + 1;
 }
 
+double Meta::column_period_ns() const {
+  return frame_rate_hz > 0 && cols > 0 ? 1e9 / (static_cast<double>(cols) * frame_rate_hz) : 0.0;
+}
+
 Result<Meta> parse_meta(const std::string& text) {
   Json j = Json::parse(text, nullptr, false);
   if (j.is_discarded() || !j.is_object())
@@ -82,6 +86,10 @@ Result<Meta> parse_meta(const std::string& text) {
     std::string mode = "1024x10";
     if (const Json* v = find(top, "lidar_mode")) mode = v->get<std::string>();
     m.cols = std::atoi(mode.c_str());
+    if (const auto x = mode.find('x'); x != std::string::npos) {
+      const int rate = std::atoi(mode.c_str() + x + 1);
+      if (rate > 0 && rate <= 100) m.frame_rate_hz = rate;
+    }
     if (format) {
       if (const Json* v = member(*format, "pixels_per_column")) m.beams = v->get<int>();
       if (const Json* v = member(*format, "columns_per_frame")) m.cols = v->get<int>();

@@ -21,6 +21,7 @@ struct Meta {
   Profile profile = Profile::legacy;
   int beams = 0;          // pixels_per_column
   int cols = 0;           // columns_per_frame
+  int frame_rate_hz = 0;  // the lidar_mode's rotations per second ("1024x10": 10; 0: not given)
   int cols_per_packet = 16;
   int window_start = 0;   // column_window
   int window_end = 0;
@@ -33,6 +34,8 @@ struct Meta {
   std::size_t column_bytes() const;
   /// The columns a full frame has (the column window).
   int window_columns() const;
+  /// Nanoseconds between two columns' timestamps at the lidar_mode's rate (0: rate unknown).
+  double column_period_ns() const;
 };
 
 /// Parses the metadata (the flat layout of firmware 2.x and the nested one of SDK 0.10+).

@@ -2,6 +2,7 @@
 // when their status says valid, destaggered with pixel_shift_by_row.
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 
 #include <fmt/format.h>
@@ -59,6 +60,14 @@ class OusterStream final : public LidarStream {
       if (packets_ == 0) LIDARQ_TRY(check_identity(init_id, sn));
     }
     ++packets_;
+    const uint16_t m0 = le16(cols + 8);  // measurement_id of the first column
+    if (m0 >= meta_.cols) {  // before the straggler test: the rest of a frame is not a straggler
+      return fail(Errc::invalid_argument,
+                  fmt::format("the metadata {} does not match the capture: it says {} columns "
+                              "per frame, a packet carries column {}",
+                              meta_name_, meta_.cols, m0));
+    }
+    LIDARQ_TRY(check_column_period(le_n(cols, 8), m0));
     if (!frame_ && have_prev_frame_ && frame_id == prev_frame_id_) {
       return {};  // a straggler of the frame finished when its last column came
     }
@@ -71,13 +80,6 @@ class OusterStream final : public LidarStream {
     }
     if (!frame_) new_frame(frame_id);
     Completeness& c = frame_->completeness;
-    const uint16_t m0 = le16(cols + 8);  // measurement_id of the first column
-    if (m0 >= meta_.cols) {
-      return fail(Errc::invalid_argument,
-                  fmt::format("the metadata {} does not match the capture: it says {} columns "
-                              "per frame, a packet carries column {}",
-                              meta_name_, meta_.cols, m0));
-    }
     if (last_m0_ >= 0) {
       if (m0 == last_m0_) {
         ++c.duplicate;
@@ -126,6 +128,30 @@ class OusterStream final : public LidarStream {
                               meta_name_, meta_.serial, sn));
     }
     return {};
+  }
+
+  // The columns' timestamps against the metadata's lidar_mode: a capture of fewer columns per
+  // rotation, or another rate, than its metadata says (1024x10 under 2048x10 or 1024x20
+  // metadata) has the same packets and would only look like frames missing half their columns.
+  // Measured once, over the first packets that span kPeriodColumns columns.
+  Status check_column_period(uint64_t ts, int m0) {
+    const double expected = meta_.column_period_ns();
+    if (period_checked_ || expected <= 0 || ts == 0) return {};
+    if (period_ts_ == 0 || m0 <= period_m0_ || ts <= period_ts_) {
+      period_ts_ = ts;  // the start, or again after a wrap or a packet out of order
+      period_m0_ = m0;
+      return {};
+    }
+    if (m0 - period_m0_ < kPeriodColumns) return {};
+    period_checked_ = true;
+    const double measured = static_cast<double>(ts - period_ts_) / (m0 - period_m0_);
+    if (std::abs(measured / expected - 1.0) <= 0.2) return {};
+    return fail(Errc::invalid_argument,
+                fmt::format("the metadata {} does not match the capture: it says {} columns "
+                            "at {} Hz ({:.1f} us per column), the capture's columns are {:.1f} us "
+                            "apart",
+                            meta_name_, meta_.cols, meta_.frame_rate_hz, expected * 1e-3,
+                            measured * 1e-3));
   }
 
   void new_frame(uint16_t frame_id) {
@@ -231,6 +257,10 @@ class OusterStream final : public LidarStream {
   bool have_time_ = false;
   bool first_ = true;
   uint64_t packets_ = 0;
+  static constexpr int kPeriodColumns = 64;
+  bool period_checked_ = false;
+  uint64_t period_ts_ = 0;
+  int period_m0_ = 0;
 };
 
 }  // namespace
