@@ -158,6 +158,7 @@ class OusterStream final : public LidarStream {
     frame_.emplace();
     frame_->image = RangeImage::empty(geometry_);
     frame_->completeness.columns_expected = meta_.window_columns();
+    frame_->intensity_field = use_reflectivity_ ? "reflectivity" : "signal";
     frame_id_ = frame_id;
     seen_.assign(static_cast<std::size_t>(meta_.cols), 0);
     present_ = 0;

@@ -84,6 +84,7 @@ SourceFrame to_source_frame(CaptureFrame frame, int64_t index, const SensorIdent
   s["model"] = sensor.model;
   s["serial"] = sensor.serial.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(sensor.serial);
   fields["sensor"] = std::move(s);
+  if (!frame.intensity_field.empty()) fields["intensity_field"] = frame.intensity_field;
   const Completeness& c = frame.completeness;
   nlohmann::ordered_json comp;
   comp["packets"] = c.packets;

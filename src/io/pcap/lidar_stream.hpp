@@ -34,6 +34,9 @@ struct CaptureFrame {
   double timestamp = 0.0;  // sensor time, seconds
   Completeness completeness;
   std::vector<FrameWarning> warnings;
+  /// The packets' field read as intensity where the sensor has several (Ouster: "signal" or
+  /// "reflectivity"; each has its own scale, so its own gamma-ref); empty where it has one.
+  std::string intensity_field;
 };
 
 /// The sensor identity a record carries.
