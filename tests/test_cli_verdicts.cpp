@@ -183,5 +183,49 @@ TEST(CliVerdicts, CalibrateOnACaptureWritesTheUnitsModelAndSerial) {
   EXPECT_EQ(scored.exit_code, 0) << scored.err;
 }
 
+// Each Ouster intensity field has its own gamma-ref (signal runs to thousands, reflectivity
+// 0-255): the config names the field its gamma-ref is a mean of, and scoring another field
+// under it is refused instead of judging every frame by the wrong scale.
+TEST(CliVerdicts, CalibrateOnACaptureNamesItsIntensityFieldAndAnotherFieldIsRefused) {
+  LIDARQ_REQUIRE_DATA();
+  const std::string rng19 = test::data_path("ouster_pcaps/OS-2-128-U1_v2.3.0_1024x10.pcap");
+  const std::string rng15 = test::data_path("ouster_pcaps/OS-1-128_v2.3.0_1024x10_lb_n3.pcap");
+  const std::string config = scratch("ouster_signal.toml");
+  auto r = test::run_cli("calibrate --fpr none --sensor os2-128 --out " + q(config) + " " + q(rng19));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream in(config);
+  std::stringstream text;
+  text << in.rdbuf();
+  EXPECT_NE(text.str().find("intensity-field = \"signal\"\n"), std::string::npos) << text.str();
+
+  auto scored = test::run_cli("score --backend cpu --config " + q(config) + " " + q(rng19));
+  ASSERT_EQ(scored.exit_code, 0) << scored.err;
+  const auto record = nlohmann::json::parse(scored.out.substr(0, scored.out.find('\n')));
+  EXPECT_EQ(record["intensity_field"], "signal");
+
+  auto other = test::run_cli("score --backend cpu --config " + q(config) +
+                             " --intensity-field reflectivity " + q(rng19));
+  EXPECT_NE(other.exit_code, 0);
+  EXPECT_TRUE(other.out.empty()) << other.out;
+  EXPECT_NE(other.err.find("is a mean of signal, and each field has its own"), std::string::npos)
+      << other.err;
+  EXPECT_EQ(std::count(other.err.begin(), other.err.end(), '\n'), 1) << other.err;
+  // Its own gamma-ref given, the other field is scored.
+  auto own = test::run_cli("score --backend cpu --config " + q(config) +
+                           " --intensity-field reflectivity --gamma-ref 55 " + q(rng19));
+  EXPECT_EQ(own.exit_code, 0) << own.err;
+
+  // RNG15_RFL8_NIR8 has no signal: its frames are reflectivity, and one gamma-ref for both
+  // captures would be neither's.
+  auto mixed = test::run_cli("calibrate --fpr none --sensor os1-128 --out " +
+                             q(scratch("mixed.toml")) + " " + q(rng19) + " " + q(rng15));
+  EXPECT_NE(mixed.exit_code, 0);
+  EXPECT_NE(mixed.err.find("intensity is of two fields (reflectivity in "), std::string::npos) << mixed.err;
+  EXPECT_FALSE(std::filesystem::exists(scratch("mixed.toml")));
+  auto both = test::run_cli("calibrate --fpr none --sensor os1-128 --intensity-field reflectivity --out " +
+                            q(scratch("both.toml")) + " " + q(rng19) + " " + q(rng15));
+  EXPECT_EQ(both.exit_code, 0) << both.err;
+}
+
 }  // namespace
 }  // namespace lidarq

@@ -143,7 +143,8 @@ struct FrameSetup {
 
 /// Resolves a request: reads the config file, applies the precedence above and checks the
 /// result (the metric configuration on its own; check_grid checks it against the image).
-/// Errors are one line naming the option, or the file and key.
+/// Errors are one line naming the option, or the file and key; also a flag --intensity-field
+/// other than the config's when the config's gamma-ref (a mean of its field) would apply to it.
 Result<FrameSetup> make_frame_setup(const SetupRequest& request);
 /// The flags merged over the config file's values: what the request set itself, before any
 /// preset or default (for writing a config that reproduces it).

@@ -9,6 +9,7 @@
 
 #include "lidarq/calibration.hpp"
 #include "lidarq/sensors.hpp"
+#include "lidarq/quote_bytes.hpp"
 
 #ifndef LIDARQ_VERSION
 #error "LIDARQ_VERSION must be defined by the build (the CMake project version)"
@@ -165,6 +166,18 @@ Result<FrameSetup> resolve(const SetupOptions& o) {
 Result<SetupOptions> requested_options(const SetupRequest& request) {
   auto config = config_options(request);
   if (!config) return config.error();
+  // A config's gamma-ref is a mean of its intensity field: under another field (signal against
+  // reflectivity: thousands against 0-255) it would judge every frame dim or bright.
+  const SetupOptions& f = request.flags;
+  if (config->gamma_ref && config->intensity_field && !f.gamma_ref && f.intensity_field &&
+      *f.intensity_field != *config->intensity_field)
+    return fail(Errc::invalid_argument,
+                fmt::format("--intensity-field {}: the gamma-ref {} of {} is a mean of {}, and each "
+                            "field has its own: calibrate again with --intensity-field {}, or "
+                            "give --gamma-ref",
+                            quote_bytes(*f.intensity_field), *config->gamma_ref,
+                            quote_bytes(request.config_file), quote_bytes(*config->intensity_field),
+                            quote_bytes(*f.intensity_field)));
   return merge(request.flags, *config);
 }
 

@@ -12,6 +12,7 @@
 #include <cstring>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <memory>
 
 #include "commands.hpp"
@@ -117,13 +118,18 @@ std::string calibration_text(const Calibration& c) {
 // their record_fields), else the setup's preset.
 struct SeenSensor {
   std::string model, serial;
+  // The intensity field each capture's frames name (Ouster: signal or reflectivity), by source:
+  // γ_ref is a mean of one field, so the config says which.
+  std::map<std::string, std::string> field_of;
 };
 void set_identity(Calibration& c, const FrameSetup& setup, const SeenSensor& seen) {
   c.model = seen.model.empty() ? setup.sensor : seen.model;
   c.serial = seen.serial;
 }
-void note_sensor(const std::string& record_fields, SeenSensor& seen) {
+void note_sensor(const std::string& source, const std::string& record_fields, SeenSensor& seen) {
   const Json fields = Json::parse(record_fields, nullptr, false);
+  if (fields.is_object() && fields.value("intensity_field", Json()).is_string())
+    seen.field_of.emplace(source, fields["intensity_field"].get<std::string>());
   if (!fields.is_object() || !fields.contains("sensor") || !fields["sensor"].is_object()) return;
   const Json& s = fields["sensor"];
   if (seen.model.empty() && s.value("model", Json()).is_string()) seen.model = s["model"];
@@ -141,7 +147,8 @@ bool is_number(const std::string& s) {
 // the default), and the cell in force: γ_ref is a cell mean, valid for this cell size only.
 Result<std::vector<std::pair<std::string, std::string>>> carried(const FrameInputOptions& inputs,
                                                                  const FrameSetup& setup,
-                                                                 double gamma_ref) {
+                                                                 double gamma_ref,
+                                                                 const std::string& field) {
   auto request = setup_request(inputs.setup);
   if (!request) return request.error();
   auto requested = requested_options(*request);
@@ -151,6 +158,7 @@ Result<std::vector<std::pair<std::string, std::string>>> carried(const FrameInpu
   o.labels.reset();  // labels change the records, not the score
   o.cell = setup.cell();
   o.gamma_ref = gamma_ref;
+  if (!o.intensity_field && !field.empty()) o.intensity_field = field;
   return option_texts(o);
 }
 
@@ -230,7 +238,7 @@ int run_calibrate(CalibrateOptions& o) {
   for (const auto& path : o.files) {
     for_each_frame(path, *setup, *sources, 0, [&](InputFrame& input) {
     Result<SetupFrame>& frame = input.image;
-    if (input.container) note_sensor(input.record_fields, seen);
+    if (input.container) note_sensor(path, input.record_fields, seen);
     Result<FrameScore> scored = frame ? scorer->score(frame->image, setup->metric) : frame.error();
     if (!scored) {
       ++errors;
@@ -263,6 +271,17 @@ int run_calibrate(CalibrateOptions& o) {
     });
   }
   if (frame_means.empty()) return failed("no frame could be used for calibration");
+  // The field the captures read as intensity: one, or the frames are of several scales.
+  std::string field;
+  for (const auto& [source, f] : seen.field_of) {
+    if (field.empty()) field = f;
+    if (f != field)
+      return failed(fmt::format(
+          "calibrate: the captures' intensity is of two fields ({} in {}, {} in {}), each with its "
+          "own gamma-ref: calibrate them apart, or give --intensity-field",
+          seen.field_of.begin()->second, quote_bytes(seen.field_of.begin()->first), f,
+          quote_bytes(source)));
+  }
   const Summary fs = summarize(frame_means), cs = summarize(cell_means);
   // γ_ref is compared with each cell's mean (K is per cell), so it is the median cell mean.
   const double gamma_ref = cs.median;
@@ -305,7 +324,7 @@ int run_calibrate(CalibrateOptions& o) {
     return failed("calibrate: " + calibration.error().message +
                   "; give more nominal frames, a larger --fpr, or --fpr none for gamma-ref alone");
   if (!o.out.empty()) {
-    auto keys = carried(o.inputs, *setup, gamma_ref);
+    auto keys = carried(o.inputs, *setup, gamma_ref, field);
     if (!keys) return failed(keys.error().message);
     Entries entries;
     for (auto& [k, v] : *keys) entries.push_back({k, {v}});
