@@ -887,7 +887,21 @@ TEST(CaptureErrors, EachBadInputIsOneLineNamingTheFile) {
   EXPECT_NE(c.error->message.find("unknown Velodyne product ID 0x99"), std::string::npos)
       << c.error->message;
   EXPECT_NE(c.error->message.find("unknown_id.pcap"), std::string::npos);
-  for (const Read* r : {&a, &b, &c}) EXPECT_EQ(r->error->message.find('\n'), std::string::npos);
+  // A header whose link type is corrupt (or one not read): said, not "no UDP over IPv4".
+  const std::string linktype = write("linktype.pcap", velodyne_packets(30, 16, 2, 40, kVlp16Block_us, 0x22));
+  {
+    std::fstream f(linktype, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(20);
+    const char dlt[4] = {static_cast<char>(0xe7), 0x03, 0, 0};  // 999, little-endian
+    f.write(dlt, 4);
+  }
+  const Read d = read_all(linktype);
+  ASSERT_TRUE(d.error);
+  EXPECT_NE(d.error->message.find("linktype.pcap: no Velodyne or Ouster packets on port 2368; saw "
+                                  "ports none (link type 999"),
+            std::string::npos)
+      << d.error->message;
+  for (const Read* r : {&a, &b, &c, &d}) EXPECT_EQ(r->error->message.find('\n'), std::string::npos);
 }
 
 

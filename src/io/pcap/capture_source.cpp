@@ -149,7 +149,8 @@ class CaptureSource final : public FrameSource {
     // Ouster packets are known only through their metadata.
     const bool ouster_unread = meta_path_.empty() && ports_.count(kOusterLidarPort) > 0;
     return fmt::format("no Velodyne or Ouster packets on port {}; saw ports {}{}", want,
-                       ports.empty() ? "none (no UDP over IPv4)" : ports,
+                       ports.empty() ? fmt::format("none ({})", no_ipv4_reason(reader_.linktype()))
+                                     : ports,
                        ouster_unread ? " (Ouster packets on 7502 need their metadata: --meta "
                                        "FILE or NAME.json beside the capture)"
                                      : "");

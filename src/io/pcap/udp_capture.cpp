@@ -59,6 +59,24 @@ std::span<const uint8_t> ipv4_of_frame(int linktype, std::span<const uint8_t> f)
   }
 }
 
+std::string no_ipv4_reason(int linktype) {
+  switch (linktype) {
+    case DLT_EN10MB:
+    case DLT_LINUX_SLL:
+    case DLT_LINUX_SLL2:
+    case DLT_RAW:
+    case DLT_IPV4:
+    case DLT_NULL:
+      return "no UDP over IPv4";
+    default: {
+      const char* name = pcap_datalink_val_to_name(linktype);
+      return fmt::format("link type {}{} is not read: Ethernet, Linux cooked, raw IPv4 and BSD "
+                         "loopback are",
+                         linktype, name ? fmt::format(" ({})", name) : std::string());
+    }
+  }
+}
+
 std::optional<UdpDatagram> parse_udp(std::span<const uint8_t> udp, uint32_t src, uint32_t dst,
                                      double time) {
   if (udp.size() < 8) return std::nullopt;

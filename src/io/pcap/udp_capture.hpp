@@ -59,6 +59,9 @@ std::optional<UdpDatagram> parse_udp(std::span<const uint8_t> udp, uint32_t src,
 /// The IPv4 packet inside a link-layer frame of libpcap link type `linktype` (Ethernet with
 /// VLAN tags, Linux cooked v1/v2, raw IP, BSD loopback); empty when it carries no IPv4.
 std::span<const uint8_t> ipv4_of_frame(int linktype, std::span<const uint8_t> frame);
+/// Why a capture of link type `linktype` gave no IPv4 at all: "no UDP over IPv4" for a link type
+/// ipv4_of_frame reads, else that the link type is not read (its number and libpcap's name).
+std::string no_ipv4_reason(int linktype);
 
 /// Reads a capture file's UDP datagrams in order.
 class UdpCaptureReader {
