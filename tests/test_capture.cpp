@@ -524,6 +524,42 @@ TEST(VelodyneCapture, DualReturnsPickTheAskedReturn) {
   }
 }
 
+// A --return on a single-return stream has nothing to choose: the first frame says so (it
+// was ignored without a word), the default says nothing, and the pixels are the one return.
+TEST(VelodyneCapture, ReturnChoiceOnASingleReturnStreamIsAWarning) {
+  const std::string strongest = write("vlp16_strongest.pcap", velodyne_packets(100, 16, 2, 40, kVlp16Block_us, 0x22));
+  const std::string last = write("vlp16_last.pcap", velodyne_packets(100, 16, 2, 40, kVlp16Block_us, 0x22, 0x38));
+  for (const auto& [path, mode] : {std::pair{strongest, "strongest return mode"}, std::pair{last, "last return mode"}}) {
+    const Read plain = read_all(path);
+    ASSERT_FALSE(plain.error) << plain.error->message;
+    for (auto choice : {ReturnChoice::last, ReturnChoice::nearest}) {
+      SourceOptions options;
+      options.capture.return_choice = choice;
+      const Read r = read_all(path, options);
+      ASSERT_FALSE(r.error) << r.error->message;
+      ASSERT_EQ(r.frames.size(), plain.frames.size());
+      ASSERT_TRUE(has_warning(r.frames[0], "single_return"));
+      for (const auto& w : r.frames[0].warnings)
+        if (w.kind == "single_return") EXPECT_NE(w.message.find(mode), std::string::npos) << w.message;
+      for (std::size_t i = 1; i < r.frames.size(); ++i) EXPECT_FALSE(has_warning(r.frames[i], "single_return"));
+      EXPECT_EQ(image_of(r.frames[0]).range, image_of(plain.frames[0]).range);
+    }
+    for (const auto& f : plain.frames) EXPECT_FALSE(has_warning(f, "single_return"));
+  }
+  // Dual: no warning.
+  SourceOptions options;
+  options.capture.return_choice = ReturnChoice::last;
+  const Read dual = read_all(write("vlp16_dual_w.pcap", velodyne_packets(100, 16, 2, 40, kVlp16Block_us, 0x22, 0x39)), options);
+  ASSERT_FALSE(dual.error);
+  for (const auto& f : dual.frames) EXPECT_FALSE(has_warning(f, "single_return"));
+  // An Ouster profile of one return (LEGACY).
+  const std::string legacy = ouster_dir() + "/OS-1-32-G_v2.1.1_1024x10.pcap";
+  if (!fs::exists(legacy)) GTEST_SKIP() << "no " << legacy;
+  const Read o = read_all(legacy, options);
+  ASSERT_FALSE(o.error) << o.error->message;
+  ASSERT_TRUE(has_warning(o.frames[0], "single_return"));
+}
+
 // HDL-64E: no product ID; upper (0xFFEE) and lower (0xFFDD) blocks of 32 lasers share each
 // azimuth; the beam table and every correction come from the unit's db.xml. The lengths of the
 // file are in cm; every correction here is non-zero and differs between lasers.

@@ -159,6 +159,11 @@ class OusterStream final : public LidarStream {
     frame_->image = RangeImage::empty(geometry_);
     frame_->completeness.columns_expected = meta_.window_columns();
     frame_->intensity_field = use_reflectivity_ ? "reflectivity" : "signal";
+    if (first_)
+      if (auto w = single_return_warning(options_.return_choice,
+                                         meta_.profile == Profile::rng19_rfl8_sig16_nir16_dual,
+                                         ouster::to_string(meta_.profile)))
+        frame_->warnings.push_back(*w);
     frame_id_ = frame_id;
     seen_.assign(static_cast<std::size_t>(meta_.cols), 0);
     present_ = 0;

@@ -77,6 +77,15 @@ void add_completeness_warnings(CaptureFrame& f) {
                           fmt::format("{} duplicate packets skipped", c.duplicate)});
 }
 
+std::optional<FrameWarning> single_return_warning(ReturnChoice choice, bool dual,
+                                                  const std::string& mode) {
+  if (dual || choice == ReturnChoice::strongest) return std::nullopt;
+  return FrameWarning{"single_return",
+                      fmt::format("--return {}: the stream has one return per pixel ({}), so "
+                                  "there is none to choose",
+                                  choice == ReturnChoice::last ? "last" : "nearest", mode)};
+}
+
 SourceFrame to_source_frame(CaptureFrame frame, int64_t index, const SensorIdentity& sensor) {
   nlohmann::ordered_json fields;
   nlohmann::ordered_json s;

@@ -3,6 +3,8 @@
 // from a clock that counts past the hour, and the warnings a frame's completeness gives.
 
 #include <cstdint>
+#include <optional>
+#include <string>
 #include <span>
 #include <vector>
 
@@ -29,5 +31,12 @@ double time_past_hour(double past_hour, double near);
 /// Appends the warnings of `frame.completeness`: partial_rotation, missing_columns,
 /// missing_packets, out_of_order_packets, duplicate_packets.
 void add_completeness_warnings(CaptureFrame& frame);
+
+/// The warning (kind "single_return") for a --return other than the default on a stream with
+/// one return per pixel, whose `mode` ("strongest", "last", "LEGACY", ...) the message names:
+/// there is nothing to choose, which the records should say rather than ignore the option.
+/// nullopt for a dual stream or the default choice.
+std::optional<FrameWarning> single_return_warning(ReturnChoice choice, bool dual,
+                                                  const std::string& mode);
 
 }  // namespace lidarq::pcap

@@ -119,6 +119,9 @@ class VelodyneStream final : public LidarStream {
     const uint8_t id = first[velodyne::kProductIdOffset];
     const uint8_t return_mode = first[velodyne::kReturnModeOffset];
     dual_ = return_mode == velodyne::kDual;
+    return_warning_ = single_return_warning(options_.return_choice, dual_,
+                                            return_mode == velodyne::kLast ? "last return mode"
+                                                                           : "strongest return mode");
     stride_ = dual_ ? 2 : 1;
     const Model* by_id = velodyne::model_by_product_id(id);
     const Model* forced = velodyne::model_by_sensor(options_.sensor);
@@ -215,6 +218,7 @@ class VelodyneStream final : public LidarStream {
           block_azimuth(h.payload, 0) == block_azimuth(h.payload, 2))
         ++same;
     dual64_ = 2 * same > held_.size();
+    return_warning_ = single_return_warning(options_.return_choice, dual64_, "single return");
     stride_ = dual64_ ? 4 : 2;
     const double step = held_step();
     return begin_decoding(step > 0 ? step : 0.1728);  // 600 rpm at about 20,800 firings/s
@@ -275,6 +279,7 @@ class VelodyneStream final : public LidarStream {
       f.completeness.partial = "last";  // it ended before the rotation did
     }
     if (first_ && model_warning_) f.warnings.push_back(*model_warning_);
+    if (first_ && return_warning_) f.warnings.push_back(*return_warning_);
     add_completeness_warnings(f);
     ready.push_back(std::move(f));
     frame_.reset();
@@ -459,6 +464,7 @@ class VelodyneStream final : public LidarStream {
   bool dual64_ = false;  // HDL-64E dual: groups of 4 blocks
   int stride_ = 1;       // blocks from one firing's first block to the next firing's
   std::optional<FrameWarning> model_warning_;
+  std::optional<FrameWarning> return_warning_;  // --return on a single-return stream
   double firing_step_ = 0;
   int64_t firings_per_rotation_ = 0;
   int cols_ = 0;
