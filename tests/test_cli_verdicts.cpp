@@ -165,20 +165,27 @@ TEST(CliVerdicts, TooFewFramesForARateIsAnErrorAndWritesNothing) {
   EXPECT_EQ(test::run_cli("calibrate --fpr 0,5 x.bin").exit_code, 2);
 }
 
+// `lidarq calibrate --fpr none ARGS --out CONFIG CAPTURE`, and the config it wrote ("" when the
+// command failed, which the test is told of).
+std::string calibrated_config(const std::string& args, const std::string& capture,
+                              const std::string& config) {
+  auto r = test::run_cli("calibrate --fpr none " + args + " --out " + q(config) + " " + q(capture));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream in(config);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
 TEST(CliVerdicts, CalibrateOnACaptureWritesTheUnitsModelAndSerial) {
   LIDARQ_REQUIRE_DATA();
   // The OS-0-128's metadata says prod_line "OS-0-128", prod_sn "122150000150": the serial is a
   // name, so it is written quoted (as a number it would lose leading zeros of other units').
   const std::string capture = test::data_path("ouster_pcaps/OS-0-128-U1_v2.3.0_1024x10.pcap");
   const std::string config = scratch("ouster_unit.toml");
-  auto r = test::run_cli("calibrate --fpr none --out " + q(config) + " " + q(capture));
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  std::ifstream in(config);
-  std::stringstream text;
-  text << in.rdbuf();
-  EXPECT_NE(text.str().find("calibration-model = \"OS-0-128\"\n"), std::string::npos) << text.str();
-  EXPECT_NE(text.str().find("calibration-serial = \"122150000150\"\n"), std::string::npos)
-      << text.str();
+  const std::string text = calibrated_config("", capture, config);
+  EXPECT_NE(text.find("calibration-model = \"OS-0-128\"\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("calibration-serial = \"122150000150\"\n"), std::string::npos) << text;
   auto scored = test::run_cli("score --config " + q(config) + " " + q(capture));
   EXPECT_EQ(scored.exit_code, 0) << scored.err;
 }
@@ -191,12 +198,8 @@ TEST(CliVerdicts, CalibrateOnACaptureNamesItsIntensityFieldAndAnotherFieldIsRefu
   const std::string rng19 = test::data_path("ouster_pcaps/OS-2-128-U1_v2.3.0_1024x10.pcap");
   const std::string rng15 = test::data_path("ouster_pcaps/OS-1-128_v2.3.0_1024x10_lb_n3.pcap");
   const std::string config = scratch("ouster_signal.toml");
-  auto r = test::run_cli("calibrate --fpr none --sensor os2-128 --out " + q(config) + " " + q(rng19));
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  std::ifstream in(config);
-  std::stringstream text;
-  text << in.rdbuf();
-  EXPECT_NE(text.str().find("intensity-field = \"signal\"\n"), std::string::npos) << text.str();
+  const std::string text = calibrated_config("--sensor os2-128", rng19, config);
+  EXPECT_NE(text.find("intensity-field = \"signal\"\n"), std::string::npos) << text;
 
   auto scored = test::run_cli("score --backend cpu --config " + q(config) + " " + q(rng19));
   ASSERT_EQ(scored.exit_code, 0) << scored.err;
