@@ -185,6 +185,36 @@ TEST(OusterCapture, FragmentedAndReorderedDatagramsDecodeTheSame) {
   EXPECT_EQ(image_of(a.frames[0]).intensity, image_of(b.frames[0]).intensity);
 }
 
+// A packet repeated after its frame was whole (a switch's or a replay's duplicate) is counted,
+// in the next frame, as a late packet of the frame before is: it was dropped without a word.
+TEST(OusterCapture, DuplicateOfAFinishedFramesPacketIsCounted) {
+  const std::string pcap = ouster_dir() + "/OS-1-128_v2.3.0_1024x10_lb_n3.pcap";  // 3 frames
+  if (!fs::exists(pcap)) GTEST_SKIP() << "no " << pcap;
+  auto reader = pcap::UdpCaptureReader::open(pcap);
+  ASSERT_TRUE(reader.ok());
+  std::vector<pcap::DatagramToWrite> datagrams;
+  int lidar = 0;
+  while (true) {
+    auto d = reader->next();
+    ASSERT_TRUE(d.ok());
+    if (!d->has_value()) break;
+    datagrams.push_back({(*d)->time, (*d)->dst_port, (*d)->payload});
+    if ((*d)->dst_port == 7502 && ++lidar == 64) datagrams.push_back(datagrams.back());  // frame 0's last
+  }
+  const fs::path out = scratch("OS-1-128_duplicate.pcap");
+  ASSERT_TRUE(pcap::write_udp_capture(out.string(), datagrams).ok());
+  SourceOptions options;
+  options.capture.meta = ouster_dir() + "/OS-1-128_v2.3.0_1024x10.json";
+  const Read r = read_all(out.string(), options);
+  ASSERT_FALSE(r.error) << r.error->message;
+  ASSERT_EQ(r.frames.size(), 3u);
+  EXPECT_EQ(fields_of(r.frames[0])["completeness"]["gaps"]["duplicate"], 0);
+  EXPECT_EQ(fields_of(r.frames[1])["completeness"]["gaps"]["duplicate"], 1);
+  EXPECT_TRUE(has_warning(r.frames[1], "duplicate_packets"));
+  EXPECT_EQ(fields_of(r.frames[1])["completeness"]["columns_present"], 1024);
+  EXPECT_EQ(fields_of(r.frames[2])["completeness"]["gaps"]["duplicate"], 0);
+}
+
 TEST(OusterCapture, MetadataOfAnotherSensorIsAnErrorNamingBoth) {
   const std::string pcap = ouster_dir() + "/OS-2-128-U1_v2.3.0_1024x10.pcap";
   if (!fs::exists(pcap)) GTEST_SKIP() << "no " << pcap;

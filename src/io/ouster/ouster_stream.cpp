@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -69,7 +70,10 @@ class OusterStream final : public LidarStream {
     }
     LIDARQ_TRY(check_column_period(le_n(cols, 8), m0));
     if (!frame_ && have_prev_frame_ && frame_id == prev_frame_id_) {
-      return {};  // a straggler of the frame finished when its last column came
+      // A packet of the frame finished when its last column came: every column was there, so
+      // it is a duplicate, counted in the next frame (as a late packet of the frame before is).
+      ++late_duplicates_;
+      return {};
     }
     if (frame_ && frame_id != frame_id_) {
       if (frame_id == prev_frame_id_ && have_prev_frame_) {
@@ -158,6 +162,7 @@ class OusterStream final : public LidarStream {
     frame_.emplace();
     frame_->image = RangeImage::empty(geometry_);
     frame_->completeness.columns_expected = meta_.window_columns();
+    frame_->completeness.duplicate = std::exchange(late_duplicates_, 0);
     frame_->intensity_field = use_reflectivity_ ? "reflectivity" : "signal";
     if (first_)
       if (auto w = single_return_warning(options_.return_choice,
@@ -263,6 +268,7 @@ class OusterStream final : public LidarStream {
   bool have_time_ = false;
   bool first_ = true;
   uint64_t packets_ = 0;
+  uint64_t late_duplicates_ = 0;  // packets of a finished frame, for the next frame's count
   static constexpr int kPeriodColumns = 64;
   bool period_checked_ = false;
   uint64_t period_ts_ = 0;
