@@ -185,6 +185,36 @@ TEST(OusterCapture, FragmentedAndReorderedDatagramsDecodeTheSame) {
   EXPECT_EQ(image_of(a.frames[0]).intensity, image_of(b.frames[0]).intensity);
 }
 
+// A packet repeated after its frame was whole (a switch's or a replay's duplicate) is counted,
+// in the next frame, as a late packet of the frame before is: it was dropped without a word.
+TEST(OusterCapture, DuplicateOfAFinishedFramesPacketIsCounted) {
+  const std::string pcap = ouster_dir() + "/OS-1-128_v2.3.0_1024x10_lb_n3.pcap";  // 3 frames
+  if (!fs::exists(pcap)) GTEST_SKIP() << "no " << pcap;
+  auto reader = pcap::UdpCaptureReader::open(pcap);
+  ASSERT_TRUE(reader.ok());
+  std::vector<pcap::DatagramToWrite> datagrams;
+  int lidar = 0;
+  while (true) {
+    auto d = reader->next();
+    ASSERT_TRUE(d.ok());
+    if (!d->has_value()) break;
+    datagrams.push_back({(*d)->time, (*d)->dst_port, (*d)->payload});
+    if ((*d)->dst_port == 7502 && ++lidar == 64) datagrams.push_back(datagrams.back());  // frame 0's last
+  }
+  const fs::path out = scratch("OS-1-128_duplicate.pcap");
+  ASSERT_TRUE(pcap::write_udp_capture(out.string(), datagrams).ok());
+  SourceOptions options;
+  options.capture.meta = ouster_dir() + "/OS-1-128_v2.3.0_1024x10.json";
+  const Read r = read_all(out.string(), options);
+  ASSERT_FALSE(r.error) << r.error->message;
+  ASSERT_EQ(r.frames.size(), 3u);
+  EXPECT_EQ(fields_of(r.frames[0])["completeness"]["gaps"]["duplicate"], 0);
+  EXPECT_EQ(fields_of(r.frames[1])["completeness"]["gaps"]["duplicate"], 1);
+  EXPECT_TRUE(has_warning(r.frames[1], "duplicate_packets"));
+  EXPECT_EQ(fields_of(r.frames[1])["completeness"]["columns_present"], 1024);
+  EXPECT_EQ(fields_of(r.frames[2])["completeness"]["gaps"]["duplicate"], 0);
+}
+
 TEST(OusterCapture, MetadataOfAnotherSensorIsAnErrorNamingBoth) {
   const std::string pcap = ouster_dir() + "/OS-2-128-U1_v2.3.0_1024x10.pcap";
   if (!fs::exists(pcap)) GTEST_SKIP() << "no " << pcap;
@@ -195,6 +225,48 @@ TEST(OusterCapture, MetadataOfAnotherSensorIsAnErrorNamingBoth) {
   EXPECT_NE(r.error->message.find("OS-2-128-U1_v2.3.0_1024x10.pcap"), std::string::npos);
   EXPECT_NE(r.error->message.find("OS-0-32-U1_v2.2.0_1024x10.json"), std::string::npos);
   EXPECT_NE(r.error->message.find("does not match"), std::string::npos) << r.error->message;
+}
+
+// The capture's own metadata with its lidar_mode and column count changed: metadata of the same
+// profile and beams, paired with a capture of another mode. Without the check it read as frames
+// missing half their columns (2048) or as whole frames of the first half (512, the rest dropped
+// as stragglers).
+TEST(OusterCapture, MetadataOfAnotherModeIsAnErrorNamingBoth) {
+  const std::string pcap = ouster_dir() + "/OS-1-32-G_v2.1.1_1024x10.pcap";  // 1024 x 10 Hz
+  if (!fs::exists(pcap)) GTEST_SKIP() << "no " << pcap;
+  std::ifstream in(ouster_dir() + "/OS-1-32-G_v2.1.1_1024x10.json");
+  const Json own = Json::parse(in);
+  struct Case {
+    std::string mode;
+    int cols;
+    std::string says;
+  };
+  for (const Case& k : {Case{"2048x10", 2048, "2048 columns at 10 Hz"},
+                        Case{"512x10", 512, "512 columns at 10 Hz"},
+                        Case{"1024x20", 1024, "1024 columns at 20 Hz"},
+                        // The same column period as the capture's: its column numbers tell.
+                        Case{"512x20", 512, "512 columns per frame, a packet carries column 512"}}) {
+    Json meta = own;
+    meta["lidar_mode"] = k.mode;
+    meta["data_format"]["columns_per_frame"] = k.cols;
+    meta["data_format"]["column_window"] = {0, k.cols - 1};
+    const fs::path path = scratch("meta_" + k.mode + ".json");
+    std::ofstream(path) << meta.dump();
+    SourceOptions options;
+    options.capture.meta = path.string();
+    const Read r = read_all(pcap, options);
+    ASSERT_TRUE(r.error) << k.mode << ": " << r.frames.size() << " frames";
+    EXPECT_NE(r.error->message.find("OS-1-32-G_v2.1.1_1024x10.pcap"), std::string::npos);
+    EXPECT_NE(r.error->message.find("meta_" + k.mode + ".json does not match"), std::string::npos)
+        << r.error->message;
+    EXPECT_NE(r.error->message.find(k.says), std::string::npos) << r.error->message;
+  }
+  // Another unit's metadata of the same shape but 20 Hz.
+  SourceOptions options;
+  options.capture.meta = ouster_dir() + "/OS-2-32-U0_v2.0.0_1024x10.json";
+  const Read r = read_all(pcap, options);
+  ASSERT_TRUE(r.error);
+  EXPECT_NE(r.error->message.find("97.6 us apart"), std::string::npos) << r.error->message;
 }
 
 TEST(OusterCapture, TruncatedCaptureMarksItsLastFrame) {
@@ -480,6 +552,42 @@ TEST(VelodyneCapture, DualReturnsPickTheAskedReturn) {
     const int col = static_cast<int>(2.0 * im.cols() / 360.0);
     EXPECT_FLOAT_EQ(im.range_at(6, col), static_cast<float>(distance_of(3, 10, which) * 0.002));
   }
+}
+
+// A --return on a single-return stream has nothing to choose: the first frame says so (it
+// was ignored without a word), the default says nothing, and the pixels are the one return.
+TEST(VelodyneCapture, ReturnChoiceOnASingleReturnStreamIsAWarning) {
+  const std::string strongest = write("vlp16_strongest.pcap", velodyne_packets(100, 16, 2, 40, kVlp16Block_us, 0x22));
+  const std::string last = write("vlp16_last.pcap", velodyne_packets(100, 16, 2, 40, kVlp16Block_us, 0x22, 0x38));
+  for (const auto& [path, mode] : {std::pair{strongest, "strongest return mode"}, std::pair{last, "last return mode"}}) {
+    const Read plain = read_all(path);
+    ASSERT_FALSE(plain.error) << plain.error->message;
+    for (auto choice : {ReturnChoice::last, ReturnChoice::nearest}) {
+      SourceOptions options;
+      options.capture.return_choice = choice;
+      const Read r = read_all(path, options);
+      ASSERT_FALSE(r.error) << r.error->message;
+      ASSERT_EQ(r.frames.size(), plain.frames.size());
+      ASSERT_TRUE(has_warning(r.frames[0], "single_return"));
+      for (const auto& w : r.frames[0].warnings)
+        if (w.kind == "single_return") EXPECT_NE(w.message.find(mode), std::string::npos) << w.message;
+      for (std::size_t i = 1; i < r.frames.size(); ++i) EXPECT_FALSE(has_warning(r.frames[i], "single_return"));
+      EXPECT_EQ(image_of(r.frames[0]).range, image_of(plain.frames[0]).range);
+    }
+    for (const auto& f : plain.frames) EXPECT_FALSE(has_warning(f, "single_return"));
+  }
+  // Dual: no warning.
+  SourceOptions options;
+  options.capture.return_choice = ReturnChoice::last;
+  const Read dual = read_all(write("vlp16_dual_w.pcap", velodyne_packets(100, 16, 2, 40, kVlp16Block_us, 0x22, 0x39)), options);
+  ASSERT_FALSE(dual.error);
+  for (const auto& f : dual.frames) EXPECT_FALSE(has_warning(f, "single_return"));
+  // An Ouster profile of one return (LEGACY).
+  const std::string legacy = ouster_dir() + "/OS-1-32-G_v2.1.1_1024x10.pcap";
+  if (!fs::exists(legacy)) GTEST_SKIP() << "no " << legacy;
+  const Read o = read_all(legacy, options);
+  ASSERT_FALSE(o.error) << o.error->message;
+  ASSERT_TRUE(has_warning(o.frames[0], "single_return"));
 }
 
 // HDL-64E: no product ID; upper (0xFFEE) and lower (0xFFDD) blocks of 32 lasers share each
@@ -845,7 +953,21 @@ TEST(CaptureErrors, EachBadInputIsOneLineNamingTheFile) {
   EXPECT_NE(c.error->message.find("unknown Velodyne product ID 0x99"), std::string::npos)
       << c.error->message;
   EXPECT_NE(c.error->message.find("unknown_id.pcap"), std::string::npos);
-  for (const Read* r : {&a, &b, &c}) EXPECT_EQ(r->error->message.find('\n'), std::string::npos);
+  // A header whose link type is corrupt (or one not read): said, not "no UDP over IPv4".
+  const std::string linktype = write("linktype.pcap", velodyne_packets(30, 16, 2, 40, kVlp16Block_us, 0x22));
+  {
+    std::fstream f(linktype, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(20);
+    const char dlt[4] = {static_cast<char>(0xe7), 0x03, 0, 0};  // 999, little-endian
+    f.write(dlt, 4);
+  }
+  const Read d = read_all(linktype);
+  ASSERT_TRUE(d.error);
+  EXPECT_NE(d.error->message.find("linktype.pcap: no Velodyne or Ouster packets on port 2368; saw "
+                                  "ports none (link type 999"),
+            std::string::npos)
+      << d.error->message;
+  for (const Read* r : {&a, &b, &c, &d}) EXPECT_EQ(r->error->message.find('\n'), std::string::npos);
 }
 
 

@@ -165,20 +165,27 @@ TEST(CliVerdicts, TooFewFramesForARateIsAnErrorAndWritesNothing) {
   EXPECT_EQ(test::run_cli("calibrate --fpr 0,5 x.bin").exit_code, 2);
 }
 
+// `lidarq calibrate --fpr none ARGS --out CONFIG CAPTURE`, and the config it wrote ("" when the
+// command failed, which the test is told of).
+std::string calibrated_config(const std::string& args, const std::string& capture,
+                              const std::string& config) {
+  auto r = test::run_cli("calibrate --fpr none " + args + " --out " + q(config) + " " + q(capture));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream in(config);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
 TEST(CliVerdicts, CalibrateOnACaptureWritesTheUnitsModelAndSerial) {
   LIDARQ_REQUIRE_DATA();
   // The OS-0-128's metadata says prod_line "OS-0-128", prod_sn "122150000150": the serial is a
   // name, so it is written quoted (as a number it would lose leading zeros of other units').
   const std::string capture = test::data_path("ouster_pcaps/OS-0-128-U1_v2.3.0_1024x10.pcap");
   const std::string config = scratch("ouster_unit.toml");
-  auto r = test::run_cli("calibrate --fpr none --out " + q(config) + " " + q(capture));
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  std::ifstream in(config);
-  std::stringstream text;
-  text << in.rdbuf();
-  EXPECT_NE(text.str().find("calibration-model = \"OS-0-128\"\n"), std::string::npos) << text.str();
-  EXPECT_NE(text.str().find("calibration-serial = \"122150000150\"\n"), std::string::npos)
-      << text.str();
+  const std::string text = calibrated_config("", capture, config);
+  EXPECT_NE(text.find("calibration-model = \"OS-0-128\"\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("calibration-serial = \"122150000150\"\n"), std::string::npos) << text;
   auto scored = test::run_cli("score --config " + q(config) + " " + q(capture));
   EXPECT_EQ(scored.exit_code, 0) << scored.err;
 }
@@ -202,6 +209,52 @@ TEST(CliVerdicts, CalibrateRefusesFramesOfSeveralUnits) {
   EXPECT_EQ(test::run_cli("calibrate --sensor os1-128 --fpr none --out " + q(config) + " " + q(a))
                 .exit_code,
             0);
+}
+
+// Each Ouster intensity field has its own gamma-ref (signal runs to thousands, reflectivity
+// 0-255): the config names the field its gamma-ref is a mean of, and scoring another field
+// under it is refused instead of judging every frame by the wrong scale.
+TEST(CliVerdicts, CalibrateOnACaptureNamesItsIntensityFieldAndAnotherFieldIsRefused) {
+  LIDARQ_REQUIRE_DATA();
+  const std::string rng19 = test::data_path("ouster_pcaps/OS-2-128-U1_v2.3.0_1024x10.pcap");
+  const std::string rng15 = test::data_path("ouster_pcaps/OS-1-128_v2.3.0_1024x10_lb_n3.pcap");
+  const std::string config = scratch("ouster_signal.toml");
+  const std::string text = calibrated_config("--sensor os2-128", rng19, config);
+  EXPECT_NE(text.find("intensity-field = \"signal\"\n"), std::string::npos) << text;
+
+  auto scored = test::run_cli("score --backend cpu --config " + q(config) + " " + q(rng19));
+  ASSERT_EQ(scored.exit_code, 0) << scored.err;
+  const auto record = nlohmann::json::parse(scored.out.substr(0, scored.out.find('\n')));
+  EXPECT_EQ(record["intensity_field"], "signal");
+
+  auto other = test::run_cli("score --backend cpu --config " + q(config) +
+                             " --intensity-field reflectivity " + q(rng19));
+  EXPECT_NE(other.exit_code, 0);
+  EXPECT_TRUE(other.out.empty()) << other.out;
+  EXPECT_NE(other.err.find("is a mean of signal, and each field has its own"), std::string::npos)
+      << other.err;
+  EXPECT_EQ(std::count(other.err.begin(), other.err.end(), '\n'), 1) << other.err;
+  // Its own gamma-ref given, the other field is scored.
+  auto own = test::run_cli("score --backend cpu --config " + q(config) +
+                           " --intensity-field reflectivity --gamma-ref 55 " + q(rng19));
+  EXPECT_EQ(own.exit_code, 0) << own.err;
+
+  // RNG15_RFL8_NIR8 has no signal: its frames are reflectivity, and one gamma-ref for both
+  // captures would be neither's.
+  auto mixed = test::run_cli("calibrate --fpr none --sensor os1-128 --out " +
+                             q(scratch("mixed.toml")) + " " + q(rng19) + " " + q(rng15));
+  EXPECT_NE(mixed.exit_code, 0);
+  EXPECT_NE(mixed.err.find("intensity is of two fields (reflectivity in "), std::string::npos) << mixed.err;
+  EXPECT_FALSE(std::filesystem::exists(scratch("mixed.toml")));
+  // One field named for both, the fields agree; what is refused then is the two units.
+  auto both = test::run_cli("calibrate --fpr none --sensor os1-128 --intensity-field reflectivity --out " +
+                            q(scratch("both.toml")) + " " + q(rng19) + " " + q(rng15));
+  EXPECT_EQ(both.exit_code, 1) << both.err;
+  EXPECT_EQ(both.err.find("two fields"), std::string::npos) << both.err;
+  EXPECT_NE(both.err.find("2 units"), std::string::npos) << both.err;
+  auto one = test::run_cli("calibrate --fpr none --sensor os1-128 --intensity-field reflectivity --out " +
+                           q(scratch("one.toml")) + " " + q(rng15));
+  EXPECT_EQ(one.exit_code, 0) << one.err;
 }
 
 }  // namespace
