@@ -338,6 +338,24 @@ TEST(VelodyneCapture, PartialHdl32eIsTwoMarkedFramesOnTheManualsBeams) {
     for (int u = 0; u < 32; ++u)
       EXPECT_NEAR(im.geometry.row_elevation_deg[u], 10.67 - u * (41.34 / 31), 0.01);
   }
+  // A column a firing: the 91 data packets' 12 firings each, 1092, all in columns of their own
+  // (a column from each firing's own azimuth, over more columns than firings, put 9 of them in
+  // a neighbour's). The second frame starts at the cut: its firings fill columns 0, 1, ... in
+  // turn and the columns after them stay empty.
+  int64_t present = 0;
+  for (const auto& f : r.frames) present += fields_of(f)["completeness"]["columns_present"].get<int64_t>();
+  EXPECT_EQ(present, 91 * 12);
+  const RangeImage& second = image_of(r.frames[1]);
+  const int used = fields_of(r.frames[1])["completeness"]["columns_present"].get<int>();
+  auto column_filled = [&](int v) {
+    for (int u = 0; u < second.rows(); ++u)
+      if (second.range_at(u, v) > 0) return true;
+    return false;
+  };
+  int filled_before = 0, filled_after = 0;
+  for (int v = 0; v < second.cols(); ++v) (v < used ? filled_before : filled_after) += column_filled(v);
+  EXPECT_EQ(filled_before, used);
+  EXPECT_EQ(filled_after, 0);
 }
 
 TEST(VelodyneCapture, SummaryCountsTheWholeCapture) {
@@ -461,8 +479,8 @@ TEST(VelodyneCapture, Vlp16FullRotationsDecodeToTheBuiltPixels) {
     long mismatches = 0;
     for (long i = 0; i < firings_per_rotation; ++i) {
       const long firing = k * firings_per_rotation + i;
-      const double az = static_cast<double>(firing * 20 % 36000) / 100.0;
-      const int col = static_cast<int>(az * cols / 360.0);
+      // A column a firing: firing i of the rotation in column i (the last 56 stay empty).
+      const int col = static_cast<int>(i);
       for (int l = 0; l < 16; ++l) {
         const int row = static_cast<int>((15.0 - vlp16_elevation(l)) / 2.0);
         ASSERT_EQ(im.geometry.row_elevation_deg[row], vlp16_elevation(l));
@@ -521,10 +539,11 @@ TEST(VelodyneCapture, Vlp32cLasersAreShiftedByTheirAzimuthOffsets) {
   EXPECT_EQ(fields_of(r.frames[0])["completeness"]["columns_expected"], 1800);
   const int cols = im.cols();
   // Firing 900 (azimuth 180): laser 1 (elevation -1, rotCorrection +4.2) lands 21 columns
-  // before it: a return lies at the block azimuth less its laser's rotCorrection (VeloView).
+  // (firings of 0.2 deg) before it: a return lies at the block azimuth less its laser's
+  // rotCorrection (VeloView).
+  ASSERT_GE(cols, 1800);
   for (int l : {0, 1, 6, 29}) {
-    const double az = 180.0 - offsets[l];
-    const int col = static_cast<int>(az * cols / 360.0);
+    const int col = 900 - static_cast<int>(std::lround(offsets[l] / 0.2));
     const auto& table = im.geometry.row_elevation_deg;
     const double el[32] = {-25.0,  -1.0,  -1.667, -15.639, -11.31, 0.0,   -0.667, -8.843,
                            -7.254, 0.333, -0.333, -6.148,  -5.333, 1.333, 0.667,  -4.0,
@@ -548,8 +567,8 @@ TEST(VelodyneCapture, DualReturnsPickTheAskedReturn) {
     ASSERT_FALSE(r.frames.empty());
     const RangeImage& im = image_of(r.frames[0]);
     EXPECT_EQ(fields_of(r.frames[0])["sensor"]["model"], "VLP-16");
-    // Firing 10 (azimuth 2 deg), laser 3 (elevation 3, row 6): block pair 5.
-    const int col = static_cast<int>(2.0 * im.cols() / 360.0);
+    // Firing 10 (azimuth 2 deg, column 10), laser 3 (elevation 3, row 6): block pair 5.
+    const int col = 10;
     EXPECT_FLOAT_EQ(im.range_at(6, col), static_cast<float>(distance_of(3, 10, which) * 0.002));
   }
 }
@@ -696,6 +715,14 @@ int hdl64_row(const RangeImage& im, int l) {
                           table.begin());
 }
 
+// The column of laser l's return of firing `firing` (of the first rotation): the firing's
+// index, less the laser's rotCorrection in firings (of 360 / firings degrees each).
+int hdl64_col(int l, long firing, int firings) {
+  const int col = static_cast<int>(firing) -
+                  static_cast<int>(std::lround(hdl64_rot(l) / (360.0 / firings)));
+  return col < 0 ? col + firings : col >= firings ? col - firings : col;
+}
+
 // Pixels of the firings in [20, firings - 20) (every 7th) that differ from the expected point
 // of the return `chosen(l, firing)` gives as (raw, reflectivity).
 template <typename Chosen>
@@ -706,7 +733,7 @@ long hdl64_mismatches(const RangeImage& im, int step, int firings, Chosen chosen
     for (int l = 0; l < 64; ++l) {
       const int row = hdl64_row(im, l);
       if (row >= 64) return -1;  // a laser without its row
-      const int col = static_cast<int>((az - hdl64_rot(l)) * im.cols() / 360.0);
+      const int col = hdl64_col(l, firing, firings);
       const auto [raw, refl] = chosen(l, firing);
       const Hdl64Expected want = hdl64_expected(l, raw, refl, az);
       if (std::abs(im.range_at(row, col) - want.range) > 2e-5 ||
@@ -744,7 +771,7 @@ TEST(VelodyneCapture, Hdl64eAppliesTheWholeCalibration) {
   // The corrections matter: without the offsets and the near-range terms the ranges differ by
   // centimetres, and the focal term lifts the intensities.
   const long firing = 176;  // azimuth 29.92
-  const int row = hdl64_row(im, 5), col = static_cast<int>(firing * step / 100.0 * im.cols() / 360.0);
+  const int row = hdl64_row(im, 5), col = hdl64_col(5, firing, firings);
   EXPECT_GT(std::abs(im.range_at(row, col) - (distance_of(5, firing) * 0.002 + hdl64_dist_cm(5) / 100)), 0.005);
   EXPECT_GT(im.intensity_at(row, col), reflectivity_of(5, firing));
 
@@ -833,7 +860,7 @@ TEST(VelodyneCapture, RotationSpeedChangeMeasuresTheColumnsAgain) {
   long checked = 0, mismatches = 0;
   for (std::size_t i = 0; i < azimuth.size(); ++i) {
     if (azimuth[i] < 36000 * 3 || azimuth[i] >= 36000 * 4) continue;  // frame 3: the 4th turn
-    const int col = static_cast<int>(static_cast<double>(azimuth[i] % 36000) / 100.0 * 960 / 360.0);
+    const int col = static_cast<int>(azimuth[i] % 36000 / 40);  // firings of 0.4 deg
     for (int l = 0; l < 16; ++l) {
       const int row = static_cast<int>((15.0 - vlp16_elevation(l)) / 2.0);
       ++checked;

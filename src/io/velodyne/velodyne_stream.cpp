@@ -1,7 +1,7 @@
 // Velodyne data packets into frames: the model from the product-ID byte, cross-checked by the
 // packet rate; frames cut where the azimuth passes --cut-azimuth; each frame the sensor's own
-// image (row = laser by elevation, column = firing within the rotation). The columns are
-// re-measured when the rotation speed changes.
+// image (row = laser by elevation, column = firing within the rotation, then empty columns to
+// a multiple of the cell width). The columns are re-measured when the rotation speed changes.
 
 #include <algorithm>
 #include <cmath>
@@ -232,11 +232,12 @@ class VelodyneStream final : public LidarStream {
     return {};
   }
 
-  // The image's columns for a firing every `firing_step` degrees: the firings of a rotation,
-  // rounded up so the cells divide them.
+  // The image's columns for a firing every `firing_step` degrees: one per firing of a
+  // rotation, then empty ones to a multiple of the cell width (so the cells divide them).
   void set_grid(double firing_step) {
     firing_step_ = firing_step;
     firings_per_rotation_ = std::max<int64_t>(1, std::llround(360.0 / firing_step_));
+    column_step_ = 360.0 / static_cast<double>(firings_per_rotation_);
     cols_ = static_cast<int>((firings_per_rotation_ + cell_cols_ - 1) / cell_cols_ * cell_cols_);
     geometry_ = geometry_from_elevations(elevation_, cols_, &row_of_laser_);
   }
@@ -266,6 +267,7 @@ class VelodyneStream final : public LidarStream {
     seen_.assign(static_cast<std::size_t>(cols_), 0);
     present_ = 0;
     last_rel_ = -1;
+    firing_col_ = -1;
     speed_changed_ = false;
   }
 
@@ -400,10 +402,17 @@ class VelodyneStream final : public LidarStream {
 
   void place_firing(std::span<const uint8_t> p, int b, int f, double firing_az, double rel) {
     const Model& m = *model_;
-    const auto col_of = [&](double r) {
-      return std::min(cols_ - 1, static_cast<int>(r * cols_ / 360.0));
-    };
-    const int fc = col_of(rel);
+    // The column is the firing's index within the rotation: the frame's first firing's from
+    // its azimuth, each next one's counted on from the one before by the azimuth between them
+    // in firing steps (1 but after a dropped packet). Jitter of the azimuths below half a step
+    // moves no firing, where a column from each firing's own azimuth put some in a neighbour's
+    // column and left others empty (the columns are more than the firings).
+    int fc;
+    if (firing_col_ < 0) fc = static_cast<int>(std::floor(rel / column_step_));
+    else fc = firing_col_ + static_cast<int>(std::llround((rel - firing_rel_) / column_step_));
+    fc = std::clamp(fc, 0, cols_ - 1);
+    firing_col_ = fc;
+    firing_rel_ = rel;
     if (!seen_[static_cast<std::size_t>(fc)]) {
       seen_[static_cast<std::size_t>(fc)] = 1;
       ++present_;
@@ -438,7 +447,14 @@ class VelodyneStream final : public LidarStream {
       const double rot = rot_correction_.empty() ? 0.0 : rot_correction_[li];
       // A laser's return lies at the block azimuth less its rotCorrection (VeloView's and the
       // ROS driver's convention; the VLP-32C table is in it too).
-      const int col = rot == 0.0 ? fc : col_of(wrap360(rel - rot));
+      // (rotCorrection in columns, a whole rotation's firings added or taken where it wraps).
+      int col = fc;
+      if (rot != 0.0) {
+        col = fc - static_cast<int>(std::llround(rot / column_step_));
+        if (col < 0) col += static_cast<int>(firings_per_rotation_);
+        else if (col >= firings_per_rotation_) col -= static_cast<int>(firings_per_rotation_);
+        col = std::clamp(col, 0, cols_ - 1);
+      }
       const std::size_t idx = static_cast<std::size_t>(row_of_laser_[li]) * cols_ + static_cast<std::size_t>(col);
       if (im.range[idx] > 0) continue;  // a column already filled keeps its first firing
       if (hdl64) {
@@ -467,7 +483,10 @@ class VelodyneStream final : public LidarStream {
   std::optional<FrameWarning> return_warning_;  // --return on a single-return stream
   double firing_step_ = 0;
   int64_t firings_per_rotation_ = 0;
+  double column_step_ = 1;  // 360 / firings_per_rotation_: a column's azimuth
   int cols_ = 0;
+  int firing_col_ = -1;    // the column of the frame's last firing (-1: none yet)
+  double firing_rel_ = 0;  // and its azimuth past the cut
   ImageGeometry geometry_;
   std::vector<int> row_of_laser_;
   std::optional<CaptureFrame> frame_;
