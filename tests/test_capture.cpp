@@ -289,6 +289,28 @@ TEST(OusterCapture, TruncatedCaptureMarksItsLastFrame) {
   EXPECT_TRUE(has_warning(last, "truncated_capture"));
   EXPECT_EQ(fields_of(last)["completeness"]["partial_rotation"], "last");
   EXPECT_LT(fields_of(last)["completeness"]["columns_present"].get<int>(), 1024);
+  const std::string message = [&] {
+    for (const auto& w : last.warnings)
+      if (w.kind == "truncated_capture") return w.message;
+    return std::string();
+  }();
+  EXPECT_EQ(message.find(cut.string()), std::string::npos) << message;  // the record names it
+
+  // score and scan: every frame scored, and one stderr line says the capture is cut short
+  // (a capture's own warnings were in its records only).
+  const std::string meta = " --meta " + options.capture.meta + " ";
+  for (const std::string& command :
+       std::vector<std::string>{"score", "scan --force --output " + scratch("cut.jsonl").string()}) {
+    SCOPED_TRACE(command);
+    const auto r = test::run_cli(command + " --backend cpu --sensor os1-128" + meta + cut.string());
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    std::size_t lines = 0;
+    for (std::size_t at = r.err.find("[truncated_capture"); at != std::string::npos;
+         at = r.err.find("[truncated_capture", at + 1))
+      ++lines;
+    EXPECT_EQ(lines, 1u) << r.err;
+    EXPECT_NE(r.err.find(cut.string() + ": warning: capture cut short or corrupt"), std::string::npos) << r.err;
+  }
 }
 
 TEST(OusterCapture, IntensityFieldChoosesSignalOrReflectivity) {

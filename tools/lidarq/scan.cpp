@@ -131,6 +131,13 @@ struct Plan {
   SourceOptions sources;
 };
 
+// One stderr line per warning kind per run (a run is one process): the input checks' and a
+// capture's or bag's own (partial_rotation, truncated_capture, sensor_preset, ...).
+WarningLog& run_warnings() {
+  static WarningLog warnings;
+  return warnings;
+}
+
 // The record body of a frame collected from the scorer (InFlightFrames).
 Result<Json> score_frame(Prefetched& p, ScoredFrame& scored, const Plan& plan,
                          FallbackScorer& scorer, bool cells) {
@@ -147,8 +154,7 @@ Result<Json> score_frame(Prefetched& p, ScoredFrame& scored, const Plan& plan,
   if (frame.cloud) add_label_counts(body, *frame.cloud);
   add_verdict(body, plan.verdicts, &*scored.score);
   add_input_findings(body, frame, *scored.score, config);
-  static WarningLog warnings;  // one stderr line per kind per run (a run is one process)
-  warnings.note(p.input->path, frame.warnings);
+  run_warnings().note(p.input->path, frame.warnings);
   return body;
 }
 
@@ -329,6 +335,7 @@ int run_scan(ScanOptions& o) {
           }
           Json record = sequence_record(*next->input, *body);
           add_source_fields(record, f);
+          run_warnings().note(path, f.warnings);
           appended = journal.append(record);
           if (!appended) return false;
           records.push_back(std::move(record));

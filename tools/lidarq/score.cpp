@@ -156,6 +156,7 @@ int run_score(ScoreOptions& o) {
                           : error_record(path, record.error(), &batch.setup_json, &scorer.choice());
         if (!record) add_verdict(out, batch.verdicts, nullptr);
         add_source_fields(out, frame);
+        batch.warnings->note(path, frame.warnings);  // a capture's or bag's own, once a kind
         auto ok = sink.write(dump(out));
         if (!ok) {
           std::cerr << "lidarq: " << ok.error().message << '\n';

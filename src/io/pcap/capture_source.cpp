@@ -14,6 +14,7 @@
 
 #include "io/pcap/lidar_stream.hpp"
 #include "io/pcap/udp_capture.hpp"
+#include "lidarq/quote_bytes.hpp"
 #include "lidarq/sensors.hpp"
 
 namespace lidarq::pcap {
@@ -46,7 +47,11 @@ class CaptureSource final : public FrameSource {
         CaptureFrame f = std::move(stream_->ready.front());
         stream_->ready.pop_front();
         if (truncated_ && stream_->ready.empty()) {
-          f.warnings.push_back({"truncated_capture", truncated_->message});
+          // The record and the stderr line name the file already: the message without it.
+          std::string message = truncated_->message;
+          const std::string named = quote_bytes(path_) + ": ";
+          if (message.starts_with(named)) message.erase(0, named.size());
+          f.warnings.push_back({"truncated_capture", std::move(message)});
           if (f.completeness.partial.empty()) f.completeness.partial = "last";
         }
         const SensorIdentity id = stream_->identity();
