@@ -72,19 +72,26 @@ TroubleMap trouble_map(const FrameScore& f, const RangeImage& image, const Metri
 std::array<double, kSectors> no_return_by_sector(const RangeImage& image) {
   const ImageGeometry& g = image.geometry;
   std::array<int, kSectors> empty_s{}, pix_s{};
-  // Row by row, as the image lies in memory (column by column strode a row's length a pixel:
-  // ~5 % of a scan). Kept per thread: a stream of frames allocates nothing here.
-  thread_local std::vector<uint8_t> sector_of_col;
-  sector_of_col.resize(static_cast<std::size_t>(g.cols));
+  // A sector's columns are runs of neighbouring columns (a few: the sector behind the sensor
+  // wraps), so each row is counted run by run, as the image lies in memory, in loops the
+  // compiler vectorises (a counter per pixel, picked by a per-column sector table, was ~3 % of
+  // a scan). Kept per thread: a stream of frames allocates nothing here.
+  struct Run { int begin, end, sector; };
+  thread_local std::vector<Run> runs;
+  runs.clear();
   for (int v = 0; v < g.cols; ++v) {
-    const auto sector = static_cast<std::size_t>(sector_of(g.col_angle(v)));
-    sector_of_col[static_cast<std::size_t>(v)] = static_cast<uint8_t>(sector);
-    pix_s[sector] += g.rows;
+    const int sector = sector_of(g.col_angle(v));
+    pix_s[static_cast<std::size_t>(sector)] += g.rows;
+    if (!runs.empty() && runs.back().sector == sector && runs.back().end == v) ++runs.back().end;
+    else runs.push_back({v, v + 1, sector});
   }
   for (int u = 0; u < g.rows; ++u) {
     const float* row = image.range.data() + static_cast<std::size_t>(u) * g.cols;
-    for (int v = 0; v < g.cols; ++v)
-      empty_s[sector_of_col[static_cast<std::size_t>(v)]] += !(row[v] > 0);
+    for (const Run& r : runs) {
+      int empty = 0;
+      for (int v = r.begin; v < r.end; ++v) empty += !(row[v] > 0);
+      empty_s[static_cast<std::size_t>(r.sector)] += empty;
+    }
   }
   std::array<double, kSectors> out{};
   for (int s = 0; s < kSectors; ++s) out[s] = share(empty_s[s], pix_s[s]);
