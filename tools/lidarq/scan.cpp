@@ -158,6 +158,17 @@ Result<Json> score_frame(Prefetched& p, ScoredFrame& scored, const Plan& plan,
   return body;
 }
 
+// The frame's record, or its error as one stderr line and an error record (with its STALE
+// verdict when a rule is set): what every scanned input becomes.
+Json record_or_error(Result<Json> body, const ScanInput& input, const Plan& plan,
+                     FallbackScorer& scorer) {
+  if (body) return std::move(*body);
+  std::cerr << "lidarq: " << body.error().message << '\n';
+  Json error = error_record(input.path, body.error(), &plan.setup_json, &scorer.choice());
+  add_verdict(error, plan.verdicts, nullptr);
+  return error;
+}
+
 // A frame scored now, on its own: the frames of a container, read one at a time.
 Result<Json> score_frame_now(Prefetched& p, const Plan& plan, FallbackScorer& scorer, bool cells) {
   if (!p.frame) return p.frame.error();
@@ -283,13 +294,8 @@ int run_scan(ScanOptions& o) {
       auto body = score_frame(done, score, plan, scorer, o.cells);
       scoring += Clock::now() - t;
       ++scored;
-      if (!body) {
-        std::cerr << "lidarq: " << body.error().message << '\n';
-        Json error = error_record(done.input->path, body.error(), &plan.setup_json, &scorer.choice());
-        add_verdict(error, plan.verdicts, nullptr);
-        body = std::move(error);
-      }
-      Json record = sequence_record(*done.input, *body);
+      Json record =
+          sequence_record(*done.input, record_or_error(std::move(body), *done.input, plan, scorer));
       LIDARQ_TRY(journal.append(record));
       records.push_back(std::move(record));
       frames.recycle(std::move(done));
@@ -326,14 +332,8 @@ int run_scan(ScanOptions& o) {
           auto body = score_frame_now(p, plan, scorer, o.cells);
           scoring += Clock::now() - t;
           ++scored;
-          if (!body) {
-            std::cerr << "lidarq: " << body.error().message << '\n';
-            Json error = error_record(next->input->path, body.error(), &plan.setup_json,
-                                      &scorer.choice());
-            add_verdict(error, plan.verdicts, nullptr);
-            body = std::move(error);
-          }
-          Json record = sequence_record(*next->input, *body);
+          Json record = sequence_record(
+              *next->input, record_or_error(std::move(body), *next->input, plan, scorer));
           add_source_fields(record, f);
           run_warnings().note(path, f.warnings);
           appended = journal.append(record);
