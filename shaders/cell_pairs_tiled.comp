@@ -32,12 +32,12 @@ Segment load_segment(uint s, uint row0, uint col0, CellStats st) {
   [[unroll]] for (uint k = 0u; k < T; ++k) {
     const uint dv = g.col + k;
     // Columns past the cell's width (b not a multiple of T) read its last column, masked off.
-    const float r = inputs[line + min(dv, pc.cell_cols - 1u)];
+    const float r = input_at(line + min(dv, pc.cell_cols - 1u));
     const bool valid = dv < pc.cell_cols && valid_range(r);
     g.z[k] = valid ? (r - st.mean_range) - st.mean_correction : 0.0;
     g.m[k] = valid ? 1.0 : 0.0;
   }
-  g.elevation = inputs[pc.angle_offset + u];
+  g.elevation = input_at(pc.angle_offset + u);
   return g;
 }
 

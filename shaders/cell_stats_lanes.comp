@@ -41,8 +41,8 @@ void main() {
   bool corrupt = false;  // a valid pixel with an intensity beyond kMaxValidIntensity or NaN
   uint idx = first, dv = 0u;
   for (uint p = 0u; p < pc.cell_pixels; ++p) {
-    const float r = inputs[idx];
-    const float g = inputs[pc.intensity_offset + idx];
+    const float r = input_at(idx);
+    const float g = input_at(pc.intensity_offset + idx);
     const bool valid = valid_range(r);
     const bool good = valid_intensity(g);
     corrupt = corrupt || (valid && !good);
@@ -58,7 +58,7 @@ void main() {
   idx = first;
   dv = 0u;
   for (uint p = 0u; p < pc.cell_pixels; ++p) {
-    const float r = inputs[idx];
+    const float r = input_at(idx);
     precise float z = valid_range(r) ? r - mean0 : 0.0;
     precise float z2 = z * z;
     kahan_add(centred.x, carry2.x, z);

@@ -52,10 +52,19 @@ LIDARQ_CONST(uint, kBindingStats, 1u);     // CellStats[]
 LIDARQ_CONST(uint, kBindingPartials, 2u);  // vec2[]: (sum w z_i z_j, sum w) per workgroup
 LIDARQ_CONST(uint, kBindingResults, 3u);   // CellResult[] of every frame: read by the host
 LIDARQ_CONST(uint, kBindingFrames, 4u);    // FrameResult[] per frame: read by the host
-LIDARQ_CONST(uint, kBindingCount, 5u);
+LIDARQ_CONST(uint, kBindingCount, 5u);        // storage buffers: bindings 0 .. kBindingCount - 1
+// The inputs buffer again, as a uniform texel buffer of R32_SFLOAT (a buffer view over its
+// first maxTexelBufferElements floats): what the lane and tiled kernels read it through when
+// kSpecTexelInputs is set. On lavapipe a storage-buffer load whose index differs between lanes
+// is a loop over the lanes with a branch and a bounds check each; a texel fetch is one gather
+// (the pair kernel spent a third of its time in its segment loads).
+LIDARQ_CONST(uint, kBindingInputTexels, 5u);
 
 // Specialization constant ids.
 LIDARQ_CONST(uint, kSpecWorkgroupSize, 0u);
+// 1: read the inputs through kBindingInputTexels (every input float lies within the view);
+// 0: through the storage buffer.
+LIDARQ_CONST(uint, kSpecTexelInputs, 1u);
 
 // FrameConstants::weights and ::empty_cells values (lidarq::Weights, lidarq::EmptyCells).
 LIDARQ_CONST(uint, kWeightsInverseSquare, 0u);

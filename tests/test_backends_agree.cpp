@@ -357,6 +357,26 @@ TEST(FramePlanLoopBudget, CountsAndRefusesOnlyWhatExceedsIt) {
       << too_many.error().message;
 }
 
+// The lane and tiled kernels read the inputs through the texel view only where it holds every
+// input float (ranges, intensities, row angles); beyond it, and without R32_SFLOAT texel
+// buffers, through the storage buffer.
+TEST(FramePlanTexelInputs, OnlyWhereTheViewHoldsEveryInput) {
+  DeviceInfo d = lavapipe_like("llvmpipe");
+  d.float_texel_buffers = true;
+  ImageGeometry g;
+  g.rows = 64;
+  g.cols = 2048;
+  const uint64_t floats = 2 * 64 * 2048 + 64;
+  d.max_texel_buffer_elements = static_cast<uint32_t>(floats);
+  EXPECT_TRUE(vk::plan_frame(g, cells(8, 64), d).texel_inputs);
+  EXPECT_FALSE(vk::plan_frame(g, cells(8, 64), d, 2).texel_inputs);
+  d.max_texel_buffer_elements = static_cast<uint32_t>(floats - 1);
+  EXPECT_FALSE(vk::plan_frame(g, cells(8, 64), d).texel_inputs);
+  d.max_texel_buffer_elements = 1u << 27;
+  d.float_texel_buffers = false;
+  EXPECT_FALSE(vk::plan_frame(g, cells(8, 64), d).texel_inputs);
+}
+
 // A 16384 x 1 cell on the cpu backend keeps a-sized tables (not a x a: 2 GiB) and no matrix
 // or row sums (its pairs are visited directly), and scores like the reference.
 TEST(CpuBandWeights, TallCellsKeepLinearTables) {

@@ -228,13 +228,14 @@ std::vector<Case> random_cases() {
   return cases;
 }
 
-enum class Path { default_path, shared_reduction, staged_buffers, pixel_pairs };
+enum class Path { default_path, shared_reduction, staged_buffers, pixel_pairs, storage_inputs };
 const char* to_string(Path p) {
   switch (p) {
     case Path::default_path: return "default";
     case Path::shared_reduction: return "shared-memory reduction";
     case Path::staged_buffers: return "staged buffers";
     case Path::pixel_pairs: return "per-pixel pair kernel";
+    case Path::storage_inputs: return "inputs read as a storage buffer";
   }
   return "?";
 }
@@ -251,6 +252,7 @@ void with_scorer(Path path, Body body) {
     tuning.force_shared_reduction = path == Path::shared_reduction;
     tuning.force_staging = path == Path::staged_buffers;
     tuning.force_workgroup_kernels = path == Path::pixel_pairs;
+    tuning.force_storage_inputs = path == Path::storage_inputs;
     auto scorer = make_vulkan_scorer(options, tuning);
     ASSERT_TRUE(scorer.ok()) << "make_vulkan_scorer: " << scorer.error().message;
     body(**scorer);
@@ -269,7 +271,8 @@ TEST_P(VulkanVsReference, RandomFramesThroughOneScorer) {
     const auto cases = random_cases();
     for (std::size_t i = 0; i < cases.size(); ++i) {
       if (GetParam() == Path::staged_buffers && i % 4 != 0) continue;
-      if (GetParam() == Path::pixel_pairs && i % 2 != 0) continue;
+      if ((GetParam() == Path::pixel_pairs || GetParam() == Path::storage_inputs) && i % 2 != 0)
+        continue;
       const Case& c = cases[i];
       score_and_compare(scorer, make_image(c), c.config,
                         std::string(to_string(GetParam())) + ": " + c.describe());
@@ -280,13 +283,15 @@ TEST_P(VulkanVsReference, RandomFramesThroughOneScorer) {
 
 INSTANTIATE_TEST_SUITE_P(Paths, VulkanVsReference,
                          ::testing::Values(Path::default_path, Path::shared_reduction,
-                                           Path::staged_buffers, Path::pixel_pairs),
+                                           Path::staged_buffers, Path::pixel_pairs,
+                                           Path::storage_inputs),
                          [](const auto& info) {
                            switch (info.param) {
                              case Path::default_path: return std::string("Subgroup");
                              case Path::shared_reduction: return std::string("SharedMemory");
                              case Path::staged_buffers: return std::string("Staged");
                              case Path::pixel_pairs: return std::string("PixelPairs");
+                             case Path::storage_inputs: return std::string("StorageInputs");
                            }
                            return std::string("Unknown");
                          });

@@ -19,7 +19,9 @@ std::optional<uint32_t> pick_memory_type(const VkPhysicalDeviceMemoryProperties&
   return fallback;
 }
 
+// Texel usage too: the scorer's inputs are also read through a texel view (shader_config.h).
 constexpr VkBufferUsageFlags kStorageUsage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT |
+                                             VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT |
                                              VK_BUFFER_USAGE_TRANSFER_SRC_BIT |
                                              VK_BUFFER_USAGE_TRANSFER_DST_BIT;
 

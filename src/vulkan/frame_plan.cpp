@@ -131,6 +131,7 @@ FramePlan plan_frame(const ImageGeometry& g, const MetricConfig& config, const D
   c.delta_az = static_cast<float>(g.delta_az());
 
   p.input_floats = 2 * pixels + static_cast<uint64_t>(g.rows) * frames;
+  p.texel_inputs = d.float_texel_buffers && p.input_floats <= d.max_texel_buffer_elements;
   p.stats_bytes = uint64_t{c.cells} * sizeof(shader::CellStats);
   p.partials_bytes = uint64_t{c.cells} * c.pair_blocks * c.pair_chunks * 2 * sizeof(float);
 

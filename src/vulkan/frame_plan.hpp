@@ -42,6 +42,7 @@ struct FramePlan {
   uint64_t loop_iterations = 0;  // the most loop trips one invocation of any kernel makes
   const char* loop_kernel = "";  // the kernel that makes them
   uint64_t input_floats = 0;     // ranges, intensities, row angles of every frame
+  bool texel_inputs = false;     // the lane and tiled kernels read them through the texel view
   uint64_t stats_bytes = 0, partials_bytes = 0, results_bytes = 0, frames_bytes = 0;
   shader::FrameConstants constants{};
 };

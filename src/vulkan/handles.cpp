@@ -1,5 +1,8 @@
 #include "vulkan/handles.hpp"
 
+#include <array>
+#include <vector>
+
 #include <fmt/format.h>
 
 namespace lidarq::vk {
@@ -126,13 +129,17 @@ Result<ShaderModule> ShaderModule::create(VkDevice device, std::span<const uint3
 }
 
 Result<DescriptorSetLayout> DescriptorSetLayout::create(VkDevice device,
-                                                        uint32_t storage_buffers) {
-  std::vector<VkDescriptorSetLayoutBinding> bindings(storage_buffers);
-  for (uint32_t i = 0; i < storage_buffers; ++i)
-    bindings[i] = {i, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+                                                        uint32_t storage_buffers,
+                                                        uint32_t texel_buffers) {
+  std::vector<VkDescriptorSetLayoutBinding> bindings(storage_buffers + texel_buffers);
+  for (uint32_t i = 0; i < storage_buffers + texel_buffers; ++i)
+    bindings[i] = {i,
+                   i < storage_buffers ? VK_DESCRIPTOR_TYPE_STORAGE_BUFFER
+                                       : VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+                   1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
   VkDescriptorSetLayoutCreateInfo info{};
   info.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO;
-  info.bindingCount = storage_buffers;
+  info.bindingCount = static_cast<uint32_t>(bindings.size());
   info.pBindings = bindings.data();
   VkDescriptorSetLayout l = VK_NULL_HANDLE;
   LIDARQ_TRY(check(vkCreateDescriptorSetLayout(device, &info, nullptr, &l),
@@ -157,8 +164,22 @@ Result<PipelineLayout> PipelineLayout::create(VkDevice device, VkDescriptorSetLa
 Result<Pipeline> Pipeline::create(VkDevice device, VkPipelineLayout layout,
                                   VkShaderModule module, uint32_t workgroup_size_id,
                                   uint32_t workgroup_size) {
-  VkSpecializationMapEntry entry{workgroup_size_id, 0, sizeof(uint32_t)};
-  VkSpecializationInfo spec{1, &entry, sizeof(uint32_t), &workgroup_size};
+  const std::pair<uint32_t, uint32_t> constant{workgroup_size_id, workgroup_size};
+  return create(device, layout, module, std::span(&constant, 1));
+}
+
+Result<Pipeline> Pipeline::create(VkDevice device, VkPipelineLayout layout,
+                                  VkShaderModule module,
+                                  std::span<const std::pair<uint32_t, uint32_t>> constants) {
+  std::vector<VkSpecializationMapEntry> entries;
+  std::vector<uint32_t> values;
+  for (const auto& [id, value] : constants) {
+    entries.push_back({id, static_cast<uint32_t>(values.size() * sizeof(uint32_t)),
+                       sizeof(uint32_t)});
+    values.push_back(value);
+  }
+  const VkSpecializationInfo spec{static_cast<uint32_t>(entries.size()), entries.data(),
+                                  values.size() * sizeof(uint32_t), values.data()};
   VkComputePipelineCreateInfo info{};
   info.sType = VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO;
   info.stage = {};
@@ -175,16 +196,31 @@ Result<Pipeline> Pipeline::create(VkDevice device, VkPipelineLayout layout,
 }
 
 Result<DescriptorPool> DescriptorPool::create(VkDevice device, uint32_t sets,
-                                              uint32_t storage_buffers) {
-  VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, storage_buffers};
+                                              uint32_t storage_buffers, uint32_t texel_buffers) {
+  const std::array<VkDescriptorPoolSize, 2> sizes{
+      {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, storage_buffers},
+       {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, texel_buffers}}};
   VkDescriptorPoolCreateInfo info{};
   info.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO;
   info.maxSets = sets;
-  info.poolSizeCount = 1;
-  info.pPoolSizes = &size;
+  info.poolSizeCount = texel_buffers > 0 ? 2u : 1u;
+  info.pPoolSizes = sizes.data();
   VkDescriptorPool p = VK_NULL_HANDLE;
   LIDARQ_TRY(check(vkCreateDescriptorPool(device, &info, nullptr, &p), "vkCreateDescriptorPool"));
   return DescriptorPool(device, p);
+}
+
+Result<BufferView> BufferView::create(VkDevice device, VkBuffer buffer, VkFormat format,
+                                     VkDeviceSize bytes) {
+  VkBufferViewCreateInfo info{};
+  info.sType = VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO;
+  info.buffer = buffer;
+  info.format = format;
+  info.offset = 0;
+  info.range = bytes;
+  VkBufferView v = VK_NULL_HANDLE;
+  LIDARQ_TRY(check(vkCreateBufferView(device, &info, nullptr, &v), "vkCreateBufferView"));
+  return BufferView(device, v);
 }
 
 Result<VkDescriptorSet> DescriptorPool::allocate(VkDescriptorSetLayout layout) const {

@@ -149,8 +149,10 @@ class DescriptorSetLayout
     : public DeviceHandle<VkDescriptorSetLayout, &vkDestroyDescriptorSetLayout> {
  public:
   using DeviceHandle::DeviceHandle;
-  /// Bindings 0..count-1, each one storage buffer visible to compute.
-  static Result<DescriptorSetLayout> create(VkDevice device, uint32_t storage_buffers);
+  /// Bindings 0..storage_buffers-1, each one storage buffer visible to compute, then
+  /// `texel_buffers` uniform texel buffers.
+  static Result<DescriptorSetLayout> create(VkDevice device, uint32_t storage_buffers,
+                                            uint32_t texel_buffers = 0);
 };
 
 class PipelineLayout : public DeviceHandle<VkPipelineLayout, &vkDestroyPipelineLayout> {
@@ -167,13 +169,27 @@ class Pipeline : public DeviceHandle<VkPipeline, &vkDestroyPipeline> {
   static Result<Pipeline> create(VkDevice device, VkPipelineLayout layout,
                                  VkShaderModule module, uint32_t workgroup_size_id,
                                  uint32_t workgroup_size);
+  /// A compute pipeline with 32-bit specialization constants (id, value).
+  static Result<Pipeline> create(VkDevice device, VkPipelineLayout layout,
+                                 VkShaderModule module,
+                                 std::span<const std::pair<uint32_t, uint32_t>> constants);
 };
 
-/// A pool that holds storage-buffer descriptor sets; the sets die with it.
+/// A typed view of a buffer's first `bytes` (a texel buffer's descriptor).
+class BufferView : public DeviceHandle<VkBufferView, &vkDestroyBufferView> {
+ public:
+  using DeviceHandle::DeviceHandle;
+  static Result<BufferView> create(VkDevice device, VkBuffer buffer, VkFormat format,
+                                   VkDeviceSize bytes);
+};
+
+/// A pool that holds descriptor sets of storage buffers (and texel buffers); the sets die
+/// with it.
 class DescriptorPool : public DeviceHandle<VkDescriptorPool, &vkDestroyDescriptorPool> {
  public:
   using DeviceHandle::DeviceHandle;
-  static Result<DescriptorPool> create(VkDevice device, uint32_t sets, uint32_t storage_buffers);
+  static Result<DescriptorPool> create(VkDevice device, uint32_t sets, uint32_t storage_buffers,
+                                       uint32_t texel_buffers = 0);
   Result<VkDescriptorSet> allocate(VkDescriptorSetLayout layout) const;
 };
 

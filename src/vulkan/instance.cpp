@@ -221,6 +221,10 @@ DeviceInfo describe(VkPhysicalDevice physical, int index) {
     d.max_workgroup_count[i] = l.maxComputeWorkGroupCount[i];
   }
   d.max_storage_buffer_range = l.maxStorageBufferRange;
+  d.max_texel_buffer_elements = l.maxTexelBufferElements;
+  VkFormatProperties r32{};
+  vkGetPhysicalDeviceFormatProperties(physical, VK_FORMAT_R32_SFLOAT, &r32);
+  d.float_texel_buffers = (r32.bufferFeatures & VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT) != 0;
   d.shader_float64 = features.shaderFloat64 == VK_TRUE;
   d.timestamp_period = l.timestampPeriod;
 

@@ -96,8 +96,25 @@ Status SubmissionSlot::reserve(const vk::FramePlan& plan, int& allocations) {
       {shader::kBindingPartials, partials_.get()},
       {shader::kBindingResults, results_.device_buffer()},
       {shader::kBindingFrames, frames_.device_buffer()}}};
+  // The texel view covers what the device allows of the inputs; plans whose inputs go beyond
+  // it read the storage buffer (FramePlan::texel_inputs).
+  const VkDeviceSize texels =
+      std::min<VkDeviceSize>(inputs_.size() / sizeof(float), device.info().max_texel_buffer_elements);
+  inputs_view_ = BufferView();
+  auto view = BufferView::create(device_, inputs_.device_buffer(), VK_FORMAT_R32_SFLOAT,
+                                 texels * sizeof(float));
+  if (!view) return view.error();
+  inputs_view_ = std::move(view).value();
+  const VkBufferView view_handle = inputs_view_.get();
   std::array<VkDescriptorBufferInfo, shader::kBindingCount> infos{};
-  std::array<VkWriteDescriptorSet, shader::kBindingCount> writes{};
+  std::array<VkWriteDescriptorSet, shader::kBindingCount + 1> writes{};
+  writes[shader::kBindingCount] = {};
+  writes[shader::kBindingCount].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
+  writes[shader::kBindingCount].dstSet = set_;
+  writes[shader::kBindingCount].dstBinding = shader::kBindingInputTexels;
+  writes[shader::kBindingCount].descriptorCount = 1;
+  writes[shader::kBindingCount].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+  writes[shader::kBindingCount].pTexelBufferView = &view_handle;
   for (uint32_t i = 0; i < shader::kBindingCount; ++i) {
     infos[i] = {buffers[i].second, 0, VK_WHOLE_SIZE};
     writes[i] = {};
@@ -108,7 +125,8 @@ Status SubmissionSlot::reserve(const vk::FramePlan& plan, int& allocations) {
     writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
     writes[i].pBufferInfo = &infos[i];
   }
-  vkUpdateDescriptorSets(device_, shader::kBindingCount, writes.data(), 0, nullptr);
+  vkUpdateDescriptorSets(device_, static_cast<uint32_t>(writes.size()), writes.data(), 0,
+                         nullptr);
   stale = false;
   return {};
 }

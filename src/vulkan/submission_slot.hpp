@@ -93,6 +93,7 @@ class SubmissionSlot {
   const Device* owner_ = nullptr;  // the scorer's device, which outlives its slots
   bool force_staging_ = false;
   HostBuffer inputs_;
+  BufferView inputs_view_;  // inputs_ as R32_SFLOAT texels (kBindingInputTexels)
   Buffer stats_;
   Buffer partials_;
   HostBuffer results_;

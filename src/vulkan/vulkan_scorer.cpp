@@ -10,6 +10,7 @@
 #include <deque>
 #include <limits>
 #include <map>
+#include <tuple>
 
 #include <fmt/format.h>
 
@@ -65,6 +66,7 @@ class VulkanScorerImpl final : public VulkanScorer {
   Status init(const ScorerOptions& options, const VulkanTuning& tuning) {
     preferred_ = tuning.force_workgroup_kernels ? vk::PairKernel::pixels : vk::PairKernel::tiled;
     force_staging_ = tuning.force_staging;
+    force_storage_inputs_ = tuning.force_storage_inputs;
     auto instance = vk::Instance::create(options.validation);
     if (!instance) return instance.error();
     instance_ = std::move(instance).value();
@@ -85,7 +87,12 @@ class VulkanScorerImpl final : public VulkanScorer {
                      ? vk::Reduction::subgroup
                      : vk::Reduction::shared;
 
-    auto set_layout = vk::DescriptorSetLayout::create(dev, shader::kBindingCount);
+    static_assert(shader::kBindingInputTexels == shader::kBindingCount);
+    if (!device_.info().float_texel_buffers)
+      return fail(Errc::unsupported, fmt::format("{} cannot read R32_SFLOAT texel buffers "
+                                                 "(Vulkan makes them mandatory)",
+                                                 device_.info().name));
+    auto set_layout = vk::DescriptorSetLayout::create(dev, shader::kBindingCount, 1);
     if (!set_layout) return set_layout.error();
     set_layout_ = std::move(set_layout).value();
     auto layout = vk::PipelineLayout::create(dev, set_layout_.get(),
@@ -98,7 +105,7 @@ class VulkanScorerImpl final : public VulkanScorer {
       modules_[k] = std::move(module).value();
     }
 
-    auto pool = vk::DescriptorPool::create(dev, kSlots, kSlots * shader::kBindingCount);
+    auto pool = vk::DescriptorPool::create(dev, kSlots, kSlots * shader::kBindingCount, kSlots);
     if (!pool) return pool.error();
     descriptor_pool_ = std::move(pool).value();
     auto commands = vk::CommandPool::create(dev, device_.queue_family());
@@ -371,14 +378,17 @@ class VulkanScorerImpl final : public VulkanScorer {
     return {};
   }
 
-  Result<VkPipeline> pipeline(vk::Kernel kernel, uint32_t workgroup) {
-    const auto key = std::make_pair(kernel, workgroup);
+  // The kernel's pipeline for `workgroup` invocations, reading its inputs through the texel
+  // view when `texels` (FramePlan::texel_inputs), made on first use.
+  Result<VkPipeline> pipeline(vk::Kernel kernel, uint32_t workgroup, bool texels = false) {
+    const auto key = std::make_tuple(kernel, workgroup, texels);
     auto it = pipelines_.find(key);
     if (it != pipelines_.end()) return it->second.get();
     const auto start = std::chrono::steady_clock::now();
+    const std::array<std::pair<uint32_t, uint32_t>, 2> constants{
+        {{shader::kSpecWorkgroupSize, workgroup}, {shader::kSpecTexelInputs, texels ? 1u : 0u}}};
     auto p = vk::Pipeline::create(device_.get(), pipeline_layout_.get(),
-                                  modules_[static_cast<int>(kernel)].get(),
-                                  shader::kSpecWorkgroupSize, workgroup);
+                                  modules_[static_cast<int>(kernel)].get(), constants);
     if (!p) return p.error().with_context(to_string(kernel));
     pipeline_ms_ += ms_since(start);
     const VkPipeline handle = p->get();
@@ -386,8 +396,9 @@ class VulkanScorerImpl final : public VulkanScorer {
     return handle;
   }
 
-  Status dispatch(VkCommandBuffer cmd, vk::Kernel kernel, uint32_t workgroup, uint64_t groups) {
-    auto p = pipeline(kernel, workgroup);
+  Status dispatch(VkCommandBuffer cmd, vk::Kernel kernel, uint32_t workgroup, uint64_t groups,
+                  bool texels = false) {
+    auto p = pipeline(kernel, workgroup, texels);
     if (!p) return p.error();
     vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, *p);
     const vk::GroupCount count = vk::fold_groups(groups, device_.info());
@@ -402,15 +413,17 @@ class VulkanScorerImpl final : public VulkanScorer {
     vkCmdPushConstants(cmd, pipeline_layout_.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0,
                        sizeof(plan.constants), &plan.constants);
     const uint32_t cells = plan.constants.cells;
+    const bool texels = plan.texel_inputs && !force_storage_inputs_;
     const uint64_t lane_groups = vk::ceil_div(cells, plan.lane_workgroup);
     if (plan.lanes)
-      LIDARQ_TRY(dispatch(cmd, vk::Kernel::cell_stats_lanes, plan.lane_workgroup, lane_groups));
+      LIDARQ_TRY(dispatch(cmd, vk::Kernel::cell_stats_lanes, plan.lane_workgroup, lane_groups,
+                          texels));
     else
       LIDARQ_TRY(dispatch(cmd, vk::Kernel::cell_stats, plan.cell_workgroup, cells));
     compute_to_compute(cmd);
     if (plan.pair_kernel == vk::PairKernel::tiled)
       LIDARQ_TRY(dispatch(cmd, vk::Kernel::cell_pairs_tiled, plan.tiled_workgroup,
-                          plan.pair_groups));
+                          plan.pair_groups, texels));
     else
       LIDARQ_TRY(dispatch(cmd, vk::Kernel::cell_pairs, plan.cell_workgroup, plan.pair_groups));
     compute_to_compute(cmd);
@@ -458,13 +471,14 @@ class VulkanScorerImpl final : public VulkanScorer {
   vk::DescriptorSetLayout set_layout_;
   vk::PipelineLayout pipeline_layout_;
   std::array<vk::ShaderModule, vk::kKernelCount> modules_;
-  std::map<std::pair<vk::Kernel, uint32_t>, vk::Pipeline> pipelines_;
+  std::map<std::tuple<vk::Kernel, uint32_t, bool>, vk::Pipeline> pipelines_;
   vk::DescriptorPool descriptor_pool_;
   vk::CommandPool command_pool_;
   vk::QueryPool timestamps_;
   std::vector<vk::SubmissionSlot> slots_;        // kSlots, made in init; never reallocated
   std::optional<vk::DeviceProjection> projection_;  // one set of buffers per slot
   bool force_staging_ = false;
+  bool force_storage_inputs_ = false;
   std::optional<ProjectionStats> last_projection_stats_;
   struct InFlight {
     vk::SubmissionSlot* slot;

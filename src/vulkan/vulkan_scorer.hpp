@@ -23,6 +23,9 @@ struct VulkanTuning {
   /// lane-per-cell ones and the tiled matrix form (cell_pairs_tiled) apply: the fallback for
   /// huge cells, kept tested and measurable.
   bool force_workgroup_kernels = false;
+  /// Read the inputs through the storage buffer even where the texel view covers them (the
+  /// path of frames beyond maxTexelBufferElements), kept tested.
+  bool force_storage_inputs = false;
 };
 
 /// Bytes one submission moved between host and device memory.
