@@ -5,8 +5,8 @@
 // or loads. A cell's pixels are cut into segments of kPairTile consecutive columns of one row;
 // each invocation takes segment pair (s, S-1-s) against every segment t <= s (the strictly
 // lower triangle of the cell's weight matrix, plus its diagonal tile), so all invocations do
-// S + 1 tiles and no loop runs more than S + 1 times. No workgroup reduction: each invocation
-// writes its own partial.
+// S + 1 tiles and their two loops run at most S + 1 times in all. No workgroup reduction: each
+// invocation writes its own partial.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 #define LIDARQ_SUBGROUP_REDUCE 0
@@ -56,17 +56,24 @@ vec2 tile(Segment a, Segment b) {
     const bool self = same_row && dk == 0.0;
     w[k] = self ? 0.0 : (uniform_weights ? 1.0 : 1.0 / (daz * daz + del2));
   }
-  vec2 sum = vec2(0.0);
-  [[unroll]] for (uint i = 0u; i < T; ++i) {
-    float num = 0.0, den = 0.0;
-    [[unroll]] for (uint j = 0u; j < T; ++j) {
-      const float wij = w[j + (T - 1u) - i];
-      num += wij * b.z[j];
-      den += wij * b.m[j];
+  // Eight independent accumulators (two pixels i, even and odd j): one running sum per i
+  // made every add wait for the one before (lavapipe keeps the source's order of float adds),
+  // which left the FMA units three quarters idle.
+  vec4 num = vec4(0.0), den = vec4(0.0);
+  [[unroll]] for (uint i = 0u; i < T; i += 2u) {
+    vec4 n = vec4(0.0), d = vec4(0.0);  // (i even j, i odd j, i + 1 even j, i + 1 odd j)
+    [[unroll]] for (uint j = 0u; j < T; j += 2u) {
+      const vec4 wij = vec4(w[j + (T - 1u) - i], w[j + T - i], w[j + (T - 2u) - i],
+                            w[j + (T - 1u) - i]);
+      const vec4 bz = vec4(b.z[j], b.z[j + 1u], b.z[j], b.z[j + 1u]);
+      const vec4 bm = vec4(b.m[j], b.m[j + 1u], b.m[j], b.m[j + 1u]);
+      n = fma(wij, bz, n);
+      d = fma(wij, bm, d);
     }
-    sum += vec2(a.z[i] * num, a.m[i] * den);
+    num = fma(vec4(a.z[i], a.z[i], a.z[i + 1u], a.z[i + 1u]), n, num);
+    den = fma(vec4(a.m[i], a.m[i], a.m[i + 1u], a.m[i + 1u]), d, den);
   }
-  return sum;
+  return vec2((num.x + num.y) + (num.z + num.w), (den.x + den.y) + (den.z + den.w));
 }
 
 void main() {
@@ -84,15 +91,21 @@ void main() {
   const uint row0 = (cell / pc.grid_cols) * pc.cell_rows;
   const uint col0 = (cell % pc.grid_cols) * pc.cell_cols;
 
-  vec2 total = vec2(0.0);
-  [[unroll]] for (uint h = 0u; h < 2u; ++h) {
-    const uint s = h == 0u ? item : pc.segments - 1u - item;
-    if (h == 1u && s <= item) break;
-    const Segment a = load_segment(s, row0, col0, st);
-    vec2 lower = vec2(0.0);
-    for (uint t = 0u; t < s; ++t) lower += tile(a, load_segment(t, row0, col0, st));
-    // Pairs (i, j) and (j, i) of different segments both stand in the lower triangle.
-    total += 2.0 * lower + tile(a, a);
+  // Segments s1 = item and s2 = S - 1 - item (s2 >= s1; equal for the middle of an odd S).
+  // Each segment t < s1 is loaded once for both its tiles, so an invocation loads s2 + 2
+  // segments, not s1 + s2 + 2 (the loads were a quarter of the kernel's time on lavapipe).
+  const uint s1 = item, s2 = pc.segments - 1u - item;
+  const Segment a1 = load_segment(s1, row0, col0, st);
+  const Segment a2 = load_segment(s2, row0, col0, st);
+  vec2 lower1 = vec2(0.0), lower2 = vec2(0.0);
+  for (uint t = 0u; t < s1; ++t) {
+    const Segment b = load_segment(t, row0, col0, st);
+    lower1 += tile(a1, b);
+    lower2 += tile(a2, b);
   }
+  for (uint t = s1; t < s2; ++t) lower2 += tile(a2, load_segment(t, row0, col0, st));
+  // Pairs (i, j) and (j, i) of different segments both stand in the lower triangle.
+  vec2 total = 2.0 * lower1 + tile(a1, a1);
+  if (s2 > s1) total += 2.0 * lower2 + tile(a2, a2);
   if (column < pc.grid_cols) partials[cell * items + item] = total;
 }

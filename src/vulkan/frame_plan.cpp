@@ -146,7 +146,8 @@ FramePlan plan_frame(const ImageGeometry& g, const MetricConfig& config, const D
     keep_max(most, loop_trips(ceil_div(per_cell, p.cell_workgroup)), "cell_finish");
   }
   if (p.pair_kernel == PairKernel::tiled) {
-    // Segment s against every t < s, for s and S - 1 - s: S - 1 trips, the pair loop's two.
+    // Segments s and S - 1 - s against every t below them: two loops of at most S + 1 trips
+    // in all (counted with room to spare).
     keep_max(most, loop_trips(c.segments) + loop_trips(2), "cell_pairs_tiled");
   } else {
     const uint64_t tiles = ceil_div(shader::kPairChunk, p.cell_workgroup);
