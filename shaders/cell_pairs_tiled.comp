@@ -29,13 +29,21 @@ Segment load_segment(uint s, uint row0, uint col0, CellStats st) {
   g.col = (s % pc.segments_per_row) * T;
   const uint u = row0 + g.row;
   const uint line = u * pc.image_cols + col0;
-  [[unroll]] for (uint k = 0u; k < T; ++k) {
-    const uint dv = g.col + k;
-    // Columns past the cell's width (b not a multiple of T) read its last column, masked off.
-    const float r = input_at(line + min(dv, pc.cell_cols - 1u));
-    const bool valid = dv < pc.cell_cols && valid_range(r);
-    g.z[k] = valid ? (r - st.mean_range) - st.mean_correction : 0.0;
-    g.m[k] = valid ? 1.0 : 0.0;
+  [[unroll]] for (uint q = 0u; q < T / 4u; ++q) {
+    // Four floats a fetch where the plan allows (kInputsQuads: b a multiple of T).
+    const vec4 quad = INPUT_PATH == kInputsQuads
+                          ? texelFetch(input_quads, int((line + g.col) / 4u + q))
+                          : vec4(0.0);
+    [[unroll]] for (uint e = 0u; e < 4u; ++e) {
+      const uint k = 4u * q + e;
+      const uint dv = g.col + k;
+      // Columns past the cell's width (b not a multiple of T) read its last column, masked off.
+      const float r = INPUT_PATH == kInputsQuads ? quad[e]
+                                                 : input_at(line + min(dv, pc.cell_cols - 1u));
+      const bool valid = dv < pc.cell_cols && valid_range(r);
+      g.z[k] = valid ? (r - st.mean_range) - st.mean_correction : 0.0;
+      g.m[k] = valid ? 1.0 : 0.0;
+    }
   }
   g.elevation = input_at(pc.angle_offset + u);
   return g;

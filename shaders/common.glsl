@@ -17,10 +17,13 @@ layout(std430, binding = kBindingPartials) buffer Partials { vec2 partials[]; };
 layout(std430, binding = kBindingResults) buffer Results { CellResult cells[]; };
 layout(std430, binding = kBindingFrames) buffer Frames { FrameResult frames[]; };
 layout(binding = kBindingInputTexels) uniform samplerBuffer input_texels;
-layout(constant_id = kSpecTexelInputs) const bool TEXEL_INPUTS = false;
+layout(binding = kBindingInputQuads) uniform samplerBuffer input_quads;
+layout(constant_id = kSpecTexelInputs) const uint INPUT_PATH = 0u;  // kInputs*
 
 // inputs[i], through the texel view when the pipeline was made for it (shader_config.h).
-float input_at(uint i) { return TEXEL_INPUTS ? texelFetch(input_texels, int(i)).x : inputs[i]; }
+float input_at(uint i) {
+  return INPUT_PATH != kInputsStorage ? texelFetch(input_texels, int(i)).x : inputs[i];
+}
 
 const float kFloatMax = 3.402823466e38;
 float quiet_nan() { return uintBitsToFloat(0x7fc00000u); }

@@ -59,12 +59,19 @@ LIDARQ_CONST(uint, kBindingCount, 5u);        // storage buffers: bindings 0 .. 
 // is a loop over the lanes with a branch and a bounds check each; a texel fetch is one gather
 // (the pair kernel spent a third of its time in its segment loads).
 LIDARQ_CONST(uint, kBindingInputTexels, 5u);
+// The same floats as R32G32B32A32_SFLOAT texels, four a fetch: how cell_pairs_tiled loads a
+// segment where every segment starts on a multiple of four floats (kInputsQuads).
+LIDARQ_CONST(uint, kBindingInputQuads, 6u);
 
 // Specialization constant ids.
 LIDARQ_CONST(uint, kSpecWorkgroupSize, 0u);
-// 1: read the inputs through kBindingInputTexels (every input float lies within the view);
-// 0: through the storage buffer.
+// How the lane and tiled kernels read the inputs: one of kInputs* below.
 LIDARQ_CONST(uint, kSpecTexelInputs, 1u);
+LIDARQ_CONST(uint, kInputsStorage, 0u);  // the storage buffer
+LIDARQ_CONST(uint, kInputsTexels, 1u);   // kBindingInputTexels (the view holds every input)
+// kBindingInputTexels, and cell_pairs_tiled's segments through kBindingInputQuads (image and
+// cell widths multiples of 4 and of kPairTile: no segment reads past its cell).
+LIDARQ_CONST(uint, kInputsQuads, 2u);
 
 // FrameConstants::weights and ::empty_cells values (lidarq::Weights, lidarq::EmptyCells).
 LIDARQ_CONST(uint, kWeightsInverseSquare, 0u);

@@ -357,8 +357,8 @@ TEST(FramePlanLoopBudget, CountsAndRefusesOnlyWhatExceedsIt) {
       << too_many.error().message;
 }
 
-// The lane and tiled kernels read the inputs through the texel view only where it holds every
-// input float (ranges, intensities, row angles); beyond it, and without R32_SFLOAT texel
+// The lane and tiled kernels read the inputs through the texel views only where they hold
+// every input float (ranges, intensities, row angles); beyond them, and without float texel
 // buffers, through the storage buffer.
 TEST(FramePlanTexelInputs, OnlyWhereTheViewHoldsEveryInput) {
   DeviceInfo d = lavapipe_like("llvmpipe");
@@ -369,6 +369,10 @@ TEST(FramePlanTexelInputs, OnlyWhereTheViewHoldsEveryInput) {
   const uint64_t floats = 2 * 64 * 2048 + 64;
   d.max_texel_buffer_elements = static_cast<uint32_t>(floats);
   EXPECT_TRUE(vk::plan_frame(g, cells(8, 64), d).texel_inputs);
+  // Segments four floats a fetch only where no segment reads past its cell.
+  EXPECT_TRUE(vk::plan_frame(g, cells(8, 64), d).quad_segments);
+  EXPECT_FALSE(vk::plan_frame(g, cells(8, 8), d).quad_segments);
+  EXPECT_TRUE(vk::plan_frame(g, cells(8, 8), d).texel_inputs);
   EXPECT_FALSE(vk::plan_frame(g, cells(8, 64), d, 2).texel_inputs);
   d.max_texel_buffer_elements = static_cast<uint32_t>(floats - 1);
   EXPECT_FALSE(vk::plan_frame(g, cells(8, 64), d).texel_inputs);

@@ -39,7 +39,8 @@ struct DeviceInfo {
   std::array<uint32_t, 3> max_workgroup_count{};
   uint32_t max_storage_buffer_range = 0;
   uint32_t max_texel_buffer_elements = 0;  // maxTexelBufferElements
-  bool float_texel_buffers = false;  // R32_SFLOAT uniform texel buffers (mandatory in Vulkan)
+  // R32_SFLOAT and R32G32B32A32_SFLOAT uniform texel buffers (both mandatory in Vulkan)
+  bool float_texel_buffers = false;
   bool shader_float64 = false;
   bool timestamps = false;       // the compute queue can write timestamps
   float timestamp_period = 0.0f; // nanoseconds per tick

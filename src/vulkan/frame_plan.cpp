@@ -132,6 +132,9 @@ FramePlan plan_frame(const ImageGeometry& g, const MetricConfig& config, const D
 
   p.input_floats = 2 * pixels + static_cast<uint64_t>(g.rows) * frames;
   p.texel_inputs = d.float_texel_buffers && p.input_floats <= d.max_texel_buffer_elements;
+  // Every segment starts on a multiple of four floats and none reaches past its cell.
+  p.quad_segments = p.texel_inputs && p.pair_kernel == PairKernel::tiled && g.cols % 4 == 0 &&
+                    config.cell_cols % shader::kPairTile == 0;
   p.stats_bytes = uint64_t{c.cells} * sizeof(shader::CellStats);
   p.partials_bytes = uint64_t{c.cells} * c.pair_blocks * c.pair_chunks * 2 * sizeof(float);
 

@@ -43,6 +43,7 @@ struct FramePlan {
   const char* loop_kernel = "";  // the kernel that makes them
   uint64_t input_floats = 0;     // ranges, intensities, row angles of every frame
   bool texel_inputs = false;     // the lane and tiled kernels read them through the texel view
+  bool quad_segments = false;    // ... and the tiled kernel's segments four floats a fetch
   uint64_t stats_bytes = 0, partials_bytes = 0, results_bytes = 0, frames_bytes = 0;
   shader::FrameConstants constants{};
 };

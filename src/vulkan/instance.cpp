@@ -222,9 +222,13 @@ DeviceInfo describe(VkPhysicalDevice physical, int index) {
   }
   d.max_storage_buffer_range = l.maxStorageBufferRange;
   d.max_texel_buffer_elements = l.maxTexelBufferElements;
-  VkFormatProperties r32{};
-  vkGetPhysicalDeviceFormatProperties(physical, VK_FORMAT_R32_SFLOAT, &r32);
-  d.float_texel_buffers = (r32.bufferFeatures & VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT) != 0;
+  d.float_texel_buffers = true;
+  for (VkFormat f : {VK_FORMAT_R32_SFLOAT, VK_FORMAT_R32G32B32A32_SFLOAT}) {
+    VkFormatProperties p{};
+    vkGetPhysicalDeviceFormatProperties(physical, f, &p);
+    d.float_texel_buffers =
+        d.float_texel_buffers && (p.bufferFeatures & VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT);
+  }
   d.shader_float64 = features.shaderFloat64 == VK_TRUE;
   d.timestamp_period = l.timestampPeriod;
 

@@ -79,7 +79,8 @@ Status SubmissionSlot::reserve(const vk::FramePlan& plan, int& allocations) {
     };
   };
   bool& stale = descriptors_stale_;
-  LIDARQ_TRY(grow(inputs_.size(), plan.input_floats * sizeof(float), limit, stale, allocations,
+  // Whole R32G32B32A32 texels (the quad view), so rounded up to 16 bytes.
+  LIDARQ_TRY(grow(inputs_.size(), (plan.input_floats + 3) / 4 * 16, limit, stale, allocations,
                   host_buffer(inputs_, HostAccess::write)));
   LIDARQ_TRY(grow(stats_.size(), plan.stats_bytes, limit, stale, allocations,
                   device_buffer(stats_)));
@@ -96,25 +97,31 @@ Status SubmissionSlot::reserve(const vk::FramePlan& plan, int& allocations) {
       {shader::kBindingPartials, partials_.get()},
       {shader::kBindingResults, results_.device_buffer()},
       {shader::kBindingFrames, frames_.device_buffer()}}};
-  // The texel view covers what the device allows of the inputs; plans whose inputs go beyond
+  // The texel views cover what the device allows of the inputs; plans whose inputs go beyond
   // it read the storage buffer (FramePlan::texel_inputs).
-  const VkDeviceSize texels =
-      std::min<VkDeviceSize>(inputs_.size() / sizeof(float), device.info().max_texel_buffer_elements);
-  inputs_view_ = BufferView();
-  auto view = BufferView::create(device_, inputs_.device_buffer(), VK_FORMAT_R32_SFLOAT,
-                                 texels * sizeof(float));
-  if (!view) return view.error();
-  inputs_view_ = std::move(view).value();
-  const VkBufferView view_handle = inputs_view_.get();
+  const std::array<std::pair<VkFormat, VkDeviceSize>, 2> formats{
+      {{VK_FORMAT_R32_SFLOAT, 4}, {VK_FORMAT_R32G32B32A32_SFLOAT, 16}}};
+  std::array<VkBufferView, 2> views{};
+  std::array<VkWriteDescriptorSet, shader::kBindingCount + 2> writes{};
+  for (std::size_t v = 0; v < 2; ++v) {
+    const auto [format, bytes] = formats[v];
+    const VkDeviceSize texels = std::min<VkDeviceSize>(inputs_.size() / bytes,
+                                                       device.info().max_texel_buffer_elements);
+    inputs_views_[v] = BufferView();
+    auto view = BufferView::create(device_, inputs_.device_buffer(), format, texels * bytes);
+    if (!view) return view.error();
+    inputs_views_[v] = std::move(view).value();
+    views[v] = inputs_views_[v].get();
+    VkWriteDescriptorSet& w = writes[shader::kBindingCount + v];
+    w = {};
+    w.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
+    w.dstSet = set_;
+    w.dstBinding = v == 0 ? shader::kBindingInputTexels : shader::kBindingInputQuads;
+    w.descriptorCount = 1;
+    w.descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+    w.pTexelBufferView = &views[v];
+  }
   std::array<VkDescriptorBufferInfo, shader::kBindingCount> infos{};
-  std::array<VkWriteDescriptorSet, shader::kBindingCount + 1> writes{};
-  writes[shader::kBindingCount] = {};
-  writes[shader::kBindingCount].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
-  writes[shader::kBindingCount].dstSet = set_;
-  writes[shader::kBindingCount].dstBinding = shader::kBindingInputTexels;
-  writes[shader::kBindingCount].descriptorCount = 1;
-  writes[shader::kBindingCount].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
-  writes[shader::kBindingCount].pTexelBufferView = &view_handle;
   for (uint32_t i = 0; i < shader::kBindingCount; ++i) {
     infos[i] = {buffers[i].second, 0, VK_WHOLE_SIZE};
     writes[i] = {};

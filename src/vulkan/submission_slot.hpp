@@ -6,6 +6,7 @@
 
 #include <vulkan/vulkan.h>
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -93,7 +94,8 @@ class SubmissionSlot {
   const Device* owner_ = nullptr;  // the scorer's device, which outlives its slots
   bool force_staging_ = false;
   HostBuffer inputs_;
-  BufferView inputs_view_;  // inputs_ as R32_SFLOAT texels (kBindingInputTexels)
+  // inputs_ as R32_SFLOAT and as R32G32B32A32_SFLOAT texels (kBindingInputTexels, ...Quads)
+  std::array<BufferView, 2> inputs_views_;
   Buffer stats_;
   Buffer partials_;
   HostBuffer results_;

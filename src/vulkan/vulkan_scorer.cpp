@@ -87,12 +87,13 @@ class VulkanScorerImpl final : public VulkanScorer {
                      ? vk::Reduction::subgroup
                      : vk::Reduction::shared;
 
-    static_assert(shader::kBindingInputTexels == shader::kBindingCount);
+    static_assert(shader::kBindingInputTexels == shader::kBindingCount &&
+                  shader::kBindingInputQuads == shader::kBindingCount + 1);
     if (!device_.info().float_texel_buffers)
-      return fail(Errc::unsupported, fmt::format("{} cannot read R32_SFLOAT texel buffers "
+      return fail(Errc::unsupported, fmt::format("{} cannot read float texel buffers "
                                                  "(Vulkan makes them mandatory)",
                                                  device_.info().name));
-    auto set_layout = vk::DescriptorSetLayout::create(dev, shader::kBindingCount, 1);
+    auto set_layout = vk::DescriptorSetLayout::create(dev, shader::kBindingCount, 2);
     if (!set_layout) return set_layout.error();
     set_layout_ = std::move(set_layout).value();
     auto layout = vk::PipelineLayout::create(dev, set_layout_.get(),
@@ -105,7 +106,7 @@ class VulkanScorerImpl final : public VulkanScorer {
       modules_[k] = std::move(module).value();
     }
 
-    auto pool = vk::DescriptorPool::create(dev, kSlots, kSlots * shader::kBindingCount, kSlots);
+    auto pool = vk::DescriptorPool::create(dev, kSlots, kSlots * shader::kBindingCount, 2 * kSlots);
     if (!pool) return pool.error();
     descriptor_pool_ = std::move(pool).value();
     auto commands = vk::CommandPool::create(dev, device_.queue_family());
@@ -378,15 +379,16 @@ class VulkanScorerImpl final : public VulkanScorer {
     return {};
   }
 
-  // The kernel's pipeline for `workgroup` invocations, reading its inputs through the texel
-  // view when `texels` (FramePlan::texel_inputs), made on first use.
-  Result<VkPipeline> pipeline(vk::Kernel kernel, uint32_t workgroup, bool texels = false) {
-    const auto key = std::make_tuple(kernel, workgroup, texels);
+  // The kernel's pipeline for `workgroup` invocations, reading its inputs as `inputs` says
+  // (shader::kInputs*), made on first use.
+  Result<VkPipeline> pipeline(vk::Kernel kernel, uint32_t workgroup,
+                              uint32_t inputs = shader::kInputsStorage) {
+    const auto key = std::make_tuple(kernel, workgroup, inputs);
     auto it = pipelines_.find(key);
     if (it != pipelines_.end()) return it->second.get();
     const auto start = std::chrono::steady_clock::now();
     const std::array<std::pair<uint32_t, uint32_t>, 2> constants{
-        {{shader::kSpecWorkgroupSize, workgroup}, {shader::kSpecTexelInputs, texels ? 1u : 0u}}};
+        {{shader::kSpecWorkgroupSize, workgroup}, {shader::kSpecTexelInputs, inputs}}};
     auto p = vk::Pipeline::create(device_.get(), pipeline_layout_.get(),
                                   modules_[static_cast<int>(kernel)].get(), constants);
     if (!p) return p.error().with_context(to_string(kernel));
@@ -397,8 +399,8 @@ class VulkanScorerImpl final : public VulkanScorer {
   }
 
   Status dispatch(VkCommandBuffer cmd, vk::Kernel kernel, uint32_t workgroup, uint64_t groups,
-                  bool texels = false) {
-    auto p = pipeline(kernel, workgroup, texels);
+                  uint32_t inputs = shader::kInputsStorage) {
+    auto p = pipeline(kernel, workgroup, inputs);
     if (!p) return p.error();
     vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, *p);
     const vk::GroupCount count = vk::fold_groups(groups, device_.info());
@@ -414,16 +416,19 @@ class VulkanScorerImpl final : public VulkanScorer {
                        sizeof(plan.constants), &plan.constants);
     const uint32_t cells = plan.constants.cells;
     const bool texels = plan.texel_inputs && !force_storage_inputs_;
+    const uint32_t inputs = !texels                ? shader::kInputsStorage
+                            : plan.quad_segments ? shader::kInputsQuads
+                                                 : shader::kInputsTexels;
     const uint64_t lane_groups = vk::ceil_div(cells, plan.lane_workgroup);
     if (plan.lanes)
       LIDARQ_TRY(dispatch(cmd, vk::Kernel::cell_stats_lanes, plan.lane_workgroup, lane_groups,
-                          texels));
+                          inputs));
     else
       LIDARQ_TRY(dispatch(cmd, vk::Kernel::cell_stats, plan.cell_workgroup, cells));
     compute_to_compute(cmd);
     if (plan.pair_kernel == vk::PairKernel::tiled)
       LIDARQ_TRY(dispatch(cmd, vk::Kernel::cell_pairs_tiled, plan.tiled_workgroup,
-                          plan.pair_groups, texels));
+                          plan.pair_groups, inputs));
     else
       LIDARQ_TRY(dispatch(cmd, vk::Kernel::cell_pairs, plan.cell_workgroup, plan.pair_groups));
     compute_to_compute(cmd);
@@ -471,7 +476,7 @@ class VulkanScorerImpl final : public VulkanScorer {
   vk::DescriptorSetLayout set_layout_;
   vk::PipelineLayout pipeline_layout_;
   std::array<vk::ShaderModule, vk::kKernelCount> modules_;
-  std::map<std::tuple<vk::Kernel, uint32_t, bool>, vk::Pipeline> pipelines_;
+  std::map<std::tuple<vk::Kernel, uint32_t, uint32_t>, vk::Pipeline> pipelines_;
   vk::DescriptorPool descriptor_pool_;
   vk::CommandPool command_pool_;
   vk::QueryPool timestamps_;
