@@ -131,6 +131,10 @@ FramePlan plan_frame(const ImageGeometry& g, const MetricConfig& config, const D
   c.delta_az = static_cast<float>(g.delta_az());
 
   p.input_floats = 2 * pixels + static_cast<uint64_t>(g.rows) * frames;
+  p.texel_inputs = d.float_texel_buffers && p.input_floats <= d.max_texel_buffer_elements;
+  // Every segment starts on a multiple of four floats and none reaches past its cell.
+  p.quad_segments = p.texel_inputs && p.pair_kernel == PairKernel::tiled && g.cols % 4 == 0 &&
+                    config.cell_cols % shader::kPairTile == 0;
   p.stats_bytes = uint64_t{c.cells} * sizeof(shader::CellStats);
   p.partials_bytes = uint64_t{c.cells} * c.pair_blocks * c.pair_chunks * 2 * sizeof(float);
 
@@ -145,7 +149,8 @@ FramePlan plan_frame(const ImageGeometry& g, const MetricConfig& config, const D
     keep_max(most, loop_trips(ceil_div(per_cell, p.cell_workgroup)), "cell_finish");
   }
   if (p.pair_kernel == PairKernel::tiled) {
-    // Segment s against every t < s, for s and S - 1 - s: S - 1 trips, the pair loop's two.
+    // Segments s and S - 1 - s against every t below them: two loops of at most S + 1 trips
+    // in all (counted with room to spare).
     keep_max(most, loop_trips(c.segments) + loop_trips(2), "cell_pairs_tiled");
   } else {
     const uint64_t tiles = ceil_div(shader::kPairChunk, p.cell_workgroup);

@@ -221,6 +221,14 @@ DeviceInfo describe(VkPhysicalDevice physical, int index) {
     d.max_workgroup_count[i] = l.maxComputeWorkGroupCount[i];
   }
   d.max_storage_buffer_range = l.maxStorageBufferRange;
+  d.max_texel_buffer_elements = l.maxTexelBufferElements;
+  d.float_texel_buffers = true;
+  for (VkFormat f : {VK_FORMAT_R32_SFLOAT, VK_FORMAT_R32G32B32A32_SFLOAT}) {
+    VkFormatProperties p{};
+    vkGetPhysicalDeviceFormatProperties(physical, f, &p);
+    d.float_texel_buffers =
+        d.float_texel_buffers && (p.bufferFeatures & VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT);
+  }
   d.shader_float64 = features.shaderFloat64 == VK_TRUE;
   d.timestamp_period = l.timestampPeriod;
 

@@ -79,7 +79,8 @@ Status SubmissionSlot::reserve(const vk::FramePlan& plan, int& allocations) {
     };
   };
   bool& stale = descriptors_stale_;
-  LIDARQ_TRY(grow(inputs_.size(), plan.input_floats * sizeof(float), limit, stale, allocations,
+  // Whole R32G32B32A32 texels (the quad view), so rounded up to 16 bytes.
+  LIDARQ_TRY(grow(inputs_.size(), (plan.input_floats + 3) / 4 * 16, limit, stale, allocations,
                   host_buffer(inputs_, HostAccess::write)));
   LIDARQ_TRY(grow(stats_.size(), plan.stats_bytes, limit, stale, allocations,
                   device_buffer(stats_)));
@@ -96,8 +97,31 @@ Status SubmissionSlot::reserve(const vk::FramePlan& plan, int& allocations) {
       {shader::kBindingPartials, partials_.get()},
       {shader::kBindingResults, results_.device_buffer()},
       {shader::kBindingFrames, frames_.device_buffer()}}};
+  // The texel views cover what the device allows of the inputs; plans whose inputs go beyond
+  // it read the storage buffer (FramePlan::texel_inputs).
+  const std::array<std::pair<VkFormat, VkDeviceSize>, 2> formats{
+      {{VK_FORMAT_R32_SFLOAT, 4}, {VK_FORMAT_R32G32B32A32_SFLOAT, 16}}};
+  std::array<VkBufferView, 2> views{};
+  std::array<VkWriteDescriptorSet, shader::kBindingCount + 2> writes{};
+  for (std::size_t v = 0; v < 2; ++v) {
+    const auto [format, bytes] = formats[v];
+    const VkDeviceSize texels = std::min<VkDeviceSize>(inputs_.size() / bytes,
+                                                       device.info().max_texel_buffer_elements);
+    inputs_views_[v] = BufferView();
+    auto view = BufferView::create(device_, inputs_.device_buffer(), format, texels * bytes);
+    if (!view) return view.error();
+    inputs_views_[v] = std::move(view).value();
+    views[v] = inputs_views_[v].get();
+    VkWriteDescriptorSet& w = writes[shader::kBindingCount + v];
+    w = {};
+    w.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
+    w.dstSet = set_;
+    w.dstBinding = v == 0 ? shader::kBindingInputTexels : shader::kBindingInputQuads;
+    w.descriptorCount = 1;
+    w.descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+    w.pTexelBufferView = &views[v];
+  }
   std::array<VkDescriptorBufferInfo, shader::kBindingCount> infos{};
-  std::array<VkWriteDescriptorSet, shader::kBindingCount> writes{};
   for (uint32_t i = 0; i < shader::kBindingCount; ++i) {
     infos[i] = {buffers[i].second, 0, VK_WHOLE_SIZE};
     writes[i] = {};
@@ -108,7 +132,8 @@ Status SubmissionSlot::reserve(const vk::FramePlan& plan, int& allocations) {
     writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
     writes[i].pBufferInfo = &infos[i];
   }
-  vkUpdateDescriptorSets(device_, shader::kBindingCount, writes.data(), 0, nullptr);
+  vkUpdateDescriptorSets(device_, static_cast<uint32_t>(writes.size()), writes.data(), 0,
+                         nullptr);
   stale = false;
   return {};
 }
