@@ -69,6 +69,8 @@ struct ScorerOptions {
   std::string device;
   /// Enable VK_LAYER_KHRONOS_validation and record every message into this log.
   std::shared_ptr<ValidationLog> validation;
+  /// The cpu backend's threads, the calling one included; 0: one per core.
+  int cpu_threads = 0;
 };
 
 /// Builds a scorer for a backend (never Backend::automatic); tests inject fakes through it.

@@ -44,7 +44,7 @@ Result<std::unique_ptr<Scorer>> make_scorer(Backend backend, const ScorerOptions
       return make_scorer(resolve_backend(backend, device_selector(options.device)).backend,
                          options);
     case Backend::reference: return make_reference_scorer();
-    case Backend::cpu: return make_cpu_scorer();
+    case Backend::cpu: return make_cpu_scorer(options.cpu_threads);
     case Backend::vulkan: return make_vulkan_scorer(options);
   }
   return fail(Errc::internal, "make_scorer: not a backend");

@@ -265,7 +265,13 @@ int run_scan(ScanOptions& o) {
     std::cerr << fmt::format("lidarq: scan: resuming {}: {} frames done, {} to go\n", o.output,
                              plan.sequence.size() - todo.size(), todo.size());
 
-  const ScorerOptions so = scorer_options(o.scoring.backend);
+  ScorerOptions so = scorer_options(o.scoring.backend);
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  // With frames read and projected ahead on a thread per core, a cpu scorer of a thread per
+  // core only contends with them (and wakes its workers for each frame): scoring is about a
+  // third of a KITTI frame's CPU, so it gets a third of the cores, one at least (on 2 cores
+  // 575 frames/s against 545, bench/RESULTS.md round 4).
+  if (o.queue > 0) so.cpu_threads = std::max(1, cores / 3);
   int code = kExitOk;
   {
     auto made = make_cli_scorer(o.scoring.backend, so);
@@ -279,8 +285,7 @@ int run_scan(ScanOptions& o) {
     keep_frame_buffers_in_heap();
     auto on_device = use_device_projection(o.projection, scorer, plan.setup);
     if (!on_device) return usage_error(on_device.error().message);
-    const int readers =
-        o.readers > 0 ? o.readers : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    const int readers = o.readers > 0 ? o.readers : cores;
     FramePrefetcher frames(todo, plan.setup, o.queue, *on_device, readers);
     using Clock = std::chrono::steady_clock;
     Clock::duration waited{}, scoring{};  // where the time went, for the final line
