@@ -98,8 +98,21 @@ inline unsigned implausible(float v) {
   return static_cast<unsigned>(a > kLarge) | static_cast<unsigned>(a - 1u < kSmall - 1u);
 }
 
-// The layout tests are shares: about 20,000 points of a frame tell them as well as all.
-std::size_t sample_step(std::size_t n) { return std::max<std::size_t>(1, n / 20000); }
+// The layout tests are shares: about 20,000 points of a frame tell them as well as all. They
+// are taken as 40 runs of 500 neighbours spread over the frame (every k-th point touched
+// every cache line of the cloud), and fn(i) sees each.
+template <class Fn>
+void for_sampled(std::size_t n, Fn&& fn) {
+  constexpr std::size_t kRuns = 40, kRun = 500;
+  if (n <= kRuns * kRun) {
+    for (std::size_t i = 0; i < n; ++i) fn(i);
+    return;
+  }
+  for (std::size_t r = 0; r < kRuns; ++r) {
+    const std::size_t begin = r * (n / kRuns);
+    for (std::size_t i = begin; i < begin + kRun; ++i) fn(i);
+  }
+}
 
 bool small_integer(float v) { return v >= 0 && v <= 255 && v == std::floor(v); }
 
@@ -118,10 +131,16 @@ bool looks_like_five_floats(const Cloud& c) {
       default: return c.intensity[i];
     }
   };
-  const std::size_t step = sample_step(n);
   std::size_t rings = 0, records = 0, integral_intensity = 0, points = 0;
-  for (std::size_t k = 4; k < 4 * n; k += 5 * step, ++records) rings += small_integer(value(k));
-  for (std::size_t i = 0; i < n; i += step, ++points) integral_intensity += small_integer(c.intensity[i]);
+  // Record r of 5 floats ends with float 5 r + 4 of the file.
+  for_sampled(4 * n / 5, [&](std::size_t r) {
+    rings += small_integer(value(5 * r + 4));
+    ++records;
+  });
+  for_sampled(n, [&](std::size_t i) {
+    integral_intensity += small_integer(c.intensity[i]);
+    ++points;
+  });
   return rings >= 0.99 * static_cast<double>(records) &&
          integral_intensity < 0.9 * static_cast<double>(points);
 }
@@ -129,10 +148,11 @@ bool looks_like_five_floats(const Cloud& c) {
 template <class Cloud>
 void check_layout(const Cloud& c, std::vector<FrameWarning>& out) {
   std::size_t bad = 0, seen = 0;
-  const std::size_t step = sample_step(c.size());
-  for (std::size_t i = 0; i < c.size(); i += step, ++seen)
+  for_sampled(c.size(), [&](std::size_t i) {
     bad += implausible(c.x[i]) + implausible(c.y[i]) + implausible(c.z[i]) +
            implausible(c.intensity[i]);
+    ++seen;
+  });
   const double share = seen ? static_cast<double>(bad) / (4.0 * static_cast<double>(seen)) : 0;
   if (share > 0.05)
     out.push_back({"bin_layout",
