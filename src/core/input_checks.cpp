@@ -189,6 +189,28 @@ void check_intensity_values(const Cloud& c, std::vector<FrameWarning>& out) {
                                *value)});
 }
 
+// Four histograms of rows, point i counted in the (i % 4)th: neighbouring points share a row,
+// and one counter incremented point after point would wait on its own last store each time.
+// zeroed() gives them cleared for `rows` rows (kept per thread: no allocation once warm);
+// sum_into() adds them up into `count`.
+class FourHistograms {
+ public:
+  std::size_t* zeroed(std::size_t rows) {
+    rows_ = rows;
+    counts_.assign(4 * rows, 0);
+    return counts_.data();
+  }
+  void sum_into(std::vector<std::size_t>& count) const {
+    const std::size_t* c = counts_.data();
+    for (std::size_t u = 0; u < rows_; ++u)
+      count[u] = c[u] + c[rows_ + u] + c[2 * rows_ + u] + c[3 * rows_ + u];
+  }
+
+ private:
+  std::size_t rows_ = 0;
+  std::vector<std::size_t> counts_;
+};
+
 // Every point's azimuth and elevation in degrees, by the projection's fast angles (within
 // 1e-4 degrees of atan2: statistics of beam spacings of tenths of a degree do not notice, and
 // they cost a fraction of two libm atan2 a point), and its row (-1: none: off the field of view,
@@ -202,12 +224,9 @@ void angles_and_rows(const Cloud& c, const detail::RowLookup& lookup, std::vecto
   az.resize(n);
   el.resize(n);
   row.resize(n);
-  // Four histograms, point i in the (i % 4)th: neighbouring points share a row, and one
-  // counter incremented point after point would wait on its own last store each time.
   const std::size_t rows = count.size();
-  thread_local std::vector<std::size_t> counts4;
-  counts4.assign(4 * rows, 0);
-  std::size_t* const counts = counts4.data();  // plain pointers: no TLS lookup per point
+  thread_local FourHistograms histograms;
+  std::size_t* const counts = histograms.zeroed(rows);  // plain pointers: no TLS lookup per point
   float* const az_out = az.data();
   float* const el_out = el.data();
   int* const row_out = row.data();
@@ -231,8 +250,7 @@ void angles_and_rows(const Cloud& c, const detail::RowLookup& lookup, std::vecto
       if (r >= 0) ++counts[(k & 3) * rows + static_cast<std::size_t>(r)];
     }
   }
-  for (std::size_t u = 0; u < rows; ++u)
-    count[u] = counts[u] + counts[rows + u] + counts[2 * rows + u] + counts[3 * rows + u];
+  histograms.sum_into(count);
 }
 
 // angles_and_rows from where the projection put the points (rows from elevation): a point's
@@ -244,9 +262,8 @@ void rows_of_landing(const PointLanding& landing, std::vector<int>& row,
   const std::size_t n = landing.code.size();
   row.resize(n);
   const std::size_t rows = count.size();
-  thread_local std::vector<std::size_t> counts4;
-  counts4.assign(4 * rows, 0);
-  std::size_t* const counts = counts4.data();
+  thread_local FourHistograms histograms;
+  std::size_t* const counts = histograms.zeroed(rows);
   const int32_t* const code = landing.code.data();
   int* const row_out = row.data();
   // code / cols without a division: the quotient of code + 1/2 lies 1/(2 cols) inside an
@@ -258,8 +275,7 @@ void rows_of_landing(const PointLanding& landing, std::vector<int>& row,
     row_out[i] = r;
     if (r >= 0) ++counts[(i & 3) * rows + static_cast<std::size_t>(r)];
   }
-  for (std::size_t u = 0; u < rows; ++u)
-    count[u] = counts[u] + counts[rows + u] + counts[2 * rows + u] + counts[3 * rows + u];
+  histograms.sum_into(count);
 }
 
 template <class Cloud>
@@ -303,13 +319,10 @@ BeamStats measure_beams_of(const Cloud& c, const ImageGeometry& g, const PointLa
     if (count[static_cast<std::size_t>(u)] >= kMinPointsPerRow) full.push_back(u);
   out.rows_with_points = static_cast<int>(full.size());
   out.rows_spanned = full.empty() ? 0 : full.back() - full.front() + 1;
-  // row + 1 -> measured row, or `trash` (row -1 included): the placing loop below has no
-  // branch on the data, since which points belong to the measured rows is a coin toss the
-  // branch predictor loses (it was a third of the checks' time).
+  // row + 1 -> measured row, or -1 (row -1, no row, included).
   const std::size_t measured = std::min(full.size(), kMaxRows);
-  const int trash = static_cast<int>(measured);
-  slot.assign(static_cast<std::size_t>(g.rows) + 1, trash);
-  start.assign(measured + 2, 0);
+  slot.assign(static_cast<std::size_t>(g.rows) + 1, -1);
+  start.assign(measured + 1, 0);
   measured_row.resize(measured);
   for (std::size_t k = 0; k < measured; ++k) {
     const int u = full[k * full.size() / measured];
@@ -317,31 +330,32 @@ BeamStats measure_beams_of(const Cloud& c, const ImageGeometry& g, const PointLa
     slot[static_cast<std::size_t>(u) + 1] = static_cast<int>(k);
     start[k + 1] = start[k] + count[static_cast<std::size_t>(u)];
   }
-  start[measured + 1] = start[measured];  // the trash: one place, written over and over
-  sorted.resize(start.back() + 1);
+  sorted.resize(start.back());
   next.assign(start.begin(), start.end() - 1);
   {
     const int* const slots = slot.data();
-    // First the points of the measured rows, in order: one counter in a register (counters
-    // in memory, one a row, made each point wait on the last one's store).
+    // First the points of the measured rows, in order, without a branch on the data (which
+    // points belong to the measured rows is a coin toss the branch predictor loses) and with
+    // one counter in a register (counters in memory, one a row, made each point wait on the
+    // last one's store).
     picked.resize(n);
     uint32_t* const pick = picked.data();
     std::size_t m = 0;
     for (std::size_t i = 0; i < n; ++i) {
       pick[m] = static_cast<uint32_t>(i);
-      m += slots[rows[i] + 1] != trash;
+      m += slots[rows[i] + 1] >= 0;
     }
     // Then each into its row. Neighbouring points mostly share a row, so the row's next place
     // is kept at hand while they do.
     std::size_t* const at = next.data();
     std::pair<float, float>* const out = sorted.data();
-    int current = trash;
-    std::size_t place = at[trash];
+    int current = -1;
+    std::size_t place = 0;
     for (std::size_t j = 0; j < m; ++j) {
       const std::size_t i = pick[j];
       const int k = slots[rows[i] + 1];
       if (k != current) {
-        at[current] = place;
+        if (current >= 0) at[current] = place;
         current = k;
         place = at[k];
       }
@@ -352,7 +366,7 @@ BeamStats measure_beams_of(const Cloud& c, const ImageGeometry& g, const PointLa
       out[place] = {a, e};
       place += !landed || (std::isfinite(a) && std::isfinite(e));
     }
-    at[current] = place;
+    if (current >= 0) at[current] = place;
   }
 
   steps.clear();

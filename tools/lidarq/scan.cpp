@@ -269,8 +269,8 @@ int run_scan(ScanOptions& o) {
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   // With frames read and projected ahead on a thread per core, a cpu scorer of a thread per
   // core only contends with them (and wakes its workers for each frame): scoring is about a
-  // third of a KITTI frame's CPU, so it gets a third of the cores, one at least (on 2 cores
-  // 575 frames/s against 545, bench/RESULTS.md round 4).
+  // third of a KITTI frame's CPU, so it gets a third of the cores, one at least (1000 KITTI
+  // frames on 2 cores: 1.77-1.81 s against 1.89-1.94, bench/RESULTS.md round 4).
   if (o.queue > 0) so.cpu_threads = std::max(1, cores / 3);
   int code = kExitOk;
   {
