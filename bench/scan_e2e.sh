@@ -5,7 +5,9 @@
 # them, since a loaded machine inflates the wall clock.
 #
 #   bench/scan_e2e.sh [BUILD_DIR] [FRAMES]      (defaults: build, 1000)
-# Rows: cpu with one reader thread (--readers 1), cpu and vulkan with the default (one per core);
+# Rows: cpu with every frame read on the scorer's thread (--queue 0), with a reader thread per
+# core (--readers = nproc: round 4's default), and cpu and vulkan with the default (a reader
+# thread per core less one, the scorer's thread reading with them while it waits);
 # then a ROS 1 bag (lz4) of 100 of the frames (bench/make_kitti_bag.py, python3-rosbag), read
 # on the scorer's thread (--queue 0) and on a thread of its own (the default).
 set -euo pipefail
@@ -21,17 +23,19 @@ done
 export VK_DRIVER_FILES=${VK_DRIVER_FILES:-/usr/share/vulkan/icd.d/lvp_icd.x86_64.json}
 echo "| backend | readers | wall s | user+sys CPU s | frames/s (wall) | CPU ms/frame | load (1 min) |"
 echo "|---|---:|---:|---:|---:|---:|---:|"
-for run in "cpu 1" "cpu 0" "vulkan 0"; do
-  read -r backend readers <<<"$run"
+for run in "cpu 0 0" "cpu $(nproc) 8" "cpu 0 8" "vulkan 0 8"; do
+  read -r backend readers queue <<<"$run"
   # One untimed run first: the page cache and lavapipe's shader cache warm, as a long scan's are.
   "$build/lidarq" scan "$dir" --sensor hdl64 --backend "$backend" --readers "$readers" \
-    --output "$dir/out.jsonl" --force >/dev/null 2>&1
+    --queue "$queue" --output "$dir/out.jsonl" --force >/dev/null 2>&1
   /usr/bin/time -f '%e %U %S' -o "$dir/time" "$build/lidarq" scan "$dir" --sensor hdl64 \
-    --backend "$backend" --readers "$readers" --output "$dir/out.jsonl" --force >/dev/null 2>&1
+    --backend "$backend" --readers "$readers" --queue "$queue" --output "$dir/out.jsonl" \
+    --force >/dev/null 2>&1
   read -r wall user sys <"$dir/time"
   load=$(cut -d' ' -f1 /proc/loadavg)
-  label=$readers
-  [ "$readers" = 0 ] && label="$(nproc) (default)"
+  label="$readers"
+  [ "$readers" = 0 ] && label="$(($(nproc) > 1 ? $(nproc) - 1 : 1)) + the scorer's (default)"
+  [ "$queue" = 0 ] && label="none: the scorer's thread (--queue 0)"
   awk -v b="$backend" -v r="$label" -v w="$wall" -v u="$user" -v s="$sys" -v n="$frames" -v l="$load" \
     'BEGIN { printf "| %s | %s | %.2f | %.2f | %.0f | %.2f | %s |\n", b, r, w, u + s, n / w, 1000 * (u + s) / n, l }'
 done

@@ -1,8 +1,8 @@
 // scan's reader side (tools/lidarq/scan_prefetch.*, container_prefetch.*): however many
-// reader threads and however deep the queue, frames come out in input order and each is what
-// reading the inputs in turn on one thread gives, failures included, in their places; a
-// prefetcher destroyed mid-sequence joins its readers. Run under ThreadSanitizer by
-// tools/tsan.sh.
+// reader threads and however deep the queue (next()'s caller reading with them while it
+// waits), frames come out in input order and each is what reading the inputs in turn on one
+// thread gives, failures included, in their places; a prefetcher destroyed mid-sequence
+// joins its readers. Run under ThreadSanitizer by tools/tsan.sh.
 
 #include <gtest/gtest.h>
 

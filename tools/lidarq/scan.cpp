@@ -54,7 +54,7 @@ struct ScanOptions {
   // Frames read ahead. 8: two readers on 2 idle cores, 1000 KITTI frames: 2.42 s at 3, 2.25 at
   // 5, 2.12 at 8, no better at 12 or 16 (lavapipe: 7.4 s at 3, 5.8 at 8); ~1 MB a frame.
   int queue = 8;
-  int readers = 0;  // 0: one per core
+  int readers = 0;  // 0: one per core less one
   bool cells = false;
 };
 
@@ -267,10 +267,11 @@ int run_scan(ScanOptions& o) {
 
   ScorerOptions so = scorer_options(o.scoring.backend);
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  // With frames read and projected ahead on a thread per core, a cpu scorer of a thread per
-  // core only contends with them (and wakes its workers for each frame): scoring is about a
-  // third of a KITTI frame's CPU, so it gets a third of the cores, one at least (1000 KITTI
-  // frames on 2 cores: 1.77-1.81 s against 1.89-1.94, bench/RESULTS.md round 4).
+  // With frames read and projected ahead on the other cores (and on this one while it waits),
+  // a cpu scorer of a thread per core only contends with them (and wakes its workers for
+  // each frame): scoring is about a third of a KITTI frame's CPU, so it gets a third of the
+  // cores, one at least (1000 KITTI frames on 2 cores: 1.77-1.81 s against 1.89-1.94,
+  // bench/RESULTS.md round 4).
   if (o.queue > 0) so.cpu_threads = std::max(1, cores / 3);
   int code = kExitOk;
   {
@@ -285,7 +286,8 @@ int run_scan(ScanOptions& o) {
     keep_frame_buffers_in_heap();
     auto on_device = use_device_projection(o.projection, scorer, plan.setup);
     if (!on_device) return usage_error(on_device.error().message);
-    const int readers = o.readers > 0 ? o.readers : cores;
+    // The scorer's thread reads too while it waits (FramePrefetcher::next): one core less.
+    const int readers = o.readers > 0 ? o.readers : std::max(1, cores - 1);
     FramePrefetcher frames(todo, plan.setup, o.queue, *on_device, readers);
     using Clock = std::chrono::steady_clock;
     Clock::duration waited{}, scoring{};  // where the time went, for the final line
@@ -377,7 +379,8 @@ int run_scan(ScanOptions& o) {
     }
     const double n = std::max<double>(1.0, static_cast<double>(scored));
     progress.finish(fmt::format(
-        "per frame: {:.1f} ms waiting for the reader (--queue {}), {:.1f} ms scoring",
+        "per frame: {:.1f} ms reading ahead or waiting for the readers (--queue {}), {:.1f} ms "
+        "scoring",
         std::chrono::duration<double, std::milli>(waited).count() / n, o.queue,
         std::chrono::duration<double, std::milli>(scoring).count() / n));
   }  // the scorer is gone: its teardown's validation messages are in the log
@@ -426,8 +429,9 @@ Command add_scan_command(CLI::App& parent) {
                   "Frames read and projected ahead of the scorer (0: no reader thread)")
       ->capture_default_str()->group(in);
   app->add_option("--readers", o->readers,
-                  "Threads reading and projecting frames ahead, each a frame of its own (at most "
-                  "--queue; 0: one per core)")
+                  "Threads reading and projecting frames ahead, each a frame of its own, the "
+                  "scorer's thread reading with them while it waits (at most --queue; 0: one "
+                  "per core less one)")
       ->capture_default_str()->group(in);
   const char* out = "Output";
   app->add_option("--output", o->output, "JSON Lines of the records (default: stdout)")->group(out);

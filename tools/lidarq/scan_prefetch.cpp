@@ -12,16 +12,15 @@ FramePrefetcher::FramePrefetcher(const std::vector<ScanInput>& inputs,
                                  const FrameSetup& setup, int depth, bool keep_points,
                                  int readers)
     : inputs_(inputs), depth_(depth > 0 ? static_cast<std::size_t>(depth) : 0), ready_(depth_) {
-  const int threads = depth_ == 0 ? 1 : std::clamp(readers, 1, static_cast<int>(depth_));
-  for (int k = 0; k < threads; ++k) {
-    // One reader: its projection takes every core, as the prefetcher's one thread did.
-    // Several: a thread each, the readers themselves being the parallelism.
-    frame_readers_.push_back(std::make_unique<FrameReader>(setup, threads == 1 ? 0 : 1));
+  const int threads = depth_ == 0 ? 0 : std::clamp(readers, 1, static_cast<int>(depth_));
+  for (int k = 0; k <= threads; ++k) {
+    // The caller alone (depth 0): its projection takes every core. With reader threads: a
+    // thread each, the readers (and the caller) themselves being the parallelism.
+    frame_readers_.push_back(std::make_unique<FrameReader>(setup, threads == 0 ? 0 : 1));
     frame_readers_.back()->keep_points(keep_points);
   }
-  if (depth_ > 0)
-    for (auto& reader : frame_readers_)
-      readers_.emplace_back([this, r = reader.get()] { run(*r); });
+  for (std::size_t k = 1; k < frame_readers_.size(); ++k)
+    readers_.emplace_back([this, r = frame_readers_[k].get()] { run(*r); });
 }
 
 FramePrefetcher::~FramePrefetcher() {
@@ -34,23 +33,21 @@ FramePrefetcher::~FramePrefetcher() {
 }
 
 void FramePrefetcher::run(FrameReader& reader) {
+  std::unique_lock lock(mutex_);
   for (;;) {
-    std::size_t i = 0;
-    {
-      std::unique_lock lock(mutex_);
-      changed_.wait(lock, [&] {
-        return stop_ || claimed_ >= inputs_.size() || claimed_ < taken_ + depth_;
-      });
-      if (stop_ || claimed_ >= inputs_.size()) return;
-      i = claimed_++;
-    }
-    Prefetched p = load(reader, inputs_[i]);
-    {
-      std::lock_guard lock(mutex_);
-      ready_[i % depth_].emplace(std::move(p));
-    }
-    changed_.notify_all();
+    changed_.wait(lock, [&] { return stop_ || claimed_ >= inputs_.size() || claimable(); });
+    if (stop_ || claimed_ >= inputs_.size()) return;
+    load_claimed(lock, reader);
   }
+}
+
+void FramePrefetcher::load_claimed(std::unique_lock<std::mutex>& lock, FrameReader& reader) {
+  const std::size_t i = claimed_++;
+  lock.unlock();
+  Prefetched p = load(reader, inputs_[i]);
+  lock.lock();
+  ready_[i % depth_].emplace(std::move(p));
+  changed_.notify_all();
 }
 
 std::optional<Prefetched> FramePrefetcher::next() {
@@ -58,7 +55,10 @@ std::optional<Prefetched> FramePrefetcher::next() {
   if (depth_ == 0) return load(*frame_readers_.front(), inputs_[taken_++]);
   std::unique_lock lock(mutex_);
   std::optional<Prefetched>& slot = ready_[taken_ % depth_];
-  changed_.wait(lock, [&] { return slot.has_value(); });
+  while (!slot.has_value()) {
+    if (claimable()) load_claimed(lock, *frame_readers_.front());  // its own, or one after
+    else changed_.wait(lock);
+  }
   Prefetched p = std::move(*slot);
   slot.reset();
   ++taken_;

@@ -4,6 +4,14 @@
 // in input order whatever order they finish in), at most `depth` frames ahead so memory stays
 // bounded (a projected 64 x 2048 frame is about 1 MB, its cloud about 2 MB). Frames handed
 // back through recycle() are read into again, so a steady scan allocates no frame.
+//
+// The caller reads too: while the frame it asks for is not ready, next() reads the next
+// unclaimed one itself, so a scorer waiting on the readers does their work instead of idling,
+// and scan needs a reader thread per core less one. With a reader per core beside the scorer,
+// three threads shared two cores: the scorer got two thirds of one, fell behind, the readers
+// filled the queue and waited, and a core idled (1000 KITTI frames on 2 cores: 1.74-1.81 s
+// with two readers, 1.52-1.56 s with one reader and the caller reading, bench/RESULTS.md
+// round 5).
 
 #include <algorithm>
 #include <condition_variable>
@@ -31,8 +39,9 @@ struct Prefetched {
 
 class FramePrefetcher {
  public:
-  /// Starts loading `inputs` on `readers` threads (at least 1, at most `depth`); depth 0
-  /// loads each frame in next() instead (no thread). `inputs` and `setup` must outlive the
+  /// Starts loading `inputs` on `readers` threads (at least 1, at most `depth`), next()'s
+  /// caller reading with them while it waits; depth 0 loads each frame in next() instead (no
+  /// thread). `inputs` and `setup` must outlive the
   /// prefetcher. With `keep_points` clouds are left unprojected for the device
   /// (FrameReader::keep_points).
   FramePrefetcher(const std::vector<ScanInput>& inputs, const FrameSetup& setup, int depth,
@@ -42,7 +51,8 @@ class FramePrefetcher {
   /// Stops the readers after the frames they are loading and joins them.
   ~FramePrefetcher();
 
-  /// The next frame in input order; nullopt after the last.
+  /// The next frame in input order; nullopt after the last. Until it is ready, reads the
+  /// next unclaimed inputs on the calling thread (as a reader thread would).
   std::optional<Prefetched> next();
   /// Gives a frame back once scored: its image's memory is read into next.
   void recycle(Prefetched&& done);
@@ -50,6 +60,10 @@ class FramePrefetcher {
  private:
   // One reader thread: claims the next input while fewer than depth_ are ahead of next().
   void run(FrameReader& reader);
+  // Whether an input may be claimed: one is left and fewer than depth_ are ahead of next().
+  bool claimable() const { return claimed_ < inputs_.size() && claimed_ < taken_ + depth_; }
+  // Claims input i under `lock`, loads it without the lock, and puts it in its slot.
+  void load_claimed(std::unique_lock<std::mutex>& lock, FrameReader& reader);
   // Loads one input into a recycled frame (or a new one while none is spare).
   Prefetched load(FrameReader& reader, const ScanInput& input);
 
@@ -63,8 +77,8 @@ class FramePrefetcher {
   // Loaded frames, input i in slot i % depth_ (at most depth_ are ahead of next()).
   std::vector<std::optional<Prefetched>> ready_;
   std::vector<LoadedFrame> spare_;  // recycled frames, read into next
-  // One a reader thread (or one for next()'s caller with depth 0): a FrameReader keeps its
-  // buffers and projector between frames and runs one frame at a time.
+  // next()'s caller's first, then one a reader thread: a FrameReader keeps its buffers and
+  // projector between frames and runs one frame at a time.
   std::vector<std::unique_ptr<FrameReader>> frame_readers_;
   bool stop_ = false;
   std::vector<std::thread> readers_;
