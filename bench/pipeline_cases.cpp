@@ -227,7 +227,7 @@ void run_e2e(benchmark::State& state, const E2eInput& in, const FrameSetup& setu
         pending.reset();
       }
     }
-    if (pending) (void)scorer.collect(*pending);
+    if (pending) (void)scorer.collect_into(*pending, score);
     usage.report(state, static_cast<double>(state.iterations()));
   }
   using benchmark::Counter;
@@ -251,15 +251,15 @@ void run_e2e_device(benchmark::State& state, const std::vector<std::string>& pat
   std::optional<Ticket> pending;
   std::size_t f = 0;
   double points = 0;
+  FrameScore score;  // kept across frames: collect_into refills it
   auto frame = [&]() -> Status {
     LIDARQ_TRY(read_bin_into(paths[f++ % paths.size()], BinFields::xyzi, cloud, buffers));
     points += static_cast<double>(cloud.size());
     auto t = scorer.start_points(cloud, g, config);  // the cloud is free once it returns
     if (!t) return t.error();
     if (pending) {
-      auto score = scorer.collect(*pending);
-      if (!score) return score.error();
-      benchmark::DoNotOptimize(score->moran.data());
+      LIDARQ_TRY(scorer.collect_into(*pending, score));
+      benchmark::DoNotOptimize(score.moran.data());
     }
     pending = *t;
     return {};
@@ -270,7 +270,7 @@ void run_e2e_device(benchmark::State& state, const std::vector<std::string>& pat
   const Usage usage;
   for (auto _ : state)
     if (auto ok = frame(); !ok) return fail(ok.error());
-  if (pending) (void)scorer.collect(*pending);
+  if (pending) (void)scorer.collect_into(*pending, score);
   usage.report(state, static_cast<double>(state.iterations()));
   using benchmark::Counter;
   state.counters["frames/s"] = Counter(1, Counter::kIsIterationInvariantRate);

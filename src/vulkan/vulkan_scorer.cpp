@@ -198,13 +198,22 @@ class VulkanScorerImpl final : public VulkanScorer {
     if (read_back_image)
       LIDARQ_TRY(noting_loss(projection_->reserve_readback(
           index, static_cast<std::size_t>(geometry.pixels()), allocations_)));
+    // The recorder captures one pointer, which std::function keeps without allocating (the
+    // five references it captured each cost a frame an allocation).
+    struct Recording {
+      VulkanScorerImpl& self;
+      vk::SubmissionSlot& slot;
+      const vk::FramePlan& plan;
+      int index;
+      bool read_back_image;
+    } const r{*this, *slot, plan, index, read_back_image};
     LIDARQ_TRY(noting_loss(slot->submit_projected(
         plan, geometry,
-        [&](VkCommandBuffer cmd, VkDescriptorSet set) {
-          projection_->record_image(index, cmd);
-          projection_->record_copy_image(index, cmd, slot->inputs_buffer());
-          if (read_back_image) projection_->record_readback(index, cmd);
-          return record_kernels(cmd, set, plan);
+        [&r](VkCommandBuffer cmd, VkDescriptorSet set) {
+          r.self.projection_->record_image(r.index, cmd);
+          r.self.projection_->record_copy_image(r.index, cmd, r.slot.inputs_buffer());
+          if (r.read_back_image) r.self.projection_->record_readback(r.index, cmd);
+          return r.self.record_kernels(cmd, set, r.plan);
         },
         allocations_)));
     const Ticket ticket{next_ticket_++};
