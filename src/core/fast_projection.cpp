@@ -60,12 +60,6 @@ inline void angles_avx2(__m256 vx, __m256 vy, __m256 vz, __m256& az, __m256& el)
   el = atan2_avx2(vz, h);
 }
 
-// The low 32 bits of each 64-bit lane of a double mask, as four 32-bit lanes.
-inline __m128i narrow_mask(__m256d m) {
-  const __m256i pick = _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7);
-  return _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(_mm256_castpd_si256(m), pick));
-}
-
 // The definition's float(sqrt(x*x + y*y + z*z)) in double, four points at a time.
 __m128 range_avx2(__m128 x, __m128 y, __m128 z) {
   const __m256d dx = _mm256_cvtps_pd(x), dy = _mm256_cvtps_pd(y), dz = _mm256_cvtps_pd(z);
@@ -118,6 +112,7 @@ FastProjection::FastProjection(const ImageGeometry& geometry, const RingMapping*
   col_margin_ = kAngleMarginDeg * col_scale_ + 1e-9;
   row_scale_ = g_.rows / (g_.el_max_deg - g_.el_min_deg);
   row_margin_ = kAngleMarginDeg * row_scale_ + 1e-9;
+  set_vector_bounds();
   if (rings_ || g_.row_elevation_deg.empty()) return;
   const auto& t = g_.row_elevation_deg;
   for (std::size_t u = 1; u < t.size(); ++u) edges_.push_back((t[u - 1] + t[u]) / 2);
@@ -126,6 +121,10 @@ FastProjection::FastProjection(const ImageGeometry& geometry, const RingMapping*
   bin_low_ = g_.el_min_deg;
   const double width = (g_.el_max_deg - g_.el_min_deg) / kElevationBins;
   bin_scale_ = 1.0 / width;
+  // In radians for decide8: its float bin is within a hundredth of a bin of this one, and the
+  // table's bins already allow for an index a whole bin off.
+  vb_.bin_low = static_cast<float>(bin_low_ * (std::numbers::pi / 180.0));
+  vb_.bin_scale = static_cast<float>(bin_scale_ * (180.0 / std::numbers::pi));
   bin_row_.resize(kElevationBins);
   bin_row32_.resize(kElevationBins);
   for (int b = 0; b < kElevationBins; ++b) {
@@ -138,6 +137,53 @@ FastProjection::FastProjection(const ImageGeometry& geometry, const RingMapping*
         above_hi == above_lo ? static_cast<int16_t>(above_hi) : int16_t{-1};
     bin_row32_[static_cast<std::size_t>(b)] = bin_row_[static_cast<std::size_t>(b)];
   }
+}
+
+// decide8 computes in float what row_of and col_of compute in double, from the same fast
+// angles (in radians). Its values differ from the exact ones by the fast angle's error
+// (kAngleMarginDeg) plus float's: every constant and every operation on an angle of at most
+// 2 pi rounds by at most 2 pi * 2^-24 (a subtraction from a constant, the seam's wrap by a
+// rounded 2 pi: six such roundings bound it), and a product of a rounded scale by a value
+// below N rounds by N * 2^-23 at most. Margins are twice that sum, and every threshold is
+// rounded towards the side that leaves a point undecided, so a lane is only decided where
+// the exact value is certainly on the side it is called on. Undecided lanes go the scalar way
+// (double, the definition's margins), so the float path changes no pixel, only how many
+// points the scalar rules see.
+void FastProjection::set_vector_bounds() {
+  using std::nextafter;
+  constexpr double kRad = std::numbers::pi / 180.0;
+  const auto up = [](double v) {
+    const float f = static_cast<float>(v);
+    return static_cast<double>(f) >= v ? f : nextafter(f, INFINITY);
+  };
+  const auto down = [](double v) {
+    const float f = static_cast<float>(v);
+    return static_cast<double>(f) <= v ? f : nextafter(f, -INFINITY);
+  };
+  const double angle_err = kAngleMarginDeg * kRad + 6 * 2 * std::numbers::pi * 0x1p-24;
+  const double margin = 2 * angle_err;  // radians
+  VectorBounds& b = vb_;
+  const double el_max = g_.el_max_deg * kRad, el_min = g_.el_min_deg * kRad;
+  b.el_out_hi = up(el_max + margin);
+  b.el_out_lo = down(el_min - margin);
+  b.el_sure_hi = down(el_max - margin);
+  b.el_sure_lo = up(el_min + margin);
+  const double rows_per_rad = row_scale_ / kRad;
+  b.row_base = static_cast<float>(el_max);
+  b.row_scale = static_cast<float>(rows_per_rad);
+  const double row_margin = margin * rows_per_rad + 2 * g_.rows * 0x1p-23;
+  b.row_margin = up(row_margin);
+  b.row_frac_hi = down(1.0 - row_margin);
+  const double cols_per_rad = col_scale_ / kRad;
+  b.az_max = static_cast<float>(g_.az_max_deg * kRad);
+  b.az_min = static_cast<float>(g_.az_min_deg * kRad);
+  b.turn = static_cast<float>(2 * std::numbers::pi);
+  b.col_scale = static_cast<float>(cols_per_rad);
+  const double col_margin = margin * cols_per_rad + 2 * 2 * g_.cols * 0x1p-23;
+  b.col_margin = up(col_margin);
+  b.col_inside_hi = down(g_.cols - col_margin);
+  b.col_frac_hi = down(1.0 - col_margin);
+  b.col_out_hi = up(g_.cols + col_margin);
 }
 
 inline int FastProjection::row_of(std::size_t i, const PointCloud& cloud, float el_rad,
@@ -213,78 +259,69 @@ namespace {
 constexpr int32_t kPending = -3;
 }  // namespace
 
-// row_of and col_of for 4 lanes, each comparison the scalar one: a lane is decided only where
-// both would be sure, so the scalar rules (and their proof by the margin) cover it.
-inline __m128i FastProjection::decide4(__m128 rangef, __m128 azf, __m128 elf,
-                                       int& pending) const {
-  const __m256d m = _mm256_set1_pd(kAngleMarginDeg), deg = _mm256_set1_pd(kDeg);
-  const __m256d one = _mm256_set1_pd(1.0);
-  const __m128i valid = _mm_castps_si128(
-      _mm_and_ps(_mm_cmp_ps(rangef, _mm_set1_ps(kMinRange), _CMP_GE_OQ),
-                 _mm_cmp_ps(rangef, _mm_set1_ps(kMaxRange), _CMP_LE_OQ)));
-
+// row_of and col_of for 8 lanes in float (set_vector_bounds): a lane is decided only where
+// both are sure with the widened margins, so the scalar rules (and their proof by the
+// margin) cover it.
+inline __m256i FastProjection::decide8(__m256 range, __m256 az, __m256 el, int& pending) const {
+  const VectorBounds& b = vb_;
+  const auto set = [](float v) { return _mm256_set1_ps(v); };
+  const __m256 valid = _mm256_and_ps(_mm256_cmp_ps(range, set(kMinRange), _CMP_GE_OQ),
+                                     _mm256_cmp_ps(range, set(kMaxRange), _CMP_LE_OQ));
   // Rows.
-  const __m256d el = _mm256_mul_pd(_mm256_cvtps_pd(elf), deg);
-  const __m256d el_max = _mm256_set1_pd(g_.el_max_deg), el_min = _mm256_set1_pd(g_.el_min_deg);
-  const __m128i el_out = narrow_mask(
-      _mm256_or_pd(_mm256_cmp_pd(el, _mm256_add_pd(el_max, m), _CMP_GT_OQ),
-                   _mm256_cmp_pd(el, _mm256_sub_pd(el_min, m), _CMP_LT_OQ)));
-  __m256d row_sure = _mm256_and_pd(_mm256_cmp_pd(el, _mm256_sub_pd(el_max, m), _CMP_LT_OQ),
-                                   _mm256_cmp_pd(el, _mm256_add_pd(el_min, m), _CMP_GT_OQ));
-  __m128i row;
+  const __m256 el_out = _mm256_or_ps(_mm256_cmp_ps(el, set(b.el_out_hi), _CMP_GT_OQ),
+                                     _mm256_cmp_ps(el, set(b.el_out_lo), _CMP_LT_OQ));
+  __m256 row_ok = _mm256_and_ps(_mm256_cmp_ps(el, set(b.el_sure_hi), _CMP_LT_OQ),
+                                _mm256_cmp_ps(el, set(b.el_sure_lo), _CMP_GT_OQ));
+  __m256i row;
   if (edges_.empty() && g_.row_elevation_deg.empty()) {
-    const __m256d s = _mm256_mul_pd(_mm256_sub_pd(el_max, el), _mm256_set1_pd(row_scale_));
-    const __m256d f = _mm256_sub_pd(s, _mm256_floor_pd(s));
-    const __m256d rm = _mm256_set1_pd(row_margin_);
-    row_sure = _mm256_and_pd(row_sure, _mm256_and_pd(_mm256_cmp_pd(f, rm, _CMP_GT_OQ),
-                                                     _mm256_cmp_pd(f, _mm256_sub_pd(one, rm),
-                                                                   _CMP_LT_OQ)));
-    row = _mm_min_epi32(_mm256_cvttpd_epi32(s), _mm_set1_epi32(g_.rows - 1));
+    const __m256 s = _mm256_mul_ps(_mm256_sub_ps(set(b.row_base), el), set(b.row_scale));
+    const __m256 f = _mm256_sub_ps(s, _mm256_floor_ps(s));
+    row_ok = _mm256_and_ps(row_ok, _mm256_and_ps(_mm256_cmp_ps(f, set(b.row_margin), _CMP_GT_OQ),
+                                                 _mm256_cmp_ps(f, set(b.row_frac_hi), _CMP_LT_OQ)));
+    row = _mm256_min_epi32(_mm256_cvttps_epi32(s), _mm256_set1_epi32(g_.rows - 1));
   } else if (edges_.empty()) {
-    row = _mm_setzero_si128();
+    row = _mm256_setzero_si256();
   } else {
-    __m128i b = _mm256_cvttpd_epi32(_mm256_mul_pd(
-        _mm256_sub_pd(el, _mm256_set1_pd(bin_low_)), _mm256_set1_pd(bin_scale_)));
-    b = _mm_max_epi32(_mm_min_epi32(b, _mm_set1_epi32(kElevationBins - 1)), _mm_setzero_si128());
-    row = _mm_i32gather_epi32(bin_row32_.data(), b, 4);
+    __m256i bin = _mm256_cvttps_epi32(
+        _mm256_mul_ps(_mm256_sub_ps(el, set(b.bin_low)), set(b.bin_scale)));
+    bin = _mm256_max_epi32(_mm256_min_epi32(bin, _mm256_set1_epi32(kElevationBins - 1)),
+                           _mm256_setzero_si256());
+    row = _mm256_i32gather_epi32(bin_row32_.data(), bin, 4);
+    row_ok = _mm256_andnot_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(_mm256_setzero_si256(), row)),
+                              row_ok);
   }
-  __m128i row_ok = narrow_mask(row_sure);
-  row_ok = _mm_andnot_si128(_mm_cmplt_epi32(row, _mm_setzero_si128()), row_ok);
-
   // Columns.
-  __m256d az = _mm256_mul_pd(_mm256_cvtps_pd(azf), deg);
-  const __m256d az_min = _mm256_set1_pd(g_.az_min_deg), az_max = _mm256_set1_pd(g_.az_max_deg);
   if (full_circle_) {
-    const __m256d lt = _mm256_cmp_pd(az, az_min, _CMP_LT_OQ);
-    const __m256d gt = _mm256_andnot_pd(lt, _mm256_cmp_pd(az, az_max, _CMP_GT_OQ));
-    const __m256d turn = _mm256_set1_pd(360.0);
-    az = _mm256_blendv_pd(az, _mm256_add_pd(az, turn), lt);
-    az = _mm256_blendv_pd(az, _mm256_sub_pd(az, turn), gt);
+    const __m256 lt = _mm256_cmp_ps(az, set(b.az_min), _CMP_LT_OQ);
+    const __m256 gt = _mm256_andnot_ps(lt, _mm256_cmp_ps(az, set(b.az_max), _CMP_GT_OQ));
+    az = _mm256_blendv_ps(az, _mm256_add_ps(az, set(b.turn)), lt);
+    az = _mm256_blendv_ps(az, _mm256_sub_ps(az, set(b.turn)), gt);
   }
-  const __m256d t = _mm256_mul_pd(_mm256_sub_pd(az_max, az), _mm256_set1_pd(col_scale_));
-  const __m256d cm = _mm256_set1_pd(col_margin_);
-  const __m256d inside =
-      _mm256_and_pd(_mm256_cmp_pd(t, cm, _CMP_GT_OQ),
-                    _mm256_cmp_pd(t, _mm256_sub_pd(_mm256_set1_pd(g_.cols), cm), _CMP_LT_OQ));
-  const __m256d f = _mm256_sub_pd(t, _mm256_floor_pd(t));
-  const __m128i col_ok = narrow_mask(_mm256_and_pd(
-      inside, _mm256_and_pd(_mm256_cmp_pd(f, cm, _CMP_GT_OQ),
-                            _mm256_cmp_pd(f, _mm256_sub_pd(one, cm), _CMP_LT_OQ))));
-  __m128i col_out = _mm_setzero_si128();
+  const __m256 t = _mm256_mul_ps(_mm256_sub_ps(set(b.az_max), az), set(b.col_scale));
+  const __m256 inside = _mm256_and_ps(_mm256_cmp_ps(t, set(b.col_margin), _CMP_GT_OQ),
+                                      _mm256_cmp_ps(t, set(b.col_inside_hi), _CMP_LT_OQ));
+  const __m256 f = _mm256_sub_ps(t, _mm256_floor_ps(t));
+  const __m256 col_ok = _mm256_and_ps(
+      inside, _mm256_and_ps(_mm256_cmp_ps(f, set(b.col_margin), _CMP_GT_OQ),
+                            _mm256_cmp_ps(f, set(b.col_frac_hi), _CMP_LT_OQ)));
+  __m256 col_out = _mm256_setzero_ps();
   if (!full_circle_)
-    col_out = narrow_mask(_mm256_or_pd(
-        _mm256_cmp_pd(t, _mm256_sub_pd(_mm256_setzero_pd(), cm), _CMP_LT_OQ),
-        _mm256_cmp_pd(t, _mm256_add_pd(_mm256_set1_pd(g_.cols), cm), _CMP_GT_OQ)));
-  const __m128i col = _mm256_cvttpd_epi32(t);
+    col_out = _mm256_or_ps(_mm256_cmp_ps(t, set(-b.col_margin), _CMP_LT_OQ),
+                           _mm256_cmp_ps(t, set(b.col_out_hi), _CMP_GT_OQ));
+  const __m256i col = _mm256_cvttps_epi32(t);
 
   // invalid, else surely out of the rows, else row and column both sure.
-  const __m128i pixel = _mm_add_epi32(_mm_mullo_epi32(row, _mm_set1_epi32(g_.cols)), col);
-  __m128i code = _mm_set1_epi32(kPending);
-  code = _mm_blendv_epi8(code, _mm_set1_epi32(kOutOfFov), _mm_and_si128(row_ok, col_out));
-  code = _mm_blendv_epi8(code, pixel, _mm_and_si128(row_ok, col_ok));
-  code = _mm_blendv_epi8(code, _mm_set1_epi32(kOutOfFov), el_out);
-  code = _mm_blendv_epi8(_mm_set1_epi32(kInvalid), code, valid);
-  pending = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(code, _mm_set1_epi32(kPending))));
+  const __m256i pixel = _mm256_add_epi32(_mm256_mullo_epi32(row, _mm256_set1_epi32(g_.cols)), col);
+  const auto blend = [](__m256i a, __m256i v, __m256 m) {
+    return _mm256_blendv_epi8(a, v, _mm256_castps_si256(m));
+  };
+  __m256i code = _mm256_set1_epi32(kPending);
+  code = blend(code, _mm256_set1_epi32(kOutOfFov), _mm256_and_ps(row_ok, col_out));
+  code = blend(code, pixel, _mm256_and_ps(row_ok, col_ok));
+  code = blend(code, _mm256_set1_epi32(kOutOfFov), el_out);
+  code = blend(_mm256_set1_epi32(kInvalid), code, valid);
+  pending = _mm256_movemask_ps(
+      _mm256_castsi256_ps(_mm256_cmpeq_epi32(code, _mm256_set1_epi32(kPending))));
   return code;
 }
 #endif
@@ -315,15 +352,10 @@ ClassifyCounts FastProjection::classify(const PointCloud& cloud, std::size_t beg
       for (std::size_t k = i; k < i + 8; ++k) code[k] = decide(k, cloud, range[k], az[k], el[k], c.exact);
       continue;
     }
-    int pending_lo = 0, pending_hi = 0;
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(code + i),
-                     decide4(r_lo, _mm256_castps256_ps128(a), _mm256_castps256_ps128(e),
-                             pending_lo));
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(code + i + 4),
-                     decide4(r_hi, _mm256_extractf128_ps(a, 1), _mm256_extractf128_ps(e, 1),
-                             pending_hi));
-    for (unsigned bits = static_cast<unsigned>(pending_lo | pending_hi << 4); bits;
-         bits &= bits - 1) {
+    int pending = 0;
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(code + i),
+                        decide8(_mm256_set_m128(r_hi, r_lo), a, e, pending));
+    for (unsigned bits = static_cast<unsigned>(pending); bits; bits &= bits - 1) {
       const std::size_t k = i + static_cast<std::size_t>(__builtin_ctz(bits));
       code[k] = decide(k, cloud, range[k], az[k], el[k], c.exact);
     }

@@ -54,14 +54,17 @@ class FastProjection {
   [[gnu::always_inline]] inline int row_of(std::size_t i, const PointCloud& cloud, float el,
                                            bool& sure) const;
   [[gnu::always_inline]] inline int col_of(float az, bool& sure) const;
+  // decide8's thresholds, from the geometry (and, for the beam table, bin_low_/bin_scale_).
+  void set_vector_bounds();
   // Point i by the scalar rules above (the definition where they are unsure): the code.
   int32_t decide(std::size_t i, const PointCloud& cloud, float range, float az, float el,
                  uint64_t& exact) const;
 #if defined(__AVX2__) && defined(__FMA__)
-  // Codes of 4 points whose rows come from elevation, decided with the same rules in double
-  // vectors, or kPending for a lane they leave undecided (near an edge, a beam bin without a
-  // row, NaN): `pending` gets those lanes as bits.
-  [[gnu::always_inline]] inline __m128i decide4(__m128 range, __m128 az, __m128 el,
+  // Codes of 8 points whose rows come from elevation, decided in float vectors by the scalar
+  // rules with margins widened by float's roundings (VectorBounds), or kPending for a lane
+  // they leave undecided (near an edge, a beam bin without a row, NaN): `pending` gets those
+  // lanes as bits. The scalar rules decide those.
+  [[gnu::always_inline]] inline __m256i decide8(__m256 range, __m256 az, __m256 el,
                                                 int& pending) const;
 #endif
 
@@ -76,6 +79,16 @@ class FastProjection {
   std::vector<int32_t> bin_row32_;  // the same, for the vector path's gather
   double bin_low_ = 0, bin_scale_ = 0;
   std::vector<double> edges_;
+  // decide8's constants, in radians and float, each threshold rounded to the safe side (a
+  // point is called sure only if the exact value certainly is): see the constructor.
+  struct VectorBounds {
+    float el_out_hi, el_out_lo;    // beyond these the elevation is surely out of the field
+    float el_sure_hi, el_sure_lo;  // strictly between these it is surely inside
+    float row_base, row_scale, row_margin, row_frac_hi;  // uniform rows: (base - el) * scale
+    float bin_low, bin_scale;                            // beam table: (el - low) * scale
+    float az_max, az_min, turn;                          // the seam: az < az_min wraps by turn
+    float col_scale, col_margin, col_inside_hi, col_frac_hi, col_out_hi;
+  } vb_{};
 };
 
 }  // namespace lidarq::detail

@@ -58,6 +58,21 @@ PointCloud points_on_edges(const ImageGeometry& g) {
   for (double az : az_edges) add(az, any_el(rng));
   for (double el : el_edges)
     for (int k = 0; k < 8; ++k) add(any_az(rng), el);
+  // And points swept across the margins the fast paths keep from an edge (1e-4 degrees for
+  // the fast angles, about 5e-4 with float's roundings in the vector rules): from 1e-6 to
+  // 1e-3 degrees on either side of every 8th column edge and every row edge.
+  auto add_one = [&](double az, double el) {
+    const double r = range(rng);
+    c.push_back(static_cast<float>(r * std::cos(el * rad) * std::cos(az * rad)),
+                static_cast<float>(r * std::cos(el * rad) * std::sin(az * rad)),
+                static_cast<float>(r * std::sin(el * rad)), static_cast<float>(c.size()));
+  };
+  for (double off : {0.01, 0.03, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0})
+    for (double sign : {-1.0, 1.0}) {
+      const double d = sign * off * 1e-4;
+      for (std::size_t v = 0; v < az_edges.size(); v += 8) add_one(az_edges[v] + d, any_el(rng));
+      for (double el : el_edges) add_one(any_az(rng), el + d);
+    }
   for (double az : {0.0, 90.0, -90.0, 180.0, -180.0, 45.0, -135.0}) add(az, 0.0);
   c.push_back(0.0f, 0.0f, 5.0f, 1.0f);    // on the z axis: no azimuth
   c.push_back(-0.0f, 0.0f, -5.0f, 1.0f);  // and with signed zeros

@@ -15,7 +15,8 @@ namespace lidarq::test {
 std::vector<std::string> real_frames();
 
 /// Points whose exact angle is a column or row edge (or a beam table's midpoint, or a field
-/// of view's edge), and their float neighbours on either side; intensity = the point index.
+/// of view's edge), and their float neighbours on either side, and points 1e-4 to 1e-3
+/// degrees from the edges (across the fast paths' margins); intensity = the point index.
 PointCloud points_on_edges(const ImageGeometry& g);
 
 }  // namespace lidarq::test
