@@ -97,6 +97,36 @@ TEST(BeamRows, SortRowGivesStdSortsOrderTiesAndBucketEdgesIncluded) {
     sort_row(v.data(), v.data() + v.size(), scratch, count);
     EXPECT_EQ(v, want) << n << " points";
   }
+  // Rows in scan order, as a sensor gives them: ascending azimuths from somewhere in the
+  // sweep round past the seam, a few points a step or more out of place, ties; and the same
+  // reversed (a sweep the other way, which takes the general path); many swaps make more
+  // runs than are merged, which takes it too.
+  for (int n : {64, 100, 2000, 30000}) {
+    for (int shuffled : {0, 3, 50, n / 4}) {
+      std::vector<std::pair<float, float>> v(static_cast<std::size_t>(n));
+      const float start = az(rng);
+      for (int i = 0; i < n; ++i) {
+        float a = start + 360.0f * static_cast<float>(i) / static_cast<float>(n);
+        if (a > 180.0f) a -= 360.0f;
+        v[static_cast<std::size_t>(i)] = {a, el(rng)};
+      }
+      std::uniform_int_distribution<int> at(0, n - 1), step(1, 40);
+      for (int k = 0; k < shuffled; ++k) {
+        const int i = at(rng);
+        std::swap(v[static_cast<std::size_t>(i)], v[static_cast<std::size_t>(std::min(n - 1, i + step(rng)))]);
+      }
+      if (n > 10) v[7].first = v[6].first;  // a tie in azimuth
+      for (int reversed : {0, 1}) {
+        if (reversed) std::reverse(v.begin(), v.end());
+        auto want = v;
+        std::sort(want.begin(), want.end());
+        auto got = v;
+        sort_row(got.data(), got.data() + got.size(), scratch, count);
+        EXPECT_EQ(got, want) << n << " points in scan order, " << shuffled << " swaps"
+                             << (reversed ? ", reversed" : "");
+      }
+    }
+  }
   // A row at one azimuth (a sensor at standstill): one bucket holds every point, which the
   // insertion sort would take quadratic time over; sorted all the same.
   for (int n : {33, 5000}) {

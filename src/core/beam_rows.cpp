@@ -1,6 +1,7 @@
 #include "core/beam_rows.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 
@@ -44,6 +45,49 @@ std::size_t RowLookup::edge_bins() const {
   return static_cast<std::size_t>(std::count(bins_.begin(), bins_.end(), int16_t{-1}));
 }
 
+namespace {
+
+// A row in scan order is a few ascending runs of azimuths: one drop at the seam (from +180
+// to -180, where the sweep began), a sweep a little over a turn, a few points a step out of
+// place. KITTI's rows have 2 to 12 descents in 2,000 points. Such a row is sorted by merging
+// its runs pairwise, a pass over the row per halving of their number. False, the row left as
+// it was, when it has more than kMaxRuns runs: the caller sorts it the general way.
+bool sort_by_runs(std::pair<float, float>* first, std::pair<float, float>* last,
+                  std::vector<std::pair<float, float>>& scratch) {
+  constexpr std::size_t kMaxRuns = 32;
+  const auto n = static_cast<std::size_t>(last - first);
+  std::array<std::size_t, kMaxRuns + 1> start{};
+  std::size_t runs = 1;
+  for (std::size_t i = 1; i < n; ++i)
+    if (first[i] < first[i - 1]) {
+      if (runs == kMaxRuns) return false;
+      start[runs++] = i;
+    }
+  start[runs] = n;
+  if (runs == 1) return true;
+  scratch.resize(n);
+  std::pair<float, float>* from = first;
+  std::pair<float, float>* to = scratch.data();
+  while (runs > 1) {
+    std::size_t merged = 0;
+    for (std::size_t r = 0; r < runs; r += 2) {
+      if (r + 1 < runs)
+        std::merge(from + start[r], from + start[r + 1], from + start[r + 1], from + start[r + 2],
+                   to + start[r]);
+      else
+        std::copy(from + start[r], from + start[r + 1], to + start[r]);
+      start[merged++] = start[r];
+    }
+    start[merged] = n;
+    runs = merged;
+    std::swap(from, to);
+  }
+  if (from != first) std::copy(from, from + n, first);
+  return true;
+}
+
+}  // namespace
+
 void sort_row(std::pair<float, float>* first, std::pair<float, float>* last,
               std::vector<std::pair<float, float>>& scratch, std::vector<uint32_t>& count) {
   constexpr std::size_t kBuckets = 4096;
@@ -52,6 +96,7 @@ void sort_row(std::pair<float, float>* first, std::pair<float, float>* last,
     std::sort(first, last);
     return;
   }
+  if (sort_by_runs(first, last, scratch)) return;
   auto bucket = [](float az) {
     const double b = (static_cast<double>(az) + 180.0) * (kBuckets / 360.0);
     return static_cast<std::size_t>(std::clamp(b, 0.0, kBuckets - 1.0));

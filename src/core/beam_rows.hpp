@@ -44,8 +44,10 @@ class RowLookup {
 };
 
 /// Sorts one row's (azimuth, elevation) points, azimuths in [-180, 180] degrees, into the
-/// order std::sort gives: placed by azimuth bucket (a counting sort; the bucket is monotonic
-/// in the azimuth), then an insertion sort orders the few points that share a bucket. Linear,
+/// order std::sort gives. A row in scan order (a seam, a few points out of place: a few
+/// ascending runs) is sorted by merging its runs; any other is placed by azimuth
+/// bucket (a counting sort; the bucket is monotonic in the azimuth), then an insertion sort
+/// orders the few points that share a bucket. Linear,
 /// where a comparison sort of each measured row was a tenth of a scan's time; a row with more
 /// than 32 points in one bucket (one azimuth: a sensor at standstill) gets std::sort. The vectors are
 /// scratch, kept by the caller so that a stream of frames allocates nothing.
