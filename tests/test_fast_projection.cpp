@@ -151,6 +151,17 @@ TEST(FastProjection, PointsOnPixelEdgesTakeTheExactPath) {
   g.az_min_deg = 0.0;
   g.az_max_deg = 360.0;
   expect_same_codes(points_on_edges(g), g, nullptr, "0..360");
+  // A beam table over a span narrow against its elevations (a review's counterexample to the
+  // vector rules' first bound on the bin index): the float bin_low alone is bins off there.
+  for (const double span : {0.06, 0.003, 0.0004}) {
+    ImageGeometry t;
+    t.rows = 2;
+    t.cols = 64;
+    t.el_max_deg = -80.0 + span / 2;
+    t.el_min_deg = -80.0 - span / 2;
+    t.row_elevation_deg = {-80.0 + span / 4, -80.0 - span / 4};
+    expect_same_codes(points_on_edges(t), t, nullptr, "narrow beam table " + std::to_string(span));
+  }
   RingMapping rings = RingMapping::top_down(g.rows);
   PointCloud ringed = points_on_edges(g);
   for (std::size_t i = 0; i < ringed.size(); ++i)

@@ -121,15 +121,21 @@ FastProjection::FastProjection(const ImageGeometry& geometry, const RingMapping*
   bin_low_ = g_.el_min_deg;
   const double width = (g_.el_max_deg - g_.el_min_deg) / kElevationBins;
   bin_scale_ = 1.0 / width;
-  // In radians for decide8: its float bin is within a hundredth of a bin of this one, and the
-  // table's bins already allow for an index a whole bin off.
+  // In radians for decide8, whose float bin is off from this one by float's roundings: of
+  // bin_low (relative 2^-24: many bins where the span is narrow against |el_min|), of
+  // el - bin_low and of the scale and the product (2 * kElevationBins * 2^-24 bins). The
+  // table widens each bin's window by twice their sum in degrees, beyond the whole bin it
+  // allows for the index's rounding, so a bin both paths call decided holds one row.
   vb_.bin_low = static_cast<float>(bin_low_ * (std::numbers::pi / 180.0));
   vb_.bin_scale = static_cast<float>(bin_scale_ * (180.0 / std::numbers::pi));
+  const double span = g_.el_max_deg - g_.el_min_deg;
+  const double float_slack =
+      2 * ((std::abs(bin_low_) + span + 2 * kAngleMarginDeg) * 0x1p-24 + 2 * kElevationBins * 0x1p-24 * width);
   bin_row_.resize(kElevationBins);
   bin_row32_.resize(kElevationBins);
   for (int b = 0; b < kElevationBins; ++b) {
-    const double lo = bin_low_ + (b - 1) * width - kAngleMarginDeg;
-    const double hi = bin_low_ + (b + 2) * width + kAngleMarginDeg;
+    const double lo = bin_low_ + (b - 1) * width - kAngleMarginDeg - float_slack;
+    const double hi = bin_low_ + (b + 2) * width + kAngleMarginDeg + float_slack;
     // Rows count down from the top: the row of elevation e is the number of edges above it.
     const auto above_hi = std::count_if(edges_.begin(), edges_.end(), [&](double e) { return e > hi; });
     const auto above_lo = std::count_if(edges_.begin(), edges_.end(), [&](double e) { return e > lo; });
