@@ -5,7 +5,9 @@
 // kAngleMarginDeg; a point whose pixel coordinate lies within that error of a pixel edge, a
 // field-of-view edge or the azimuth seam is recomputed by the definition, so no point can land
 // in another pixel than the definition puts it in. Ranges are computed in double exactly as the
-// definition computes them.
+// definition computes them. With AVX2, 8 points at a time are decided in float first, with
+// margins widened by float's roundings (decide8); the points inside those margins take the
+// scalar rules above.
 
 #include <cstddef>
 #include <cstdint>
