@@ -20,6 +20,7 @@
 #include <string>
 
 #include "lidarq/frame_setup.hpp"
+#include "bench_bags.hpp"
 #include "io/ros/decompress.hpp"
 #include "lidarq/frame_source.hpp"
 #include "support/ros_writers.hpp"
@@ -27,7 +28,7 @@
 namespace lidarq::bench {
 namespace {
 
-constexpr int kMessages = 10;
+constexpr int kMessages = kBagMessages;
 
 std::filesystem::path bag_dir() {
   static const std::filesystem::path dir = [] {
@@ -49,8 +50,9 @@ struct Cleanup {
   }
 };
 
-/// The recording of `format`, written once; empty when it cannot be (no data, no rosbag).
-std::string bag(const std::string& format) {
+}  // namespace
+
+std::string bench_bag(const std::string& format) {
   static const Cleanup cleanup{bag_dir()};
   static std::map<std::string, std::string> made;
   if (made.count(format)) return made[format];
@@ -81,8 +83,10 @@ std::string bag(const std::string& format) {
   return path;
 }
 
+namespace {
+
 void decode_bag(benchmark::State& state, const std::string& format) {
-  const std::string path = bag(format);
+  const std::string path = bench_bag(format);
   if (path.empty()) {
     state.SkipWithError("cannot write the recording (no data folder or no python3-rosbag)");
     return;

@@ -15,7 +15,7 @@
 
 #include <fmt/format.h>
 
-#include "alloc_counter.hpp"
+#include "frame_usage.hpp"
 #include "core/project_points.hpp"
 #include "lidarq/devices.hpp"
 #include "lidarq/frame_reader.hpp"
@@ -45,17 +45,6 @@ std::vector<std::string> kitti_paths() {
   }
   return out;
 }
-
-// Counters every timed case reports: per-frame allocations and page faults in the timed loop.
-struct Usage {
-  uint64_t allocs = allocation_count();
-  long faults = minor_page_faults();
-  void report(benchmark::State& state, double frames) const {
-    if (frames <= 0) return;
-    state.counters["allocs/frame"] = static_cast<double>(allocation_count() - allocs) / frames;
-    state.counters["faults/frame"] = static_cast<double>(minor_page_faults() - faults) / frames;
-  }
-};
 
 // --- project/<sensor>/<path> -------------------------------------------------------------
 

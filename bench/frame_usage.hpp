@@ -1,0 +1,24 @@
+#pragma once
+// The counters every timed e2e case reports: allocations and minor page faults a frame in
+// its timed loop (alloc_counter.hpp counts them).
+
+#include <benchmark/benchmark.h>
+
+#include <cstdint>
+
+#include "alloc_counter.hpp"
+
+namespace lidarq::bench {
+
+/// Taken before a timed loop; report() sets allocs/frame and faults/frame over `frames`.
+struct Usage {
+  uint64_t allocs = allocation_count();
+  long faults = minor_page_faults();
+  void report(benchmark::State& state, double frames) const {
+    if (frames <= 0) return;
+    state.counters["allocs/frame"] = static_cast<double>(allocation_count() - allocs) / frames;
+    state.counters["faults/frame"] = static_cast<double>(minor_page_faults() - faults) / frames;
+  }
+};
+
+}  // namespace lidarq::bench
