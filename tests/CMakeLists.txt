@@ -57,9 +57,12 @@ add_test(NAME Consumer.find_package
 target_link_libraries(test_scan_progress PRIVATE lidarq_cli_lib)
 target_link_libraries(test_scan_prefetch PRIVATE lidarq_cli_lib)
 
-# test_frame_reader counts allocations with the benchmark's replacement operator new.
-target_sources(test_frame_reader PRIVATE "${CMAKE_SOURCE_DIR}/bench/alloc_counter.cpp")
-target_include_directories(test_frame_reader PRIVATE "${CMAKE_SOURCE_DIR}")
+# test_frame_reader and test_udp_reassembly count allocations with the benchmark's replacement
+# operator new.
+foreach(counted test_frame_reader test_udp_reassembly)
+  target_sources(${counted} PRIVATE "${CMAKE_SOURCE_DIR}/bench/alloc_counter.cpp")
+  target_include_directories(${counted} PRIVATE "${CMAKE_SOURCE_DIR}")
+endforeach()
 
 # test_backends_agree checks the cpu backend's band tables and the Vulkan frame plan directly:
 # their headers need Eigen and the shaders' shared constants (shader_config.h).

@@ -116,13 +116,13 @@ class CaptureSource final : public FrameSource {
   // Reads datagrams until a frame is ready or the capture ends.
   Status pump() {
     while (!stream_ || stream_->ready.empty()) {
-      auto d = reader_.next();
+      auto d = reader_.next_view();
       if (!d) {
         // A capture cut short: the frames read so far stand, the last one is marked.
         truncated_ = d.error();
         return end();
       }
-      if (!d->has_value()) return end();
+      if (!*d) return end();
       const UdpDatagram& g = **d;
       ++ports_[g.dst_port];
       if (!stream_) LIDARQ_TRY(choose(g));

@@ -77,71 +77,92 @@ std::string no_ipv4_reason(int linktype) {
   }
 }
 
-std::optional<UdpDatagram> parse_udp(std::span<const uint8_t> udp, uint32_t src, uint32_t dst,
-                                     double time) {
-  if (udp.size() < 8) return std::nullopt;
+bool parse_udp_into(std::span<const uint8_t> udp, uint32_t src, uint32_t dst, double time,
+                    UdpDatagram& d) {
+  if (udp.size() < 8) return false;
   const std::size_t length = be16(udp.data() + 4);
   // The UDP length field bounds the payload (Ethernet pads short frames); a length past the
   // data is a cut datagram.
-  if (length < 8 || length > udp.size()) return std::nullopt;
-  UdpDatagram d;
+  if (length < 8 || length > udp.size()) return false;
   d.time = time;
   d.src_ip = src;
   d.dst_ip = dst;
   d.src_port = be16(udp.data());
   d.dst_port = be16(udp.data() + 2);
   d.payload.assign(udp.begin() + 8, udp.begin() + static_cast<std::ptrdiff_t>(length));
+  return true;
+}
+
+std::optional<UdpDatagram> parse_udp(std::span<const uint8_t> udp, uint32_t src, uint32_t dst,
+                                     double time) {
+  UdpDatagram d;
+  if (!parse_udp_into(udp, src, dst, time, d)) return std::nullopt;
   return d;
 }
 
 std::optional<UdpDatagram> Ipv4Reassembler::add(std::span<const uint8_t> ip, double time) {
-  if (ip.size() < 20 || (ip[0] >> 4) != 4) return std::nullopt;
+  UdpDatagram d;
+  if (!add_into(ip, time, d)) return std::nullopt;
+  return d;
+}
+
+bool Ipv4Reassembler::add_into(std::span<const uint8_t> ip, double time, UdpDatagram& out) {
+  if (ip.size() < 20 || (ip[0] >> 4) != 4) return false;
   const std::size_t header = static_cast<std::size_t>(ip[0] & 0x0f) * 4;
   const std::size_t total = be16(ip.data() + 2);
-  if (header < 20 || total < header || total > ip.size()) return std::nullopt;
-  if (ip[9] != kProtoUdp) return std::nullopt;
+  if (header < 20 || total < header || total > ip.size()) return false;
+  if (ip[9] != kProtoUdp) return false;
   const uint32_t src = be32(ip.data() + 12);
   const uint32_t dst = be32(ip.data() + 16);
   const uint16_t flags_offset = be16(ip.data() + 6);
   const bool more = (flags_offset & 0x2000) != 0;
   const std::size_t offset = static_cast<std::size_t>(flags_offset & 0x1fff) * 8;
   std::span<const uint8_t> body = ip.subspan(header, total - header);
-  if (!more && offset == 0) return parse_udp(body, src, dst, time);
+  if (!more && offset == 0) return parse_udp_into(body, src, dst, time, out);
 
-  if (offset + body.size() > kMaxDatagram) return std::nullopt;
+  if (offset + body.size() > kMaxDatagram) return false;
   const Key key{src, dst, be16(ip.data() + 4), ip[9]};
-  auto it = pending_.find(key);
+  auto in_use = [](const Pending& p) { return p.used; };
+  auto it = std::find_if(pending_.begin(), pending_.end(),
+                         [&](const Pending& p) { return p.used && p.key == key; });
   if (it == pending_.end()) {
-    if (pending_.size() >= kMaxPending) {
-      auto oldest = std::min_element(pending_.begin(), pending_.end(), [](auto& a, auto& b) {
-        return a.second.order < b.second.order;
-      });
-      pending_.erase(oldest);
-      ++dropped_;
+    it = std::find_if_not(pending_.begin(), pending_.end(), in_use);
+    if (it == pending_.end()) {
+      if (pending_.size() < kMaxPending) {
+        it = pending_.emplace(pending_.end());
+      } else {
+        it = std::min_element(pending_.begin(), pending_.end(), [](auto& a, auto& b) {
+          return a.order < b.order;
+        });
+        ++dropped_;  // the oldest datagram in progress is given up for this one
+      }
     }
-    it = pending_.emplace(key, Pending{}).first;
-    it->second.first_time = time;
-    it->second.order = next_order_++;
+    it->used = true;
+    it->key = key;
+    it->data.clear();
+    it->have.clear();
+    it->total = -1;
+    it->first_time = time;
+    it->order = next_order_++;
   }
-  Pending& p = it->second;
+  Pending& p = *it;
   if (p.data.size() < offset + body.size()) p.data.resize(offset + body.size());
   std::copy(body.begin(), body.end(), p.data.begin() + static_cast<std::ptrdiff_t>(offset));
   p.have.emplace_back(static_cast<int>(offset), static_cast<int>(offset + body.size()));
   if (!more) p.total = static_cast<int>(offset + body.size());
   if (offset == 0) p.first_time = time;
-  if (p.total < 0) return std::nullopt;
+  if (p.total < 0) return false;
   // Whole when the received ranges cover [0, total).
   std::sort(p.have.begin(), p.have.end());
   int covered = 0;
   for (const auto& [a, b] : p.have) {
-    if (a > covered) return std::nullopt;
+    if (a > covered) return false;
     covered = std::max(covered, b);
   }
-  if (covered < p.total) return std::nullopt;
-  p.data.resize(static_cast<std::size_t>(p.total));
-  auto out = parse_udp(p.data, src, dst, time);
-  pending_.erase(it);
-  return out;
+  if (covered < p.total) return false;
+  p.used = false;  // the slot is free again, its buffers kept
+  return parse_udp_into(std::span<const uint8_t>(p.data).first(static_cast<std::size_t>(p.total)),
+                        src, dst, time, out);
 }
 
 struct UdpCaptureReader::Impl {
@@ -149,6 +170,7 @@ struct UdpCaptureReader::Impl {
   std::string path;
   int linktype = 0;
   Ipv4Reassembler reassembler;
+  UdpDatagram current;  // next_view's, its payload reused
   bool done = false;
   ~Impl() {
     if (handle) pcap_close(handle);
@@ -178,6 +200,13 @@ Result<UdpCaptureReader> UdpCaptureReader::open(const std::string& path) {
 int UdpCaptureReader::linktype() const { return impl_->linktype; }
 
 Result<std::optional<UdpDatagram>> UdpCaptureReader::next() {
+  auto d = next_view();
+  if (!d) return d.error();
+  if (!*d) return std::optional<UdpDatagram>();
+  return std::optional<UdpDatagram>(**d);
+}
+
+Result<const UdpDatagram*> UdpCaptureReader::next_view() {
   Impl& s = *impl_;
   while (!s.done) {
     pcap_pkthdr* header = nullptr;
@@ -193,10 +222,10 @@ Result<std::optional<UdpDatagram>> UdpCaptureReader::next() {
     const double time = static_cast<double>(header->ts.tv_sec) + header->ts.tv_usec * 1e-9;
     auto ip = ipv4_of_frame(s.linktype, {data, header->caplen});
     if (ip.empty()) continue;
-    if (auto d = s.reassembler.add(ip, time)) return std::optional<UdpDatagram>(std::move(*d));
+    if (s.reassembler.add_into(ip, time, s.current)) return &s.current;
   }
   s.done = true;
-  return std::optional<UdpDatagram>();
+  return static_cast<const UdpDatagram*>(nullptr);
 }
 
 namespace {

@@ -4,7 +4,6 @@
 // (libpcap does not; Ouster's 8-25 kB packets are fragmented in most captures).
 
 #include <cstdint>
-#include <map>
 #include <memory>
 #include <optional>
 #include <span>
@@ -27,7 +26,8 @@ struct UdpDatagram {
 };
 
 /// Reassembles fragmented IPv4 datagrams. Bounded: at most kMaxPending datagrams are in
-/// progress (the oldest is dropped beyond that) and none grows past 64 KiB.
+/// progress (the oldest is dropped beyond that) and none grows past 64 KiB. A datagram's slot
+/// and buffers are reused by the next, so a steady stream allocates nothing.
 class Ipv4Reassembler {
  public:
   static constexpr std::size_t kMaxPending = 64;
@@ -35,19 +35,26 @@ class Ipv4Reassembler {
   /// once for an unfragmented one); nullopt for a fragment that completes nothing, a non-UDP
   /// packet or a malformed one.
   std::optional<UdpDatagram> add(std::span<const uint8_t> ip, double time);
+  /// add() into `out`, reusing its payload's memory: true when a datagram is whole (then `out`
+  /// holds it), false as add() gives nullopt (then `out` is unspecified).
+  bool add_into(std::span<const uint8_t> ip, double time, UdpDatagram& out);
   /// Datagrams given up on (their fragments never all came, or too many were in flight).
   uint64_t dropped() const { return dropped_; }
 
  private:
+  using Key = std::tuple<uint32_t, uint32_t, uint16_t, uint8_t>;
   struct Pending {
+    bool used = false;                  // a datagram in progress (else a free slot)
+    Key key{};
     std::vector<uint8_t> data;          // the IP payload (UDP header included)
     std::vector<std::pair<int, int>> have;  // byte ranges received
     int total = -1;                     // known once the last fragment came
     double first_time = 0.0;
     uint64_t order = 0;
   };
-  using Key = std::tuple<uint32_t, uint32_t, uint16_t, uint8_t>;
-  std::map<Key, Pending> pending_;
+  // The slots (at most kMaxPending), found by key with a linear search: a handful are in use
+  // at a time, and freed ones keep their buffers for the next datagram.
+  std::vector<Pending> pending_;
   uint64_t next_order_ = 0;
   uint64_t dropped_ = 0;
 };
@@ -55,6 +62,9 @@ class Ipv4Reassembler {
 /// Parses one UDP datagram out of an IPv4 payload that is whole (header included).
 std::optional<UdpDatagram> parse_udp(std::span<const uint8_t> udp, uint32_t src, uint32_t dst,
                                      double time);
+/// parse_udp into `out`, reusing its payload's memory: false where parse_udp gives nullopt.
+bool parse_udp_into(std::span<const uint8_t> udp, uint32_t src, uint32_t dst, double time,
+                    UdpDatagram& out);
 
 /// The IPv4 packet inside a link-layer frame of libpcap link type `linktype` (Ethernet with
 /// VLAN tags, Linux cooked v1/v2, raw IP, BSD loopback); empty when it carries no IPv4.
@@ -74,6 +84,9 @@ class UdpCaptureReader {
   /// The next datagram; nullopt at the end. A truncated or corrupt record is an error (the
   /// reader then stops).
   Result<std::optional<UdpDatagram>> next();
+  /// next() without a copy: the reader's own datagram, valid until the next call (nullptr at
+  /// the end), its payload's memory reused from one datagram to the next.
+  Result<const UdpDatagram*> next_view();
   /// The link type libpcap reports.
   int linktype() const;
 
