@@ -47,18 +47,16 @@ void run_container(benchmark::State& state, const ContainerInput& in, Scorer& sc
   SetupFrame frame;
   FrameScore score;
   double points = 0;
-  uint64_t opens = 0, open_allocs = 0;
-  // The next frame's image in `frame`, the source opened again after its last (the opening's
-  // allocations counted apart: a long capture is opened once).
+  uint64_t opens = 0;
+  // The next frame's image in `frame`, the source opened again after its last (a long capture
+  // is opened once: the steady counter leaves the openings out).
   auto next = [&]() -> Status {
     for (int tries = 0; tries < 2; ++tries) {
       if (!source) {
-        const uint64_t before = allocation_count();
         auto opened = open_frame_source(in.path, in.setup);
         if (!opened) return opened.error();
         source = std::move(opened).value();
         ++opens;
-        open_allocs += allocation_count() - before;
       }
       auto f = source->next();
       if (!f) {
@@ -80,21 +78,29 @@ void run_container(benchmark::State& state, const ContainerInput& in, Scorer& sc
     if (auto ok = scorer.score_into(frame.image, in.setup.metric, score); !ok)
       return skip(ok.error().message);
   }
-  opens = open_allocs = 0;
+  opens = 0;
   const Usage usage;
+  uint64_t steady_frames = 0, steady_allocs = 0;  // frames read without opening the source
   for (auto _ : state) {
+    const uint64_t allocs = allocation_count(), opened = opens;
     if (auto ok = next(); !ok) return skip(ok.error().message);
     if (auto ok = scorer.score_into(frame.image, in.setup.metric, score); !ok)
       return skip(ok.error().message);
     benchmark::DoNotOptimize(score.moran.data());
     points += static_cast<double>(frame.stats.points_in);
+    if (opens == opened) {
+      ++steady_frames;
+      steady_allocs += allocation_count() - allocs;
+    }
   }
   const auto frames = static_cast<double>(state.iterations());
   usage.report(state, frames);
-  // allocs/frame counts the openings too; these split them off.
+  // allocs/frame counts the openings (and their first frames' set-up) too; allocs/frame_steady
+  // is over the frames read from a source already open.
   state.counters["opens/frame"] = static_cast<double>(opens) / frames;
-  state.counters["allocs/frame_read"] = (state.counters["allocs/frame"] * frames -
-                                         static_cast<double>(open_allocs)) / frames;
+  if (steady_frames > 0)
+    state.counters["allocs/frame_steady"] =
+        static_cast<double>(steady_allocs) / static_cast<double>(steady_frames);
   using benchmark::Counter;
   state.counters["frames/s"] = Counter(1, Counter::kIsIterationInvariantRate);
   state.counters["points/s"] = Counter(points, Counter::kIsRate);
