@@ -36,8 +36,9 @@ std::string data_dir() {
 
 struct ContainerInput {
   std::string name, sensor;  // the case's <container> and <sensor>
-  std::string path;
+  std::string path;          // for a recording, empty until its first case writes it
   FrameSetup setup;
+  std::string bag_format;    // a recording's (bench_bags.hpp), empty for a capture
 };
 
 void run_container(benchmark::State& state, const ContainerInput& in, Scorer& scorer) {
@@ -115,9 +116,9 @@ const bool registered = [] {
   };
   const std::string ouster = data_dir() + "/ouster_pcaps/OS-1-128_v2.3.0_1024x10_lb_n3.pcap";
   if (std::filesystem::exists(ouster))
-    if (auto s = setup_of("os1-128")) inputs.push_back({"ouster-pcap", "os1-128", ouster, *s});
+    if (auto s = setup_of("os1-128")) inputs.push_back({"ouster-pcap", "os1-128", ouster, *s, ""});
   for (const char* format : {"ros1-lz4", "mcap-zstd"})
-    if (auto s = setup_of("hdl64")) inputs.push_back({format, "hdl64", format, *s});
+    if (auto s = setup_of("hdl64")) inputs.push_back({format, "hdl64", "", *s, format});
   static std::vector<std::pair<std::string, std::unique_ptr<Scorer>>> scorers;
   if (auto cpu = make_scorer(Backend::cpu)) scorers.emplace_back("cpu", std::move(cpu).value());
   if (auto devices = list_devices(); devices && !devices->empty())
@@ -130,8 +131,8 @@ const bool registered = [] {
           fmt::format("e2e/{}/{}/{}", in.name, in.sensor, backend).c_str(),
           [i, s](benchmark::State& st) {
             // A recording is written on the case's first run (not at registration: a filter
-            // that leaves it out writes none).
-            if (i->path.find('/') == std::string::npos) i->path = bench_bag(i->path);
+            // that leaves it out writes none); bench_bag keeps it, or that it cannot.
+            if (!i->bag_format.empty()) i->path = bench_bag(i->bag_format);
             if (i->path.empty())
               return st.SkipWithError("cannot write the recording (no data folder or no python3-rosbag)");
             run_container(st, *i, *s);

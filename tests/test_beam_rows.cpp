@@ -127,6 +127,16 @@ TEST(BeamRows, SortRowGivesStdSortsOrderTiesAndBucketEdgesIncluded) {
       }
     }
   }
+  // Exactly as many runs as are merged, and one more (the general path): both sorted.
+  for (int runs : {32, 33}) {
+    std::vector<std::pair<float, float>> v;
+    for (int r = 0; r < runs; ++r)
+      for (int k = 0; k < 10; ++k) v.push_back({static_cast<float>(10 * (runs - r) + k), 0.0f});
+    auto want = v;
+    std::sort(want.begin(), want.end());
+    sort_row(v.data(), v.data() + v.size(), scratch, count);
+    EXPECT_EQ(v, want) << runs << " runs";
+  }
   // A row at one azimuth (a sensor at standstill): one bucket holds every point, which the
   // insertion sort would take quadratic time over; sorted all the same.
   for (int n : {33, 5000}) {

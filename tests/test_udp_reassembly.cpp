@@ -74,6 +74,30 @@ TEST(UdpReassembly, FragmentsInAnyOrderGiveTheDatagram) {
   }
 }
 
+TEST(UdpReassembly, DuplicatesOverlapsAndReusedSlotsGiveEachDatagramItsOwnBytes) {
+  Ipv4Reassembler r;
+  UdpDatagram out;
+  // A fragment repeated, and one overlapping its neighbour (fragments of 1480 and of 1000
+  // bytes of the same datagram): still the datagram, once.
+  const auto big = payload_of(4000, 3);
+  const auto coarse = fragments(udp_of(big), 9, 1480);
+  const auto fine = fragments(udp_of(big), 9, 1000);
+  EXPECT_FALSE(r.add_into(coarse[0], 0.0, out));
+  EXPECT_FALSE(r.add_into(coarse[0], 0.0, out));
+  EXPECT_FALSE(r.add_into(fine[1], 0.0, out));  // bytes 1000..2000, inside and past coarse[0]
+  EXPECT_FALSE(r.add_into(coarse[1], 0.0, out));
+  ASSERT_TRUE(r.add_into(coarse[2], 0.0, out));
+  EXPECT_EQ(out.payload, big);
+  // The same id again after it completed: a new datagram, here a short one in the slot the
+  // long one used (its buffer longer than the new datagram): only its own bytes.
+  const auto small = payload_of(1600, 4);
+  const auto parts = fragments(udp_of(small), 9, 1480);
+  EXPECT_FALSE(r.add_into(parts[1], 0.0, out));
+  ASSERT_TRUE(r.add_into(parts[0], 0.0, out));
+  EXPECT_EQ(out.payload, small);
+  EXPECT_EQ(r.dropped(), 0u);
+}
+
 TEST(UdpReassembly, MoreDatagramsInProgressThanSlotsDropTheOldest) {
   Ipv4Reassembler r;
   UdpDatagram out;
@@ -101,13 +125,23 @@ TEST(UdpReassembly, AStreamOfFragmentedDatagramsAllocatesNothingOnceWarm) {
     datagrams.push_back(fragments(udp_of(payload_of(8000 + static_cast<std::size_t>(d % 5) * 10, d)),
                                   static_cast<uint16_t>(d), 1480));
   uint64_t before = 0;
-  std::size_t whole = 0;
+  std::size_t whole = 0, right = 0;
   for (std::size_t d = 0; d < datagrams.size(); ++d) {
     if (d == 20) before = bench::allocation_count();
     auto& f = datagrams[d];
-    for (std::size_t k = 0; k < f.size(); ++k) whole += r.add_into(f[k], 0.0, out);
+    for (std::size_t k = 0; k < f.size(); ++k) {
+      if (!r.add_into(f[k], 0.0, out)) continue;
+      ++whole;
+      // Compared without a copy: the payload of datagram d.
+      const std::size_t n = 8000 + (d % 5) * 10;
+      bool same = out.payload.size() == n;
+      for (std::size_t i = 0; same && i < n; ++i)
+        same = out.payload[i] == static_cast<uint8_t>(i * 7 + d);
+      right += same;
+    }
   }
   EXPECT_EQ(whole, datagrams.size());
+  EXPECT_EQ(right, datagrams.size());
   EXPECT_EQ(bench::allocation_count() - before, 0u) << "allocations after the first 20 datagrams";
 }
 

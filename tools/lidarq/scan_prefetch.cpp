@@ -44,7 +44,13 @@ void FramePrefetcher::run(FrameReader& reader) {
 void FramePrefetcher::load_claimed(std::unique_lock<std::mutex>& lock, FrameReader& reader) {
   const std::size_t i = claimed_++;
   lock.unlock();
-  Prefetched p = load(reader, inputs_[i]);
+  // The slot is filled whatever happens: an exception out of load (its error's own text
+  // failing to allocate) would leave it empty and next() waiting on it for ever.
+  Prefetched p{&inputs_[i], fail(Errc::out_of_memory, "out of memory")};
+  try {
+    p = load(reader, inputs_[i]);
+  } catch (...) {
+  }
   lock.lock();
   ready_[i % depth_].emplace(std::move(p));
   changed_.notify_all();

@@ -9,8 +9,8 @@
 // unclaimed one itself, so a scorer waiting on the readers does their work instead of idling,
 // and scan needs a reader thread per core less one. With a reader per core beside the scorer,
 // three threads shared two cores: the scorer got two thirds of one, fell behind, the readers
-// filled the queue and waited, and a core idled (1000 KITTI frames on 2 cores: 1.74-1.81 s
-// with two readers, 1.52-1.56 s with one reader and the caller reading, bench/RESULTS.md
+// filled the queue and waited, and a core idled (1000 KITTI frames on 2 cores: 1.71-1.81 s
+// with two readers, 1.41-1.43 s with one reader and the caller reading, bench/RESULTS.md
 // round 5).
 
 #include <algorithm>
@@ -69,7 +69,7 @@ class FramePrefetcher {
 
   const std::vector<ScanInput>& inputs_;
   const std::size_t depth_;
-  std::size_t taken_ = 0;    // frames handed out by next()
+  std::size_t taken_ = 0;    // frames handed out by next() (written by its thread, under mutex_)
   std::size_t claimed_ = 0;  // inputs a reader has started on (guarded by mutex_)
 
   std::mutex mutex_;
