@@ -210,13 +210,17 @@ TEST(Devices, LavapipeIsListedAndPicked) {
   const json& dev = d["devices"][0];
   for (const char* key : {"name", "type", "driver_name", "driver_info", "api_version", "subgroup_size",
                           "subgroup_arithmetic", "max_shared_memory", "max_workgroup_invocations",
-                          "max_workgroup_size", "max_storage_buffer_range", "shader_float64",
+                          "max_workgroup_size", "max_storage_buffer_range",
+                          "max_texel_buffer_elements", "float_texel_buffers", "shader_float64",
                           "timestamps", "timestamp_period_ns", "picked", "reason"})
     EXPECT_TRUE(dev.contains(key)) << key;
   EXPECT_EQ(dev["driver_name"], "llvmpipe");
   EXPECT_EQ(dev["type"], "CPU");
   EXPECT_EQ(dev["picked"], true);
   EXPECT_GT(dev["subgroup_size"].get<int>(), 0);
+  EXPECT_GT(dev["max_texel_buffer_elements"].get<int64_t>(), 65535) << "Vulkan's minimum limit";
+  EXPECT_EQ(dev["float_texel_buffers"], true);
+  EXPECT_NE(r.out.find("texel buffers"), std::string::npos) << r.out;
   auto none = run_cli("devices --device no-such-gpu");
   EXPECT_EQ(none.exit_code, 1);
   EXPECT_NE(none.err.find("no-such-gpu"), std::string::npos) << none.err;

@@ -39,6 +39,8 @@ Json device_json(const DeviceInfo& d, const Selection& sel) {
               {"max_workgroup_size", d.max_workgroup_size},
               {"max_workgroup_count", d.max_workgroup_count},
               {"max_storage_buffer_range", d.max_storage_buffer_range},
+              {"max_texel_buffer_elements", d.max_texel_buffer_elements},
+              {"float_texel_buffers", d.float_texel_buffers},
               {"shader_float64", d.shader_float64},
               {"timestamps", d.timestamps},
               {"timestamp_period_ns", d.timestamp_period},
@@ -64,6 +66,9 @@ void print_text(const std::vector<DeviceInfo>& devices, const Selection& sel,
     fmt::print("    storage buffer range {} B, float64 {}, timestamps {}\n",
                d.max_storage_buffer_range, d.shader_float64 ? "yes" : "no",
                d.timestamps ? fmt::format("yes ({} ns/tick)", d.timestamp_period) : "no");
+    // The kernels read a frame through texel views where both hold (shaders/README.md).
+    fmt::print("    texel buffers {} elements max, float formats: {}\n",
+               d.max_texel_buffer_elements, d.float_texel_buffers ? "yes" : "no");
     if (i < sel.reasons.size()) fmt::print("    {}\n", sel.reasons[i]);
   }
   if (sel.index >= 0)
