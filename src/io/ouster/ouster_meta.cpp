@@ -2,6 +2,10 @@
 
 #include "io/ouster/ouster_meta.hpp"
 
+#include <climits>
+#include <cstdint>
+#include <vector>
+
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
@@ -22,6 +26,35 @@ const Json* find(const std::vector<const Json*>& in, const char* key) {
 
 const Json* member(const Json& j, const char* key) {
   return j.is_object() && j.contains(key) ? &j[key] : nullptr;
+}
+
+// A member that is not an integer of its type's range (nlohmann's get<int> casts a float or a
+// larger integer, undefined behaviour beyond the range: 6.7e101 columns per packet).
+struct NotAnInteger {
+  const char* key;
+};
+
+int int_of(const Json& v, const char* key) {
+  if (v.is_number_unsigned()) {
+    if (const auto u = v.get<uint64_t>(); u <= static_cast<uint64_t>(INT_MAX)) return static_cast<int>(u);
+  } else if (v.is_number_integer()) {
+    if (const auto s = v.get<int64_t>(); s >= INT_MIN && s <= INT_MAX) return static_cast<int>(s);
+  }
+  throw NotAnInteger{key};
+}
+
+std::vector<int> ints_of(const Json& v, const char* key) {
+  if (!v.is_array()) throw NotAnInteger{key};
+  std::vector<int> out;
+  out.reserve(v.size());
+  for (const Json& e : v) out.push_back(int_of(e, key));
+  return out;
+}
+
+uint64_t unsigned_of(const Json& v, const char* key) {
+  if (v.is_number_unsigned()) return v.get<uint64_t>();
+  if (v.is_number_integer() && v.get<int64_t>() >= 0) return static_cast<uint64_t>(v.get<int64_t>());
+  throw NotAnInteger{key};
 }
 
 }  // namespace
@@ -75,9 +108,9 @@ Result<Meta> parse_meta(const std::string& text) {
   try {
     if (const Json* v = find(top, "prod_line")) m.prod_line = v->get<std::string>();
     if (const Json* v = find(top, "prod_sn")) {
-      m.serial = v->is_string() ? v->get<std::string>() : std::to_string(v->get<uint64_t>());
+      m.serial = v->is_string() ? v->get<std::string>() : std::to_string(unsigned_of(*v, "prod_sn"));
     }
-    if (const Json* v = find(top, "initialization_id")) m.init_id = v->get<uint64_t>();
+    if (const Json* v = find(top, "initialization_id")) m.init_id = unsigned_of(*v, "initialization_id");
     const Json* alt = find(top, "beam_altitude_angles");
     if (!alt || !alt->is_array() || alt->empty())
       return fail(Errc::parse, "Ouster metadata has no beam_altitude_angles");
@@ -91,12 +124,14 @@ Result<Meta> parse_meta(const std::string& text) {
       if (rate > 0 && rate <= 100) m.frame_rate_hz = rate;
     }
     if (format) {
-      if (const Json* v = member(*format, "pixels_per_column")) m.beams = v->get<int>();
-      if (const Json* v = member(*format, "columns_per_frame")) m.cols = v->get<int>();
-      if (const Json* v = member(*format, "columns_per_packet")) m.cols_per_packet = v->get<int>();
-      if (const Json* v = member(*format, "pixel_shift_by_row")) m.pixel_shift = v->get<std::vector<int>>();
+      if (const Json* v = member(*format, "pixels_per_column")) m.beams = int_of(*v, "pixels_per_column");
+      if (const Json* v = member(*format, "columns_per_frame")) m.cols = int_of(*v, "columns_per_frame");
+      if (const Json* v = member(*format, "columns_per_packet"))
+        m.cols_per_packet = int_of(*v, "columns_per_packet");
+      if (const Json* v = member(*format, "pixel_shift_by_row"))
+        m.pixel_shift = ints_of(*v, "pixel_shift_by_row");
       if (const Json* v = member(*format, "column_window")) {
-        auto w = v->get<std::vector<int>>();
+        auto w = ints_of(*v, "column_window");
         if (w.size() == 2) {
           m.window_start = w[0];
           m.window_end = w[1];
@@ -120,20 +155,27 @@ Result<Meta> parse_meta(const std::string& text) {
       m.window_end = m.cols - 1;
     }
     if (const Json* v = find(top, "udp_port_lidar"); v && v->is_number_integer())
-      m.port = v->get<int>();
+      m.port = int_of(*v, "udp_port_lidar");
   } catch (const Json::exception& e) {
     return fail(Errc::parse, fmt::format("Ouster metadata has a value of the wrong type ({})",
                                          quote_bytes(e.what())));
+  } catch (const NotAnInteger& e) {
+    return fail(Errc::parse, fmt::format("Ouster metadata: {} is not an integer in range",
+                                         e.key));
   }
-  if (m.pixel_shift.empty()) m.pixel_shift.assign(static_cast<std::size_t>(m.beams), 0);
+  // The default shifts only for a beam count in range (a negative one was a length_error).
+  if (m.pixel_shift.empty() && m.beams > 0 && m.beams <= 1024)
+    m.pixel_shift.assign(static_cast<std::size_t>(m.beams), 0);
   if (m.beams <= 0 || m.beams > 1024 || static_cast<int>(m.altitude_deg.size()) != m.beams ||
       static_cast<int>(m.pixel_shift.size()) != m.beams)
-    return fail(Errc::parse, fmt::format("Ouster metadata: {} beams but {} altitude angles and {} "
-                                         "pixel shifts", m.beams, m.altitude_deg.size(),
-                                         m.pixel_shift.size()));
+    return fail(Errc::parse, fmt::format("Ouster metadata: {} beams (pixels_per_column, 1 to "
+                                         "1024) but {} beam_altitude_angles and {} "
+                                         "pixel_shift_by_row entries", m.beams,
+                                         m.altitude_deg.size(), m.pixel_shift.size()));
   if (m.cols <= 0 || m.cols > 8192 || m.cols_per_packet <= 0 || m.cols_per_packet > m.cols)
-    return fail(Errc::parse, fmt::format("Ouster metadata: {} columns per frame, {} per packet",
-                                         m.cols, m.cols_per_packet));
+    return fail(Errc::parse, fmt::format("Ouster metadata: {} columns per frame "
+                                         "(columns_per_frame, 1 to 8192), {} per packet "
+                                         "(columns_per_packet)", m.cols, m.cols_per_packet));
   if (m.window_start < 0 || m.window_end < 0 || m.window_start >= m.cols || m.window_end >= m.cols)
     return fail(Errc::parse, fmt::format("Ouster metadata: column window [{}, {}] outside {} "
                                          "columns", m.window_start, m.window_end, m.cols));
