@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "data_dir.hpp"
 #include "lidarq/frame_setup.hpp"
 #include "lidarq/io.hpp"
 #include "lidarq/projection.hpp"
@@ -15,11 +16,6 @@
 
 namespace lidarq::bench {
 namespace {
-
-std::string data_dir() {
-  const char* env = std::getenv("LIDARQ_DATA_DIR");
-  return env && *env ? env : LIDARQ_DATA_DIR;
-}
 
 constexpr const char* kSources[] = {
     "kitti_hdl64/000000.bin", "kitti_hdl64/000001.bin", "kitti_hdl64/000002.bin",

@@ -17,8 +17,9 @@
 
 #include <fmt/format.h>
 
-#include "bench_bags.hpp"
 #include "alloc_counter.hpp"
+#include "bench_bags.hpp"
+#include "data_dir.hpp"
 #include "frame_usage.hpp"
 #include "lidarq/devices.hpp"
 #include "lidarq/frame_reader.hpp"
@@ -28,11 +29,6 @@
 
 namespace lidarq::bench {
 namespace {
-
-std::string data_dir() {
-  const char* env = std::getenv("LIDARQ_DATA_DIR");
-  return env && *env ? env : LIDARQ_DATA_DIR;
-}
 
 struct ContainerInput {
   std::string name, sensor;  // the case's <container> and <sensor>

@@ -17,17 +17,13 @@
 
 #include <fmt/format.h>
 
+#include "data_dir.hpp"
 #include "io/pcap/capture_source.hpp"
 #include "io/pcap/udp_capture.hpp"
 
 namespace lidarq::bench {
 
 namespace {
-
-std::string data_dir() {
-  const char* env = std::getenv("LIDARQ_DATA_DIR");
-  return env && *env ? env : LIDARQ_DATA_DIR;
-}
 
 // `rotations` rotations of a model at 600 rpm: `lasers` per firing, `firings` per block,
 // `block_us` per block, `step` hundredths of a degree per block.

@@ -15,6 +15,7 @@
 
 #include <fmt/format.h>
 
+#include "data_dir.hpp"
 #include "frame_usage.hpp"
 #include "core/project_points.hpp"
 #include "lidarq/devices.hpp"
@@ -31,11 +32,6 @@ namespace lidarq::bench {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string data_dir() {
-  const char* env = std::getenv("LIDARQ_DATA_DIR");
-  return env && *env ? env : LIDARQ_DATA_DIR;
-}
 
 std::vector<std::string> kitti_paths() {
   std::vector<std::string> out;
