@@ -64,7 +64,7 @@ TEST(UdpReassembly, FragmentsInAnyOrderGiveTheDatagram) {
     Ipv4Reassembler r;
     UdpDatagram out;
     for (std::size_t k = 0; k < parts.size(); ++k) {
-      const bool whole = r.add_into(parts[k], 1.5, out);
+      const bool whole = r.add(parts[k], 1.5, out);
       ASSERT_EQ(whole, k + 1 == parts.size()) << "fragment " << k << ", order " << order;
     }
     EXPECT_EQ(out.payload, payload);
@@ -82,18 +82,18 @@ TEST(UdpReassembly, DuplicatesOverlapsAndReusedSlotsGiveEachDatagramItsOwnBytes)
   const auto big = payload_of(4000, 3);
   const auto coarse = fragments(udp_of(big), 9, 1480);
   const auto fine = fragments(udp_of(big), 9, 1000);
-  EXPECT_FALSE(r.add_into(coarse[0], 0.0, out));
-  EXPECT_FALSE(r.add_into(coarse[0], 0.0, out));
-  EXPECT_FALSE(r.add_into(fine[1], 0.0, out));  // bytes 1000..2000, inside and past coarse[0]
-  EXPECT_FALSE(r.add_into(coarse[1], 0.0, out));
-  ASSERT_TRUE(r.add_into(coarse[2], 0.0, out));
+  EXPECT_FALSE(r.add(coarse[0], 0.0, out));
+  EXPECT_FALSE(r.add(coarse[0], 0.0, out));
+  EXPECT_FALSE(r.add(fine[1], 0.0, out));  // bytes 1000..2000, inside and past coarse[0]
+  EXPECT_FALSE(r.add(coarse[1], 0.0, out));
+  ASSERT_TRUE(r.add(coarse[2], 0.0, out));
   EXPECT_EQ(out.payload, big);
   // The same id again after it completed: a new datagram, here a short one in the slot the
   // long one used (its buffer longer than the new datagram): only its own bytes.
   const auto small = payload_of(1600, 4);
   const auto parts = fragments(udp_of(small), 9, 1480);
-  EXPECT_FALSE(r.add_into(parts[1], 0.0, out));
-  ASSERT_TRUE(r.add_into(parts[0], 0.0, out));
+  EXPECT_FALSE(r.add(parts[1], 0.0, out));
+  ASSERT_TRUE(r.add(parts[0], 0.0, out));
   EXPECT_EQ(out.payload, small);
   EXPECT_EQ(r.dropped(), 0u);
 }
@@ -105,15 +105,15 @@ TEST(UdpReassembly, MoreDatagramsInProgressThanSlotsDropTheOldest) {
   for (std::size_t d = 0; d <= Ipv4Reassembler::kMaxPending; ++d)
     datagrams.push_back(fragments(udp_of(payload_of(2000, static_cast<int>(d))),
                                   static_cast<uint16_t>(d), 1480));
-  for (auto& f : datagrams) EXPECT_FALSE(r.add_into(f[0], 0.0, out));  // first halves
+  for (auto& f : datagrams) EXPECT_FALSE(r.add(f[0], 0.0, out));  // first halves
   EXPECT_EQ(r.dropped(), 1u) << "one more than the slots";
   // The others are whole with their second halves; the oldest, datagram 0, was the one given
   // up: its second half alone completes nothing.
   for (std::size_t d = 1; d < datagrams.size(); ++d) {
-    ASSERT_TRUE(r.add_into(datagrams[d][1], 0.0, out)) << "datagram " << d;
+    ASSERT_TRUE(r.add(datagrams[d][1], 0.0, out)) << "datagram " << d;
     EXPECT_EQ(out.payload, payload_of(2000, static_cast<int>(d)));
   }
-  EXPECT_FALSE(r.add_into(datagrams[0][1], 0.0, out));
+  EXPECT_FALSE(r.add(datagrams[0][1], 0.0, out));
   EXPECT_EQ(r.dropped(), 1u);
 }
 
@@ -130,7 +130,7 @@ TEST(UdpReassembly, AStreamOfFragmentedDatagramsAllocatesNothingOnceWarm) {
     if (d == 20) before = bench::allocation_count();
     auto& f = datagrams[d];
     for (std::size_t k = 0; k < f.size(); ++k) {
-      if (!r.add_into(f[k], 0.0, out)) continue;
+      if (!r.add(f[k], 0.0, out)) continue;
       ++whole;
       // Compared without a copy: the payload of datagram d.
       const std::size_t n = 8000 + (d % 5) * 10;

@@ -77,8 +77,8 @@ std::string no_ipv4_reason(int linktype) {
   }
 }
 
-bool parse_udp_into(std::span<const uint8_t> udp, uint32_t src, uint32_t dst, double time,
-                    UdpDatagram& d) {
+bool parse_udp(std::span<const uint8_t> udp, uint32_t src, uint32_t dst, double time,
+               UdpDatagram& d) {
   if (udp.size() < 8) return false;
   const std::size_t length = be16(udp.data() + 4);
   // The UDP length field bounds the payload (Ethernet pads short frames); a length past the
@@ -93,20 +93,7 @@ bool parse_udp_into(std::span<const uint8_t> udp, uint32_t src, uint32_t dst, do
   return true;
 }
 
-std::optional<UdpDatagram> parse_udp(std::span<const uint8_t> udp, uint32_t src, uint32_t dst,
-                                     double time) {
-  UdpDatagram d;
-  if (!parse_udp_into(udp, src, dst, time, d)) return std::nullopt;
-  return d;
-}
-
-std::optional<UdpDatagram> Ipv4Reassembler::add(std::span<const uint8_t> ip, double time) {
-  UdpDatagram d;
-  if (!add_into(ip, time, d)) return std::nullopt;
-  return d;
-}
-
-bool Ipv4Reassembler::add_into(std::span<const uint8_t> ip, double time, UdpDatagram& out) {
+bool Ipv4Reassembler::add(std::span<const uint8_t> ip, double time, UdpDatagram& out) {
   if (ip.size() < 20 || (ip[0] >> 4) != 4) return false;
   const std::size_t header = static_cast<std::size_t>(ip[0] & 0x0f) * 4;
   const std::size_t total = be16(ip.data() + 2);
@@ -118,15 +105,14 @@ bool Ipv4Reassembler::add_into(std::span<const uint8_t> ip, double time, UdpData
   const bool more = (flags_offset & 0x2000) != 0;
   const std::size_t offset = static_cast<std::size_t>(flags_offset & 0x1fff) * 8;
   std::span<const uint8_t> body = ip.subspan(header, total - header);
-  if (!more && offset == 0) return parse_udp_into(body, src, dst, time, out);
+  if (!more && offset == 0) return parse_udp(body, src, dst, time, out);
 
   if (offset + body.size() > kMaxDatagram) return false;
   const Key key{src, dst, be16(ip.data() + 4), ip[9]};
-  auto in_use = [](const Pending& p) { return p.used; };
   auto it = std::find_if(pending_.begin(), pending_.end(),
                          [&](const Pending& p) { return p.used && p.key == key; });
   if (it == pending_.end()) {
-    it = std::find_if_not(pending_.begin(), pending_.end(), in_use);
+    it = std::find_if(pending_.begin(), pending_.end(), [](const Pending& p) { return !p.used; });
     if (it == pending_.end()) {
       if (pending_.size() < kMaxPending) {
         it = pending_.emplace(pending_.end());
@@ -161,8 +147,8 @@ bool Ipv4Reassembler::add_into(std::span<const uint8_t> ip, double time, UdpData
   }
   if (covered < p.total) return false;
   p.used = false;  // the slot is free again, its buffers kept
-  return parse_udp_into(std::span<const uint8_t>(p.data).first(static_cast<std::size_t>(p.total)),
-                        src, dst, time, out);
+  return parse_udp(std::span<const uint8_t>(p.data).first(static_cast<std::size_t>(p.total)), src,
+                   dst, time, out);
 }
 
 struct UdpCaptureReader::Impl {
@@ -222,7 +208,7 @@ Result<const UdpDatagram*> UdpCaptureReader::next_view() {
     const double time = static_cast<double>(header->ts.tv_sec) + header->ts.tv_usec * 1e-9;
     auto ip = ipv4_of_frame(s.linktype, {data, header->caplen});
     if (ip.empty()) continue;
-    if (s.reassembler.add_into(ip, time, s.current)) return &s.current;
+    if (s.reassembler.add(ip, time, s.current)) return &s.current;
   }
   s.done = true;
   return static_cast<const UdpDatagram*>(nullptr);

@@ -31,13 +31,10 @@ struct UdpDatagram {
 class Ipv4Reassembler {
  public:
   static constexpr std::size_t kMaxPending = 64;
-  /// Takes one IPv4 packet (header included). Returns the UDP datagram once it is whole (at
-  /// once for an unfragmented one); nullopt for a fragment that completes nothing, a non-UDP
-  /// packet or a malformed one.
-  std::optional<UdpDatagram> add(std::span<const uint8_t> ip, double time);
-  /// add() into `out`, reusing its payload's memory: true when a datagram is whole (then `out`
-  /// holds it), false as add() gives nullopt (then `out` is unspecified).
-  bool add_into(std::span<const uint8_t> ip, double time, UdpDatagram& out);
+  /// Takes one IPv4 packet (header included). True once its UDP datagram is whole (at once
+  /// for an unfragmented one): then `out` holds it, its payload's memory reused. False for a
+  /// fragment that completes nothing, a non-UDP packet or a malformed one (`out` unspecified).
+  bool add(std::span<const uint8_t> ip, double time, UdpDatagram& out);
   /// Datagrams given up on (their fragments never all came, or too many were in flight).
   uint64_t dropped() const { return dropped_; }
 
@@ -59,12 +56,10 @@ class Ipv4Reassembler {
   uint64_t dropped_ = 0;
 };
 
-/// Parses one UDP datagram out of an IPv4 payload that is whole (header included).
-std::optional<UdpDatagram> parse_udp(std::span<const uint8_t> udp, uint32_t src, uint32_t dst,
-                                     double time);
-/// parse_udp into `out`, reusing its payload's memory: false where parse_udp gives nullopt.
-bool parse_udp_into(std::span<const uint8_t> udp, uint32_t src, uint32_t dst, double time,
-                    UdpDatagram& out);
+/// Parses one UDP datagram out of an IPv4 payload that is whole (header included) into `out`,
+/// reusing its payload's memory: false for a cut or malformed one.
+bool parse_udp(std::span<const uint8_t> udp, uint32_t src, uint32_t dst, double time,
+               UdpDatagram& out);
 
 /// The IPv4 packet inside a link-layer frame of libpcap link type `linktype` (Ethernet with
 /// VLAN tags, Linux cooked v1/v2, raw IP, BSD loopback); empty when it carries no IPv4.
