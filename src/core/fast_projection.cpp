@@ -126,8 +126,8 @@ FastProjection::FastProjection(const ImageGeometry& geometry, const RingMapping*
   // el - bin_low and of the scale and the product (2 * kElevationBins * 2^-24 bins). The
   // table widens each bin's window by twice their sum in degrees, beyond the whole bin it
   // allows for the index's rounding, so a bin both paths call decided holds one row.
-  vb_.bin_low = static_cast<float>(bin_low_ * (std::numbers::pi / 180.0));
-  vb_.bin_scale = static_cast<float>(bin_scale_ * (180.0 / std::numbers::pi));
+  vb_.bin_low = static_cast<float>(bin_low_ / kDeg);
+  vb_.bin_scale = static_cast<float>(bin_scale_ * kDeg);
   const double span = g_.el_max_deg - g_.el_min_deg;
   const double float_slack =
       2 * ((std::abs(bin_low_) + span + 2 * kAngleMarginDeg) * 0x1p-24 + 2 * kElevationBins * 0x1p-24 * width);
@@ -157,7 +157,7 @@ FastProjection::FastProjection(const ImageGeometry& geometry, const RingMapping*
 // points the scalar rules see.
 void FastProjection::set_vector_bounds() {
   using std::nextafter;
-  constexpr double kRad = std::numbers::pi / 180.0;
+  constexpr double kRad = 1 / kDeg;  // radians a degree: the definition's kDeg inverted
   const auto up = [](double v) {
     const float f = static_cast<float>(v);
     return static_cast<double>(f) >= v ? f : nextafter(f, INFINITY);

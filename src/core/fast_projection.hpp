@@ -56,7 +56,8 @@ class FastProjection {
   [[gnu::always_inline]] inline int row_of(std::size_t i, const PointCloud& cloud, float el,
                                            bool& sure) const;
   [[gnu::always_inline]] inline int col_of(float az, bool& sure) const;
-  // decide8's thresholds, from the geometry (and, for the beam table, bin_low_/bin_scale_).
+  // decide8's thresholds, from the geometry; the constructor adds the beam table's bin_low and
+  // bin_scale once it has them.
   void set_vector_bounds();
   // Point i by the scalar rules above (the definition where they are unsure): the code.
   int32_t decide(std::size_t i, const PointCloud& cloud, float range, float az, float el,
