@@ -56,6 +56,12 @@ class FrameSource {
   virtual ~FrameSource() = default;
   /// The next frame; std::nullopt once the source is exhausted (and after a fatal error).
   virtual std::optional<Result<SourceFrame>> next() = 0;
+  /// next() into `frame`: true when it holds the next frame, false once the source is
+  /// exhausted. The source may keep the buffers `frame` held (its cloud's or image's arrays,
+  /// record_fields, warnings) for a later frame, so a stream read into one SourceFrame from a
+  /// source that recycles (captures, bags) allocates nothing once its buffers have grown. The
+  /// default moves next()'s frame in.
+  virtual Result<bool> next_into(SourceFrame& frame);
   /// Set when next() returned an Error: which frame it was, and whether reading can go on.
   virtual const std::optional<SourceError>& last_error() const = 0;
   /// What the source is, for records and `lidarq info`: "frame-file", "velodyne-pcap",

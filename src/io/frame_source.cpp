@@ -66,6 +66,14 @@ Status FrameSource::skip_to(int64_t index) {
   return {};
 }
 
+Result<bool> FrameSource::next_into(SourceFrame& frame) {
+  auto next_frame = next();
+  if (!next_frame) return false;
+  if (!*next_frame) return next_frame->error();
+  frame = std::move(*next_frame).value();
+  return true;
+}
+
 Result<std::string> FrameSource::summary_json() {
   return fmt::format("{{\"kind\": \"{}\"}}", kind());
 }
