@@ -6,9 +6,52 @@
 #include <cstdlib>
 #include <new>
 
+#include <cerrno>
+
 namespace {
 std::atomic<uint64_t> g_count{0};
+std::atomic<uint64_t> g_heap_count{0};
 }  // namespace
+
+// Every C allocation too (Eigen's aligned_malloc, lz4/zstd contexts, a driver's), counted and
+// passed to glibc's own allocator, which free() then releases as ever. Not under a sanitizer,
+// whose runtime replaces malloc itself.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define LIDARQ_COUNTS_MALLOC 0
+#else
+#define LIDARQ_COUNTS_MALLOC 1
+extern "C" {
+void* __libc_malloc(std::size_t n);
+void* __libc_calloc(std::size_t count, std::size_t n);
+void* __libc_realloc(void* p, std::size_t n);
+void* __libc_memalign(std::size_t alignment, std::size_t n);
+
+void* malloc(std::size_t n) {
+  g_heap_count.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(n);
+}
+void* calloc(std::size_t count, std::size_t n) {
+  g_heap_count.fetch_add(1, std::memory_order_relaxed);
+  return __libc_calloc(count, n);
+}
+void* realloc(void* p, std::size_t n) {
+  g_heap_count.fetch_add(1, std::memory_order_relaxed);
+  return __libc_realloc(p, n);
+}
+void* memalign(std::size_t alignment, std::size_t n) {
+  g_heap_count.fetch_add(1, std::memory_order_relaxed);
+  return __libc_memalign(alignment, n);
+}
+void* aligned_alloc(std::size_t alignment, std::size_t n) { return memalign(alignment, n); }
+int posix_memalign(void** out, std::size_t alignment, std::size_t n) {
+  if (alignment % sizeof(void*) != 0 || (alignment & (alignment - 1)) != 0) return EINVAL;
+  void* p = memalign(alignment, n);
+  if (!p) return ENOMEM;
+  *out = p;
+  return 0;
+}
+}
+#endif
 
 void* operator new(std::size_t n) {
   g_count.fetch_add(1, std::memory_order_relaxed);
@@ -33,6 +76,11 @@ void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 namespace lidarq::bench {
 
 uint64_t allocation_count() { return g_count.load(std::memory_order_relaxed); }
+
+std::optional<uint64_t> heap_allocation_count() {
+  if (!LIDARQ_COUNTS_MALLOC) return std::nullopt;
+  return g_heap_count.load(std::memory_order_relaxed);
+}
 
 long minor_page_faults() {
   rusage u{};

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <memory>
 #include <optional>
 #include <string>
@@ -230,6 +231,42 @@ TEST(FrameReader, SteadyStateScoresIntoAKeptResultAllocateNothing) {
   test::expect_no_validation_messages(*log);
 }
 
+TEST(FrameReader, SteadyStateCpuScoresOfTallImagesTakeNothingFromTheHeap) {
+  // 128-beam images (the OS-x-128's rows and cells) of smooth ranges with holes: every band's
+  // GEMM multiplies a 1024 x 1024 matrix, whose packing buffers Eigen's own product would take
+  // from the heap (malloc, which operator new does not see) on every frame.
+  if (!bench::heap_allocation_count()) GTEST_SKIP() << "a sanitizer build: its runtime owns malloc";
+  ImageGeometry g = default_frame_setup().geometry;
+  g.rows = 128;
+  g.row_elevation_deg.clear();
+  std::vector<RangeImage> images;
+  for (int f = 0; f < 3; ++f) {
+    RangeImage im = RangeImage::empty(g);
+    for (int u = 0; u < g.rows; ++u)
+      for (int v = 0; v < g.cols; ++v) {
+        const std::size_t i = static_cast<std::size_t>(u) * g.cols + v;
+        if ((u * 7 + v * 3 + f) % 11 == 0) continue;  // a pixel without a return
+        im.range[i] = 5.0f + 0.01f * u + 2.0f * std::sin(0.01f * v + f);
+        im.intensity[i] = static_cast<float>((u + v) % 50);
+      }
+    images.push_back(std::move(im));
+  }
+  MetricConfig metric = default_frame_setup().metric;
+  metric.cell_rows = 16;  // the 128-beam presets' cells: 1024 pixels, GEMMs of 1024 rows
+  auto scorer = make_scorer(Backend::cpu);
+  ASSERT_TRUE(scorer);
+  FrameScore kept;
+  for (const RangeImage& im : images) ASSERT_TRUE((*scorer)->score_into(im, metric, kept));
+  const uint64_t before = *bench::heap_allocation_count();
+  for (const RangeImage& im : images) ASSERT_TRUE((*scorer)->score_into(im, metric, kept));
+  EXPECT_EQ(*bench::heap_allocation_count() - before, 0u) << "mallocs in " << images.size() << " frames";
+  // The kept result is the score of the last image (the buffers were not merely reused).
+  auto want = (*scorer)->score(images.back(), metric);
+  ASSERT_TRUE(want);
+  EXPECT_EQ(kept.score, want->score);
+  EXPECT_EQ(kept.n, want->n);
+}
+
 TEST(FrameReader, KeptPointsAreTheFilesAndAllocateNothingOnceWarm) {
   LIDARQ_REQUIRE_DATA();
   const FrameSetup& setup = default_frame_setup();
@@ -263,6 +300,14 @@ TEST(FrameReader, CountsAllocationsAtAll) {
   static volatile const int* escape;
   escape = v.data();
   EXPECT_GE(allocation_count() - before, 1u);
+  // And malloc, where the build counts it.
+  if (const auto heap = bench::heap_allocation_count()) {
+    // Called through a volatile pointer: the compiler may drop a malloc it can see freed.
+    void* (*volatile allocate)(std::size_t) = std::malloc;
+    void* p = allocate(64);
+    EXPECT_GE(*bench::heap_allocation_count() - *heap, 1u);
+    std::free(p);
+  }
 }
 
 }  // namespace

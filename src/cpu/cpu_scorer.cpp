@@ -14,6 +14,7 @@
 #include "core/image_checks.hpp"
 #include "cpu/band_weights.hpp"
 #include "cpu/cell_sums.hpp"
+#include "cpu/lower_product.hpp"
 #include "cpu/thread_pool.hpp"
 #include "lidarq/sync_scorer.hpp"
 
@@ -49,6 +50,7 @@ struct Scratch {
   std::vector<float> z, y;
   std::vector<Pending> pending;
   PixelList pixels;
+  LowerProduct lower{2 * kMaxChunk};  // a chunk's cells, each with at most a mask column
 };
 
 class CpuScorer final : public SyncScorer {
@@ -192,9 +194,7 @@ void CpuScorer::score_chunk(std::span<const RangeImage> images, const MetricConf
   }
   if (columns == 0) return;
 
-  const Eigen::Map<const Eigen::MatrixXf> z(s.z.data(), p, columns);
-  Eigen::Map<Eigen::MatrixXf> y(s.y.data(), p, columns);
-  y.noalias() = weights->matrix.triangularView<Eigen::StrictlyLower>() * z;
+  s.lower.run(weights->matrix, s.z.data(), s.y.data(), columns);
   for (const Pending& pend : s.pending) {
     auto col = [&](const std::vector<float>& m, int j) { return m.data() + static_cast<std::ptrdiff_t>(j) * p; };
     const double numerator = 2.0 * dot_double(col(s.z, pend.z_col), col(s.y, pend.z_col), p);
