@@ -1,7 +1,8 @@
 // e2e/<container>/<sensor>/<backend>: what `lidarq scan` does with a packet capture or a ROS
-// recording, frame by frame: the frame read from the container (packets decoded into a range
-// image, or a PointCloud2 message decoded into points), turned into its image (projected,
-// with the input checks, on a reused FrameReader) and scored into a kept FrameScore. A source
+// recording, frame by frame: the frame read from the container into one SourceFrame
+// (next_into: packets decoded into a range image, or a PointCloud2 message decoded into
+// points), turned into its image (projected, with the input checks, on a reused FrameReader)
+// and scored into a kept FrameScore. A source
 // that runs out is opened again inside the timing, as a sequence of files would be. The
 // OS-1-128 capture is the real one; the recordings hold KITTI frame 000000 ten times
 // (bench_bags.hpp). Self-registering, beside the file inputs' e2e cases (pipeline_cases.cpp).
@@ -41,6 +42,7 @@ void run_container(benchmark::State& state, const ContainerInput& in, Scorer& sc
   auto skip = [&](const std::string& why) { state.SkipWithError(why.c_str()); };
   std::unique_ptr<FrameSource> source;
   FrameReader reader(in.setup);
+  SourceFrame read;  // one frame read into again and again: the source recycles its buffers
   SetupFrame frame;
   FrameScore score;
   double points = 0;
@@ -55,18 +57,14 @@ void run_container(benchmark::State& state, const ContainerInput& in, Scorer& sc
         source = std::move(opened).value();
         ++opens;
       }
-      auto f = source->next();
-      if (!f) {
+      auto got = source->next_into(read);
+      if (!got) return got.error();
+      if (!*got) {
         source.reset();
         continue;
       }
-      if (!*f) return f->error();
-      Frame& got = (**f).frame;
-      if (auto* cloud = std::get_if<PointCloud>(&got)) return reader.image_of(*cloud, frame);
-      auto image = frame_image(std::move(std::get<RangeImage>(got)), in.setup);
-      if (!image) return image.error();
-      frame = std::move(image).value();
-      return {};
+      if (auto* cloud = std::get_if<PointCloud>(&read.frame)) return reader.image_of(*cloud, frame);
+      return reader.image_of(std::get<RangeImage>(read.frame), frame);
     }
     return fail(Errc::invalid_argument, in.path + ": no frames");
   };
@@ -78,8 +76,10 @@ void run_container(benchmark::State& state, const ContainerInput& in, Scorer& sc
   opens = 0;
   const Usage usage;
   uint64_t steady_frames = 0, steady_allocs = 0;  // frames read without opening the source
+  uint64_t steady_heap = 0;
   for (auto _ : state) {
     const uint64_t allocs = allocation_count(), opened = opens;
+    const uint64_t heap = heap_allocation_count().value_or(0);
     if (auto ok = next(); !ok) return skip(ok.error().message);
     if (auto ok = scorer.score_into(frame.image, in.setup.metric, score); !ok)
       return skip(ok.error().message);
@@ -88,16 +88,20 @@ void run_container(benchmark::State& state, const ContainerInput& in, Scorer& sc
     if (opens == opened) {
       ++steady_frames;
       steady_allocs += allocation_count() - allocs;
+      steady_heap += heap_allocation_count().value_or(0) - heap;
     }
   }
   const auto frames = static_cast<double>(state.iterations());
   usage.report(state, frames);
-  // allocs/frame counts the openings (and their first frames' set-up) too; allocs/frame_steady
-  // is over the frames read from a source already open.
+  // allocs/frame counts the openings (and their first frames' set-up) too; the _steady
+  // counters are over the frames read from a source already open.
   state.counters["opens/frame"] = static_cast<double>(opens) / frames;
-  if (steady_frames > 0)
-    state.counters["allocs/frame_steady"] =
-        static_cast<double>(steady_allocs) / static_cast<double>(steady_frames);
+  if (steady_frames > 0) {
+    const auto steady = static_cast<double>(steady_frames);
+    state.counters["allocs/frame_steady"] = static_cast<double>(steady_allocs) / steady;
+    if (heap_allocation_count())
+      state.counters["heap_allocs/frame_steady"] = static_cast<double>(steady_heap) / steady;
+  }
   using benchmark::Counter;
   state.counters["frames/s"] = Counter(1, Counter::kIsIterationInvariantRate);
   state.counters["points/s"] = Counter(points, Counter::kIsRate);

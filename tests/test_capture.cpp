@@ -1,6 +1,7 @@
 // Packet captures: real Ouster and Velodyne captures decoded into the native image (frame
 // counts, beam tables from the metadata, destaggering), and Velodyne packets built here from
-// the manuals' layouts, whose decoded pixels are checked against values computed in the test.
+// the manuals' layouts, whose decoded pixels are checked against values computed in the test;
+// read into one recycled frame, the same frames with no allocation (bench/alloc_counter.cpp).
 
 #include <gtest/gtest.h>
 
@@ -16,10 +17,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include "bench/alloc_counter.hpp"
 #include "io/pcap/udp_capture.hpp"
 #include "io/velodyne/hdl64_calibration.hpp"
 #include "lidarq/frame_setup.hpp"
 #include "lidarq/frame_source.hpp"
+#include "lidarq/packet_stream.hpp"
 #include "lidarq/sensors.hpp"
 #include "support/test_env.hpp"
 
@@ -1142,6 +1145,127 @@ TEST(CaptureCli, RenderDrawsFrameKAndRefusesOnePastTheEnd) {
   const auto past = test::run_cli("render --backend cpu --frame 3 --out " + png.string() + " " + path);
   EXPECT_EQ(past.exit_code, 1);
   EXPECT_NE(past.err.find("has 3 frames"), std::string::npos) << past.err;
+}
+
+// ---- Reading into one frame (next_into, pop_into) -------------------------------------------
+
+// Everything a SourceFrame carries, compared field by field (the record fields as JSON).
+void expect_same_frame(const SourceFrame& a, const SourceFrame& b) {
+  EXPECT_EQ(a.frame_index, b.frame_index);
+  EXPECT_EQ(a.timestamp, b.timestamp);
+  EXPECT_EQ(fields_of(a), fields_of(b));
+  ASSERT_EQ(a.warnings.size(), b.warnings.size());
+  for (std::size_t k = 0; k < a.warnings.size(); ++k) {
+    EXPECT_EQ(a.warnings[k].kind, b.warnings[k].kind);
+    EXPECT_EQ(a.warnings[k].message, b.warnings[k].message);
+  }
+  const RangeImage& x = image_of(a);
+  const RangeImage& y = image_of(b);
+  EXPECT_EQ(x.rows(), y.rows());
+  EXPECT_EQ(x.cols(), y.cols());
+  EXPECT_EQ(x.geometry.row_elevation_deg, y.geometry.row_elevation_deg);
+  EXPECT_TRUE(x.range == y.range);
+  EXPECT_TRUE(x.intensity == y.intensity);
+}
+
+// next() frame by frame, and next_into one SourceFrame that the source recycles: the same
+// frames, for captures whose grid changes (a rotation speed change), with packets missing
+// (warnings on some frames only) and cut short.
+void expect_next_into_reads_as_next(const std::string& path, SourceOptions options = {}) {
+  const Read all = read_all(path, options);
+  ASSERT_FALSE(all.error) << all.error->message;
+  ASSERT_GE(all.frames.size(), 2u);
+  auto source = open_frame_source(path, default_frame_setup(), options);
+  ASSERT_TRUE(source) << source.error().message;
+  SourceFrame into;
+  std::size_t k = 0;
+  while (true) {
+    auto got = (*source)->next_into(into);
+    ASSERT_TRUE(got) << got.error().message;
+    if (!*got) break;
+    ASSERT_LT(k, all.frames.size());
+    SCOPED_TRACE(k);
+    expect_same_frame(into, all.frames[k++]);
+  }
+  EXPECT_EQ(k, all.frames.size());
+}
+
+TEST(CaptureRecycling, NextIntoGivesTheFramesNextGives) {
+  {
+    SCOPED_TRACE("speed change");
+    expect_next_into_reads_as_next(write("recycle_faster.pcap",
+        velodyne_packets(120 + 150, 16, 2, 40, kVlp16Block_us, 0x22, 0x37, 120, 80)));
+  }
+  {
+    SCOPED_TRACE("slower");
+    expect_next_into_reads_as_next(write("recycle_slower.pcap",
+        velodyne_packets(60 + 150, 16, 2, 80, kVlp16Block_us, 0x22, 0x37, 60, 40)));
+  }
+  {
+    SCOPED_TRACE("dropped packets");
+    auto packets = velodyne_packets(4 * 75 + 10, 16, 2, 40, kVlp16Block_us, 0x22);
+    packets.erase(packets.begin() + 160);
+    packets.erase(packets.begin() + 30);
+    expect_next_into_reads_as_next(write("recycle_drop.pcap", packets));
+  }
+  const std::string pcap = ouster_dir() + "/OS-1-128_v2.3.0_1024x10_lb_n3.pcap";
+  if (!fs::exists(pcap)) GTEST_SKIP() << "no " << pcap << " (the built Velodyne captures passed)";
+  SCOPED_TRACE("ouster");
+  expect_next_into_reads_as_next(pcap);
+}
+
+// Operator new calls while `read` runs.
+template <class F>
+uint64_t allocations_in(F&& read) {
+  const uint64_t before = bench::allocation_count();
+  read();
+  return bench::allocation_count() - before;
+}
+
+TEST(CaptureRecycling, SteadyFramesAllocateNothing) {
+  // Twelve rotations of a VLP-16 under its preset: after the first frames have grown the
+  // buffers, reading the rest (decoding their packets, the record fields, the image swapped in)
+  // allocates nothing. (A frame with a warning, such as another preset's setup, allocates its
+  // message.)
+  const std::string path = write("recycle_steady.pcap", velodyne_packets(12 * 75 + 10, 16, 2, 40, kVlp16Block_us, 0x22));
+  const auto setup = setup_of("vlp16");
+  ASSERT_TRUE(setup) << setup.error().message;
+  auto source = open_frame_source(path, *setup);
+  ASSERT_TRUE(source) << source.error().message;
+  SourceFrame into;
+  for (int k = 0; k < 3; ++k) ASSERT_TRUE((*source)->next_into(into).value());
+  int frames = 0;
+  const uint64_t steady = allocations_in([&] {  // the whole rotations 3..11
+    for (; frames < 9; ++frames) ASSERT_TRUE((*source)->next_into(into).value());
+  });
+  EXPECT_EQ(steady, 0u) << "over " << frames << " frames";
+  EXPECT_TRUE(into.warnings.empty());
+  // Then the capture's last, partial rotation (its warning's message is new memory).
+  ASSERT_TRUE((*source)->next_into(into).value());
+  EXPECT_EQ(fields_of(into)["completeness"]["partial_rotation"], "last");
+  EXPECT_FALSE((*source)->next_into(into).value());
+
+  // The live stream, datagram by datagram: the same once its frames are taken with pop_into.
+  auto live = PacketStream::open({}, *setup);
+  ASSERT_TRUE(live) << live.error().message;
+  const auto packets = velodyne_packets(12 * 75, 16, 2, 40, kVlp16Block_us, 0x22);
+  SourceFrame popped;
+  int taken = 0;
+  std::size_t i = 0;
+  for (; i < packets.size() && taken < 3; ++i) {
+    ASSERT_TRUE((*live)->add(packets[i].payload, packets[i].time));
+    while ((*live)->pop_into(popped)) ++taken;
+  }
+  int later = 0;
+  const uint64_t live_steady = allocations_in([&] {
+    for (; i < packets.size(); ++i) {
+      (void)(*live)->add(packets[i].payload, packets[i].time);
+      while ((*live)->pop_into(popped)) ++later;
+    }
+  });
+  EXPECT_GE(later, 7);
+  EXPECT_EQ(live_steady, 0u) << "over " << later << " live frames";
+  EXPECT_EQ(popped.frame_index, taken + later - 1);
 }
 
 }  // namespace

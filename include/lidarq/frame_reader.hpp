@@ -24,6 +24,9 @@ class FrameReader {
   /// per core): a cloud read elsewhere, a capture's or bag's frame (no labels, and errors
   /// without a path, as frame_image's).
   Status image_of(const PointCloud& cloud, SetupFrame& out);
+  /// frame_image(image, setup) into `out`: a capture's range image taken as it is, swapped
+  /// with out's (`image` leaves holding out's old buffers, to be filled again).
+  Status image_of(RangeImage& image, SetupFrame& out);
 
   /// With `on`, load() leaves a cloud unprojected for the device to project
   /// (FallbackScorer::start_points): out.cloud holds its points in the sensor frame (labels
@@ -33,6 +36,8 @@ class FrameReader {
   void keep_points(bool on) { keep_points_ = on; }
 
  private:
+  // A range image checked against the setup and swapped into `out`.
+  Status take_image(RangeImage& image, SetupFrame& out);
   // The projection, the grid check and the input checks of a cloud in the sensor frame.
   Status project(const PointCloud& cloud, SetupFrame& out);
 

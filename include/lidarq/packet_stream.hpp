@@ -38,6 +38,9 @@ class PacketStream {
   Status flush();
   /// The oldest finished frame, numbered from 0 in arrival order.
   std::optional<SourceFrame> pop();
+  /// pop() into `frame`, false when none is finished: the stream keeps frame's old buffers
+  /// for a later frame (FrameSource::next_into), so a steady stream allocates nothing.
+  bool pop_into(SourceFrame& frame);
   /// The UDP port the vendor sends to (Velodyne 2368; Ouster the metadata's udp_port_lidar).
   int default_port() const { return default_port_; }
   /// Datagrams that were not the sensor's packets.

@@ -40,10 +40,14 @@ struct RangeImage {
   /// An image of the geometry's size with no returns.
   static RangeImage empty(const ImageGeometry& g) {
     RangeImage im;
-    im.geometry = g;
-    im.range.assign(static_cast<std::size_t>(g.pixels()), 0.0f);
-    im.intensity.assign(static_cast<std::size_t>(g.pixels()), 0.0f);
+    im.reset(g);
     return im;
+  }
+  /// Makes this image empty(g) in place, its memory kept: a recycled frame's image.
+  void reset(const ImageGeometry& g) {
+    geometry = g;
+    range.assign(static_cast<std::size_t>(g.pixels()), 0.0f);
+    intensity.assign(static_cast<std::size_t>(g.pixels()), 0.0f);
   }
 };
 

@@ -24,17 +24,7 @@ Status FrameReader::load(const std::string& path, SetupFrame& out) {
     const auto& table = setup_.geometry.row_elevation_deg;
     if (!table.empty() && static_cast<std::size_t>(image->geometry.rows) == table.size())
       image->geometry.row_elevation_deg = table;
-    if (auto ok = validate(setup_.metric, image->geometry); !ok)
-      return ok.error().with_context(path);
-    // Swapped, not moved: the caller's old image becomes the next read's buffer.
-    std::swap(out.image, *image);
-    out.projected = false;
-    uint64_t filled = 0;
-    for (float r : out.image.range) filled += r > 0;
-    out.stats = {};
-    out.stats.points_in = out.stats.points_used = out.stats.pixels_filled = filled;
-    out.cloud.reset();
-    out.warnings.clear();
+    if (auto ok = take_image(*image, out); !ok) return ok.error().with_context(path);
     return {};
   }
   auto& cloud = std::get<PointCloud>(frame_);
@@ -67,6 +57,22 @@ Status FrameReader::image_of(const PointCloud& data_cloud, SetupFrame& out) {
   LIDARQ_TRY(check_intensity(cloud, setup_));
   LIDARQ_TRY(project(cloud, out));
   out.cloud.reset();
+  return {};
+}
+
+Status FrameReader::image_of(RangeImage& image, SetupFrame& out) { return take_image(image, out); }
+
+Status FrameReader::take_image(RangeImage& image, SetupFrame& out) {
+  LIDARQ_TRY(validate(setup_.metric, image.geometry));
+  // Swapped, not moved: the caller's old image becomes the next frame's buffer.
+  std::swap(out.image, image);
+  out.projected = false;
+  uint64_t filled = 0;
+  for (float r : out.image.range) filled += r > 0;
+  out.stats = {};
+  out.stats.points_in = out.stats.points_used = out.stats.pixels_filled = filled;
+  out.cloud.reset();
+  out.warnings.clear();
   return {};
 }
 

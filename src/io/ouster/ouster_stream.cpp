@@ -159,8 +159,7 @@ class OusterStream final : public LidarStream {
   }
 
   void new_frame(uint16_t frame_id) {
-    frame_.emplace();
-    frame_->image = RangeImage::empty(geometry_);
+    frame_.emplace(new_frame_of(geometry_));
     frame_->completeness.columns_expected = meta_.window_columns();
     frame_->completeness.duplicate = std::exchange(late_duplicates_, 0);
     frame_->intensity_field = use_reflectivity_ ? "reflectivity" : "signal";

@@ -42,11 +42,18 @@ class CaptureSource final : public FrameSource {
         meta_path_(std::move(meta_path)) {}
 
   std::optional<Result<SourceFrame>> next() override {
+    SourceFrame f;
+    auto got = next_into(f);
+    if (!got) return Result<SourceFrame>(got.error());
+    if (!*got) return std::nullopt;
+    return Result<SourceFrame>(std::move(f));
+  }
+
+  Result<bool> next_into(SourceFrame& out) override {
     while (true) {
       if (stream_ && !stream_->ready.empty()) {
-        CaptureFrame f = std::move(stream_->ready.front());
-        stream_->ready.pop_front();
-        if (truncated_ && stream_->ready.empty()) {
+        CaptureFrame& f = stream_->ready.front();
+        if (truncated_ && stream_->ready.size() == 1) {
           // The record and the stderr line name the file already: the message without it.
           std::string message = truncated_->message;
           const std::string named = quote_bytes(path_) + ": ";
@@ -56,9 +63,12 @@ class CaptureSource final : public FrameSource {
         }
         const SensorIdentity id = stream_->identity();
         if (auto w = preset_warning(id)) f.warnings.push_back(*w);
-        return Result<SourceFrame>(to_source_frame(std::move(f), index_++, id));
+        take_source_frame(f, index_++, id, out);
+        stream_->recycle(std::move(f));
+        stream_->ready.pop_front();
+        return true;
       }
-      if (done_) return std::nullopt;
+      if (done_) return false;
       if (auto failed = pump(); !failed) return error(failed.error());
     }
   }
@@ -107,7 +117,7 @@ class CaptureSource final : public FrameSource {
                     setup_.sensor, setup_.metric.cell_rows, setup_.metric.cell_cols, preset)};
   }
 
-  Result<SourceFrame> error(const Error& e) {
+  Error error(const Error& e) {
     done_ = true;
     error_ = SourceError{index_, e, true, "{}"};
     return e;

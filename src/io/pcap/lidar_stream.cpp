@@ -5,8 +5,8 @@
 #include <numeric>
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 
+#include "io/json_text.hpp"
 #include "io/pcap/lidar_stream.hpp"
 #include "io/pcap/stream_support.hpp"
 
@@ -86,32 +86,69 @@ std::optional<FrameWarning> single_return_warning(ReturnChoice choice, bool dual
                                   choice == ReturnChoice::last ? "last" : "nearest", mode)};
 }
 
-SourceFrame to_source_frame(CaptureFrame frame, int64_t index, const SensorIdentity& sensor) {
-  nlohmann::ordered_json fields;
-  nlohmann::ordered_json s;
-  s["vendor"] = sensor.vendor;
-  s["model"] = sensor.model;
-  s["serial"] = sensor.serial.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(sensor.serial);
-  fields["sensor"] = std::move(s);
-  if (!frame.intensity_field.empty()) fields["intensity_field"] = frame.intensity_field;
+CaptureFrame LidarStream::new_frame_of(const ImageGeometry& g) {
+  CaptureFrame f;
+  if (!spare_.empty()) {
+    f = std::move(spare_.back());
+    spare_.pop_back();
+  }
+  f.image.reset(g);
+  f.timestamp = 0.0;
+  f.completeness = {};
+  f.warnings.clear();
+  f.intensity_field.clear();
+  return f;
+}
+
+void take_source_frame(CaptureFrame& frame, int64_t index, const SensorIdentity& sensor,
+                       SourceFrame& out) {
+  // The members in the order the records have always listed them.
+  std::string& s = out.record_fields;
+  s.clear();
+  auto add = [&s](auto&&... parts) { (s.append(parts), ...); };
+  auto add_number = [&s](auto v) { fmt::format_to(std::back_inserter(s), "{}", v); };
+  add("{\"sensor\":{\"vendor\":");
+  io::append_json_string(s, sensor.vendor);
+  add(",\"model\":");
+  io::append_json_string(s, sensor.model);
+  add(",\"serial\":");
+  if (sensor.serial.empty()) add("null");
+  else io::append_json_string(s, sensor.serial);
+  add("}");
+  if (!frame.intensity_field.empty()) {
+    add(",\"intensity_field\":");
+    io::append_json_string(s, frame.intensity_field);
+  }
   const Completeness& c = frame.completeness;
-  nlohmann::ordered_json comp;
-  comp["packets"] = c.packets;
-  comp["columns_expected"] = c.columns_expected;
-  comp["columns_present"] = c.columns_present;
-  comp["complete"] = c.partial.empty() && c.columns_present >= c.columns_expected &&
-                     c.missing_packets == 0;
-  comp["gaps"] = {{"missing_packets", c.missing_packets},
-                  {"out_of_order", c.out_of_order},
-                  {"duplicate", c.duplicate}};
-  comp["partial_rotation"] = c.partial.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(c.partial);
-  fields["completeness"] = std::move(comp);
-  SourceFrame out;
-  out.frame = std::move(frame.image);
+  const bool complete = c.partial.empty() && c.columns_present >= c.columns_expected &&
+                        c.missing_packets == 0;
+  add(",\"completeness\":{\"packets\":");
+  add_number(c.packets);
+  add(",\"columns_expected\":");
+  add_number(c.columns_expected);
+  add(",\"columns_present\":");
+  add_number(c.columns_present);
+  add(",\"complete\":", complete ? "true" : "false", ",\"gaps\":{\"missing_packets\":");
+  add_number(c.missing_packets);
+  add(",\"out_of_order\":");
+  add_number(c.out_of_order);
+  add(",\"duplicate\":");
+  add_number(c.duplicate);
+  add("},\"partial_rotation\":");
+  if (c.partial.empty()) add("null");
+  else io::append_json_string(s, c.partial);
+  add("}}");
+  // Swapped: `frame` leaves with out's old buffers, for the stream to fill again.
+  if (auto* image = std::get_if<RangeImage>(&out.frame)) std::swap(*image, frame.image);
+  else out.frame = std::move(frame.image);
   out.frame_index = index;
   out.timestamp = frame.timestamp;
-  out.record_fields = fields.dump();
-  out.warnings = std::move(frame.warnings);
+  std::swap(out.warnings, frame.warnings);
+}
+
+SourceFrame to_source_frame(CaptureFrame frame, int64_t index, const SensorIdentity& sensor) {
+  SourceFrame out;
+  take_source_frame(frame, index, sensor, out);
   return out;
 }
 

@@ -3,7 +3,6 @@
 // socket): the part of a capture reader that knows the vendor.
 
 #include <cstdint>
-#include <deque>
 #include <memory>
 #include <span>
 #include <string>
@@ -39,6 +38,34 @@ struct CaptureFrame {
   std::string intensity_field;
 };
 
+/// The decoded frames waiting to be taken, oldest first, in memory kept from frame to frame (a
+/// deque would allocate and free a node for each frame).
+class ReadyFrames {
+ public:
+  bool empty() const { return head_ == frames_.size(); }
+  std::size_t size() const { return frames_.size() - head_; }
+  CaptureFrame& front() { return frames_[head_]; }
+  /// Drops the oldest frame (taken or not).
+  void pop_front() {
+    if (++head_ == frames_.size()) {
+      frames_.clear();
+      head_ = 0;
+    }
+  }
+  void push_back(CaptureFrame&& f) {
+    // Frames taken from the front make room at the back before the vector would grow.
+    if (head_ > 0 && frames_.size() == frames_.capacity()) {
+      frames_.erase(frames_.begin(), frames_.begin() + static_cast<std::ptrdiff_t>(head_));
+      head_ = 0;
+    }
+    frames_.push_back(std::move(f));
+  }
+
+ private:
+  std::vector<CaptureFrame> frames_;
+  std::size_t head_ = 0;
+};
+
 /// The sensor identity a record carries.
 struct SensorIdentity {
   std::string vendor;  // "velodyne", "ouster"
@@ -61,9 +88,20 @@ class LidarStream {
   /// "velodyne-pcap" / "ouster-pcap".
   virtual std::string kind() const = 0;
   /// Frames ready to take, oldest first.
-  std::deque<CaptureFrame> ready;
+  ReadyFrames ready;
   /// Datagrams that were not this sensor's packets.
   uint64_t foreign = 0;
+
+  /// Gives back the buffers of a taken frame (its image's arrays, its warnings' vector) for a
+  /// later frame: a stream read this way decodes without allocating once they have grown.
+  void recycle(CaptureFrame&& spent) { spare_.push_back(std::move(spent)); }
+
+ protected:
+  /// A frame to decode into, its image empty under `g`: a recycled one when there is one.
+  CaptureFrame new_frame_of(const ImageGeometry& g);
+
+ private:
+  std::vector<CaptureFrame> spare_;
 };
 
 /// The Velodyne stream (VLP-16, VLP-32C, HDL-32E by product ID and timing).
@@ -82,6 +120,11 @@ int ouster_meta_port(const std::string& meta_json);
 
 /// The record fields and warnings of a decoded frame, as a SourceFrame.
 SourceFrame to_source_frame(CaptureFrame frame, int64_t index, const SensorIdentity& sensor);
+/// to_source_frame into `out`: the frame's image and warnings swapped in, so that `frame`
+/// leaves holding out's old buffers (for LidarStream::recycle), and the record fields written
+/// into out's string.
+void take_source_frame(CaptureFrame& frame, int64_t index, const SensorIdentity& sensor,
+                       SourceFrame& out);
 
 inline constexpr int kVelodyneDataPort = 2368;
 inline constexpr int kOusterLidarPort = 7502;

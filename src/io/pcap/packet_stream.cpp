@@ -42,10 +42,18 @@ Status PacketStream::add(std::span<const uint8_t> payload, double time) {
 Status PacketStream::flush() { return stream_->finish(); }
 
 std::optional<SourceFrame> PacketStream::pop() {
-  if (stream_->ready.empty()) return std::nullopt;
-  pcap::CaptureFrame f = std::move(stream_->ready.front());
+  SourceFrame f;
+  if (!pop_into(f)) return std::nullopt;
+  return f;
+}
+
+bool PacketStream::pop_into(SourceFrame& frame) {
+  if (stream_->ready.empty()) return false;
+  pcap::CaptureFrame& f = stream_->ready.front();
+  pcap::take_source_frame(f, next_index_++, stream_->identity(), frame);
+  stream_->recycle(std::move(f));
   stream_->ready.pop_front();
-  return pcap::to_source_frame(std::move(f), next_index_++, stream_->identity());
+  return true;
 }
 
 uint64_t PacketStream::foreign() const { return stream_->foreign; }

@@ -5,7 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <deque>
+#include <array>
 #include <numeric>
 
 #include <fmt/format.h>
@@ -77,6 +77,28 @@ double packet_step(std::span<const uint8_t> p, int stride) {
   const double d = wrap360(block_azimuth(p, last) - block_azimuth(p, 0)) / (last / stride);
   return d >= 0.02 && d * (last / stride) < 30 ? d : 0;
 }
+
+// The azimuth steps of the last kDetectPackets packets, in a ring (a deque would allocate a
+// node every 64 packets).
+class RecentSteps {
+ public:
+  void push(double step) {
+    steps_[next_++ % kDetectPackets] = step;
+    size_ = std::min(size_ + 1, kDetectPackets);
+  }
+  std::size_t size() const { return size_; }
+  /// The last n steps (n <= size()), oldest first.
+  std::vector<double> last(std::size_t n) const {
+    std::vector<double> out;
+    for (std::size_t k = next_ - n; k < next_; ++k) out.push_back(steps_[k % kDetectPackets]);
+    return out;
+  }
+
+ private:
+  std::array<double, kDetectPackets> steps_{};
+  std::size_t next_ = 0;  // pushes so far
+  std::size_t size_ = 0;
+};
 
 class VelodyneStream final : public LidarStream {
  public:
@@ -250,8 +272,7 @@ class VelodyneStream final : public LidarStream {
       const int64_t before = firings_per_rotation_;
       const int before_cols = cols_;
       const std::size_t n = std::min<std::size_t>(static_cast<std::size_t>(off_grid_), recent_.size());
-      set_grid(median(std::vector<double>(recent_.end() - static_cast<std::ptrdiff_t>(n), recent_.end())) /
-               model_->firings_per_block);
+      set_grid(median(recent_.last(n)) / model_->firings_per_block);
       off_grid_ = 0;
       regrid = FrameWarning{
           "rotation_speed_change",
@@ -259,8 +280,7 @@ class VelodyneStream final : public LidarStream {
                       "in {})",
                       firings_per_rotation_, cols_, before, before_cols)};
     }
-    frame_.emplace();
-    frame_->image = RangeImage::empty(geometry_);
+    frame_.emplace(new_frame_of(geometry_));
     frame_->timestamp = timestamp;
     frame_->completeness.columns_expected = firings_per_rotation_;
     if (regrid) frame_->warnings.push_back(*regrid);
@@ -302,8 +322,7 @@ class VelodyneStream final : public LidarStream {
     const double step = packet_step(p, stride_);
     packet_step_ = step;
     if (!(step > 0)) return;
-    recent_.push_back(step);
-    if (recent_.size() > kDetectPackets) recent_.pop_front();
+    recent_.push(step);
     const double grid = firing_step_ * model_->firings_per_block;
     off_grid_ = std::abs(step / grid - 1.0) > kSpeedTolerance ? off_grid_ + 1 : 0;
   }
@@ -501,7 +520,7 @@ class VelodyneStream final : public LidarStream {
   uint32_t prev_stamp_ = 0;
   double prev_az_ = -1;
   // The rotation speed: the last packets' steps, how many in a row are off the grid.
-  std::deque<double> recent_;
+  RecentSteps recent_;
   double packet_step_ = 0;
   int off_grid_ = 0;
   bool speed_changed_ = false;  // this frame is marked
