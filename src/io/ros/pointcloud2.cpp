@@ -35,42 +35,46 @@ std::optional<io::Scalar> scalar_of(uint8_t datatype) {
   }
 }
 
-/// A ROS 1 string: uint32 length, bytes.
-std::string ros1_string(ByteCursor& c) {
+/// A ROS 1 string: uint32 length, bytes (into `out`, reused; empty when it is cut).
+void ros1_string(ByteCursor& c, std::string& out) {
   const uint32_t n = c.u32();
   if (n > c.left()) {
     c.skip(n);
-    return {};
+    out.clear();
+    return;
   }
-  return std::string(c.bytes(n));
+  out.assign(c.bytes(n));
 }
 
-/// A CDR string: aligned uint32 length counting the NUL, the bytes, the NUL.
-std::string cdr_string(ByteCursor& c, std::size_t origin) {
+/// A CDR string: aligned uint32 length counting the NUL, the bytes, the NUL (into `out`).
+void cdr_string(ByteCursor& c, std::size_t origin, std::string& out) {
   c.align(4, origin);
   const uint32_t n = c.u32();
   if (n > c.left()) {
     c.skip(n);
-    return {};
+    out.clear();
+    return;
   }
   std::string_view s = c.bytes(n);
   if (!s.empty() && s.back() == '\0') s.remove_suffix(1);
-  return std::string(s);
+  out.assign(s);
 }
 
 /// The message's fields in order. The serializations differ only in ROS 1's header `seq`, in
 /// CDR's strings (a counted NUL) and in CDR's alignment of each value to its size, counted
-/// from `origin` (after the encapsulation header).
-Result<PointCloud2Msg> parse_fields(ByteCursor& c, bool cdr, std::size_t origin) {
+/// from `origin` (after the encapsulation header). Into `m`, reusing its strings and fields.
+Status parse_fields(ByteCursor& c, bool cdr, std::size_t origin, PointCloud2Msg& m) {
   auto align = [&](std::size_t n) {
     if (cdr) c.align(n, origin);
   };
-  auto string = [&] { return cdr ? cdr_string(c, origin) : ros1_string(c); };
-  PointCloud2Msg m;
+  auto string = [&](std::string& out) {
+    if (cdr) cdr_string(c, origin, out);
+    else ros1_string(c, out);
+  };
   if (!cdr) c.u32();  // seq
   m.stamp_sec = cdr ? int64_t{c.i32()} : int64_t{c.u32()};
   m.stamp_nsec = c.u32();
-  m.frame_id = string();
+  string(m.frame_id);
   align(4);
   m.height = c.u32();
   m.width = c.u32();
@@ -80,7 +84,7 @@ Result<PointCloud2Msg> parse_fields(ByteCursor& c, bool cdr, std::size_t origin)
     return fail(Errc::parse, fmt::format("PointCloud2 claims {} fields", nfields));
   m.fields.resize(nfields);
   for (auto& f : m.fields) {
-    f.name = string();
+    string(f.name);
     align(4);
     f.offset = c.u32();
     f.datatype = c.u8();
@@ -95,10 +99,10 @@ Result<PointCloud2Msg> parse_fields(ByteCursor& c, bool cdr, std::size_t origin)
   m.data = c.bytes(ndata);
   m.is_dense = c.u8() != 0;
   if (!c.ok()) return fail(Errc::parse, "PointCloud2 message is shorter than its lengths say");
-  return m;
+  return {};
 }
 
-Result<PointCloud2Msg> parse_cdr(std::string_view bytes) {
+Status parse_cdr(std::string_view bytes, PointCloud2Msg& m) {
   if (bytes.size() < 4) return fail(Errc::parse, "CDR message shorter than its 4-byte header");
   const auto kind = static_cast<uint8_t>(bytes[1]);
   if (bytes[0] != 0 || kind > 1)
@@ -106,7 +110,7 @@ Result<PointCloud2Msg> parse_cdr(std::string_view bytes) {
                                          static_cast<uint8_t>(bytes[0]), kind));
   ByteCursor c(bytes, kind == 0);
   c.skip(4);
-  return parse_fields(c, true, 4);
+  return parse_fields(c, true, 4, m);
 }
 
 /// A field the decoder reads: where it is in a point and how to load it.
@@ -159,13 +163,25 @@ bool is_pointcloud2_type(std::string_view type) {
   return type == "sensor_msgs/PointCloud2" || type == "sensor_msgs/msg/PointCloud2";
 }
 
-Result<PointCloud2Msg> parse_pointcloud2(std::string_view bytes, MessageEncoding encoding) {
-  if (encoding == MessageEncoding::cdr) return parse_cdr(bytes);
+Status parse_pointcloud2_into(std::string_view bytes, MessageEncoding encoding, PointCloud2Msg& m) {
+  if (encoding == MessageEncoding::cdr) return parse_cdr(bytes, m);
   ByteCursor c(bytes);
-  return parse_fields(c, false, 0);
+  return parse_fields(c, false, 0, m);
+}
+
+Result<PointCloud2Msg> parse_pointcloud2(std::string_view bytes, MessageEncoding encoding) {
+  PointCloud2Msg m;
+  LIDARQ_TRY(parse_pointcloud2_into(bytes, encoding, m));
+  return m;
 }
 
 Result<PointCloud> decode_pointcloud2(const PointCloud2Msg& m) {
+  PointCloud cloud;
+  LIDARQ_TRY(decode_pointcloud2_into(m, cloud));
+  return cloud;
+}
+
+Status decode_pointcloud2_into(const PointCloud2Msg& m, PointCloud& cloud) {
   // Every field is checked, read or not: a layout that lies about one cannot be trusted.
   for (const auto& f : m.fields) {
     auto t = scalar_of(f.datatype);
@@ -200,22 +216,25 @@ Result<PointCloud> decode_pointcloud2(const PointCloud2Msg& m) {
     return fail(Errc::parse, "PointCloud2 has no x, y and z fields");
 
   const std::size_t n = static_cast<std::size_t>(m.width) * m.height;
+  // Every member anew: the cloud may hold the last message's points (resize keeps capacity).
+  // A message without an intensity field decodes as zeros, as it always has here.
+  cloud.has_intensity_field = true;
+  cloud.label.clear();
   // No points, whatever the height: walking 2^32 empty rows took the fuzzer past its timeout.
-  if (n == 0) return PointCloud{};
   const bool organized = m.height > 1;
-  const bool has_ring = ring->present || (organized && m.height <= 65536);
-  PointCloud cloud;
+  const bool has_ring = n > 0 && (ring->present || (organized && m.height <= 65536));
   cloud.x.resize(n);
   cloud.y.resize(n);
   cloud.z.resize(n);
   cloud.intensity.resize(n);
-  if (has_ring) cloud.ring.resize(n);
+  cloud.ring.resize(has_ring ? n : 0);
+  if (n == 0) return {};
   const bool swap = m.is_bigendian;  // the host is little-endian (scalar.hpp)
   const auto f32 = io::Scalar::f32;
   if (!swap && !ring->present && x->type == f32 && y->type == f32 && z->type == f32 &&
       (!in->present || in->type == f32)) {
     decode_float32(m, *x, *y, *z, *in, has_ring, cloud);
-    return cloud;
+    return {};
   }
   std::size_t k = 0;
   for (uint32_t row = 0; row < m.height; ++row) {
@@ -236,7 +255,7 @@ Result<PointCloud> decode_pointcloud2(const PointCloud2Msg& m) {
       }
     }
   }
-  return cloud;
+  return {};
 }
 
 }  // namespace lidarq::ros
