@@ -4,6 +4,7 @@
 #include "io/ros/bag_source.hpp"
 
 #include <algorithm>
+#include <iterator>
 #include <utility>
 
 #include <fmt/format.h>
@@ -62,10 +63,22 @@ class BagFrameSource final : public FrameSource {
         path_(std::move(path)),
         topics_(std::move(topics)),
         done_(!topic),
-        topic_(topic.value_or(BagTopic{})) {}
+        topic_(topic.value_or(BagTopic{})),
+        topic_json_(json_string(topic_.name)) {}
 
   std::optional<Result<SourceFrame>> next() override {
-    if (done_) return std::nullopt;
+    SourceFrame out;
+    auto got = next_into(out);
+    if (!got) return Result<SourceFrame>(got.error());
+    if (!*got) return std::nullopt;
+    return Result<SourceFrame>(std::move(out));
+  }
+
+  /// The one reading path (next() wraps it): the message is parsed into msg_ and decoded into
+  /// `frame`'s cloud, and the record rebuilt in its string, each reusing what it holds. After
+  /// an error `frame` holds part of a frame.
+  Result<bool> next_into(SourceFrame& frame) override {
+    if (done_) return false;
     auto msg = reader_->next();
     if (!msg) {
       const bool fatal = reader_->fatal();
@@ -74,21 +87,26 @@ class BagFrameSource final : public FrameSource {
     }
     if (!msg->has_value()) {
       done_ = true;
-      return std::nullopt;
+      return false;
     }
     const int64_t index = index_++;
-    auto cloud_msg = parse_pointcloud2((*msg)->data, topic_.encoding);
-    Result<PointCloud> cloud = cloud_msg ? decode_pointcloud2(*cloud_msg) : cloud_msg.error();
-    if (!cloud) return error(cloud.error(), false, topic_fields(), index);
-    SourceFrame out;
-    out.frame = std::move(cloud).value();
-    out.frame_index = index;
-    const int64_t ns = cloud_msg->stamp_ns();
-    out.timestamp = static_cast<double>(cloud_msg->stamp_sec) + cloud_msg->stamp_nsec * 1e-9;
+    Status decoded = parse_pointcloud2_into((*msg)->data, topic_.encoding, msg_);
+    PointCloud* cloud = std::get_if<PointCloud>(&frame.frame);
+    if (!cloud) cloud = &frame.frame.emplace<PointCloud>();
+    if (decoded) decoded = decode_pointcloud2_into(msg_, *cloud);
+    if (!decoded) return error(decoded.error(), false, topic_fields(), index);
+    frame.frame_index = index;
+    frame.timestamp = static_cast<double>(msg_.stamp_sec) + msg_.stamp_nsec * 1e-9;
+    frame.warnings.clear();
     // The double loses nanoseconds at epoch times: stamp_ns keeps them exactly.
-    out.record_fields = fmt::format(R"({{"topic": {}, "frame_id": {}, "stamp_ns": {}}})",
-                                    json_string(topic_.name), json_string(cloud_msg->frame_id), ns);
-    return Result<SourceFrame>(std::move(out));
+    std::string& fields = frame.record_fields;
+    fields.clear();
+    fields += R"({"topic": )";
+    fields += topic_json_;
+    fields += R"(, "frame_id": )";
+    append_json_string(fields, msg_.frame_id);
+    fmt::format_to(std::back_inserter(fields), R"(, "stamp_ns": {}}})", msg_.stamp_ns());
+    return true;
   }
 
   const std::optional<SourceError>& last_error() const override { return error_; }
@@ -100,7 +118,7 @@ class BagFrameSource final : public FrameSource {
       auto skipped = reader_->skip(index - index_);
       if (!skipped) {
         done_ = true;
-        return error(skipped.error(), true, stopped_fields()).error();
+        return error(skipped.error(), true, stopped_fields());
       }
       index_ += *skipped;
     }
@@ -137,16 +155,16 @@ class BagFrameSource final : public FrameSource {
 
  private:
   std::string topic_fields() const {
-    return fmt::format(R"({{"topic": {}}})", json_string(topic_.name));
+    return fmt::format(R"({{"topic": {}}})", topic_json_);
   }
   /// After a fatal error: the topic and where the file stopped.
   std::string stopped_fields() const {
-    return fmt::format(R"({{"topic": {}, "stopped_at_byte": {}}})", json_string(topic_.name),
+    return fmt::format(R"({{"topic": {}, "stopped_at_byte": {}}})", topic_json_,
                        reader_->position());
   }
 
-  Result<SourceFrame> error(const Error& e, bool fatal, std::string fields,
-                            std::optional<int64_t> index = std::nullopt) {
+  Error error(const Error& e, bool fatal, std::string fields,
+              std::optional<int64_t> index = std::nullopt) {
     const int64_t at = index.value_or(index_);
     Error out = e;
     out.message = fmt::format("{}: topic {}: message {}: {}", quote_bytes(path_),
@@ -160,26 +178,45 @@ class BagFrameSource final : public FrameSource {
   std::vector<BagTopic> topics_;
   bool done_;  // set from the start when no topic was picked (summary only)
   BagTopic topic_;
+  std::string topic_json_;  // json_string(topic_.name), made once for every record
+  PointCloud2Msg msg_;      // the message being decoded, its strings and fields reused
   int64_t index_ = 0;
   std::optional<SourceError> error_;
 };
 
 }  // namespace
 
-std::string json_string(std::string_view s) {
-  const std::string q = quote_bytes(std::string(s));
-  std::string out = "\"";
+namespace {
+
+/// Appends `q` (text quote_bytes keeps as it is) with JSON's escapes of '"', '\\' and C0.
+void append_escaped(std::string& out, std::string_view q) {
   for (unsigned char c : q) {
     if (c == '"' || c == '\\') {
       out += '\\';
       out += static_cast<char>(c);
     } else if (c < 0x20) {
-      out += fmt::format("\\u{:04x}", c);
+      fmt::format_to(std::back_inserter(out), "\\u{:04x}", c);
     } else {
       out += static_cast<char>(c);
     }
   }
-  return out + "\"";
+}
+
+}  // namespace
+
+void append_json_string(std::string& out, std::string_view s) {
+  out += '"';
+  // quote_bytes keeps printable ASCII as it is: only the rest needs its copy.
+  const bool printable = std::all_of(s.begin(), s.end(), [](char c) { return c >= 0x20 && c < 0x7f; });
+  if (printable) append_escaped(out, s);
+  else append_escaped(out, quote_bytes(s));
+  out += '"';
+}
+
+std::string json_string(std::string_view s) {
+  std::string out;
+  append_json_string(out, s);
+  return out;
 }
 
 Result<std::unique_ptr<FrameSource>> make_bag_source(std::unique_ptr<MessageReader> reader,

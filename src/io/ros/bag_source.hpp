@@ -155,5 +155,9 @@ Result<std::unique_ptr<FrameSource>> make_bag_source(std::unique_ptr<MessageRead
 
 /// A JSON string literal of `s` (quote_bytes'd, escaped).
 std::string json_string(std::string_view s);
+/// Appends json_string(s) to `out`; printable ASCII (what topics and frame ids are) goes
+/// straight in, with no copy of its own, so a record rebuilt in a reused string allocates
+/// nothing.
+void append_json_string(std::string& out, std::string_view s);
 
 }  // namespace lidarq::ros
