@@ -32,25 +32,31 @@ enum Op : uint8_t {
   kConnection = 0x07
 };
 
-/// The name=value fields of a record header.
+/// The name=value fields of a record header: a view of its bytes, checked once, each field
+/// looked up by a walk over them (a header holds a handful), so parsing one allocates nothing.
 class HeaderFields {
  public:
   static Result<HeaderFields> parse(std::string_view bytes) {
     HeaderFields h;
+    h.bytes_ = bytes;
     ByteCursor c(bytes);
     while (c.left() > 0) {
       const uint32_t n = c.u32();
       std::string_view field = c.bytes(n);
       if (!c.ok()) return fail(Errc::parse, "record header field passes the header's end");
-      const auto eq = field.find('=');
-      if (eq == std::string_view::npos) return fail(Errc::parse, "record header field without '='");
-      h.fields_.emplace_back(field.substr(0, eq), field.substr(eq + 1));
+      if (field.find('=') == std::string_view::npos)
+        return fail(Errc::parse, "record header field without '='");
     }
     return h;
   }
+  /// The first field called `name`.
   std::optional<std::string_view> get(std::string_view name) const {
-    for (const auto& [k, v] : fields_)
-      if (k == name) return v;
+    ByteCursor c(bytes_);
+    while (c.left() > 0) {
+      std::string_view field = c.bytes(c.u32());
+      const auto eq = field.find('=');
+      if (field.substr(0, eq) == name) return field.substr(eq + 1);
+    }
     return std::nullopt;
   }
   template <class T>
@@ -65,7 +71,7 @@ class HeaderFields {
   std::optional<uint8_t> op() const { return number<uint8_t>("op"); }
 
  private:
-  std::vector<std::pair<std::string_view, std::string_view>> fields_;
+  std::string_view bytes_;  // checked by parse: every field is inside and has a '='
 };
 
 /// A ROS time field (uint32 sec, uint32 nsec) in nanoseconds.
@@ -187,21 +193,25 @@ class Ros1Reader final : public MessageReader {
   }
 
  private:
-  /// A record's header bytes and where its data is.
+  /// A record's header bytes (in the buffer read_top was given) and where its data is.
   struct Record {
-    std::string header;
+    std::string_view header;
     uint64_t data_pos = 0;
     uint32_t data_len = 0;
     uint64_t end = 0;
   };
 
-  Status read_top(uint64_t pos, Record& r) const {
+  /// The top-level record at `pos`, its header read into header_ (valid until the next read).
+  Status read_top(uint64_t pos, Record& r) { return read_top(pos, r, header_); }
+  /// The same with the header in `buf` (touches no member: the prefetch threads call it).
+  Status read_top(uint64_t pos, Record& r, ByteBuffer& buf) const {
     std::string len;
     LIDARQ_TRY(file_.read_at(pos, 4, len));
     const uint32_t header_len = ByteCursor(len).u32();
     if (header_len > kMaxHeader)
       return fail(Errc::parse, fmt::format("record at byte {} has a {}-byte header", pos, header_len));
-    LIDARQ_TRY(file_.read_at(pos + 4, header_len, r.header));
+    LIDARQ_TRY(file_.read_at(pos + 4, header_len, buf));
+    r.header = buf.view();
     LIDARQ_TRY(file_.read_at(pos + 4 + header_len, 4, len));
     r.data_len = ByteCursor(len).u32();
     r.data_pos = pos + 8 + header_len;
@@ -360,15 +370,18 @@ class Ros1Reader final : public MessageReader {
   /// Reads the chunk record at `at` into `raw` and decompresses it with `d` (ChunkPrefetch's
   /// load: reads the file only).
   Result<std::string_view> load_chunk_at(uint64_t at, ByteBuffer& raw, Decompressor& d) const {
+    // The header is read into `raw` too, the chunk's data then over it: what is kept of the
+    // header is copied first (a compression's name is short: no allocation).
     Record r;
-    LIDARQ_TRY(read_top(at, r));
+    LIDARQ_TRY(read_top(at, r, raw));
     auto h = HeaderFields::parse(r.header);
     if (!h) return h.error();
     if (h->op() != kChunk) return fail(Errc::parse, "not a chunk record");
     const auto size = h->number<uint32_t>("size");
     if (!size) return fail(Errc::parse, "chunk header has no size");
+    const std::string method(h->get("compression").value_or("none"));
     LIDARQ_TRY(file_.read_at(r.data_pos, r.data_len, raw));
-    return d.decompress(h->get("compression").value_or("none"), raw, *size);
+    return d.decompress(method, raw, *size);
   }
 
   /// The next chunk after the one at `at` that may hold the topic, by the index: what the
@@ -429,7 +442,7 @@ class Ros1Reader final : public MessageReader {
   std::string topic_;
   std::set<uint32_t> selected_;
   uint64_t pos_ = 0;
-  ByteBuffer compressed_, message_;
+  ByteBuffer header_, compressed_, message_;  // header_: the last top-level record's (read_top)
   std::string_view chunk_;  // compressed_ itself, or decompressor_'s buffer
   Decompressor decompressor_;
   std::size_t chunk_off_ = 0;
