@@ -2,6 +2,9 @@
 // Bytes a reader fills again and again (a chunk, a message): resized without being zeroed and
 // kept at their largest size, so a steady read neither allocates nor clears memory that the
 // next pread or decompression overwrites anyway (std::string::resize zero-fills what it adds).
+// A buffer that must grow takes an eighth more than asked: chunks and messages of one stream
+// differ by a few bytes (a cloud's point count, how well a chunk compresses), and each of them
+// a little larger than the last must not allocate again.
 
 #include <cstddef>
 #include <memory>
@@ -14,8 +17,9 @@ class ByteBuffer {
   /// Makes the buffer n bytes long, its contents unspecified; returns where they are.
   char* resize(std::size_t n) {
     if (n > capacity_) {
-      data_ = std::make_unique_for_overwrite<char[]>(n);
-      capacity_ = n;
+      const std::size_t grown = n + n / 8;
+      data_ = std::make_unique_for_overwrite<char[]>(grown);
+      capacity_ = grown;
     }
     size_ = n;
     return data_.get();

@@ -78,6 +78,8 @@ ChunkPrefetch::ChunkPrefetch(Load load, Next next, PrefetchShape shape)
   shape_.depth = std::max(0, shape_.depth);
   shape_.threads = std::clamp(shape_.threads, shape_.depth > 0 ? 1 : 0, shape_.depth);
   for (int i = 0; i <= shape_.depth; ++i) slots_.push_back(acquire());
+  wanted_.reserve(static_cast<std::size_t>(shape_.depth));
+  threads_.reserve(static_cast<std::size_t>(shape_.threads));
 }
 
 ChunkPrefetch::~ChunkPrefetch() {
@@ -129,7 +131,8 @@ void ChunkPrefetch::plan(const std::vector<uint64_t>& wanted) {
 }
 
 Result<std::string_view> ChunkPrefetch::take(uint64_t offset) {
-  std::vector<uint64_t> wanted;
+  std::vector<uint64_t>& wanted = wanted_;  // reused: a take allocates nothing
+  wanted.clear();
   for (uint64_t at = offset; static_cast<int>(wanted.size()) < shape_.depth;) {
     auto n = next_(at);
     if (!n) break;

@@ -83,6 +83,7 @@ class ChunkPrefetch {
   PrefetchShape shape_;
   std::vector<std::unique_ptr<Slot>> slots_;  // depth + 1: the one held, the ones ahead
   Slot* held_ = nullptr;                      // handed out by the last take
+  std::vector<uint64_t> wanted_;              // take's chunks to load ahead, kept for the next
   uint64_t order_ = 0;
   std::mutex mutex_;
   std::condition_variable queued_, loaded_;  // a slot was queued (workers); one loaded (reader)
