@@ -92,33 +92,37 @@ uint64_t ros1_bag_key(const std::vector<BagRecord>& records, const std::string& 
 
 }  // namespace
 
-std::string ros1_fixture(const std::string& compression) {
+std::string cached_ros1_bag(const std::string& name, const std::vector<BagRecord>& records,
+                            const std::string& compression) {
   namespace fs = std::filesystem;
-  static std::map<std::string, bool> written;
-  const std::string path = fixture("run_" + compression + ".bag");
-  if (!written.count(compression)) {
-    // python3-rosbag takes about a second a bag, and ctest runs each test in its own process:
-    // the bag is written once per build (in LIDARQ_TEST_CACHE_DIR) and copied from there.
-    const auto records = records_of(test_frames(), ros::MessageEncoding::ros1);
-    const fs::path cached = fs::path(LIDARQ_TEST_CACHE_DIR) /
-                            fmt::format("ros1-{}-{:016x}.bag", compression, ros1_bag_key(records, compression));
-    std::error_code ec;
-    bool ok = fs::copy_file(cached, path, fs::copy_options::overwrite_existing, ec);
-    if (!ok) {
-      auto st = write_ros1_bags({{path, compression}}, records);
-      EXPECT_TRUE(st.ok()) << st.error().message;
-      ok = st.ok();
-      // Another test process may be writing the same bag: each writes its own temporary and
-      // renames it into place, which is atomic, so a reader sees a whole bag or none.
-      if (ok) {
-        fs::create_directories(cached.parent_path(), ec);
-        const fs::path tmp = cached.string() + fmt::format(".{}.tmp", ::getpid());
-        if (fs::copy_file(path, tmp, fs::copy_options::overwrite_existing, ec)) fs::rename(tmp, cached, ec);
-      }
+  // python3-rosbag takes about a second a bag, and ctest runs each test in its own process:
+  // the bag is written once per build (in LIDARQ_TEST_CACHE_DIR) and copied from there.
+  const std::string path = fixture(name);
+  const fs::path cached = fs::path(LIDARQ_TEST_CACHE_DIR) /
+                          fmt::format("ros1-{}-{:016x}.bag", compression, ros1_bag_key(records, compression));
+  std::error_code ec;
+  bool ok = fs::copy_file(cached, path, fs::copy_options::overwrite_existing, ec);
+  if (!ok) {
+    auto st = write_ros1_bags({{path, compression}}, records);
+    EXPECT_TRUE(st.ok()) << st.error().message;
+    ok = st.ok();
+    // Another test process may be writing the same bag: each writes its own temporary and
+    // renames it into place, which is atomic, so a reader sees a whole bag or none.
+    if (ok) {
+      fs::create_directories(cached.parent_path(), ec);
+      const fs::path tmp = cached.string() + fmt::format(".{}.tmp", ::getpid());
+      if (fs::copy_file(path, tmp, fs::copy_options::overwrite_existing, ec)) fs::rename(tmp, cached, ec);
     }
-    written[compression] = ok;
   }
-  return written[compression] ? path : std::string();
+  return ok ? path : std::string();
+}
+
+std::string ros1_fixture(const std::string& compression) {
+  static std::map<std::string, std::string> written;
+  if (!written.count(compression))
+    written[compression] = cached_ros1_bag("run_" + compression + ".bag",
+                                           records_of(test_frames(), ros::MessageEncoding::ros1), compression);
+  return written[compression];
 }
 
 std::string split_rosbag2(const std::string& name, const std::string& storage,

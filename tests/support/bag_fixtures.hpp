@@ -39,6 +39,12 @@ std::string write_mcap(const std::string& name, const std::vector<BagRecord>& re
 /// Two frames on /points, and the first again on /points_front: two PointCloud2 topics.
 std::string two_cloud_topics_mcap(const std::string& name);
 
+/// A ROS 1 bag fixture `name` of `records` in `compression` ("none", "bz2", "lz4"), written by
+/// python3-rosbag once per build (kept in LIDARQ_TEST_CACHE_DIR) and copied from there; ""
+/// when it could not be written.
+std::string cached_ros1_bag(const std::string& name, const std::vector<BagRecord>& records,
+                            const std::string& compression);
+
 /// run_<compression>.bag of the three frames, written once per process (ctest runs each test
 /// in its own: a test writes only the bag it reads); "" when it could not be written.
 std::string ros1_fixture(const std::string& compression);
