@@ -48,7 +48,8 @@ PointCloud synthetic_cloud(uint32_t n, int seed, bool rings) {
     const double a = 0.0123 * i + 0.37 * seed;
     const double r = 5.0 + 20.0 * std::fabs(std::sin(0.071 * i + seed));
     c.push_back(static_cast<float>(r * std::cos(a)), static_cast<float>(r * std::sin(a)),
-                static_cast<float>(-1.5 + 0.01 * (i % 64)), static_cast<float>((i * 7 + seed) % 255));
+                static_cast<float>(-1.5 + 0.01 * (i % 64)),
+                static_cast<float>((i * 7 + seed) % 255));
     if (rings) c.ring.push_back(static_cast<uint16_t>(i % 64));
   }
   return c;
@@ -82,15 +83,19 @@ test::Cloud2 xyz_only(const PointCloud& c, int32_t sec) {
 /// `c` as float64 x, y, z, float32 intensity and a uint16 `ring` field (the decoder's general
 /// path, not the float32 one).
 test::Cloud2 float64_with_ring(const PointCloud& c, int32_t sec) {
-  test::Cloud2 m = cloud2_as(
-      c, sec, {{"x", 0, 8, 1}, {"y", 8, 8, 1}, {"z", 16, 8, 1}, {"intensity", 24, 7, 1}, {"ring", 28, 4, 1}},
-      30, [&](std::string& data, std::size_t i) {
-        put_f64(data, c.x[i]);
-        put_f64(data, c.y[i]);
-        put_f64(data, c.z[i]);
-        put_f32(data, c.intensity[i]);
-        put_u16(data, static_cast<uint16_t>(i % 32));
-      });
+  test::Cloud2 m = cloud2_as(c, sec,
+                             {{"x", 0, 8, 1},
+                              {"y", 8, 8, 1},
+                              {"z", 16, 8, 1},
+                              {"intensity", 24, 7, 1},
+                              {"ring", 28, 4, 1}},
+                             30, [&](std::string& data, std::size_t i) {
+                               put_f64(data, c.x[i]);
+                               put_f64(data, c.y[i]);
+                               put_f64(data, c.z[i]);
+                               put_f32(data, c.intensity[i]);
+                               put_u16(data, static_cast<uint16_t>(i % 32));
+                             });
   m.frame_id = "lidar_top";
   return m;
 }
@@ -101,7 +106,8 @@ std::string serialize(const test::Cloud2& m, MessageEncoding e) {
 
 /// Frames on /variety that must not leak into each other, then kSteadyFrames alike on /steady.
 std::vector<test::BagRecord> records(MessageEncoding e) {
-  const std::string type = e == MessageEncoding::cdr ? "sensor_msgs/msg/PointCloud2" : "sensor_msgs/PointCloud2";
+  const std::string type =
+      e == MessageEncoding::cdr ? "sensor_msgs/msg/PointCloud2" : "sensor_msgs/PointCloud2";
   std::vector<test::BagRecord> out;
   int64_t t = 1700000000LL * 1000000000LL;
   auto add = [&](const std::string& topic, const test::Cloud2& m) {
@@ -139,7 +145,7 @@ std::vector<test::BagRecord> records(MessageEncoding e) {
 }
 
 /// The test bags, written once per process: "ros1-lz4", "ros1-none", "mcap-zstd", "mcap-lz4",
-/// "mcap-none".
+/// "mcap-none", "rosbag2-sqlite" (SQLite's own allocations are malloc's, not counted here).
 std::string bag(const std::string& format) {
   static std::map<std::string, std::string> paths;
   if (paths.empty()) {
@@ -150,6 +156,10 @@ std::string bag(const std::string& format) {
     paths["mcap-zstd"] = test::write_mcap("recycling_zstd.mcap", cdr, {.compression = "zstd"});
     paths["mcap-lz4"] = test::write_mcap("recycling_lz4.mcap", cdr, {.compression = "lz4"});
     paths["mcap-none"] = test::write_mcap("recycling_none.mcap", cdr, {.compression = ""});
+    const std::string db = test::fixture("recycling.db3");
+    auto written = test::write_rosbag2_sqlite(db, cdr);
+    EXPECT_TRUE(written.ok()) << written.error().message;
+    if (written) paths["rosbag2-sqlite"] = db;
   }
   return paths[format];
 }
@@ -198,8 +208,10 @@ std::vector<Step> read_with_next(FrameSource& source) {
       steps.push_back({std::nullopt, std::nullopt, true});
       return steps;
     }
-    if (*f) steps.push_back({std::move(*f).value(), std::nullopt, false});
-    else steps.push_back({std::nullopt, source.last_error(), false});
+    if (*f)
+      steps.push_back({std::move(*f).value(), std::nullopt, false});
+    else
+      steps.push_back({std::nullopt, source.last_error(), false});
     if (steps.size() > 1000) return steps;
   }
 }
@@ -277,7 +289,9 @@ TEST_P(BagRecycling, NextIntoReadsTheFramesNextDoesAndNothingLeaksBetweenThem) {
   ASSERT_TRUE(steps[5].error.has_value());
   EXPECT_NE(steps[5].error->error.message.find("no x, y and z fields"), std::string::npos)
       << steps[5].error->error.message;
-  auto cloud = [&](std::size_t i) -> const PointCloud& { return std::get<PointCloud>(steps[i].frame->frame); };
+  auto cloud = [&](std::size_t i) -> const PointCloud& {
+    return std::get<PointCloud>(steps[i].frame->frame);
+  };
   EXPECT_EQ(cloud(0).size(), 6000u);
   EXPECT_TRUE(cloud(0).has_ring());
   EXPECT_EQ(cloud(1).size(), 1500u);
@@ -301,8 +315,10 @@ TEST_P(BagRecycling, AFrameThatHeldAnotherSourcesFrameIsSetAnew) {
   const std::string path = bag(GetParam());
   ASSERT_FALSE(path.empty());
   std::vector<Step> steps;
-  ASSERT_NO_FATAL_FAILURE(expect_next_into_reads_as_next(path, "/variety", steps, used_frame(false)));
-  ASSERT_NO_FATAL_FAILURE(expect_next_into_reads_as_next(path, "/variety", steps, used_frame(true)));
+  ASSERT_NO_FATAL_FAILURE(
+      expect_next_into_reads_as_next(path, "/variety", steps, used_frame(false)));
+  ASSERT_NO_FATAL_FAILURE(
+      expect_next_into_reads_as_next(path, "/variety", steps, used_frame(true)));
 }
 
 /// Reads /steady into one SourceFrame: the operator new calls of the frames after the first
@@ -339,14 +355,16 @@ TEST_P(BagRecycling, SteadyFramesAllocateNothing) {
        {std::optional<ros::PrefetchShape>(), std::optional<ros::PrefetchShape>({1, 1}),
         std::optional<ros::PrefetchShape>({0, 0})}) {
     ros::set_prefetch_shape(shape);
-    SCOPED_TRACE(shape ? fmt::format("prefetch {},{}", shape->depth, shape->threads) : "default prefetch");
+    SCOPED_TRACE(shape ? fmt::format("prefetch {},{}", shape->depth, shape->threads)
+                       : "default prefetch");
     EXPECT_EQ(steady_allocations(path), 0u);
   }
   ros::set_prefetch_shape(std::nullopt);
 }
 
 INSTANTIATE_TEST_SUITE_P(Formats, BagRecycling,
-                         ::testing::Values("ros1-lz4", "ros1-none", "mcap-zstd", "mcap-lz4", "mcap-none"),
+                         ::testing::Values("ros1-lz4", "ros1-none", "mcap-zstd", "mcap-lz4",
+                                           "mcap-none", "rosbag2-sqlite"),
                          [](const auto& info) {
                            std::string name = info.param;
                            for (char& c : name)

@@ -98,8 +98,9 @@ std::string cached_ros1_bag(const std::string& name, const std::vector<BagRecord
   // python3-rosbag takes about a second a bag, and ctest runs each test in its own process:
   // the bag is written once per build (in LIDARQ_TEST_CACHE_DIR) and copied from there.
   const std::string path = fixture(name);
-  const fs::path cached = fs::path(LIDARQ_TEST_CACHE_DIR) /
-                          fmt::format("ros1-{}-{:016x}.bag", compression, ros1_bag_key(records, compression));
+  const fs::path cached =
+      fs::path(LIDARQ_TEST_CACHE_DIR) /
+      fmt::format("ros1-{}-{:016x}.bag", compression, ros1_bag_key(records, compression));
   std::error_code ec;
   bool ok = fs::copy_file(cached, path, fs::copy_options::overwrite_existing, ec);
   if (!ok) {
@@ -111,7 +112,8 @@ std::string cached_ros1_bag(const std::string& name, const std::vector<BagRecord
     if (ok) {
       fs::create_directories(cached.parent_path(), ec);
       const fs::path tmp = cached.string() + fmt::format(".{}.tmp", ::getpid());
-      if (fs::copy_file(path, tmp, fs::copy_options::overwrite_existing, ec)) fs::rename(tmp, cached, ec);
+      if (fs::copy_file(path, tmp, fs::copy_options::overwrite_existing, ec))
+        fs::rename(tmp, cached, ec);
     }
   }
   return ok ? path : std::string();
@@ -120,8 +122,9 @@ std::string cached_ros1_bag(const std::string& name, const std::vector<BagRecord
 std::string ros1_fixture(const std::string& compression) {
   static std::map<std::string, std::string> written;
   if (!written.count(compression))
-    written[compression] = cached_ros1_bag("run_" + compression + ".bag",
-                                           records_of(test_frames(), ros::MessageEncoding::ros1), compression);
+    written[compression] =
+        cached_ros1_bag("run_" + compression + ".bag",
+                        records_of(test_frames(), ros::MessageEncoding::ros1), compression);
   return written[compression];
 }
 

@@ -154,9 +154,7 @@ class BagFrameSource final : public FrameSource {
   }
 
  private:
-  std::string topic_fields() const {
-    return fmt::format(R"({{"topic": {}}})", topic_json_);
-  }
+  std::string topic_fields() const { return fmt::format(R"({{"topic": {}}})", topic_json_); }
   /// After a fatal error: the topic and where the file stopped.
   std::string stopped_fields() const {
     return fmt::format(R"({{"topic": {}, "stopped_at_byte": {}}})", topic_json_,
@@ -207,9 +205,12 @@ void append_escaped(std::string& out, std::string_view q) {
 void append_json_string(std::string& out, std::string_view s) {
   out += '"';
   // quote_bytes keeps printable ASCII as it is: only the rest needs its copy.
-  const bool printable = std::all_of(s.begin(), s.end(), [](char c) { return c >= 0x20 && c < 0x7f; });
-  if (printable) append_escaped(out, s);
-  else append_escaped(out, quote_bytes(s));
+  const bool printable =
+      std::all_of(s.begin(), s.end(), [](char c) { return c >= 0x20 && c < 0x7f; });
+  if (printable)
+    append_escaped(out, s);
+  else
+    append_escaped(out, quote_bytes(s));
   out += '"';
 }
 

@@ -68,8 +68,10 @@ Status parse_fields(ByteCursor& c, bool cdr, std::size_t origin, PointCloud2Msg&
     if (cdr) c.align(n, origin);
   };
   auto string = [&](std::string& out) {
-    if (cdr) cdr_string(c, origin, out);
-    else ros1_string(c, out);
+    if (cdr)
+      cdr_string(c, origin, out);
+    else
+      ros1_string(c, out);
   };
   if (!cdr) c.u32();  // seq
   m.stamp_sec = cdr ? int64_t{c.i32()} : int64_t{c.u32()};

@@ -49,7 +49,8 @@ Result<PointCloud2Msg> parse_pointcloud2(std::string_view bytes, MessageEncoding
 /// parse_pointcloud2 into `msg`, every member set anew and its strings and field list reused,
 /// so parsing message after message into one allocates nothing once they have grown. After an
 /// error `msg` holds part of the message.
-Status parse_pointcloud2_into(std::string_view bytes, MessageEncoding encoding, PointCloud2Msg& msg);
+Status parse_pointcloud2_into(std::string_view bytes, MessageEncoding encoding,
+                              PointCloud2Msg& msg);
 
 /// The points of a message: x, y, z; intensity from `intensity`, `reflectivity` or `i` (first
 /// present wins; 0 without one); ring from `ring`, `channel` or `laser_id`, else the row of an
