@@ -31,4 +31,10 @@ void append_json_string(std::string& out, std::string_view s) {
   out += '"';
 }
 
+std::string json_string(std::string_view s) {
+  std::string out;
+  append_json_string(out, s);
+  return out;
+}
+
 }  // namespace lidarq::io

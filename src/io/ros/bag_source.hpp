@@ -14,6 +14,7 @@
 #include <string_view>
 #include <vector>
 
+#include "io/json_text.hpp"
 #include "io/ros/pointcloud2.hpp"
 #include "lidarq/frame_source.hpp"
 
@@ -153,7 +154,8 @@ Result<std::unique_ptr<FrameSource>> make_bag_source(std::unique_ptr<MessageRead
                                                      const std::string& path,
                                                      const BagOptions& options);
 
-/// A JSON string literal of `s` (quote_bytes'd, escaped).
-std::string json_string(std::string_view s);
+// JSON string literals (io/json_text.hpp), as the records and summaries write them.
+using io::append_json_string;
+using io::json_string;
 
 }  // namespace lidarq::ros
