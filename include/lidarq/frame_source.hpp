@@ -74,6 +74,10 @@ class FrameSource {
   /// bags add topics, types, counts and time range, captures sensors, ports and frames. The
   /// default is {"kind": kind()}. May read the file's index (not the frames).
   virtual Result<std::string> summary_json();
+
+ protected:
+  /// next() for a source whose reading path is next_into: a fresh frame read into.
+  std::optional<Result<SourceFrame>> next_of_next_into();
 };
 
 /// True for names that hold many frames and are read only through open_frame_source

@@ -74,6 +74,14 @@ Result<bool> FrameSource::next_into(SourceFrame& frame) {
   return true;
 }
 
+std::optional<Result<SourceFrame>> FrameSource::next_of_next_into() {
+  SourceFrame frame;
+  auto got = next_into(frame);
+  if (!got) return Result<SourceFrame>(got.error());
+  if (!*got) return std::nullopt;
+  return Result<SourceFrame>(std::move(frame));
+}
+
 Result<std::string> FrameSource::summary_json() {
   return fmt::format("{{\"kind\": \"{}\"}}", kind());
 }

@@ -41,13 +41,7 @@ class CaptureSource final : public FrameSource {
         options_(std::move(options)),
         meta_path_(std::move(meta_path)) {}
 
-  std::optional<Result<SourceFrame>> next() override {
-    SourceFrame f;
-    auto got = next_into(f);
-    if (!got) return Result<SourceFrame>(got.error());
-    if (!*got) return std::nullopt;
-    return Result<SourceFrame>(std::move(f));
-  }
+  std::optional<Result<SourceFrame>> next() override { return next_of_next_into(); }
 
   Result<bool> next_into(SourceFrame& out) override {
     while (true) {

@@ -66,13 +66,7 @@ class BagFrameSource final : public FrameSource {
         topic_(topic.value_or(BagTopic{})),
         topic_json_(json_string(topic_.name)) {}
 
-  std::optional<Result<SourceFrame>> next() override {
-    SourceFrame out;
-    auto got = next_into(out);
-    if (!got) return Result<SourceFrame>(got.error());
-    if (!*got) return std::nullopt;
-    return Result<SourceFrame>(std::move(out));
-  }
+  std::optional<Result<SourceFrame>> next() override { return next_of_next_into(); }
 
   /// The one reading path (next() wraps it): the message is parsed into msg_ and decoded into
   /// `frame`'s cloud, and the record rebuilt in its string, each reusing what it holds. After
