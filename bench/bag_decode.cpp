@@ -21,6 +21,7 @@
 
 #include "lidarq/frame_setup.hpp"
 #include "bench_bags.hpp"
+#include "data_dir.hpp"
 #include "io/ros/decompress.hpp"
 #include "lidarq/frame_source.hpp"
 #include "support/ros_writers.hpp"
@@ -57,7 +58,7 @@ std::string bench_bag(const std::string& format) {
   static std::map<std::string, std::string> made;
   if (made.count(format)) return made[format];
   std::string& path = made[format];
-  auto cloud = read_bin(std::string(LIDARQ_DATA_DIR) + "/kitti_hdl64/000000.bin", BinFields::xyzi);
+  auto cloud = read_bin(data_dir() + "/kitti_hdl64/000000.bin", BinFields::xyzi);
   if (!cloud) return path;
   const bool ros1 = format.rfind("ros1", 0) == 0;
   std::vector<test::BagRecord> records;
@@ -125,7 +126,7 @@ void decode_bag(benchmark::State& state, const std::string& format) {
 /// compress chunks (zstd level 1, an LZ4 frame, bz2 level 9 as python3-rosbag does), decompressed
 /// kMessages times through the readers' Decompressor. Rates in the same units as decode/bag-*.
 void decompress_only(benchmark::State& state, const std::string& method) {
-  auto cloud = read_bin(std::string(LIDARQ_DATA_DIR) + "/kitti_hdl64/000000.bin", BinFields::xyzi);
+  auto cloud = read_bin(data_dir() + "/kitti_hdl64/000000.bin", BinFields::xyzi);
   if (!cloud) {
     state.SkipWithError("no data folder");
     return;
