@@ -16,7 +16,12 @@ std::atomic<uint64_t> g_heap_count{0};
 // Every C allocation too (Eigen's aligned_malloc, lz4/zstd contexts, a driver's), counted and
 // passed to glibc's own allocator, which free() then releases as ever. Not under a sanitizer,
 // whose runtime replaces malloc itself.
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(memory_sanitizer)
+#define LIDARQ_SANITIZER_MALLOC 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__) || defined(LIDARQ_SANITIZER_MALLOC)
 #define LIDARQ_COUNTS_MALLOC 0
 #else
 #define LIDARQ_COUNTS_MALLOC 1
