@@ -1,5 +1,6 @@
 // A packet capture on arbitrary bytes: libpcap's pcap/pcapng container, link layers, IPv4
-// fragment reassembly and UDP, then the Velodyne decoder on port 2368, frame by frame.
+// fragment reassembly and UDP, then the Velodyne decoder on port 2368, frame by frame into one
+// recycled frame.
 #include "fuzz_support.hpp"
 #include "io/pcap/capture_source.hpp"
 
@@ -10,9 +11,13 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     lidarq::fuzz::require_one_line(source.error().message);
     return 0;
   }
-  while (auto frame = (*source)->next()) {
-    if (*frame) lidarq::fuzz::require_consistent(std::get<lidarq::RangeImage>((**frame).frame));
-    else lidarq::fuzz::require_one_line(frame->error().message);
+  // Into one frame, as a long capture is read: each decodes into the buffers the last left.
+  lidarq::SourceFrame frame;
+  while (true) {
+    auto got = (*source)->next_into(frame);
+    if (got && !*got) break;
+    if (got) lidarq::fuzz::require_consistent(std::get<lidarq::RangeImage>(frame.frame));
+    else lidarq::fuzz::require_one_line(got.error().message);
   }
   return 0;
 }
