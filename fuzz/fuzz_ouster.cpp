@@ -20,13 +20,24 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   LIDARQ_FUZZ_REQUIRE(stream.ok());
   const size_t packet = parsed->packet_bytes();
   size_t at = 2 + meta_len;
+  // Frames taken as they finish and their buffers given back, as a long capture is read: each
+  // later frame decodes into a recycled one.
+  auto take_ready = [&] {
+    auto& ready = (*stream)->ready;
+    while (!ready.empty()) {
+      lidarq::fuzz::require_consistent(ready.front().image);
+      (*stream)->recycle(std::move(ready.front()));
+      ready.pop_front();
+    }
+  };
   while (at < size) {
     const size_t n = std::min(packet, size - at);
     auto ok = (*stream)->add({data + at, n}, 0.0);
     if (!ok) lidarq::fuzz::require_one_line(ok.error().message);
     at += n;
+    take_ready();
   }
   (void)(*stream)->finish();
-  for (const auto& f : (*stream)->ready) lidarq::fuzz::require_consistent(f.image);
+  take_ready();
   return 0;
 }
