@@ -101,6 +101,8 @@ TEST(PointCloud2, EveryDatatypeInEitherByteOrderWithPadding) {
         EXPECT_EQ(cloud->y[1], 2.0f);
         EXPECT_EQ(cloud->z[0], -0.5f);
         EXPECT_EQ(cloud->intensity[0], 0.0f) << "no intensity field: 0";
+        // and said, as the PCD and PLY readers say it: the multiplier's check names it.
+        EXPECT_FALSE(cloud->has_intensity_field);
         EXPECT_FALSE(cloud->has_ring());
       }
     }
@@ -131,6 +133,7 @@ TEST(PointCloud2, OrganizedCloudGivesRowsAsRingsAndSkipsRowPadding) {
     ASSERT_TRUE(cloud->has_ring());
     EXPECT_EQ(cloud->x[5], 21.0f);
     EXPECT_EQ(cloud->intensity[3], 101.0f) << "reflectivity is the intensity";
+    EXPECT_TRUE(cloud->has_intensity_field);
     EXPECT_EQ(cloud->ring[0], 0);
     EXPECT_EQ(cloud->ring[3], 1);
     EXPECT_EQ(cloud->ring[5], 2);

@@ -219,8 +219,9 @@ Status decode_pointcloud2_into(const PointCloud2Msg& m, PointCloud& cloud) {
 
   const std::size_t n = static_cast<std::size_t>(m.width) * m.height;
   // Every member anew: the cloud may hold the last message's points (resize keeps capacity).
-  // A message without an intensity field decodes as zeros, as it always has here.
-  cloud.has_intensity_field = true;
+  // A message without an intensity field decodes as zeros and says it has none (as PCD and
+  // PLY clouds do), so the intensity multiplier's check names what is missing.
+  cloud.has_intensity_field = in->present;
   cloud.label.clear();
   // No points, whatever the height: walking 2^32 empty rows took the fuzzer past its timeout.
   const bool organized = m.height > 1;
