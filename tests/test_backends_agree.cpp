@@ -10,9 +10,11 @@
 #include <functional>
 #include <limits>
 #include <optional>
+#include <random>
 
 #include "core/agreement.hpp"
 #include "cpu/band_weights.hpp"
+#include "cpu/lower_product.hpp"
 #include "cpu/thread_pool.hpp"
 #include "lidarq/io.hpp"
 #include "lidarq/projection.hpp"
@@ -416,6 +418,36 @@ TEST(CpuBandWeights, TallCellScoresLikeTheReference) {
   auto got = cpu->score(image, config);
   ASSERT_TRUE(want.ok() && got.ok());
   for (const Disagreement& d : disagreements(*want, *got, config)) ADD_FAILURE() << d.what;
+}
+
+// The cpu scorer's band GEMM (cpu/lower_product.hpp) is y = strictly_lower(w) z, whatever the
+// column count: within its plan, past it (a larger blocking), after a change of matrix size.
+TEST(CpuLowerProduct, IsTheStrictlyLowerProductForAnyColumnCount) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  cpu::LowerProduct product(16);
+  for (const auto& [p, columns] : std::vector<std::pair<int, int>>{{96, 1}, {96, 16}, {96, 40}, {96, 3}, {1024, 20}}) {
+    SCOPED_TRACE(::testing::Message() << p << " x " << columns);
+    Eigen::MatrixXf w(p, p);
+    for (int j = 0; j < p; ++j)
+      for (int i = 0; i < p; ++i) w(i, j) = u(rng);
+    std::vector<float> z(static_cast<std::size_t>(p) * columns), y(z.size(), 123.0f);
+    for (float& v : z) v = u(rng);
+    product.run(w, z.data(), y.data(), columns);
+    double worst = 0;
+    for (int c = 0; c < columns; ++c)
+      for (int i = 0; i < p; ++i) {
+        double want = 0, scale = 0;  // only the rows below the diagonal count
+        for (int j = 0; j < i; ++j) {
+          const double t = static_cast<double>(w(i, j)) * z[static_cast<std::size_t>(c) * p + j];
+          want += t;
+          scale += std::abs(t);
+        }
+        const double got = y[static_cast<std::size_t>(c) * p + i];
+        worst = std::max(worst, std::abs(got - want) / std::max(1.0, scale));
+      }
+    EXPECT_LT(worst, 1e-5);
+  }
 }
 
 }  // namespace

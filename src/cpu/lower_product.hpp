@@ -14,14 +14,15 @@ namespace lidarq::cpu {
 
 class LowerProduct {
  public:
-  /// For products of up to `max_columns` columns.
+  /// Planned for products of up to `max_columns` columns.
   explicit LowerProduct(int max_columns);
   ~LowerProduct();
   LowerProduct(LowerProduct&&) noexcept;
   LowerProduct& operator=(LowerProduct&&) noexcept;
 
-  /// y = strictly_lower(w) * z: z and y are w.rows() x `columns`, column-major, columns no more
-  /// than max_columns. Allocates only when w's size differs from the last call's.
+  /// y = strictly_lower(w) * z: z and y are w.rows() x `columns`, column-major. Allocates only
+  /// when w's size differs from the last call's, or columns exceed every earlier call's and
+  /// max_columns.
   void run(const Eigen::MatrixXf& w, const float* z, float* y, int columns);
 
  private:
