@@ -33,6 +33,7 @@ PacketStream::~PacketStream() = default;
 Status PacketStream::add(std::span<const uint8_t> payload, double time) {
   auto ok = stream_->add(payload, time);
   while (stream_->ready.size() > kMaxReady) {
+    stream_->recycle(std::move(stream_->ready.front()));  // dropped, its buffers kept
     stream_->ready.pop_front();
     ++next_index_;  // the index stays the frame's position in the stream
   }
