@@ -146,10 +146,4 @@ void take_source_frame(CaptureFrame& frame, int64_t index, const SensorIdentity&
   std::swap(out.warnings, frame.warnings);
 }
 
-SourceFrame to_source_frame(CaptureFrame frame, int64_t index, const SensorIdentity& sensor) {
-  SourceFrame out;
-  take_source_frame(frame, index, sensor, out);
-  return out;
-}
-
 }  // namespace lidarq::pcap

@@ -118,11 +118,9 @@ Result<std::unique_ptr<LidarStream>> make_ouster_stream(const std::string& meta_
 /// The Ouster metadata's lidar UDP port (7502 when it does not say).
 int ouster_meta_port(const std::string& meta_json);
 
-/// The record fields and warnings of a decoded frame, as a SourceFrame.
-SourceFrame to_source_frame(CaptureFrame frame, int64_t index, const SensorIdentity& sensor);
-/// to_source_frame into `out`: the frame's image and warnings swapped in, so that `frame`
-/// leaves holding out's old buffers (for LidarStream::recycle), and the record fields written
-/// into out's string.
+/// A decoded frame into `out`, with its record fields and warnings: the frame's image and
+/// warnings swapped in, so that `frame` leaves holding out's old buffers (for
+/// LidarStream::recycle), and the record fields written into out's string.
 void take_source_frame(CaptureFrame& frame, int64_t index, const SensorIdentity& sensor,
                        SourceFrame& out);
 

@@ -53,9 +53,10 @@ Status parse_pointcloud2_into(std::string_view bytes, MessageEncoding encoding,
                               PointCloud2Msg& msg);
 
 /// The points of a message: x, y, z; intensity from `intensity`, `reflectivity` or `i` (first
-/// present wins; 0 without one); ring from `ring`, `channel` or `laser_id`, else the row of an
-/// organized cloud (height > 1). Checks the layout: data of at least row_step x height bytes,
-/// every field inside point_step, known datatypes, x, y and z present.
+/// present wins; 0 without one, and has_intensity_field false); ring from `ring`, `channel` or
+/// `laser_id`, else the row of an organized cloud (height > 1). Checks the layout: data of at
+/// least row_step x height bytes, every field inside point_step, known datatypes, x, y and z
+/// present.
 Result<PointCloud> decode_pointcloud2(const PointCloud2Msg& msg);
 /// decode_pointcloud2 into `cloud`: every member set anew (ring and label emptied where the
 /// message has none) and its arrays reused, so a stream decoded into one cloud allocates

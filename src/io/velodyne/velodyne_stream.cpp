@@ -82,11 +82,8 @@ double packet_step(std::span<const uint8_t> p, int stride) {
 // node every 64 packets).
 class RecentSteps {
  public:
-  void push(double step) {
-    steps_[next_++ % kDetectPackets] = step;
-    size_ = std::min(size_ + 1, kDetectPackets);
-  }
-  std::size_t size() const { return size_; }
+  void push(double step) { steps_[next_++ % kDetectPackets] = step; }
+  std::size_t size() const { return std::min(next_, kDetectPackets); }
   /// The last n steps (n <= size()), oldest first.
   std::vector<double> last(std::size_t n) const {
     std::vector<double> out;
@@ -97,7 +94,6 @@ class RecentSteps {
  private:
   std::array<double, kDetectPackets> steps_{};
   std::size_t next_ = 0;  // pushes so far
-  std::size_t size_ = 0;
 };
 
 class VelodyneStream final : public LidarStream {
