@@ -20,6 +20,7 @@
 #include "core/project_points.hpp"
 #include "lidarq/devices.hpp"
 #include "lidarq/frame_reader.hpp"
+#include "lidarq/input_checks.hpp"
 #include "lidarq/io.hpp"
 #include "lidarq/pcd.hpp"
 #include "lidarq/projector.hpp"
@@ -84,6 +85,51 @@ void run_project(benchmark::State& state, const ProjectInput& in, int threads) {
   state.counters["points/s"] = Counter(points, Counter::kIsRate);
   if (projector)
     state.counters["exact/frame"] = exact / static_cast<double>(state.iterations());
+  usage.report(state, static_cast<double>(state.iterations()));
+  state.SetLabel(in.source);
+}
+
+// --- checks/<sensor> ------------------------------------------------------------------------
+
+// The input checks of one frame as FrameReader runs them (input_checks.hpp, check_cloud with
+// the projection's landing): the frames projected once outside the timing, each check run on
+// its own frame's landing. What a scan spends on them beside the projection and the scoring.
+void run_checks(benchmark::State& state, const ProjectInput& in) {
+  auto preset = sensor_preset(in.sensor);
+  if (!preset) {
+    state.SkipWithError(preset.error().message.c_str());
+    return;
+  }
+  FrameSetup setup = default_frame_setup();
+  setup.geometry = preset->geometry;
+  setup.sensor = in.sensor;
+  // One projector a frame: a landing is valid until its projector's next frame.
+  std::vector<std::unique_ptr<Projector>> projectors;
+  std::vector<ProjectionStats> stats(in.clouds.size());
+  std::vector<PointLanding> landings;
+  RangeImage image;
+  for (std::size_t i = 0; i < in.clouds.size(); ++i) {
+    projectors.push_back(std::make_unique<Projector>(1));
+    if (auto ok = projectors.back()->project(in.clouds[i], setup.geometry, nullptr, image, &stats[i]);
+        !ok) {
+      state.SkipWithError(ok.error().message.c_str());
+      return;
+    }
+    landings.push_back(projectors.back()->last_landing());
+  }
+  for (std::size_t i = 0; i < in.clouds.size(); ++i)  // warm: thread_local scratch sized
+    benchmark::DoNotOptimize(check_cloud(in.clouds[i], setup, stats[i], &landings[i]));
+  std::size_t f = 0;
+  double points = 0;
+  const Usage usage;
+  for (auto _ : state) {
+    const std::size_t i = f++ % in.clouds.size();
+    benchmark::DoNotOptimize(check_cloud(in.clouds[i], setup, stats[i], &landings[i]));
+    points += static_cast<double>(in.clouds[i].size());
+  }
+  using benchmark::Counter;
+  state.counters["frames/s"] = Counter(1, Counter::kIsIterationInvariantRate);
+  state.counters["points/s"] = Counter(points, Counter::kIsRate);
   usage.report(state, static_cast<double>(state.iterations()));
   state.SetLabel(in.source);
 }
@@ -304,6 +350,14 @@ void register_pipeline_cases() {
           ->UseRealTime()
           ->Unit(benchmark::kMillisecond);
     }
+
+  for (const ProjectInput& in : projects) {
+    const ProjectInput* p = &in;
+    benchmark::RegisterBenchmark(fmt::format("checks/{}", in.sensor).c_str(),
+                                 [p](benchmark::State& st) { run_checks(st, *p); })
+        ->UseRealTime()
+        ->Unit(benchmark::kMillisecond);
+  }
 
   // The inputs on disk: the KITTI files as they are, and as binary PCD and .npy images.
   static const FrameSetup setup = default_frame_setup();
