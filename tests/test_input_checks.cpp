@@ -7,9 +7,11 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 
+#include "core/beam_rows.hpp"
 #include "lidarq/extrinsic.hpp"
 #include "lidarq/frame_setup.hpp"
 #include "lidarq/input_checks.hpp"
@@ -145,6 +147,66 @@ TEST(InputChecks, BeamsMeasuredFromTheProjectionsLandingMatchTheirOwnMeasure) {
   const BeamStats b = measure_beams(other, hdl64.geometry, &stale);
   EXPECT_EQ(a.returns_per_beam, b.returns_per_beam);
   EXPECT_EQ(a.row_elevation_step, b.row_elevation_step);
+}
+
+void expect_same(const BeamStats& a, const BeamStats& b) {
+  EXPECT_EQ(a.row_elevation_step, b.row_elevation_step);
+  EXPECT_EQ(a.returns_per_beam, b.returns_per_beam);
+  EXPECT_EQ(a.origin_offset_m, b.origin_offset_m);
+  EXPECT_EQ(a.rows_measured, b.rows_measured);
+  EXPECT_EQ(a.rows_spanned, b.rows_spanned);
+  EXPECT_EQ(a.rows_with_points, b.rows_with_points);
+  EXPECT_EQ(a.rings_measured, b.rings_measured);
+}
+
+// measure_beams with a landing gathers the points of the rows the thread's last frame measured
+// in the pass that counts the rows. Its answers are those of a thread that never measured a
+// frame, exactly: when the guess is right, when another field of view measures other rows,
+// when a denser frame overflows the room kept for a row, and when the grid changes.
+TEST(InputChecks, BeamsMeasuredInOnePassFromLastFramesRowsAreTheFreshMeasure) {
+  LIDARQ_REQUIRE_DATA();
+  struct Case {
+    const char* file;
+    const char* sensor;
+    int every;  // keep every k-th point
+    bool guessed;  // whether the one-pass path is taken after the case before
+  };
+  const Case cases[] = {{"kitti_hdl64/000000.bin", "hdl64", 1, false},
+                        {"kitti_hdl64/000001.bin", "hdl64", 1, true},
+                        {"kitti_hdl64/000002.bin", "hdl64", 1, true},
+                        {"kitti_fov_crop/000008.bin", "hdl64", 1, false},  // other rows
+                        {"kitti_hdl64/000003.bin", "hdl64", 1, false},
+                        {"kitti_hdl64/000004.bin", "hdl64", 4, true},  // same rows, sparser
+                        {"kitti_hdl64/000005.bin", "hdl64", 1, false},  // rows overflow
+                        {"kitti_hdl64/000005.bin", "hdl32", 1, false},  // another grid
+                        {"kitti_hdl64/000000.bin", "hdl32", 1, true},
+                        {kNuscenes, "hdl32", 1, false}};
+  Projector projector(1);
+  for (const Case& k : cases) {
+    SCOPED_TRACE(std::string(k.file) + " " + k.sensor + " every " + std::to_string(k.every));
+    const FrameSetup setup = setup_of({{"sensor", k.sensor}});
+    const PointCloud all = cloud_of(data_path(k.file), setup);
+    PointCloud cloud;
+    for (std::size_t i = 0; i < all.size(); i += static_cast<std::size_t>(k.every)) {
+      cloud.x.push_back(all.x[i]);
+      cloud.y.push_back(all.y[i]);
+      cloud.z.push_back(all.z[i]);
+      cloud.intensity.push_back(all.intensity[i]);
+    }
+    RangeImage image;
+    ASSERT_TRUE(projector.project(cloud, setup.geometry, nullptr, image));
+    const PointLanding landing = projector.last_landing();
+    BeamStats fresh;
+    std::thread([&] { fresh = measure_beams(cloud, setup.geometry, &landing); }).join();
+    const uint64_t taken = detail::measured_row_guesses_taken();
+    const BeamStats got = measure_beams(cloud, setup.geometry, &landing);
+    EXPECT_EQ(detail::measured_row_guesses_taken() - taken, k.guessed ? 1u : 0u);
+    expect_same(got, fresh);
+    EXPECT_GE(got.rows_measured, 8);
+    // Again: now the guess is this frame's own rows.
+    expect_same(measure_beams(cloud, setup.geometry, &landing), fresh);
+    EXPECT_EQ(detail::measured_row_guesses_taken() - taken, k.guessed ? 2u : 1u);
+  }
 }
 
 TEST(InputChecks, BinFilesOfAnotherLayoutWarn) {

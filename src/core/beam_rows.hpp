@@ -60,4 +60,9 @@ void sort_row(std::pair<float, float>* first, std::pair<float, float>* last,
 /// tenth of a scan. 0 for an empty vector. `v` is scratch: its order is lost.
 float median_of_nonnegative(std::vector<float>& v);
 
+/// How many of this thread's measure_beams calls with a landing took the one-pass path: the
+/// thread's last landed frame measured the same rows, and its points fitted the room kept for
+/// them (src/core/input_checks.cpp, MeasuredRowGuess). For tests.
+uint64_t measured_row_guesses_taken();
+
 }  // namespace lidarq::detail

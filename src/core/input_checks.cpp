@@ -253,6 +253,24 @@ void angles_and_rows(const Cloud& c, const detail::RowLookup& lookup, std::vecto
   histograms.sum_into(count);
 }
 
+// p / d for every p below 2^31 by a multiplication and a shift (d >= 1): with
+// k = 31 + ceil(log2 d) and m = floor(2^k / d) + 1, p * m / 2^k lies within p / 2^k < 2^-ceil(log2 d) <= 1 / d
+// above p / d, so below the next integer; p * m < 2^63.
+class ExactQuotient {
+ public:
+  explicit ExactQuotient(uint32_t d) {
+    int bits = 0;
+    while ((uint64_t{1} << bits) < d) ++bits;
+    shift_ = 31 + bits;
+    m_ = (uint64_t{1} << shift_) / d + 1;
+  }
+  uint32_t operator()(uint32_t p) const { return static_cast<uint32_t>((p * m_) >> shift_); }
+
+ private:
+  uint64_t m_ = 0;
+  int shift_ = 0;
+};
+
 // angles_and_rows from where the projection put the points (rows from elevation): a point's
 // row is its pixel's, so only points the image holds count, and a point within the fast
 // angle's error of a row edge gets the definition's row (the lookup might give its
@@ -266,24 +284,149 @@ void rows_of_landing(const PointLanding& landing, std::vector<int>& row,
   std::size_t* const counts = histograms.zeroed(rows);
   const int32_t* const code = landing.code.data();
   int* const row_out = row.data();
-  // code / cols without a division: the quotient of code + 1/2 lies 1/(2 cols) inside an
-  // integer interval, far beyond a double's rounding of codes below 2^31.
-  const double per_col = 1.0 / landing.cols, half = 0.5;
+  const ExactQuotient by_cols(static_cast<uint32_t>(landing.cols));
   for (std::size_t i = 0; i < n; ++i) {
     const int32_t p = code[i];
-    const int r = p >= 0 ? static_cast<int>((p + half) * per_col) : -1;
+    const int r = p >= 0 ? static_cast<int>(by_cols(static_cast<uint32_t>(p))) : -1;
     row_out[i] = r;
     if (r >= 0) ++counts[(i & 3) * rows + static_cast<std::size_t>(r)];
   }
   histograms.sum_into(count);
 }
 
+// The measured rows of the last landed frame on this thread, and room for each row's points:
+// a stream's frames almost always measure the same rows, so the pass that counts the rows
+// can also gather those rows' points (MeasuredRowGuess::gather), where otherwise a second and
+// a third pass over every point find them once the counts are known.
+struct MeasuredRowGuess {
+  std::vector<int> rows;          // row of each measured slot, in order
+  std::vector<std::size_t> room;  // points each slot can take
+  std::size_t grid_rows = 0;      // the grid they were measured on
+  uint64_t taken = 0;             // frames the guess was right for (tests)
+};
+
+thread_local MeasuredRowGuess row_guess;
+
+// Rows of the landing's points counted into `count` (rows_of_landing's counts, without its
+// per-point rows), and the points of the guessed rows placed, as (azimuth, elevation) in
+// degrees and in input order, from start[k] on (next[k]: one past the last). False when a row
+// held more points than its room: then nothing placed is used.
+bool count_and_gather(const PointLanding& landing, const MeasuredRowGuess& guess,
+                      std::vector<int>& slot, std::vector<std::size_t>& start,
+                      std::vector<std::size_t>& next, std::vector<std::pair<float, float>>& sorted,
+                      std::vector<std::size_t>& count) {
+  const std::size_t n = landing.code.size();
+  const std::size_t rows = count.size();
+  const std::size_t slots = guess.rows.size();
+  slot.assign(rows + 1, -1);
+  start.assign(slots + 1, 0);
+  for (std::size_t k = 0; k < slots; ++k) {
+    slot[static_cast<std::size_t>(guess.rows[k]) + 1] = static_cast<int>(k);
+    start[k + 1] = start[k] + guess.room[k];
+  }
+  sorted.resize(start.back());
+  next.assign(start.begin(), start.end() - 1);
+  thread_local FourHistograms histograms;
+  std::size_t* const counts = histograms.zeroed(rows);
+  const int32_t* const code = landing.code.data();
+  const float* const az = landing.azimuth_rad.data();
+  const float* const el = landing.elevation_rad.data();
+  const int* const slot_of = slot.data();
+  std::size_t* const at = next.data();
+  std::pair<float, float>* const out = sorted.data();
+  const float to_deg = static_cast<float>(kDeg);
+  const ExactQuotient by_cols(static_cast<uint32_t>(landing.cols));
+  // The current slot's next place and its end in registers while neighbouring points share it.
+  int current = -1;
+  std::size_t place = 0, end = 0;
+  bool fits = true;
+  for (std::size_t i = 0; i < n; ++i) {
+    const int32_t p = code[i];
+    const int r = p >= 0 ? static_cast<int>(by_cols(static_cast<uint32_t>(p))) : -1;
+    if (r >= 0) ++counts[(i & 3) * rows + static_cast<std::size_t>(r)];
+    const int k = slot_of[r + 1];
+    if (k < 0) continue;
+    if (k != current) {
+      if (current >= 0) at[current] = place;
+      current = k;
+      place = at[k];
+      end = start[static_cast<std::size_t>(k) + 1];
+    }
+    if (place == end) {
+      fits = false;
+      continue;
+    }
+    const float a = az[i] * to_deg, e = el[i] * to_deg;
+    out[place] = {a, e};
+    place += std::isfinite(a) && std::isfinite(e);  // as measure_beams_of keeps them
+  }
+  if (current >= 0) at[current] = place;
+  histograms.sum_into(count);
+  return fits;
+}
+
+// The points of the measured rows (row of slot k: measured_row[k]; `rows`: each point's row,
+// or -1) as (azimuth, elevation) in degrees, grouped by slot in input order: slot k's from
+// start[k] to next[k]. With `finite_only` (a landing's angles), a point without a finite fast
+// angle is left out.
+void place_measured_rows(const int* rows, std::size_t n, const float* az, const float* els,
+                         float to_deg, bool finite_only, const std::vector<int>& measured_row,
+                         const std::vector<std::size_t>& count, std::vector<int>& slot,
+                         std::vector<std::size_t>& start, std::vector<std::size_t>& next,
+                         std::vector<uint32_t>& picked, std::vector<std::pair<float, float>>& sorted) {
+  const std::size_t measured = measured_row.size();
+  // row + 1 -> measured row, or -1 (row -1, no row, included).
+  slot.assign(count.size() + 1, -1);
+  start.assign(measured + 1, 0);
+  for (std::size_t k = 0; k < measured; ++k) {
+    const int u = measured_row[k];
+    slot[static_cast<std::size_t>(u) + 1] = static_cast<int>(k);
+    start[k + 1] = start[k] + count[static_cast<std::size_t>(u)];
+  }
+  sorted.resize(start.back());
+  next.assign(start.begin(), start.end() - 1);
+  const int* const slots = slot.data();
+  // First the points of the measured rows, in order, without a branch on the data (which
+  // points belong to the measured rows is a coin toss the branch predictor loses) and with
+  // one counter in a register (counters in memory, one a row, made each point wait on the
+  // last one's store).
+  picked.resize(n);
+  uint32_t* const pick = picked.data();
+  std::size_t m = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    pick[m] = static_cast<uint32_t>(i);
+    m += slots[rows[i] + 1] >= 0;
+  }
+  // Then each into its row. Neighbouring points mostly share a row, so the row's next place
+  // is kept at hand while they do.
+  std::size_t* const at = next.data();
+  std::pair<float, float>* const out = sorted.data();
+  int current = -1;
+  std::size_t place = 0;
+  for (std::size_t j = 0; j < m; ++j) {
+    const std::size_t i = pick[j];
+    const int k = slots[rows[i] + 1];
+    if (k != current) {
+      if (current >= 0) at[current] = place;
+      current = k;
+      place = at[k];
+    }
+    const float a = az[i] * to_deg, e = els[i] * to_deg;
+    // A landed point on the z axis has a pixel (the definition's azimuth 0) but no fast
+    // azimuth; angles_and_rows never gives those a row. Such a point is written where the
+    // row's next point goes (there is room: it was counted) and not kept.
+    out[place] = {a, e};
+    place += !finite_only || (std::isfinite(a) && std::isfinite(e));
+  }
+  if (current >= 0) at[current] = place;
+}
+
 template <class Cloud>
 BeamStats measure_beams_of(const Cloud& c, const ImageGeometry& g, const PointLanding* landing) {
   BeamStats out;
-  // Every point's elevation and row; then, for at most kMaxRows rows spread over those with
+  // Every point's row, counted; then, for at most kMaxRows rows spread over those with
   // enough points, their points as (azimuth, elevation) grouped by row (a counting sort).
-  // Float math and a subset of rows keep this a few milliseconds a frame.
+  // Float math and a subset of rows keep this a fraction of a millisecond a frame.
   // Scratch kept per thread, so a steady stream of frames allocates nothing here.
   thread_local std::vector<int> row, full, slot, measured_row;
   thread_local std::vector<uint32_t> picked;
@@ -296,14 +439,22 @@ BeamStats measure_beams_of(const Cloud& c, const ImageGeometry& g, const PointLa
   thread_local detail::RowLookup rows_of;
   count.assign(static_cast<std::size_t>(g.rows), 0);
   const std::size_t n = c.size();
-  // The landing's angles are in radians; angles_and_rows' in degrees, as the same float
-  // product of the same fast angles.
   const bool landed = landing && !landing->rows_from_rings && landing->code.size() == n &&
                       landing->cols == g.cols;
+  // With a landing: the rows counted and last frame's measured rows gathered in one pass.
+  MeasuredRowGuess& guess = row_guess;
+  if (landed && guess.grid_rows != static_cast<std::size_t>(g.rows)) {
+    guess.rows.clear();
+    guess.grid_rows = static_cast<std::size_t>(g.rows);
+  }
+  const bool gathered = landed && !guess.rows.empty() &&
+                        count_and_gather(*landing, guess, slot, start, next, sorted, count);
+  // The landing's angles are in radians; angles_and_rows' in degrees, as the same float
+  // product of the same fast angles.
   float to_deg = 1;
   const float *az = nullptr, *els = nullptr;
   if (landed) {
-    rows_of_landing(*landing, row, count);
+    if (!gathered) rows_of_landing(*landing, row, count);
     az = landing->azimuth_rad.data();
     els = landing->elevation_rad.data();
     to_deg = static_cast<float>(kDeg);
@@ -313,60 +464,29 @@ BeamStats measure_beams_of(const Cloud& c, const ImageGeometry& g, const PointLa
     az = azimuth.data();
     els = elevation.data();
   }
-  const int* const rows = row.data();
   full.clear();
   for (int u = 0; u < g.rows; ++u)
     if (count[static_cast<std::size_t>(u)] >= kMinPointsPerRow) full.push_back(u);
   out.rows_with_points = static_cast<int>(full.size());
   out.rows_spanned = full.empty() ? 0 : full.back() - full.front() + 1;
-  // row + 1 -> measured row, or -1 (row -1, no row, included).
   const std::size_t measured = std::min(full.size(), kMaxRows);
-  slot.assign(static_cast<std::size_t>(g.rows) + 1, -1);
-  start.assign(measured + 1, 0);
   measured_row.resize(measured);
-  for (std::size_t k = 0; k < measured; ++k) {
-    const int u = full[k * full.size() / measured];
-    measured_row[k] = u;
-    slot[static_cast<std::size_t>(u) + 1] = static_cast<int>(k);
-    start[k + 1] = start[k] + count[static_cast<std::size_t>(u)];
+  for (std::size_t k = 0; k < measured; ++k) measured_row[k] = full[k * full.size() / measured];
+  const bool guessed = gathered && measured_row == guess.rows;
+  if (!guessed) {
+    if (gathered) rows_of_landing(*landing, row, count);  // each point's row, to place them
+    place_measured_rows(row.data(), n, az, els, to_deg, landed, measured_row, count, slot, start,
+                        next, picked, sorted);
   }
-  sorted.resize(start.back());
-  next.assign(start.begin(), start.end() - 1);
-  {
-    const int* const slots = slot.data();
-    // First the points of the measured rows, in order, without a branch on the data (which
-    // points belong to the measured rows is a coin toss the branch predictor loses) and with
-    // one counter in a register (counters in memory, one a row, made each point wait on the
-    // last one's store).
-    picked.resize(n);
-    uint32_t* const pick = picked.data();
-    std::size_t m = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      pick[m] = static_cast<uint32_t>(i);
-      m += slots[rows[i] + 1] >= 0;
+  if (landed) {
+    guess.taken += guessed;
+    guess.rows = measured_row;
+    guess.room.resize(measured);
+    // An eighth more than this frame's count, and some: the next frame's row may hold more.
+    for (std::size_t k = 0; k < measured; ++k) {
+      const std::size_t m = count[static_cast<std::size_t>(measured_row[k])];
+      guess.room[k] = m + m / 8 + 64;
     }
-    // Then each into its row. Neighbouring points mostly share a row, so the row's next place
-    // is kept at hand while they do.
-    std::size_t* const at = next.data();
-    std::pair<float, float>* const out = sorted.data();
-    int current = -1;
-    std::size_t place = 0;
-    for (std::size_t j = 0; j < m; ++j) {
-      const std::size_t i = pick[j];
-      const int k = slots[rows[i] + 1];
-      if (k != current) {
-        if (current >= 0) at[current] = place;
-        current = k;
-        place = at[k];
-      }
-      const float a = az[i] * to_deg, e = els[i] * to_deg;
-      // A landed point on the z axis has a pixel (the definition's azimuth 0) but no fast
-      // azimuth; angles_and_rows never gives those a row. Such a point is written where the
-      // row's next point goes (there is room: it was counted) and not kept.
-      out[place] = {a, e};
-      place += !landed || (std::isfinite(a) && std::isfinite(e));
-    }
-    if (current >= 0) at[current] = place;
   }
 
   steps.clear();
@@ -475,6 +595,8 @@ Status check_intensity_of(const Cloud& c, const FrameSetup& setup) {
 }
 
 }  // namespace
+
+uint64_t detail::measured_row_guesses_taken() { return row_guess.taken; }
 
 BeamStats measure_beams(const PointCloud& cloud, const ImageGeometry& geometry,
                         const PointLanding* landing) {
