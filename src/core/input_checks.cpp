@@ -253,9 +253,10 @@ void angles_and_rows(const Cloud& c, const detail::RowLookup& lookup, std::vecto
   histograms.sum_into(count);
 }
 
-// p / d for every p below 2^31 by a multiplication and a shift (d >= 1): with
-// k = 31 + ceil(log2 d) and m = floor(2^k / d) + 1, p * m / 2^k lies within p / 2^k < 2^-ceil(log2 d) <= 1 / d
-// above p / d, so below the next integer; p * m < 2^63.
+// floor(p / d) for every p below 2^31 by a multiplication and a shift (d >= 1), where a
+// double product and a conversion each way made a long chain per point. With
+// k = 31 + ceil(log2 d) and m = floor(2^k / d) + 1, p m / 2^k exceeds p / d by less than
+// p / 2^k < 2^-ceil(log2 d) <= 1 / d, so stays below the next integer; p m < 2^64.
 class ExactQuotient {
  public:
   explicit ExactQuotient(uint32_t d) {
@@ -296,8 +297,9 @@ void rows_of_landing(const PointLanding& landing, std::vector<int>& row,
 
 // The measured rows of the last landed frame on this thread, and room for each row's points:
 // a stream's frames almost always measure the same rows, so the pass that counts the rows
-// can also gather those rows' points (MeasuredRowGuess::gather), where otherwise a second and
-// a third pass over every point find them once the counts are known.
+// can also gather those rows' points (count_and_gather), where otherwise a second and a third
+// pass over every point find them once the counts are known. A wrong guess costs that pass
+// again (inputs of two field-of-views alternating on one thread would pay it every frame).
 struct MeasuredRowGuess {
   std::vector<int> rows;          // row of each measured slot, in order
   std::vector<std::size_t> room;  // points each slot can take
