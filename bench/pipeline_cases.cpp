@@ -17,6 +17,7 @@
 
 #include "data_dir.hpp"
 #include "frame_usage.hpp"
+#include "core/beam_rows.hpp"
 #include "core/project_points.hpp"
 #include "lidarq/devices.hpp"
 #include "lidarq/frame_reader.hpp"
@@ -121,6 +122,7 @@ void run_checks(benchmark::State& state, const ProjectInput& in) {
     benchmark::DoNotOptimize(check_cloud(in.clouds[i], setup, stats[i], &landings[i]));
   std::size_t f = 0;
   double points = 0;
+  const uint64_t one_pass = detail::measured_row_guesses_taken();
   const Usage usage;
   for (auto _ : state) {
     const std::size_t i = f++ % in.clouds.size();
@@ -130,6 +132,10 @@ void run_checks(benchmark::State& state, const ProjectInput& in) {
   using benchmark::Counter;
   state.counters["frames/s"] = Counter(1, Counter::kIsIterationInvariantRate);
   state.counters["points/s"] = Counter(points, Counter::kIsRate);
+  // Frames whose measured rows were gathered in the counting pass (last frame's rows right).
+  state.counters["one_pass_share"] =
+      static_cast<double>(detail::measured_row_guesses_taken() - one_pass) /
+      static_cast<double>(state.iterations());
   usage.report(state, static_cast<double>(state.iterations()));
   state.SetLabel(in.source);
 }
