@@ -119,6 +119,38 @@ TEST(BinReader, RoundTripsBothLayouts) {
   }
 }
 
+// Every bit pattern lands in its own field, whatever the count: the reader takes 8 records at a
+// time with AVX2 and the rest one by one, so counts around multiples of 8 take both paths; a
+// reused cloud (read_bin_into), larger before, keeps nothing of the last file.
+TEST(BinReader, EveryRecordsBitsLandInTheirFieldsAtAnyCount) {
+  const std::string path = fixture("bits.bin");
+  PointCloud reused;
+  ReadBuffers buffers;
+  for (std::size_t n : {40u, 0u, 1u, 7u, 8u, 9u, 15u, 16u, 17u, 23u, 33u, 1001u}) {
+    SCOPED_TRACE(std::to_string(n) + " records");
+    std::vector<uint32_t> bits(4 * n);
+    for (std::size_t i = 0; i < bits.size(); ++i)  // distinct patterns: NaNs, -0, denormals
+      bits[i] = static_cast<uint32_t>(i * 0x9E3779B1u) ^ (i % 5 == 0 ? 0x7fc00000u : 0u);
+    std::string bytes(bits.size() * 4, '\0');
+    if (!bits.empty()) std::memcpy(bytes.data(), bits.data(), bytes.size());
+    write_text(path, bytes);
+    auto fresh = read_bin(path, BinFields::xyzi);
+    ASSERT_TRUE(fresh.ok()) << fresh.error().message;
+    ASSERT_TRUE(read_bin_into(path, BinFields::xyzi, reused, buffers).ok());
+    for (const PointCloud* c : {&*fresh, &reused}) {
+      ASSERT_EQ(c->size(), n);
+      ASSERT_EQ(c->intensity.size(), n);
+      const std::vector<float>* fields[] = {&c->x, &c->y, &c->z, &c->intensity};
+      for (std::size_t i = 0; i < n; ++i)
+        for (std::size_t k = 0; k < 4; ++k) {
+          uint32_t got;
+          std::memcpy(&got, &(*fields[k])[i], 4);
+          ASSERT_EQ(got, bits[4 * i + k]) << "record " << i << " field " << k;
+        }
+    }
+  }
+}
+
 TEST(BinReader, KeepsNonFiniteCoordinatesForProjectionToCount) {
   const std::string path = fixture("nan.bin");
   const float nan = std::numeric_limits<float>::quiet_NaN();

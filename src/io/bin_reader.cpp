@@ -5,6 +5,10 @@
 #include <cstring>
 #include <vector>
 
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
+
 #include <fmt/format.h>
 
 #include "io/file_bytes.hpp"
@@ -71,7 +75,28 @@ Status read_bin_records(std::string_view bytes, const std::string& file_path, Bi
     float* const y = cloud.y.data();
     float* const z = cloud.z.data();
     float* const g = cloud.intensity.data();
-    for (std::size_t i = 0; i < n; ++i) {
+    std::size_t i = 0;
+#if defined(__AVX2__)
+    // 8 records at a time: four loads of two records, a 4x4 transpose in each 128-bit half,
+    // and a permutation from the halves' (0 2 4 6 | 1 3 5 7) to 0..7. About half the
+    // instructions of the loop below, which was most of a KITTI file's reading after the
+    // kernel's copy.
+    const __m256i order = _mm256_setr_epi32(0, 4, 1, 5, 2, 6, 3, 7);
+    for (; i + 8 <= n; i += 8) {
+      const char* r = data + i * record;
+      const __m256 p01 = _mm256_loadu_ps(reinterpret_cast<const float*>(r));
+      const __m256 p23 = _mm256_loadu_ps(reinterpret_cast<const float*>(r + 32));
+      const __m256 p45 = _mm256_loadu_ps(reinterpret_cast<const float*>(r + 64));
+      const __m256 p67 = _mm256_loadu_ps(reinterpret_cast<const float*>(r + 96));
+      const __m256 t0 = _mm256_unpacklo_ps(p01, p23), t1 = _mm256_unpackhi_ps(p01, p23);
+      const __m256 t2 = _mm256_unpacklo_ps(p45, p67), t3 = _mm256_unpackhi_ps(p45, p67);
+      _mm256_storeu_ps(x + i, _mm256_permutevar8x32_ps(_mm256_shuffle_ps(t0, t2, 0x44), order));
+      _mm256_storeu_ps(y + i, _mm256_permutevar8x32_ps(_mm256_shuffle_ps(t0, t2, 0xEE), order));
+      _mm256_storeu_ps(z + i, _mm256_permutevar8x32_ps(_mm256_shuffle_ps(t1, t3, 0x44), order));
+      _mm256_storeu_ps(g + i, _mm256_permutevar8x32_ps(_mm256_shuffle_ps(t1, t3, 0xEE), order));
+    }
+#endif
+    for (; i < n; ++i) {
       float v[4];
       std::memcpy(v, data + i * record, sizeof v);
       x[i] = v[0];
