@@ -1,5 +1,6 @@
 // sensor_msgs/PointCloud2 on arbitrary bytes: the first byte picks the serialization (even: ROS
-// 1, odd: CDR), the rest is the message; parsed, then decoded by its fields.
+// 1, odd: CDR), the rest is the message; parsed, then decoded by its fields, and again with
+// its last field named as the intensity.
 #include "fuzz_support.hpp"
 #include "io/ros/pointcloud2.hpp"
 
@@ -20,6 +21,16 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     LIDARQ_FUZZ_REQUIRE(cloud->size() == uint64_t{msg->width} * msg->height);
   } else {
     lidarq::fuzz::require_one_line(cloud.error().message);
+  }
+  // --intensity-field naming the last field (of any datatype, a coordinate or the ring too).
+  if (!msg->fields.empty()) {
+    auto named = lidarq::ros::decode_pointcloud2(*msg, msg->fields.back().name);
+    if (named) {
+      lidarq::fuzz::require_consistent(*named);
+      LIDARQ_FUZZ_REQUIRE(named->has_intensity_field);
+    } else {
+      lidarq::fuzz::require_one_line(named.error().message);
+    }
   }
   return 0;
 }

@@ -52,11 +52,13 @@ std::string read_bytes(const std::string& path) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
-Result<PointCloud> decode(const test::Cloud2& m, MessageEncoding e) {
+/// `m` serialized, parsed and decoded, its intensity from `intensity_field` when it names one.
+Result<PointCloud> decode(const test::Cloud2& m, MessageEncoding e,
+                          const std::string& intensity_field = {}) {
   const std::string bytes = e == MessageEncoding::cdr ? test::serialize_cdr(m) : test::serialize_ros1(m);
   auto msg = ros::parse_pointcloud2(bytes, e);
   if (!msg) return msg.error();
-  return ros::decode_pointcloud2(*msg);
+  return ros::decode_pointcloud2(*msg, intensity_field);
 }
 
 constexpr MessageEncoding kEncodings[] = {MessageEncoding::ros1, MessageEncoding::cdr};
@@ -229,6 +231,101 @@ TEST(PointCloud2, FieldNamesOfRealDrivers) {
       EXPECT_EQ(cloud->ring[0], c.ring);
     }
   }
+}
+
+TEST(PointCloud2, IntensityFieldPicksANamedFieldOfAnyDatatype) {
+  // Ouster-like: float32 intensity, uint16 reflectivity, and a custom `signal` of each of the
+  // eight datatypes; --intensity-field reads the one it names, whatever the byte order.
+  const double values[] = {-7, 200, -3000, 60000, -100000, 4000000, 1.5, -2.25};
+  for (bool big : {false, true}) {
+    for (uint8_t t = 1; t <= 8; ++t) {
+      test::Cloud2 m;
+      m.width = 2;
+      m.point_step = 32;
+      m.row_step = 64;
+      m.is_bigendian = big;
+      m.fields = {{"x", 0, 7}, {"y", 4, 7}, {"z", 8, 7}, {"intensity", 12, 7},
+                  {"reflectivity", 16, 4}, {"signal", 18, t}};
+      for (int p = 0; p < 2; ++p) {
+        std::string point;
+        for (float v : {1.0f + p, 2.0f, 3.0f, 0.5f + p}) put<float>(point, v, big);
+        put<uint16_t>(point, static_cast<uint16_t>(300 + p), big);
+        const double v = values[t - 1];
+        switch (t) {
+          case 1: put<int8_t>(point, static_cast<int8_t>(v), big); break;
+          case 2: put<uint8_t>(point, static_cast<uint8_t>(v), big); break;
+          case 3: put<int16_t>(point, static_cast<int16_t>(v), big); break;
+          case 4: put<uint16_t>(point, static_cast<uint16_t>(v), big); break;
+          case 5: put<int32_t>(point, static_cast<int32_t>(v), big); break;
+          case 6: put<uint32_t>(point, static_cast<uint32_t>(v), big); break;
+          case 7: put<float>(point, static_cast<float>(v), big); break;
+          case 8: put<double>(point, v, big); break;
+        }
+        point.resize(32, '\x5a');
+        m.data += point;
+      }
+      for (auto e : kEncodings) {
+        SCOPED_TRACE(fmt::format("datatype {} big-endian {}", t, big));
+        auto by_default = decode(m, e), reflectivity = decode(m, e, "reflectivity"),
+             signal = decode(m, e, "signal");
+        ASSERT_TRUE(by_default.ok() && reflectivity.ok() && signal.ok());
+        EXPECT_EQ(by_default->intensity, (std::vector<float>{0.5f, 1.5f}));
+        EXPECT_EQ(reflectivity->intensity, (std::vector<float>{300.0f, 301.0f}));
+        EXPECT_EQ(signal->intensity[1], static_cast<float>(values[t - 1]));
+        for (const auto* c : {&*by_default, &*reflectivity, &*signal}) {
+          EXPECT_TRUE(c->has_intensity_field);
+          EXPECT_EQ(c->x, (std::vector<float>{1.0f, 2.0f}));
+        }
+      }
+    }
+  }
+  // The float32 layout's own loop (no ring, host order), with a field the default names miss.
+  test::Cloud2 m;
+  m.width = 1;
+  m.point_step = 16;
+  m.row_step = 16;
+  m.fields = {{"x", 0, 7}, {"y", 4, 7}, {"z", 8, 7}, {"signal", 12, 7}};
+  for (float v : {1.0f, 2.0f, 3.0f, 42.5f}) put<float>(m.data, v);
+  for (auto e : kEncodings) {
+    auto by_default = decode(m, e), named = decode(m, e, "signal");
+    ASSERT_TRUE(by_default.ok() && named.ok());
+    EXPECT_FALSE(by_default->has_intensity_field);
+    EXPECT_EQ(by_default->intensity[0], 0.0f);
+    EXPECT_TRUE(named->has_intensity_field);
+    EXPECT_EQ(named->intensity[0], 42.5f);
+  }
+}
+
+TEST(PointCloud2, AMissingOrTakenIntensityFieldIsAnErrorListingTheFields) {
+  test::Cloud2 m;
+  m.width = 1;
+  m.point_step = 18;
+  m.row_step = 18;
+  m.fields = {{"x", 0, 7}, {"y", 4, 7}, {"z", 8, 7}, {"intensity", 12, 7}, {"ring", 16, 4}};
+  m.data.assign(18, '\0');
+  const std::pair<std::string, std::string> cases[] = {
+      {"signal", "no field 'signal' (--intensity-field); the fields are x, y, z, intensity, ring"},
+      // The exact name: the message's own, as every PointCloud2 field is matched.
+      {"Intensity", "no field 'Intensity' (--intensity-field)"},
+      {"x", "field 'x' is read as x, so it cannot be the intensity (--intensity-field); the "
+            "fields are x, y, z, intensity, ring"},
+      {"ring", "field 'ring' is read as the ring, so it cannot be the intensity"},
+  };
+  for (const auto& [field, says] : cases) {
+    for (auto e : kEncodings) {
+      auto cloud = decode(m, e, field);
+      ASSERT_FALSE(cloud.ok()) << field;
+      EXPECT_NE(cloud.error().message.find(says), std::string::npos) << cloud.error().message;
+      EXPECT_EQ(cloud.error().message.find('\n'), std::string::npos);
+    }
+  }
+  // A field name that is not printable text is quoted in the message.
+  m.fields[3].name = "inten\nsity";
+  auto cloud = decode(m, MessageEncoding::ros1, "signal");
+  ASSERT_FALSE(cloud.ok());
+  EXPECT_NE(cloud.error().message.find("the fields are x, y, z, inten\\x0asity, ring"),
+            std::string::npos)
+      << cloud.error().message;
 }
 
 TEST(PointCloud2, BadLayoutsAreOneLineErrorsSayingWhat) {

@@ -6,8 +6,10 @@
 
 #include <array>
 #include <cstring>
+#include <initializer_list>
 #include <limits>
 #include <optional>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -120,6 +122,7 @@ struct Slot {
   uint32_t offset = 0;
   io::Scalar type = io::Scalar::f32;
   bool present = false;
+  const PointField2* field = nullptr;  // the message's field, when present
 };
 
 /// The first field of `names` that the message has.
@@ -131,10 +134,38 @@ Result<Slot> find_slot(const PointCloud2Msg& m, const std::array<std::string_vie
       auto t = scalar_of(f.datatype);
       if (!t) return fail(Errc::parse, fmt::format("field '{}' has unknown datatype {}",
                                                    quote_bytes(f.name), f.datatype));
-      return Slot{f.offset, *t, true};
+      return Slot{f.offset, *t, true, &f};
     }
   }
   return Slot{};
+}
+
+/// The message's field names, for a message saying which it has.
+std::string field_names(const PointCloud2Msg& m) {
+  std::string out;
+  for (const auto& f : m.fields) {
+    if (!out.empty()) out += ", ";
+    out += f.name;
+  }
+  return quote_bytes(out.empty() ? std::string("none") : out, kQuotedBytes);
+}
+
+/// The intensity field named by --intensity-field (its exact name): an error listing the
+/// message's fields when it has none of that name, or when that field is x, y, z or the ring.
+/// `taken` pairs the slots already read with what they are read as.
+Result<Slot> named_slot(const PointCloud2Msg& m, std::string_view wanted,
+                        std::initializer_list<std::pair<const Slot*, const char*>> taken) {
+  auto slot = find_slot(m, std::array<std::string_view, 1>{wanted});
+  if (!slot) return slot;
+  if (!slot->present)
+    return fail(Errc::parse, fmt::format("no field '{}' (--intensity-field); the fields are {}",
+                                         quote_bytes(wanted, kQuotedBytes), field_names(m)));
+  for (const auto& [other, as] : taken)
+    if (other->field == slot->field)
+      return fail(Errc::parse, fmt::format("field '{}' is read as {}, so it cannot be the "
+                                           "intensity (--intensity-field); the fields are {}",
+                                           quote_bytes(wanted, kQuotedBytes), as, field_names(m)));
+  return slot;
 }
 
 /// The layout most drivers publish (float32 x, y, z and intensity in the host's byte order, no
@@ -177,13 +208,14 @@ Result<PointCloud2Msg> parse_pointcloud2(std::string_view bytes, MessageEncoding
   return m;
 }
 
-Result<PointCloud> decode_pointcloud2(const PointCloud2Msg& m) {
+Result<PointCloud> decode_pointcloud2(const PointCloud2Msg& m, std::string_view intensity_field) {
   PointCloud cloud;
-  LIDARQ_TRY(decode_pointcloud2_into(m, cloud));
+  LIDARQ_TRY(decode_pointcloud2_into(m, cloud, intensity_field));
   return cloud;
 }
 
-Status decode_pointcloud2_into(const PointCloud2Msg& m, PointCloud& cloud) {
+Status decode_pointcloud2_into(const PointCloud2Msg& m, PointCloud& cloud,
+                               std::string_view intensity_field) {
   // Every field is checked, read or not: a layout that lies about one cannot be trusted.
   for (const auto& f : m.fields) {
     auto t = scalar_of(f.datatype);
@@ -210,12 +242,16 @@ Status decode_pointcloud2_into(const PointCloud2Msg& m, PointCloud& cloud) {
   auto x = find_slot(m, std::array<std::string_view, 1>{"x"});
   auto y = find_slot(m, std::array<std::string_view, 1>{"y"});
   auto z = find_slot(m, std::array<std::string_view, 1>{"z"});
-  auto in = find_slot(m, std::array<std::string_view, 3>{"intensity", "reflectivity", "i"});
   auto ring = find_slot(m, std::array<std::string_view, 3>{"ring", "channel", "laser_id"});
-  for (auto* s : {&x, &y, &z, &in, &ring})
+  for (auto* s : {&x, &y, &z, &ring})
     if (!*s) return s->error();
   if (!x->present || !y->present || !z->present)
     return fail(Errc::parse, "PointCloud2 has no x, y and z fields");
+  auto in = intensity_field.empty()
+                ? find_slot(m, std::array<std::string_view, 3>{"intensity", "reflectivity", "i"})
+                : named_slot(m, intensity_field,
+                             {{&*x, "x"}, {&*y, "y"}, {&*z, "z"}, {&*ring, "the ring"}});
+  if (!in) return in.error();
 
   const std::size_t n = static_cast<std::size_t>(m.width) * m.height;
   // Every member anew: the cloud may hold the last message's points (resize keeps capacity).

@@ -52,15 +52,20 @@ Result<PointCloud2Msg> parse_pointcloud2(std::string_view bytes, MessageEncoding
 Status parse_pointcloud2_into(std::string_view bytes, MessageEncoding encoding,
                               PointCloud2Msg& msg);
 
-/// The points of a message: x, y, z; intensity from `intensity`, `reflectivity` or `i` (first
-/// present wins; 0 without one, and has_intensity_field false); ring from `ring`, `channel` or
-/// `laser_id`, else the row of an organized cloud (height > 1). Checks the layout: data of at
-/// least row_step x height bytes, every field inside point_step, known datatypes, x, y and z
-/// present.
-Result<PointCloud> decode_pointcloud2(const PointCloud2Msg& msg);
+/// The points of a message: x, y, z; intensity from the field named `intensity_field`
+/// (--intensity-field: that exact name, of any datatype; an error listing the message's fields
+/// when it has none of that name, or when it is x, y, z or the ring), or when that is empty
+/// from `intensity`, `reflectivity` or `i` (first present wins; 0 without one, and
+/// has_intensity_field false); ring from `ring`, `channel` or `laser_id`, else the row of an
+/// organized cloud (height > 1). Checks the layout: data of at least row_step x height bytes,
+/// every field inside point_step, known datatypes, x, y and z present.
+Result<PointCloud> decode_pointcloud2(const PointCloud2Msg& msg,
+                                      std::string_view intensity_field = {});
 /// decode_pointcloud2 into `cloud`: every member set anew (ring and label emptied where the
 /// message has none) and its arrays reused, so a stream decoded into one cloud allocates
-/// nothing once they have grown. After an error `cloud` holds part of the points.
-Status decode_pointcloud2_into(const PointCloud2Msg& msg, PointCloud& cloud);
+/// nothing once they have grown (a named field included). After an error `cloud` holds part
+/// of the points.
+Status decode_pointcloud2_into(const PointCloud2Msg& msg, PointCloud& cloud,
+                               std::string_view intensity_field = {});
 
 }  // namespace lidarq::ros
