@@ -70,6 +70,9 @@ test::Cloud2 cloud2_as(const PointCloud& c, int32_t sec, std::vector<test::Cloud
   return m;
 }
 
+/// The `signal` with_signal writes for an intensity.
+float signal_of(float intensity) { return intensity * 3.0f + 2.0f; }
+
 /// `c` with only float32 x, y, z (no intensity field).
 test::Cloud2 xyz_only(const PointCloud& c, int32_t sec) {
   return cloud2_as(c, sec, {{"x", 0, 7, 1}, {"y", 4, 7, 1}, {"z", 8, 7, 1}}, 12,
@@ -100,11 +103,27 @@ test::Cloud2 float64_with_ring(const PointCloud& c, int32_t sec) {
   return m;
 }
 
+/// `c` as float32 x, y, z, intensity and a float32 `signal` (3 x intensity + 2) after them,
+/// then a uint16 ring when `rings`: the field --intensity-field names.
+test::Cloud2 with_signal(const PointCloud& c, int32_t sec, bool rings) {
+  std::vector<test::Cloud2::Field> fields = {
+      {"x", 0, 7, 1}, {"y", 4, 7, 1}, {"z", 8, 7, 1}, {"intensity", 12, 7, 1}, {"signal", 16, 7, 1}};
+  if (rings) fields.push_back({"ring", 20, 4, 1});
+  return cloud2_as(c, sec, std::move(fields), rings ? 22 : 20,
+                   [&](std::string& data, std::size_t i) {
+                     for (float v : {c.x[i], c.y[i], c.z[i], c.intensity[i],
+                                     signal_of(c.intensity[i])})
+                       put_f32(data, v);
+                     if (rings) put_u16(data, static_cast<uint16_t>(i % 64));
+                   });
+}
+
 std::string serialize(const test::Cloud2& m, MessageEncoding e) {
   return e == MessageEncoding::cdr ? test::serialize_cdr(m) : test::serialize_ros1(m);
 }
 
-/// Frames on /variety that must not leak into each other, then kSteadyFrames alike on /steady.
+/// Frames on /variety that must not leak into each other, then kSteadyFrames alike on /steady,
+/// and kSteadyFrames with a `signal` field on /named.
 std::vector<test::BagRecord> records(MessageEncoding e) {
   const std::string type =
       e == MessageEncoding::cdr ? "sensor_msgs/msg/PointCloud2" : "sensor_msgs/PointCloud2";
@@ -141,6 +160,11 @@ std::vector<test::BagRecord> records(MessageEncoding e) {
     const uint32_t n = kSteadyPoints - static_cast<uint32_t>(i % 3) * 7;
     add("/steady", test::cloud2_of(synthetic_cloud(n, 100 + i, i % 2 == 0), sec++, 1000u * i));
   }
+  // The same, read by --intensity-field signal: the float32 loop (no ring) and the general one.
+  for (int i = 0; i < kSteadyFrames; ++i) {
+    const uint32_t n = kSteadyPoints - static_cast<uint32_t>(i % 3) * 7;
+    add("/named", with_signal(synthetic_cloud(n, 200 + i, false), sec++, i % 2 == 0));
+  }
   return out;
 }
 
@@ -164,9 +188,11 @@ std::string bag(const std::string& format) {
   return paths[format];
 }
 
-std::unique_ptr<FrameSource> open(const std::string& path, const std::string& topic) {
+std::unique_ptr<FrameSource> open(const std::string& path, const std::string& topic,
+                                  const std::string& intensity_field = {}) {
   SourceOptions options;
   options.bag.topic = topic;
+  options.bag.intensity_field = intensity_field;
   auto source = open_frame_source(path, default_frame_setup(), options);
   EXPECT_TRUE(source.ok()) << source.error().message;
   return source ? std::move(source).value() : nullptr;
@@ -245,11 +271,13 @@ SourceFrame used_frame(bool range_image) {
 }
 
 /// Reads `topic` of `path` with next(), then with next_into into one SourceFrame (that first
-/// held `start`): the same frames, errors and end; `expected` gets next()'s steps.
+/// held `start`): the same frames, errors and end; `expected` gets next()'s steps. Intensity
+/// from `intensity_field` when it names one.
 void expect_next_into_reads_as_next(const std::string& path, const std::string& topic,
-                                    std::vector<Step>& expected, SourceFrame start = {}) {
-  auto by_next = open(path, topic);
-  auto by_into = open(path, topic);
+                                    std::vector<Step>& expected, SourceFrame start = {},
+                                    const std::string& intensity_field = {}) {
+  auto by_next = open(path, topic, intensity_field);
+  auto by_into = open(path, topic, intensity_field);
   ASSERT_TRUE(by_next && by_into);
   expected = read_with_next(*by_next);
   SourceFrame frame = std::move(start);
@@ -321,10 +349,12 @@ TEST_P(BagRecycling, AFrameThatHeldAnotherSourcesFrameIsSetAnew) {
       expect_next_into_reads_as_next(path, "/variety", steps, used_frame(true)));
 }
 
-/// Reads /steady into one SourceFrame: the operator new calls of the frames after the first
-/// kWarmFrames, on every thread (the prefetch's too).
-uint64_t steady_allocations(const std::string& path) {
-  auto source = open(path, "/steady");
+/// Reads `topic` (kSteadyFrames alike) into one SourceFrame, intensity from `intensity_field`
+/// when it names one: the operator new calls of the frames after the first kWarmFrames, on
+/// every thread (the prefetch's too).
+uint64_t steady_allocations(const std::string& path, const std::string& topic = "/steady",
+                            const std::string& intensity_field = {}) {
+  auto source = open(path, topic, intensity_field);
   if (!source) return UINT64_MAX;
   SourceFrame frame;
   uint64_t before = 0;
@@ -360,6 +390,28 @@ TEST_P(BagRecycling, SteadyFramesAllocateNothing) {
     EXPECT_EQ(steady_allocations(path), 0u);
   }
   ros::set_prefetch_shape(std::nullopt);
+}
+
+TEST_P(BagRecycling, ANamedIntensityFieldIsReadAndSteadyFramesStillAllocateNothing) {
+  const std::string path = bag(GetParam());
+  ASSERT_FALSE(path.empty());
+  std::vector<Step> steps;
+  ASSERT_NO_FATAL_FAILURE(expect_next_into_reads_as_next(path, "/named", steps, {}, "signal"));
+  ASSERT_EQ(steps.size(), static_cast<std::size_t>(kSteadyFrames) + 1);
+  for (int i : {0, 1}) {
+    SCOPED_TRACE(i);
+    ASSERT_TRUE(steps[i].frame.has_value());
+    const auto& cloud = std::get<PointCloud>(steps[i].frame->frame);
+    const PointCloud want = synthetic_cloud(kSteadyPoints - static_cast<uint32_t>(i % 3) * 7,
+                                            200 + i, false);
+    ASSERT_EQ(cloud.size(), want.size());
+    EXPECT_TRUE(cloud.has_intensity_field);
+    EXPECT_EQ(cloud.has_ring(), i % 2 == 0);
+    for (std::size_t k : {std::size_t{0}, std::size_t{17}, want.size() - 1})
+      EXPECT_EQ(cloud.intensity[k], signal_of(want.intensity[k])) << k;
+    EXPECT_EQ(nlohmann::json::parse(steps[i].frame->record_fields)["intensity_field"], "signal");
+  }
+  EXPECT_EQ(steady_allocations(path, "/named", "signal"), 0u);
 }
 
 INSTANTIATE_TEST_SUITE_P(Formats, BagRecycling,

@@ -442,12 +442,18 @@ FrameScore score_of(const PointCloud& cloud, Scorer& scorer) {
 }
 
 /// Reads every frame of the bag and checks each against its .bin: the same points, the same
-/// score, the header stamp, topic and frame_id in the record.
+/// score, the header stamp, topic and frame_id in the record (and the intensity field, where
+/// the options or the setup name one).
 void expect_frames_are_the_bins(const std::string& path, const std::string& kind,
-                                std::size_t n = 3, const SourceOptions& options = {}) {
+                                std::size_t n = 3, const SourceOptions& options = {},
+                                const FrameSetup& setup = default_frame_setup()) {
   SCOPED_TRACE(path);
   const Frames& f = test_frames();
-  auto source = open_frame_source(path, default_frame_setup(), options);
+  const std::string& named =
+      options.bag.intensity_field.empty() ? setup.intensity_field : options.bag.intensity_field;
+  const std::string field_member =
+      named.empty() ? "" : fmt::format(R"(, "intensity_field": "{}")", named);
+  auto source = open_frame_source(path, setup, options);
   ASSERT_TRUE(source.ok()) << source.error().message;
   EXPECT_EQ((*source)->kind(), kind);
   auto scorer = make_scorer(Backend::cpu);
@@ -473,8 +479,8 @@ void expect_frames_are_the_bins(const std::string& path, const std::string& kind
     ASSERT_TRUE((*frame)->timestamp.has_value());
     EXPECT_NEAR(*(*frame)->timestamp, stamp_of(static_cast<int>(i)) * 1e-9, 1e-6);
     EXPECT_EQ((*frame)->record_fields,
-              fmt::format(R"({{"topic": "/points", "frame_id": "velodyne", "stamp_ns": {}}})",
-                          stamp_of(static_cast<int>(i))));
+              fmt::format(R"({{"topic": "/points", "frame_id": "velodyne"{}, "stamp_ns": {}}})",
+                          field_member, stamp_of(static_cast<int>(i))));
     ++i;
   }
   EXPECT_EQ(i, n);
@@ -637,6 +643,86 @@ TEST_P(Ros1Compression, FramesScoreAsTheirBins) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Ros1Bag, Ros1Compression, ::testing::Values("none", "bz2", "lz4"));
+
+// ---------------------------------------------------------------- --intensity-field
+
+/// The test frames with their intensities in a float32 `signal` field (records_with_field), in
+/// every container: kind -> path.
+std::map<std::string, std::string> signal_bags() {
+  std::map<std::string, std::string> out;
+  const auto cdr = test::records_with_field(test_frames(), MessageEncoding::cdr, "signal");
+  out["mcap"] = write_mcap("signal.mcap", cdr, {});
+  const std::string db = test::fixture("signal.db3");
+  if (test::write_rosbag2_sqlite(db, cdr)) out["rosbag2-sqlite"] = db;
+  out["ros1-bag"] = test::cached_ros1_bag(
+      "signal.bag", test::records_with_field(test_frames(), MessageEncoding::ros1, "signal"),
+      "lz4");
+  return out;
+}
+
+/// A setup whose intensity field is `field` (as --intensity-field or a config sets it).
+FrameSetup setup_with_field(const std::string& field) {
+  SetupRequest request;
+  request.flags.intensity_field = field;
+  auto setup = make_frame_setup(request);
+  EXPECT_TRUE(setup.ok()) << setup.error().message;
+  return setup ? std::move(setup).value() : FrameSetup{};
+}
+
+TEST(BagIntensityField, ANamedFieldIsTheIntensityInEveryContainer) {
+  LIDARQ_REQUIRE_DATA();
+  for (const auto& [kind, path] : signal_bags()) {
+    SCOPED_TRACE(kind);
+    ASSERT_FALSE(path.empty());
+    // Named in the bag options, or in the setup (--intensity-field, a config): the frames are
+    // their files, and each record says which field it read.
+    SourceOptions options;
+    options.bag.intensity_field = "signal";
+    expect_frames_are_the_bins(path, kind, 3, options);
+    expect_frames_are_the_bins(path, kind, 3, {}, setup_with_field("signal"));
+    // Unnamed, the default names find `intensity`, which holds other values, as before.
+    auto source = open_frame_source(path, default_frame_setup());
+    ASSERT_TRUE(source.ok()) << source.error().message;
+    for (std::size_t i = 0; i < 3; ++i) {
+      auto frame = (*source)->next();
+      ASSERT_TRUE(frame && frame->ok());
+      const auto& got = std::get<PointCloud>((*frame)->frame);
+      const auto& want = test_frames().clouds[i];
+      ASSERT_EQ(got.size(), want.size());
+      EXPECT_EQ(got.intensity[7], want.intensity[7] * 0.5f + 1.0f);
+      EXPECT_EQ((*frame)->record_fields.find("intensity_field"), std::string::npos);
+    }
+  }
+}
+
+TEST(BagIntensityField, AMissingNamedFieldFailsEachFrameNamingFileTopicMessageAndFields) {
+  LIDARQ_REQUIRE_DATA();
+  const std::string path =
+      write_mcap("no_signal.mcap", records_of(test_frames(), MessageEncoding::cdr), {});
+  const std::string ros1 = ros1_fixture("lz4");
+  ASSERT_FALSE(ros1.empty());
+  for (const std::string& file : {path, ros1}) {
+    SCOPED_TRACE(file);
+    auto source = open_frame_source(file, setup_with_field("signal"));
+    ASSERT_TRUE(source.ok()) << source.error().message;
+    int errors = 0;
+    while (auto frame = (*source)->next()) {
+      ASSERT_FALSE(frame->ok()) << "frame " << errors << " has no signal field";
+      const std::string& message = frame->error().message;
+      const std::string fields = test_frames().clouds[errors].has_ring()
+                                     ? "x, y, z, intensity, ring"
+                                     : "x, y, z, intensity";
+      EXPECT_EQ(message, fmt::format("{}: topic /points: message {}: no field 'signal' "
+                                     "(--intensity-field); the fields are {}",
+                                     file, errors, fields));
+      ASSERT_TRUE((*source)->last_error().has_value());
+      EXPECT_FALSE((*source)->last_error()->fatal) << "the next message is still read";
+      EXPECT_EQ((*source)->last_error()->frame_index, errors);
+      ++errors;
+    }
+    EXPECT_EQ(errors, 3);
+  }
+}
 
 /// The bag as a recorder leaves it when killed: index_pos 0 in the bag header and no index
 /// section; "" when `path` has no index_pos.

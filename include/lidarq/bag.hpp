@@ -6,9 +6,13 @@
 
 namespace lidarq {
 
-/// How ROS recordings are read (CLI: --topic).
+/// How ROS recordings are read (CLI: --topic, --intensity-field).
 struct BagOptions {
   std::string topic;  // empty: the only PointCloud2 topic (several: an error listing them)
+  /// The PointCloud2 field read as intensity, by its exact name; a message without it is an
+  /// error naming the file, topic, message and the fields it has. Empty: the setup's
+  /// intensity_field (open_frame_source), else `intensity`, `reflectivity` or `i`.
+  std::string intensity_field;
   /// Opens a recording whose topic cannot be picked (none, or several PointCloud2 topics and
   /// no `topic`) as a source of no frames, for its summary_json (`lidarq info`).
   bool summary_only = false;

@@ -78,8 +78,8 @@ struct SetupOptions {
   std::optional<double> k;
   std::optional<EmptyCells> empty_cells;
   std::optional<IntensityMode> intensity;
-  /// The PCD/PLY field read as intensity (--intensity-field); Ouster captures: signal or
-  /// reflectivity.
+  /// The PCD/PLY or ROS PointCloud2 field read as intensity (--intensity-field); Ouster
+  /// captures: signal or reflectivity.
   std::optional<std::string> intensity_field;
   std::optional<Extrinsic> extrinsic;  // the sensor's pose in the data's frame
 };

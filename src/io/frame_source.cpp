@@ -99,7 +99,10 @@ bool is_container_file(const std::string& path) {
 Result<std::unique_ptr<FrameSource>> open_frame_source(const std::string& path,
                                                        const FrameSetup& setup,
                                                        const SourceOptions& options) {
-  if (auto bag = ros::open_bag_source(path, options.bag)) return std::move(*bag);
+  // A bag's intensity field is its own option, else the setup's, as PCD and PLY read it.
+  BagOptions bag_options = options.bag;
+  if (bag_options.intensity_field.empty()) bag_options.intensity_field = setup.intensity_field;
+  if (auto bag = ros::open_bag_source(path, bag_options)) return std::move(*bag);
   const std::string ext = lower_extension(path);
   if (ext == ".pcap" || ext == ".pcapng") return pcap::open_capture(path, setup, options.capture);
   if (is_container_file(path)) {

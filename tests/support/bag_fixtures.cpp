@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <map>
 #include <variant>
@@ -32,11 +33,19 @@ const Frames& test_frames() {
   return frames;
 }
 
-std::vector<BagRecord> records_of(const Frames& f, ros::MessageEncoding e, std::size_t n) {
+namespace {
+
+/// Frame i's PointCloud2 message at stamp `t`.
+using MakeCloud2 = std::function<Cloud2(std::size_t i, int64_t t)>;
+
+/// The messages `make` gives for the first n frames, on /points, each with a std_msgs/String on
+/// /chatter after it.
+std::vector<BagRecord> records_from(const Frames& f, ros::MessageEncoding e, std::size_t n,
+                                    const MakeCloud2& make) {
   std::vector<BagRecord> out;
   for (std::size_t i = 0; i < n && i < f.clouds.size(); ++i) {
     const int64_t t = stamp_of(static_cast<int>(i));
-    auto m = cloud2_of(f.clouds[i], static_cast<int32_t>(t / 1000000000), t % 1000000000);
+    const Cloud2 m = make(i, t);
     if (e == ros::MessageEncoding::cdr) {
       out.push_back({"/points", "sensor_msgs/msg/PointCloud2", t, serialize_cdr(m)});
       out.push_back({"/chatter", "std_msgs/msg/String", t + 1, std::string("\0\1\0\0\3\0\0\0hi\0", 11)});
@@ -46,6 +55,41 @@ std::vector<BagRecord> records_of(const Frames& f, ros::MessageEncoding e, std::
     }
   }
   return out;
+}
+
+/// `m` with a float32 field `name` appended to every point, point i's value values[i].
+Cloud2 with_float_field(Cloud2 m, const std::string& name, const std::vector<float>& values) {
+  const uint32_t step = m.point_step + 4;
+  std::string data;
+  data.reserve(std::size_t{step} * m.width);
+  for (uint32_t i = 0; i < m.width; ++i) {
+    data.append(m.data, std::size_t{i} * m.point_step, m.point_step);
+    data.append(reinterpret_cast<const char*>(&values[i]), 4);
+  }
+  m.fields.push_back({name, m.point_step, 7, 1});
+  m.point_step = step;
+  m.row_step = step * m.width;
+  m.data = std::move(data);
+  return m;
+}
+
+}  // namespace
+
+std::vector<BagRecord> records_of(const Frames& f, ros::MessageEncoding e, std::size_t n) {
+  return records_from(f, e, n, [&](std::size_t i, int64_t t) {
+    return cloud2_of(f.clouds[i], static_cast<int32_t>(t / 1000000000), t % 1000000000);
+  });
+}
+
+std::vector<BagRecord> records_with_field(const Frames& f, ros::MessageEncoding e,
+                                          const std::string& field) {
+  return records_from(f, e, f.clouds.size(), [&](std::size_t i, int64_t t) {
+    PointCloud other = f.clouds[i];
+    for (float& v : other.intensity) v = v * 0.5f + 1.0f;
+    return with_float_field(
+        cloud2_of(other, static_cast<int32_t>(t / 1000000000), t % 1000000000), field,
+        f.clouds[i].intensity);
+  });
 }
 
 std::string write_mcap(const std::string& name, const std::vector<BagRecord>& records,

@@ -32,6 +32,12 @@ inline int64_t stamp_of(int i) { return kStamp0 + i * 100000000LL; }
 /// The frames as PointCloud2 messages on /points, with a std_msgs/String on /chatter between.
 std::vector<BagRecord> records_of(const Frames& f, ros::MessageEncoding e, std::size_t n = 3);
 
+/// The frames as records_of gives them, each message with a float32 field `field` after the
+/// others holding the frame's own intensities, and `intensity` holding others (half of each
+/// plus one): read by `field`, a frame is its file; read by the default names, it is not.
+std::vector<BagRecord> records_with_field(const Frames& f, ros::MessageEncoding e,
+                                          const std::string& field);
+
 /// An MCAP fixture `name` of the records (one channel per topic).
 std::string write_mcap(const std::string& name, const std::vector<BagRecord>& records,
                        McapWriter::Options options);

@@ -58,13 +58,18 @@ std::string time_json(const std::optional<int64_t>& ns) {
 class BagFrameSource final : public FrameSource {
  public:
   BagFrameSource(std::unique_ptr<MessageReader> reader, std::string path,
-                 std::vector<BagTopic> topics, std::optional<BagTopic> topic)
+                 std::vector<BagTopic> topics, std::optional<BagTopic> topic,
+                 std::string intensity_field)
       : reader_(std::move(reader)),
         path_(std::move(path)),
         topics_(std::move(topics)),
         done_(!topic),
         topic_(topic.value_or(BagTopic{})),
-        topic_json_(json_string(topic_.name)) {}
+        topic_json_(json_string(topic_.name)),
+        intensity_field_(std::move(intensity_field)),
+        intensity_json_(intensity_field_.empty()
+                            ? std::string()
+                            : R"(, "intensity_field": )" + json_string(intensity_field_)) {}
 
   std::optional<Result<SourceFrame>> next() override { return next_of_next_into(); }
 
@@ -87,7 +92,7 @@ class BagFrameSource final : public FrameSource {
     Status decoded = parse_pointcloud2_into((*msg)->data, topic_.encoding, msg_);
     PointCloud* cloud = std::get_if<PointCloud>(&frame.frame);
     if (!cloud) cloud = &frame.frame.emplace<PointCloud>();
-    if (decoded) decoded = decode_pointcloud2_into(msg_, *cloud);
+    if (decoded) decoded = decode_pointcloud2_into(msg_, *cloud, intensity_field_);
     if (!decoded) return error(decoded.error(), false, topic_fields(), index);
     frame.frame_index = index;
     frame.timestamp = static_cast<double>(msg_.stamp_sec) + msg_.stamp_nsec * 1e-9;
@@ -99,6 +104,7 @@ class BagFrameSource final : public FrameSource {
     fields += topic_json_;
     fields += R"(, "frame_id": )";
     append_json_string(fields, msg_.frame_id);
+    fields += intensity_json_;  // the field named, as a capture's records name theirs
     fmt::format_to(std::back_inserter(fields), R"(, "stamp_ns": {}}})", msg_.stamp_ns());
     return true;
   }
@@ -171,6 +177,8 @@ class BagFrameSource final : public FrameSource {
   bool done_;  // set from the start when no topic was picked (summary only)
   BagTopic topic_;
   std::string topic_json_;  // json_string(topic_.name), made once for every record
+  std::string intensity_field_;  // --intensity-field; empty: the decoder's default names
+  std::string intensity_json_;   // the records' "intensity_field" member, "" when not named
   PointCloud2Msg msg_;      // the message being decoded, its strings and fields reused
   int64_t index_ = 0;
   std::optional<SourceError> error_;
@@ -186,12 +194,14 @@ Result<std::unique_ptr<FrameSource>> make_bag_source(std::unique_ptr<MessageRead
   auto topic = pick_topic(*topics, options.topic);
   if (!topic && options.summary_only) {
     return std::unique_ptr<FrameSource>(std::make_unique<BagFrameSource>(
-        std::move(reader), path, std::move(topics).value(), std::nullopt));
+        std::move(reader), path, std::move(topics).value(), std::nullopt,
+        options.intensity_field));
   }
   if (!topic) return topic.error().with_context(path);
   if (auto selected = reader->select(*topic); !selected) return selected.error().with_context(path);
   return std::unique_ptr<FrameSource>(std::make_unique<BagFrameSource>(
-      std::move(reader), path, std::move(topics).value(), std::move(topic).value()));
+      std::move(reader), path, std::move(topics).value(), std::move(topic).value(),
+      options.intensity_field));
 }
 
 }  // namespace lidarq::ros

@@ -148,8 +148,9 @@ class MessageReader {
   }
 };
 
-/// Frames of the PointCloud2 topic `options.topic` (empty: the only one) of `reader`; errors at
-/// open name the file and list the topics.
+/// Frames of the PointCloud2 topic `options.topic` (empty: the only one) of `reader`, their
+/// intensity from `options.intensity_field` when it names one (the records then carry it as
+/// "intensity_field"); errors at open name the file and list the topics.
 Result<std::unique_ptr<FrameSource>> make_bag_source(std::unique_ptr<MessageReader> reader,
                                                      const std::string& path,
                                                      const BagOptions& options);
