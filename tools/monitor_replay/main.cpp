@@ -248,7 +248,12 @@ int run(CLI::App& app, Options& o) {
     if (!t0) t0 = f.timestamp;
     if (!frame) {
       ++unreadable;
-      std::cerr << kName << ": " << quote_bytes(f.path) << ": " << frame.error().message << '\n';
+      // A container's errors name the file already (and its topic and message).
+      const std::string& message = frame.error().message;
+      if (message.find(quote_bytes(f.path)) == std::string::npos)
+        std::cerr << kName << ": " << quote_bytes(f.path) << ": " << message << '\n';
+      else
+        std::cerr << kName << ": " << message << '\n';
       continue;
     }
     if (!o.fast) {
