@@ -1,5 +1,5 @@
 // ROS recordings through the real commands: `lidarq score`, `scan` and its --resume, `render
-// --frame`, `calibrate`, `info`, --topic, and `lidarq-monitor-replay`, on bags written from
+// --frame`, `calibrate`, `info`, --topic, --intensity-field, and `lidarq-monitor-replay`, on bags written from
 // the real frames of ../shared/data (support/bag_fixtures): ROS 1 by python3-rosbag, MCAP and
 // rosbag2 SQLite by the spec-following writers. Each frame of a bag gives what its own file
 // gives.
@@ -219,6 +219,122 @@ TEST(CliBags, SeveralCloudTopicsAreAnErrorListingThemAndTopicPicksOne) {
   r = run_cli("score --backend cpu --topic /nope " + quoted(path));
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("no topic /nope (topics: "), std::string::npos) << r.err;
+}
+
+/// The test frames with their intensities in a `signal` field, `intensity` holding others
+/// (records_with_field), one bag per container: kind -> path.
+const std::map<std::string, std::string>& signal_bags() {
+  static const std::map<std::string, std::string> made = [] {
+    std::map<std::string, std::string> m;
+    const auto cdr = test::records_with_field(test::test_frames(), MessageEncoding::cdr, "signal");
+    m["mcap"] = test::write_mcap("cli_signal.mcap", cdr, {});
+    const fs::path dir = fs::path(test::temp_dir()) / "cli_signal_rosbag2";
+    fs::create_directories(dir);
+    if (test::write_rosbag2_sqlite((dir / "cli_signal_0.db3").string(), cdr))
+      m["rosbag2-sqlite"] = dir.string();
+    m["ros1-bag"] = test::cached_ros1_bag(
+        "cli_signal.bag",
+        test::records_with_field(test::test_frames(), MessageEncoding::ros1, "signal"), "lz4");
+    return m;
+  }();
+  return made;
+}
+
+TEST(CliBags, IntensityFieldPicksTheBagsFieldInScoreScanRenderCalibrateAndReplay) {
+  LIDARQ_REQUIRE_DATA();
+  // With the intensity multiplier on, a frame's score depends on its intensities: read from
+  // `signal`, each frame of the bag scores as its own file.
+  const std::string gamma = " --backend cpu --gamma-ref 9 ";
+  std::string files;
+  for (const auto& b : test::test_frames().bins) files += " " + quoted(b);
+  auto r = run_cli("score" + gamma + files);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::vector<double> want;
+  for (const auto& rec : parse_lines(r.out)) want.push_back(rec.value("score", -1.0));
+  ASSERT_EQ(want.size(), 3u);
+  for (const auto& [kind, path] : signal_bags()) {
+    SCOPED_TRACE(kind);
+    ASSERT_FALSE(path.empty());
+    r = run_cli("score" + gamma + "--intensity-field signal " + quoted(path));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    auto records = parse_lines(r.out);
+    ASSERT_EQ(records.size(), 3u) << r.out;
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_EQ(records[i]["score"].get<double>(), want[i]) << records[i].dump();
+      EXPECT_EQ(records[i]["intensity_field"], "signal") << "the record says which it read";
+    }
+    // Unnamed, `intensity` is read, as before: other scores, no intensity_field.
+    r = run_cli("score" + gamma + quoted(path));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    records = parse_lines(r.out);
+    ASSERT_EQ(records.size(), 3u) << r.out;
+    EXPECT_FALSE(records[0].contains("intensity_field"));
+    EXPECT_NE(records[0]["score"].get<double>(), want[0]);
+    // scan reads it too.
+    const std::string out = test::fixture("signal_" + kind + ".jsonl");
+    r = run_cli("scan" + gamma + "--intensity-field signal --output " + quoted(out) +
+                " " + quoted(path));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    records = parse_lines(slurp(out));
+    ASSERT_EQ(records.size(), 3u) << slurp(out);
+    for (int i = 0; i < 3; ++i) EXPECT_EQ(records[i]["score"].get<double>(), want[i]);
+  }
+  // A field the messages lack: every frame an error naming the file, the topic, the message,
+  // the field and the fields they have.
+  const std::string mcap = signal_bags().at("mcap");
+  r = run_cli("score --backend cpu --intensity-field nope " + quoted(mcap));
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find(mcap + ": topic /points: message 0: no field 'nope' (--intensity-field); "
+                              "the fields are x, y, z, intensity, signal"),
+            std::string::npos)
+      << r.err;
+  const auto errors = parse_lines(r.out);
+  ASSERT_EQ(errors.size(), 3u) << r.out;
+  EXPECT_EQ(errors[2]["status"], "error");
+
+  // render --frame K draws the frame its file draws.
+  auto drawn = [](const std::string& text) { return text.substr(std::min(text.find(" ("), text.size())); };
+  r = run_cli("render" + gamma + "--out " + quoted(test::fixture("signal_file.png")) + " " +
+              quoted(test::test_frames().bins[1]));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string want_drawn = drawn(r.out);
+  r = run_cli("render" + gamma + "--intensity-field signal --frame 1 --out " +
+              quoted(test::fixture("signal_bag.png")) + " " + quoted(mcap));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(drawn(r.out), want_drawn);
+
+  // calibrate learns from the named field what it learns from the files, and its config names
+  // the field, so that scoring with the config alone reads it.
+  const std::string from_files = test::fixture("signal_files.toml");
+  r = run_cli("calibrate --fpr none --out " + quoted(from_files) + files);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string config = test::fixture("signal_bag.toml");
+  r = run_cli("calibrate --fpr none --intensity-field signal --out " + quoted(config) + " " +
+              quoted(mcap));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(learnt(config), learnt(from_files));
+  EXPECT_NE(slurp(config).find("intensity-field = \"signal\""), std::string::npos) << slurp(config);
+  r = run_cli("score --backend cpu --config " + quoted(config) + " " + quoted(mcap));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto configured = parse_lines(r.out);
+  ASSERT_EQ(configured.size(), 3u) << r.out;
+  EXPECT_EQ(configured[0]["intensity_field"], "signal");
+
+  // lidarq-monitor-replay: the named field is read, a missing one makes every frame unreadable.
+  r = test::run_tool("lidarq-monitor-replay",
+                     quoted(mcap) + " --backend cpu --as-fast-as-possible --intensity-field signal");
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("frames: 3 submitted, 3 scored, 0 dropped, 0 failed, 0 unreadable"),
+            std::string::npos) << r.out;
+  r = test::run_tool("lidarq-monitor-replay",
+                     quoted(mcap) + " --backend cpu --as-fast-as-possible --intensity-field nope");
+  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  EXPECT_NE(r.out.find("frames: 0 submitted, 0 scored, 0 dropped, 0 failed, 3 unreadable"),
+            std::string::npos) << r.out;
+  EXPECT_NE(r.err.find("lidarq-monitor-replay: " + mcap + ": topic /points: message 2: no field "
+                       "'nope' (--intensity-field)"),
+            std::string::npos)
+      << r.err;
 }
 
 TEST(CliBags, MonitorReplaysABagAtItsRecordedRate) {

@@ -87,9 +87,10 @@ std::vector<OptionHelp> option_help() {
                    "anomalous); paper: K*I as the paper writes it ({})",
                    to_string(d.metric.intensity))},
       {"intensity-field", frames,
-       "The field read as intensity (PCD, PLY; Ouster captures: signal or reflectivity). "
-       "Default: the first of intensity, reflectance, reflectivity, remission, "
-       "scalar_Intensity, signal, i the file has"},
+       "The field read as intensity (PCD, PLY; ROS recordings: the PointCloud2 field of that "
+       "exact name; Ouster captures: signal or reflectivity). Default: the first of "
+       "intensity, reflectance, reflectivity, remission, scalar_Intensity, signal, i the file "
+       "has (a PointCloud2: intensity, reflectivity, i)"},
       {"extrinsic", frames,
        "The sensor's pose in the data's frame, \"x y z roll pitch yaw\" (m, deg) or 16 numbers "
        "of a row-major 4x4: points are moved into the sensor's frame before projection"},

@@ -43,7 +43,8 @@ Result<SourceOptions> source_options(const SourceCli& o, const FrameInputOptions
   out.capture.return_choice = *choice;
   if (auto it = setup.values.find("sensor"); it != setup.values.end())
     out.capture.sensor = it->second;
-  // --intensity-field (a setup option) picks Ouster's signal or reflectivity too.
+  // --intensity-field (a setup option) picks Ouster's signal or reflectivity too. A bag's
+  // PointCloud2 field is the setup's own (open_frame_source), a --config's included.
   if (auto it = setup.values.find("intensity-field"); it != setup.values.end())
     out.capture.intensity_field = it->second;
   return out;
