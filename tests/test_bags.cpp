@@ -63,12 +63,28 @@ Result<PointCloud> decode(const test::Cloud2& m, MessageEncoding e,
 
 constexpr MessageEncoding kEncodings[] = {MessageEncoding::ros1, MessageEncoding::cdr};
 
+/// A value each PointField datatype (1..8: INT8 .. FLOAT64) holds exactly, by datatype - 1.
+constexpr double kDatatypeValues[] = {-7, 200, -3000, 60000, -100000, 4000000, 1.5, -2.25};
+
+/// Appends `v` as PointField datatype `datatype` (1..8), byte-swapped when `big`.
+void put_as(std::string& out, uint8_t datatype, double v, bool big) {
+  switch (datatype) {
+    case 1: put<int8_t>(out, static_cast<int8_t>(v), big); break;
+    case 2: put<uint8_t>(out, static_cast<uint8_t>(v), big); break;
+    case 3: put<int16_t>(out, static_cast<int16_t>(v), big); break;
+    case 4: put<uint16_t>(out, static_cast<uint16_t>(v), big); break;
+    case 5: put<int32_t>(out, static_cast<int32_t>(v), big); break;
+    case 6: put<uint32_t>(out, static_cast<uint32_t>(v), big); break;
+    case 7: put<float>(out, static_cast<float>(v), big); break;
+    case 8: put<double>(out, v, big); break;
+  }
+}
+
 // ---------------------------------------------------------------- PointCloud2 decoding
 
 TEST(PointCloud2, EveryDatatypeInEitherByteOrderWithPadding) {
   // x of each of the eight datatypes; y, z float32; the points padded to 24 bytes.
   const uint8_t types[] = {1, 2, 3, 4, 5, 6, 7, 8};
-  const double values[] = {-7, 200, -3000, 60000, -100000, 4000000, 1.5, -2.25};
   for (bool big : {false, true}) {
     for (int t = 0; t < 8; ++t) {
       test::Cloud2 m;
@@ -81,17 +97,7 @@ TEST(PointCloud2, EveryDatatypeInEitherByteOrderWithPadding) {
         std::string point;
         put<float>(point, 1.0f + p, big);
         put<float>(point, -0.5f, big);
-        const double v = values[t];
-        switch (types[t]) {
-          case 1: put<int8_t>(point, static_cast<int8_t>(v), big); break;
-          case 2: put<uint8_t>(point, static_cast<uint8_t>(v), big); break;
-          case 3: put<int16_t>(point, static_cast<int16_t>(v), big); break;
-          case 4: put<uint16_t>(point, static_cast<uint16_t>(v), big); break;
-          case 5: put<int32_t>(point, static_cast<int32_t>(v), big); break;
-          case 6: put<uint32_t>(point, static_cast<uint32_t>(v), big); break;
-          case 7: put<float>(point, static_cast<float>(v), big); break;
-          case 8: put<double>(point, v, big); break;
-        }
+        put_as(point, types[t], kDatatypeValues[t], big);
         point.resize(24, '\x5a');
         m.data += point;
       }
@@ -99,7 +105,7 @@ TEST(PointCloud2, EveryDatatypeInEitherByteOrderWithPadding) {
         auto cloud = decode(m, e);
         ASSERT_TRUE(cloud.ok()) << cloud.error().message;
         ASSERT_EQ(cloud->size(), 2u);
-        EXPECT_EQ(cloud->x[1], static_cast<float>(values[t])) << "datatype " << int(types[t]);
+        EXPECT_EQ(cloud->x[1], static_cast<float>(kDatatypeValues[t])) << "datatype " << int(types[t]);
         EXPECT_EQ(cloud->y[1], 2.0f);
         EXPECT_EQ(cloud->z[0], -0.5f);
         EXPECT_EQ(cloud->intensity[0], 0.0f) << "no intensity field: 0";
@@ -236,7 +242,6 @@ TEST(PointCloud2, FieldNamesOfRealDrivers) {
 TEST(PointCloud2, IntensityFieldPicksANamedFieldOfAnyDatatype) {
   // Ouster-like: float32 intensity, uint16 reflectivity, and a custom `signal` of each of the
   // eight datatypes; --intensity-field reads the one it names, whatever the byte order.
-  const double values[] = {-7, 200, -3000, 60000, -100000, 4000000, 1.5, -2.25};
   for (bool big : {false, true}) {
     for (uint8_t t = 1; t <= 8; ++t) {
       test::Cloud2 m;
@@ -250,17 +255,7 @@ TEST(PointCloud2, IntensityFieldPicksANamedFieldOfAnyDatatype) {
         std::string point;
         for (float v : {1.0f + p, 2.0f, 3.0f, 0.5f + p}) put<float>(point, v, big);
         put<uint16_t>(point, static_cast<uint16_t>(300 + p), big);
-        const double v = values[t - 1];
-        switch (t) {
-          case 1: put<int8_t>(point, static_cast<int8_t>(v), big); break;
-          case 2: put<uint8_t>(point, static_cast<uint8_t>(v), big); break;
-          case 3: put<int16_t>(point, static_cast<int16_t>(v), big); break;
-          case 4: put<uint16_t>(point, static_cast<uint16_t>(v), big); break;
-          case 5: put<int32_t>(point, static_cast<int32_t>(v), big); break;
-          case 6: put<uint32_t>(point, static_cast<uint32_t>(v), big); break;
-          case 7: put<float>(point, static_cast<float>(v), big); break;
-          case 8: put<double>(point, v, big); break;
-        }
+        put_as(point, t, kDatatypeValues[t - 1], big);
         point.resize(32, '\x5a');
         m.data += point;
       }
@@ -271,7 +266,7 @@ TEST(PointCloud2, IntensityFieldPicksANamedFieldOfAnyDatatype) {
         ASSERT_TRUE(by_default.ok() && reflectivity.ok() && signal.ok());
         EXPECT_EQ(by_default->intensity, (std::vector<float>{0.5f, 1.5f}));
         EXPECT_EQ(reflectivity->intensity, (std::vector<float>{300.0f, 301.0f}));
-        EXPECT_EQ(signal->intensity[1], static_cast<float>(values[t - 1]));
+        EXPECT_EQ(signal->intensity[1], static_cast<float>(kDatatypeValues[t - 1]));
         for (const auto* c : {&*by_default, &*reflectivity, &*signal}) {
           EXPECT_TRUE(c->has_intensity_field);
           EXPECT_EQ(c->x, (std::vector<float>{1.0f, 2.0f}));
