@@ -52,21 +52,39 @@ std::string read_bytes(const std::string& path) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
-Result<PointCloud> decode(const test::Cloud2& m, MessageEncoding e) {
+/// `m` serialized, parsed and decoded, its intensity from `intensity_field` when it names one.
+Result<PointCloud> decode(const test::Cloud2& m, MessageEncoding e,
+                          const std::string& intensity_field = {}) {
   const std::string bytes = e == MessageEncoding::cdr ? test::serialize_cdr(m) : test::serialize_ros1(m);
   auto msg = ros::parse_pointcloud2(bytes, e);
   if (!msg) return msg.error();
-  return ros::decode_pointcloud2(*msg);
+  return ros::decode_pointcloud2(*msg, intensity_field);
 }
 
 constexpr MessageEncoding kEncodings[] = {MessageEncoding::ros1, MessageEncoding::cdr};
+
+/// A value each PointField datatype (1..8: INT8 .. FLOAT64) holds exactly, by datatype - 1.
+constexpr double kDatatypeValues[] = {-7, 200, -3000, 60000, -100000, 4000000, 1.5, -2.25};
+
+/// Appends `v` as PointField datatype `datatype` (1..8), byte-swapped when `big`.
+void put_as(std::string& out, uint8_t datatype, double v, bool big) {
+  switch (datatype) {
+    case 1: put<int8_t>(out, static_cast<int8_t>(v), big); break;
+    case 2: put<uint8_t>(out, static_cast<uint8_t>(v), big); break;
+    case 3: put<int16_t>(out, static_cast<int16_t>(v), big); break;
+    case 4: put<uint16_t>(out, static_cast<uint16_t>(v), big); break;
+    case 5: put<int32_t>(out, static_cast<int32_t>(v), big); break;
+    case 6: put<uint32_t>(out, static_cast<uint32_t>(v), big); break;
+    case 7: put<float>(out, static_cast<float>(v), big); break;
+    case 8: put<double>(out, v, big); break;
+  }
+}
 
 // ---------------------------------------------------------------- PointCloud2 decoding
 
 TEST(PointCloud2, EveryDatatypeInEitherByteOrderWithPadding) {
   // x of each of the eight datatypes; y, z float32; the points padded to 24 bytes.
   const uint8_t types[] = {1, 2, 3, 4, 5, 6, 7, 8};
-  const double values[] = {-7, 200, -3000, 60000, -100000, 4000000, 1.5, -2.25};
   for (bool big : {false, true}) {
     for (int t = 0; t < 8; ++t) {
       test::Cloud2 m;
@@ -79,17 +97,7 @@ TEST(PointCloud2, EveryDatatypeInEitherByteOrderWithPadding) {
         std::string point;
         put<float>(point, 1.0f + p, big);
         put<float>(point, -0.5f, big);
-        const double v = values[t];
-        switch (types[t]) {
-          case 1: put<int8_t>(point, static_cast<int8_t>(v), big); break;
-          case 2: put<uint8_t>(point, static_cast<uint8_t>(v), big); break;
-          case 3: put<int16_t>(point, static_cast<int16_t>(v), big); break;
-          case 4: put<uint16_t>(point, static_cast<uint16_t>(v), big); break;
-          case 5: put<int32_t>(point, static_cast<int32_t>(v), big); break;
-          case 6: put<uint32_t>(point, static_cast<uint32_t>(v), big); break;
-          case 7: put<float>(point, static_cast<float>(v), big); break;
-          case 8: put<double>(point, v, big); break;
-        }
+        put_as(point, types[t], kDatatypeValues[t], big);
         point.resize(24, '\x5a');
         m.data += point;
       }
@@ -97,7 +105,7 @@ TEST(PointCloud2, EveryDatatypeInEitherByteOrderWithPadding) {
         auto cloud = decode(m, e);
         ASSERT_TRUE(cloud.ok()) << cloud.error().message;
         ASSERT_EQ(cloud->size(), 2u);
-        EXPECT_EQ(cloud->x[1], static_cast<float>(values[t])) << "datatype " << int(types[t]);
+        EXPECT_EQ(cloud->x[1], static_cast<float>(kDatatypeValues[t])) << "datatype " << int(types[t]);
         EXPECT_EQ(cloud->y[1], 2.0f);
         EXPECT_EQ(cloud->z[0], -0.5f);
         EXPECT_EQ(cloud->intensity[0], 0.0f) << "no intensity field: 0";
@@ -231,6 +239,90 @@ TEST(PointCloud2, FieldNamesOfRealDrivers) {
   }
 }
 
+TEST(PointCloud2, IntensityFieldPicksANamedFieldOfAnyDatatype) {
+  // Ouster-like: float32 intensity, uint16 reflectivity, and a custom `signal` of each of the
+  // eight datatypes; --intensity-field reads the one it names, whatever the byte order.
+  for (bool big : {false, true}) {
+    for (uint8_t t = 1; t <= 8; ++t) {
+      test::Cloud2 m;
+      m.width = 2;
+      m.point_step = 32;
+      m.row_step = 64;
+      m.is_bigendian = big;
+      m.fields = {{"x", 0, 7}, {"y", 4, 7}, {"z", 8, 7}, {"intensity", 12, 7},
+                  {"reflectivity", 16, 4}, {"signal", 18, t}};
+      for (int p = 0; p < 2; ++p) {
+        std::string point;
+        for (float v : {1.0f + p, 2.0f, 3.0f, 0.5f + p}) put<float>(point, v, big);
+        put<uint16_t>(point, static_cast<uint16_t>(300 + p), big);
+        put_as(point, t, kDatatypeValues[t - 1], big);
+        point.resize(32, '\x5a');
+        m.data += point;
+      }
+      for (auto e : kEncodings) {
+        SCOPED_TRACE(fmt::format("datatype {} big-endian {}", t, big));
+        auto by_default = decode(m, e), reflectivity = decode(m, e, "reflectivity"),
+             signal = decode(m, e, "signal");
+        ASSERT_TRUE(by_default.ok() && reflectivity.ok() && signal.ok());
+        EXPECT_EQ(by_default->intensity, (std::vector<float>{0.5f, 1.5f}));
+        EXPECT_EQ(reflectivity->intensity, (std::vector<float>{300.0f, 301.0f}));
+        EXPECT_EQ(signal->intensity[1], static_cast<float>(kDatatypeValues[t - 1]));
+        for (const auto* c : {&*by_default, &*reflectivity, &*signal}) {
+          EXPECT_TRUE(c->has_intensity_field);
+          EXPECT_EQ(c->x, (std::vector<float>{1.0f, 2.0f}));
+        }
+      }
+    }
+  }
+  // The float32 layout's own loop (no ring, host order), with a field the default names miss.
+  test::Cloud2 m;
+  m.width = 1;
+  m.point_step = 16;
+  m.row_step = 16;
+  m.fields = {{"x", 0, 7}, {"y", 4, 7}, {"z", 8, 7}, {"signal", 12, 7}};
+  for (float v : {1.0f, 2.0f, 3.0f, 42.5f}) put<float>(m.data, v);
+  for (auto e : kEncodings) {
+    auto by_default = decode(m, e), named = decode(m, e, "signal");
+    ASSERT_TRUE(by_default.ok() && named.ok());
+    EXPECT_FALSE(by_default->has_intensity_field);
+    EXPECT_EQ(by_default->intensity[0], 0.0f);
+    EXPECT_TRUE(named->has_intensity_field);
+    EXPECT_EQ(named->intensity[0], 42.5f);
+  }
+}
+
+TEST(PointCloud2, AMissingOrTakenIntensityFieldIsAnErrorListingTheFields) {
+  test::Cloud2 m;
+  m.width = 1;
+  m.point_step = 18;
+  m.row_step = 18;
+  m.fields = {{"x", 0, 7}, {"y", 4, 7}, {"z", 8, 7}, {"intensity", 12, 7}, {"ring", 16, 4}};
+  m.data.assign(18, '\0');
+  const std::pair<std::string, std::string> cases[] = {
+      {"signal", "no field 'signal' (--intensity-field); the fields are x, y, z, intensity, ring"},
+      // The exact name: the message's own, as every PointCloud2 field is matched.
+      {"Intensity", "no field 'Intensity' (--intensity-field)"},
+      {"x", "field 'x' is read as x, so it cannot be the intensity (--intensity-field); the "
+            "fields are x, y, z, intensity, ring"},
+      {"ring", "field 'ring' is read as the ring, so it cannot be the intensity"},
+  };
+  for (const auto& [field, says] : cases) {
+    for (auto e : kEncodings) {
+      auto cloud = decode(m, e, field);
+      ASSERT_FALSE(cloud.ok()) << field;
+      EXPECT_NE(cloud.error().message.find(says), std::string::npos) << cloud.error().message;
+      EXPECT_EQ(cloud.error().message.find('\n'), std::string::npos);
+    }
+  }
+  // A field name that is not printable text is quoted in the message.
+  m.fields[3].name = "inten\nsity";
+  auto cloud = decode(m, MessageEncoding::ros1, "signal");
+  ASSERT_FALSE(cloud.ok());
+  EXPECT_NE(cloud.error().message.find("the fields are x, y, z, inten\\x0asity, ring"),
+            std::string::npos)
+      << cloud.error().message;
+}
+
 TEST(PointCloud2, BadLayoutsAreOneLineErrorsSayingWhat) {
   auto base = [] {
     test::Cloud2 m;
@@ -345,12 +437,18 @@ FrameScore score_of(const PointCloud& cloud, Scorer& scorer) {
 }
 
 /// Reads every frame of the bag and checks each against its .bin: the same points, the same
-/// score, the header stamp, topic and frame_id in the record.
+/// score, the header stamp, topic and frame_id in the record (and the intensity field, where
+/// the options or the setup name one).
 void expect_frames_are_the_bins(const std::string& path, const std::string& kind,
-                                std::size_t n = 3, const SourceOptions& options = {}) {
+                                std::size_t n = 3, const SourceOptions& options = {},
+                                const FrameSetup& setup = default_frame_setup()) {
   SCOPED_TRACE(path);
   const Frames& f = test_frames();
-  auto source = open_frame_source(path, default_frame_setup(), options);
+  const std::string& named =
+      options.bag.intensity_field.empty() ? setup.intensity_field : options.bag.intensity_field;
+  const std::string field_member =
+      named.empty() ? "" : fmt::format(R"(, "intensity_field": "{}")", named);
+  auto source = open_frame_source(path, setup, options);
   ASSERT_TRUE(source.ok()) << source.error().message;
   EXPECT_EQ((*source)->kind(), kind);
   auto scorer = make_scorer(Backend::cpu);
@@ -376,8 +474,8 @@ void expect_frames_are_the_bins(const std::string& path, const std::string& kind
     ASSERT_TRUE((*frame)->timestamp.has_value());
     EXPECT_NEAR(*(*frame)->timestamp, stamp_of(static_cast<int>(i)) * 1e-9, 1e-6);
     EXPECT_EQ((*frame)->record_fields,
-              fmt::format(R"({{"topic": "/points", "frame_id": "velodyne", "stamp_ns": {}}})",
-                          stamp_of(static_cast<int>(i))));
+              fmt::format(R"({{"topic": "/points", "frame_id": "velodyne"{}, "stamp_ns": {}}})",
+                          field_member, stamp_of(static_cast<int>(i))));
     ++i;
   }
   EXPECT_EQ(i, n);
@@ -540,6 +638,86 @@ TEST_P(Ros1Compression, FramesScoreAsTheirBins) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Ros1Bag, Ros1Compression, ::testing::Values("none", "bz2", "lz4"));
+
+// ---------------------------------------------------------------- --intensity-field
+
+/// The test frames with their intensities in a float32 `signal` field (records_with_field), in
+/// every container: kind -> path.
+std::map<std::string, std::string> signal_bags() {
+  std::map<std::string, std::string> out;
+  const auto cdr = test::records_with_field(test_frames(), MessageEncoding::cdr, "signal");
+  out["mcap"] = write_mcap("signal.mcap", cdr, {});
+  const std::string db = test::fixture("signal.db3");
+  if (test::write_rosbag2_sqlite(db, cdr)) out["rosbag2-sqlite"] = db;
+  out["ros1-bag"] = test::cached_ros1_bag(
+      "signal.bag", test::records_with_field(test_frames(), MessageEncoding::ros1, "signal"),
+      "lz4");
+  return out;
+}
+
+/// A setup whose intensity field is `field` (as --intensity-field or a config sets it).
+FrameSetup setup_with_field(const std::string& field) {
+  SetupRequest request;
+  request.flags.intensity_field = field;
+  auto setup = make_frame_setup(request);
+  EXPECT_TRUE(setup.ok()) << setup.error().message;
+  return setup ? std::move(setup).value() : FrameSetup{};
+}
+
+TEST(BagIntensityField, ANamedFieldIsTheIntensityInEveryContainer) {
+  LIDARQ_REQUIRE_DATA();
+  for (const auto& [kind, path] : signal_bags()) {
+    SCOPED_TRACE(kind);
+    ASSERT_FALSE(path.empty());
+    // Named in the bag options, or in the setup (--intensity-field, a config): the frames are
+    // their files, and each record says which field it read.
+    SourceOptions options;
+    options.bag.intensity_field = "signal";
+    expect_frames_are_the_bins(path, kind, 3, options);
+    expect_frames_are_the_bins(path, kind, 3, {}, setup_with_field("signal"));
+    // Unnamed, the default names find `intensity`, which holds other values, as before.
+    auto source = open_frame_source(path, default_frame_setup());
+    ASSERT_TRUE(source.ok()) << source.error().message;
+    for (std::size_t i = 0; i < 3; ++i) {
+      auto frame = (*source)->next();
+      ASSERT_TRUE(frame && frame->ok());
+      const auto& got = std::get<PointCloud>((*frame)->frame);
+      const auto& want = test_frames().clouds[i];
+      ASSERT_EQ(got.size(), want.size());
+      EXPECT_EQ(got.intensity[7], want.intensity[7] * 0.5f + 1.0f);
+      EXPECT_EQ((*frame)->record_fields.find("intensity_field"), std::string::npos);
+    }
+  }
+}
+
+TEST(BagIntensityField, AMissingNamedFieldFailsEachFrameNamingFileTopicMessageAndFields) {
+  LIDARQ_REQUIRE_DATA();
+  const std::string path =
+      write_mcap("no_signal.mcap", records_of(test_frames(), MessageEncoding::cdr), {});
+  const std::string ros1 = ros1_fixture("lz4");
+  ASSERT_FALSE(ros1.empty());
+  for (const std::string& file : {path, ros1}) {
+    SCOPED_TRACE(file);
+    auto source = open_frame_source(file, setup_with_field("signal"));
+    ASSERT_TRUE(source.ok()) << source.error().message;
+    int errors = 0;
+    while (auto frame = (*source)->next()) {
+      ASSERT_FALSE(frame->ok()) << "frame " << errors << " has no signal field";
+      const std::string& message = frame->error().message;
+      const std::string fields = test_frames().clouds[errors].has_ring()
+                                     ? "x, y, z, intensity, ring"
+                                     : "x, y, z, intensity";
+      EXPECT_EQ(message, fmt::format("{}: topic /points: message {}: no field 'signal' "
+                                     "(--intensity-field); the fields are {}",
+                                     file, errors, fields));
+      ASSERT_TRUE((*source)->last_error().has_value());
+      EXPECT_FALSE((*source)->last_error()->fatal) << "the next message is still read";
+      EXPECT_EQ((*source)->last_error()->frame_index, errors);
+      ++errors;
+    }
+    EXPECT_EQ(errors, 3);
+  }
+}
 
 /// The bag as a recorder leaves it when killed: index_pos 0 in the bag header and no index
 /// section; "" when `path` has no index_pos.
