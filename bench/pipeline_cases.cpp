@@ -317,13 +317,21 @@ void run_e2e_device(benchmark::State& state, const std::vector<std::string>& pat
 }
 
 std::string scratch_dir() {
-  static const std::string dir = [] {
+  // Removed at exit by the static that holds the path (an atexit handler registered while it
+  // was being made would run after its destructor, on a destroyed string).
+  struct Removed {
+    std::string dir;
+    ~Removed() {
+      std::error_code ec;
+      if (!dir.empty()) fs::remove_all(dir, ec);
+    }
+  };
+  static const Removed made = [] {
     std::string d = (fs::temp_directory_path() / fmt::format("lidarq_bench_{}", ::getpid())).string();
     fs::create_directories(d);
-    std::atexit([] { std::error_code ec; fs::remove_all(scratch_dir(), ec); });
-    return d;
+    return Removed{d};
   }();
-  return dir;
+  return made.dir;
 }
 
 }  // namespace

@@ -101,22 +101,25 @@ CommandResult run_cli(const std::string& args) {
 }
 
 std::string temp_dir() {
-  static fs::path dir = [] {
+  // Removed whole at exit by the static that holds the path. (An atexit handler registered
+  // while the static was being made ran after its destructor, and removed a destroyed path.)
+  struct Removed {
+    fs::path dir;
+    ~Removed() {
+      std::error_code ec;
+      if (!dir.empty()) fs::remove_all(dir, ec);
+    }
+  };
+  static const Removed made = [] {
     std::string tmpl = (fs::temp_directory_path() / "lidarq-test-XXXXXX").string();
-    char* made = mkdtemp(tmpl.data());
     // Never fall back to a shared directory: it is removed whole at exit.
-    if (!made) {
+    if (!mkdtemp(tmpl.data())) {
       std::fprintf(stderr, "test_env: cannot make a directory like %s\n", tmpl.c_str());
       std::exit(1);
     }
-    fs::path p(made);
-    std::atexit([] {
-      std::error_code ec;
-      fs::remove_all(dir, ec);
-    });
-    return p;
+    return Removed{fs::path(tmpl)};
   }();
-  return dir.string();
+  return made.dir.string();
 }
 
 std::string fixture(const std::string& name) { return (fs::path(temp_dir()) / name).string(); }
