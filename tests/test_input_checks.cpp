@@ -398,6 +398,40 @@ TEST(TroubleMap, LowCellsAndBlockedSectorsAreLocated) {
   EXPECT_EQ(trouble_phrase(m), "no returns in sector 5 (blocked window?)");
 }
 
+// The phrase of a map given by hand: runs of sectors (a run stops at sector 8, so 8 and 1 are
+// two), every sector, both findings joined; trouble_phrase_into writes the same text into a
+// string it empties first, keeping its capacity.
+TEST(TroubleMap, PhrasesListSectorRunsAndPhraseIntoReusesTheString) {
+  TroubleMap m;
+  m.occupied_cells = 100;  // no low cell overall: a sector stands out at a share of 0.3
+  const std::array<double, 3> quiet_bands = {0.0, 0.0, 0.0};
+  auto map = [&](std::array<int, kSectors> low, std::array<int, kSectors> blocked) {
+    for (int s = 0; s < kSectors; ++s) {
+      m.low_by_sector[s] = low[s] ? 0.5 : 0.0;
+      m.no_return_by_sector[s] = blocked[s] ? 1.0 : 0.0;
+    }
+    m.low_by_band = quiet_bands;
+    return m;
+  };
+  EXPECT_EQ(trouble_phrase(map({1, 0, 0, 0, 1, 1, 0, 1}, {})),
+            "rain-like scatter in sectors 5-6, 8, 1");
+  EXPECT_EQ(trouble_phrase(map({1, 1, 1, 1, 1, 1, 1, 1}, {})), "rain-like scatter in all sectors");
+  EXPECT_EQ(trouble_phrase(map({}, {0, 0, 1, 0, 0, 0, 0, 0})), "no returns in sector 3 (blocked window?)");
+  EXPECT_EQ(trouble_phrase(map({}, {1, 1, 1, 1, 1, 1, 1, 1})), "");  // all dark: no sector stands out
+  TroubleMap both = map({0, 1, 1, 0, 0, 0, 0, 0}, {0, 0, 0, 0, 0, 0, 1, 0});
+  both.low_by_band = {0.0, 0.6, 0.0};
+  const std::string want = "rain-like scatter in sectors 2-3, horizon band; no returns in sector 7 (blocked window?)";
+  EXPECT_EQ(trouble_phrase(both), want);
+  std::string into = "an earlier phrase, longer than this one's start";
+  into.reserve(200);
+  const char* memory = into.data();
+  trouble_phrase_into(both, into);
+  EXPECT_EQ(into, want);
+  EXPECT_EQ(into.data(), memory);
+  trouble_phrase_into(map({}, {}), into);
+  EXPECT_EQ(into, "");
+}
+
 // Cells taller than the horizon band (16 rows of an OS-1-128, ~5.7 degrees): no cell row's
 // mean lies within +-2 degrees, and the cell rows whose rows reach into it are the horizon.
 TEST(TroubleMap, CellsTallerThanTheHorizonBandStillGiveItARow) {

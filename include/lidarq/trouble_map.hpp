@@ -47,5 +47,8 @@ TroubleMap trouble_map(const FrameScore& frame, const ImageGeometry& geometry,
 /// One phrase for a state change: "rain-like scatter in sectors 2-4, ground band", "no returns
 /// in sector 5 (blocked window?)", both joined by "; ", or "" when no sector or band stands out.
 std::string trouble_phrase(const TroubleMap& map);
+/// trouble_phrase into `out` (its old text replaced, its capacity kept): the Monitor's reports
+/// reuse their string, so a steady stream of frames whose phrase fits allocates nothing.
+void trouble_phrase_into(const TroubleMap& map, std::string& out);
 
 }  // namespace lidarq

@@ -5,9 +5,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <string>
+#include <utility>
 #include <vector>
-
-#include <fmt/format.h>
 
 namespace lidarq {
 
@@ -31,27 +31,36 @@ Band band_of(double elevation_deg) {
 
 double share(int part, int whole) { return whole > 0 ? static_cast<double>(part) / whole : NAN; }
 
-// "sector 3", "sectors 2-4", "sectors 1, 5-6": the flagged sectors as runs (8 wraps to 1).
-std::string sector_list(const std::array<bool, kSectors>& on) {
-  std::vector<std::pair<int, int>> runs;
+// Appends "sector 3", "sectors 2-4", "sectors 1, 5-6": the flagged sectors as runs (8 wraps
+// to 1). Into the caller's string, with no container of its own: a stream of frames whose
+// phrases fit the string's capacity allocates nothing here.
+void append_sector_list(const std::array<bool, kSectors>& on, std::string& out) {
   int start = 0;  // a sector that is off, so no run wraps past it
   while (start < kSectors && on[start]) ++start;
-  if (start == kSectors) return "all sectors";
+  if (start == kSectors) {
+    out += "all sectors";
+    return;
+  }
+  std::array<std::pair<int, int>, kSectors> runs{};
+  int n = 0, count = 0;
   for (int k = 1; k <= kSectors; ++k) {
     const int s = (start + k) % kSectors;
     if (!on[s]) continue;
+    ++count;
     // A run stops at sector 8: "5-8, 1" reads better than "5-1".
-    if (!runs.empty() && runs.back().second + 1 == s) runs.back().second = s;
-    else runs.emplace_back(s, s);
+    if (n > 0 && runs[n - 1].second + 1 == s) runs[n - 1].second = s;
+    else runs[n++] = {s, s};
   }
-  std::string out;
-  int count = 0;
-  for (auto [a, b] : runs) {
-    if (!out.empty()) out += ", ";
-    out += a == b ? fmt::format("{}", a + 1) : fmt::format("{}-{}", a + 1, b + 1);
-    count += b - a + 1;
+  out += count == 1 ? "sector " : "sectors ";
+  for (int i = 0; i < n; ++i) {
+    const auto [a, b] = runs[i];
+    if (i > 0) out += ", ";
+    out += static_cast<char>('1' + a);  // sectors are 1..8: one digit
+    if (a != b) {
+      out += '-';
+      out += static_cast<char>('1' + b);
+    }
   }
-  return (count == 1 ? "sector " : "sectors ") + out;
 }
 
 }  // namespace
@@ -153,7 +162,13 @@ TroubleMap trouble_map(const FrameScore& f, const ImageGeometry& g, const Metric
 }
 
 std::string trouble_phrase(const TroubleMap& m) {
-  std::vector<std::string> parts;
+  std::string out;
+  trouble_phrase_into(m, out);
+  return out;
+}
+
+void trouble_phrase_into(const TroubleMap& m, std::string& out) {
+  out.clear();
   const double overall = share(m.low_cells, m.occupied_cells);
   auto stands_out = [&](double s) {
     return std::isfinite(s) && s >= kStandOutShare &&
@@ -168,20 +183,25 @@ std::string trouble_phrase(const TroubleMap& m) {
     any_blocked |= blocked[s];
   }
   if (any_low) {
-    std::string text = "rain-like scatter in " + sector_list(low);
+    out += "rain-like scatter in ";
+    append_sector_list(low, out);
     int worst = -1;
     for (int b = 0; b < 3; ++b)
       if (stands_out(m.low_by_band[b]) && (worst < 0 || m.low_by_band[b] > m.low_by_band[worst]))
         worst = b;
-    if (worst >= 0) text += fmt::format(", {} band", to_string(static_cast<Band>(worst)));
-    parts.push_back(text);
+    if (worst >= 0) {
+      out += ", ";
+      out += to_string(static_cast<Band>(worst));
+      out += " band";
+    }
   }
   const bool all_blocked = std::all_of(blocked.begin(), blocked.end(), [](bool b) { return b; });
-  if (any_blocked && !all_blocked)
-    parts.push_back("no returns in " + sector_list(blocked) + " (blocked window?)");
-  std::string out;
-  for (const auto& p : parts) out += (out.empty() ? "" : "; ") + p;
-  return out;
+  if (any_blocked && !all_blocked) {
+    if (!out.empty()) out += "; ";
+    out += "no returns in ";
+    append_sector_list(blocked, out);
+    out += " (blocked window?)";
+  }
 }
 
 }  // namespace lidarq
