@@ -10,7 +10,6 @@
 // one warning per switch (take_warning) and, per frame, which backend produced it and what
 // happened on the way (ScoredFrame).
 
-#include <deque>
 #include <memory>
 #include <optional>
 #include <string>
@@ -19,6 +18,7 @@
 #include "lidarq/frame_setup.hpp"
 #include "lidarq/projector.hpp"
 #include "lidarq/scorer.hpp"
+#include "lidarq/slot_ring.hpp"
 
 namespace lidarq {
 
@@ -92,6 +92,10 @@ class FallbackScorer final : public Scorer {
   ScoredFrame score_frame(const RangeImage& image, const MetricConfig& config);
   /// collect() with where the score came from.
   ScoredFrame collect_frame(Ticket ticket);
+  /// collect_frame() into `out`, reusing its FrameScore's vectors and its strings (through the
+  /// active scorer's collect_into): a caller that keeps one ScoredFrame across frames collects
+  /// a steady stream from a host backend without allocating.
+  void collect_frame_into(Ticket ticket, ScoredFrame& out);
 
   /// What the request became and why (for records: "auto: NVIDIA H100 (discrete GPU)").
   const BackendChoice& choice() const { return choice_; }
@@ -144,7 +148,7 @@ class FallbackScorer final : public Scorer {
   BackendChoice choice_;
   bool switched_ = false;
   std::optional<std::string> warning_;  // the switch, not yet taken
-  std::deque<Frame> frames_;            // started, in start order
+  SlotRing<Frame> frames_;              // started, in start order (slots reused)
   uint64_t next_id_ = 1;
   uint64_t generation_ = 0;  // bumped when active_ is replaced; older tickets are void
   std::unique_ptr<Projector> projector_;  // made on the first host projection of a cloud

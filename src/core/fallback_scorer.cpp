@@ -142,11 +142,18 @@ Result<FallbackScorer::Frame*> FallbackScorer::new_frame(const MetricConfig& con
     return fail(Errc::invalid_argument,
                 fmt::format("{} frame(s) started and not collected; collect one first",
                             frames_.size()));
-  Frame& f = frames_.emplace_back();
+  // A slot of an earlier frame, its memory kept: every field but the image (which the start
+  // sets or leaves unused) is set anew.
+  Frame& f = frames_.push();
   f.id = next_id_++;
   f.config = config;
+  f.ticket.reset();
   f.generation = generation_;
   f.started_on = active_->backend();
+  f.result = ScoredFrame{};
+  f.points = nullptr;
+  f.geometry = nullptr;
+  f.on_device = false;
   return &f;
 }
 
@@ -228,21 +235,42 @@ Result<Ticket> FallbackScorer::start_points(SetupFrame& frame, const ImageGeomet
 }
 
 ScoredFrame FallbackScorer::collect_frame(Ticket ticket) {
-  if (frames_.empty() || frames_.front().id != ticket.id)
-    return on_active(fail(Errc::invalid_argument, "collect: not the oldest frame in flight "
-                                                  "(frames are collected in start order)"));
-  Frame f = std::move(frames_.front());
-  frames_.pop_front();
-  if (!f.ticket) return std::move(f.result);
   ScoredFrame out;
+  collect_frame_into(ticket, out);
+  return out;
+}
+
+void FallbackScorer::collect_frame_into(Ticket ticket, ScoredFrame& out) {
+  if (frames_.empty() || frames_.front().id != ticket.id) {
+    out = on_active(fail(Errc::invalid_argument, "collect: not the oldest frame in flight "
+                                                 "(frames are collected in start order)"));
+    return;
+  }
+  // Read in its slot, which leaves the ring on return; only a start reuses the slot, and
+  // nothing here starts a frame.
+  Frame& f = frames_.front();
+  struct PopOnReturn {
+    SlotRing<Frame>& frames;
+    ~PopOnReturn() { frames.pop(); }
+  } pop_on_return{frames_};
+  if (!f.ticket) {
+    out = std::move(f.result);
+    return;
+  }
+  out.warning.clear();
+  out.device_projection = false;
   if (f.generation != generation_) {
     // Started on a scorer that has since failed and been replaced: rescore on the fallback.
     out.warning = fmt::format("backend {} failed before this frame finished; rescored on {}",
                               to_string(f.started_on), to_string(active_->backend()));
     rescore(f, out);
-    return out;
+    return;
   }
-  out = on_active(active_->collect(*f.ticket));
+  // Into the vectors `out` already has (the host backends swap them with the finished score's).
+  if (!out.score) out.score = FrameScore{};
+  if (auto ok = active_->collect_into(*f.ticket, *out.score); !ok) out.score = ok.error();
+  out.backend = active_->backend();
+  out.device = active_->device();
   if (out.score && f.on_device) {
     // The device's image and statistics, for the records' input checks and trouble map.
     const auto* device = dynamic_cast<const VulkanScorer*>(active_.get());
@@ -254,7 +282,6 @@ ScoredFrame FallbackScorer::collect_frame(Ticket ticket) {
       out.device_projection = true;
   }
   if (!out.score && fall_back(out.score.error(), out)) rescore(f, out);
-  return out;
 }
 
 Result<FrameScore> FallbackScorer::collect(Ticket ticket) { return collect_frame(ticket).score; }
