@@ -30,6 +30,16 @@ struct PointCloud {
     z.push_back(pz);
     intensity.push_back(pi);
   }
+  /// Removes every point (ring and label too), keeping the memory: a recycled frame's cloud.
+  void clear() {
+    x.clear();
+    y.clear();
+    z.clear();
+    intensity.clear();
+    ring.clear();
+    label.clear();
+    has_intensity_field = true;
+  }
   void reserve(std::size_t n) {
     x.reserve(n);
     y.reserve(n);
