@@ -57,9 +57,9 @@ add_test(NAME Consumer.find_package
 target_link_libraries(test_scan_progress PRIVATE lidarq_cli_lib)
 target_link_libraries(test_scan_prefetch PRIVATE lidarq_cli_lib)
 
-# test_frame_reader, test_udp_reassembly, test_capture and test_bag_recycling count allocations
-# with the benchmark's replacement operator new.
-foreach(counted test_frame_reader test_udp_reassembly test_capture test_bag_recycling)
+# test_frame_reader, test_udp_reassembly, test_capture, test_bag_recycling and test_monitor
+# count allocations with the benchmark's replacement operator new.
+foreach(counted test_frame_reader test_udp_reassembly test_capture test_bag_recycling test_monitor)
   target_sources(${counted} PRIVATE "${CMAKE_SOURCE_DIR}/bench/alloc_counter.cpp")
   target_include_directories(${counted} PRIVATE "${CMAKE_SOURCE_DIR}")
 endforeach()

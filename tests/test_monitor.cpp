@@ -1,6 +1,7 @@
 // The online monitor: the debounced state machine on scripted evidence, the pipeline's drop
 // policy and thread safety with fake scorers, the fallback from a failing device to the cpu
-// backend, and the replay tool on a real foggy drive.
+// backend, the replay tool on a real foggy drive, and steady frames that allocate nothing
+// (bench/alloc_counter.cpp counts every thread's operator new and malloc).
 
 #include <gtest/gtest.h>
 
@@ -8,6 +9,7 @@
 #include <atomic>
 #include <cmath>
 #include <condition_variable>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -15,6 +17,7 @@
 #include <thread>
 #include <vector>
 
+#include "bench/alloc_counter.hpp"
 #include "lidarq/io.hpp"
 #include "lidarq/monitor.hpp"
 #include "lidarq/projection.hpp"
@@ -1075,6 +1078,184 @@ TEST(Monitor, VerdictsJudgeEachReportByTheRule) {
   const auto fine = run(VerdictRule{s - 0.1, std::nullopt, std::nullopt});
   ASSERT_TRUE(fine[0].verdict);
   EXPECT_EQ(fine[0].verdict->level, DiagnosticLevel::ok);
+}
+
+// ---- Steady frames allocate nothing ----
+
+// The process's operator new calls and, outside a sanitizer build, its malloc calls: every
+// thread's (the producer's, the monitor's staging and scoring threads, the cpu scorer's pool).
+struct Allocations {
+  uint64_t news = 0;
+  std::optional<uint64_t> mallocs;
+};
+Allocations allocations_now() { return {bench::allocation_count(), bench::heap_allocation_count()}; }
+Allocations operator-(const Allocations& a, const Allocations& b) {
+  Allocations d{a.news - b.news, std::nullopt};
+  if (a.mallocs && b.mallocs) d.mallocs = *a.mallocs - *b.mallocs;
+  return d;
+}
+
+constexpr int kWarmFrames = 8;     // every recycled buffer has seen each kind of frame
+constexpr int kSteadyFrames = 20;  // counted
+
+// What a report says, for comparing the two APIs' reports (latencies and counters aside).
+std::string said(const MonitorReport& r) {
+  std::string out = std::to_string(r.sequence) + " " + to_string(r.state) + " " +
+                    to_string(r.previous) + " " + std::to_string(r.state_changed) + " " +
+                    (r.status ? std::to_string(static_cast<int>(*r.status)) : "-") + " " +
+                    (r.score ? std::to_string(*r.score) : "-") + " " +
+                    (r.backend ? to_string(*r.backend) : "-") + " " + r.device + " [" +
+                    r.warning + "] [" + r.trouble + "]";
+  for (const auto& w : r.warnings) out += " " + w.kind + ":" + w.message;
+  if (r.error) out += " error:" + r.error->message;
+  if (r.verdict)
+    out += " verdict:" + std::to_string(static_cast<int>(r.verdict->level)) + "," +
+           std::to_string(r.verdict->anomalous.value_or(false));
+  return out;
+}
+
+// A cpu monitor under Backpressure::block, judging frames by a rule, as a vehicle runs one.
+std::unique_ptr<Monitor> cpu_monitor() {
+  MonitorOptions o;
+  o.backend = Backend::cpu;
+  o.backpressure = Backpressure::block;
+  o.verdicts = VerdictRule{0.45, 0.5, std::nullopt};
+  return make_monitor(std::move(o));
+}
+
+// Feeds kWarmFrames + kSteadyFrames frames (frame i is frames[i % size]) to a cpu monitor as
+// a real-time producer does, each frame's report taken before the next frame comes, through
+// the allocation-free API: the next frame filled into the cloud (or image) take_spare gives
+// back, the report polled into one kept across frames. Returns the allocations of the steady
+// frames; `reports` gets what each report said.
+template <class Frame>
+Allocations steady_allocations(const std::vector<Frame>& frames, std::vector<std::string>& reports) {
+  auto mon = cpu_monitor();
+  if (!mon) return {UINT64_MAX, std::nullopt};
+  Frame next;
+  MonitorReport report;
+  Allocations before = allocations_now();
+  for (int i = 0; i < kWarmFrames + kSteadyFrames; ++i) {
+    if (i == kWarmFrames) before = allocations_now();
+    mon->take_spare(next);  // false for the first frames: `next` is then filled anew
+    next = frames[static_cast<std::size_t>(i) % frames.size()];  // into the memory it has
+    EXPECT_TRUE(mon->submit(std::move(next), 0.1 * i).ok());
+    EXPECT_TRUE(mon->wait_for_into(report, 60s)) << "frame " << i;
+    if (i >= kWarmFrames) {
+      // Outside the count: what the report said, for the comparison with poll().
+      const Allocations paused = allocations_now();
+      reports.push_back(said(report));
+      const Allocations resumed = allocations_now();
+      before.news += resumed.news - paused.news;
+      if (before.mallocs) *before.mallocs += *resumed.mallocs - *paused.mallocs;
+    }
+  }
+  const Allocations steady = allocations_now() - before;
+  mon->close();
+  EXPECT_FALSE(mon->poll_into(report));
+  return steady;
+}
+
+// The same frames through submit of a copy and poll(): what the reports say, from frame
+// kWarmFrames on, and the allocations of those frames (the copies made before counting).
+template <class Frame>
+Allocations allocating_api(const std::vector<Frame>& frames, std::vector<std::string>& reports) {
+  auto mon = cpu_monitor();
+  if (!mon) return {UINT64_MAX, std::nullopt};
+  std::vector<Frame> copies;
+  for (int i = 0; i < kWarmFrames + kSteadyFrames; ++i)
+    copies.push_back(frames[static_cast<std::size_t>(i) % frames.size()]);
+  std::vector<MonitorReport> taken;
+  taken.reserve(copies.size());
+  Allocations before = allocations_now();
+  for (int i = 0; i < kWarmFrames + kSteadyFrames; ++i) {
+    if (i == kWarmFrames) before = allocations_now();
+    EXPECT_TRUE(mon->submit(std::move(copies[static_cast<std::size_t>(i)]), 0.1 * i).ok());
+    auto r = mon->wait_for(60s);
+    EXPECT_TRUE(r) << "frame " << i;
+    if (r) taken.push_back(std::move(*r));
+  }
+  const Allocations steady = allocations_now() - before;
+  mon->close();
+  for (std::size_t i = kWarmFrames; i < taken.size(); ++i) reports.push_back(said(taken[i]));
+  return steady;
+}
+
+void expect_no_steady_allocations(const Allocations& steady, const char* what) {
+  std::printf("%s: %llu operator new, %s malloc calls in %d steady frames\n", what,
+              static_cast<unsigned long long>(steady.news),
+              steady.mallocs ? std::to_string(*steady.mallocs).c_str() : "(not counted)",
+              kSteadyFrames);
+  EXPECT_EQ(steady.news, 0u) << what << ": operator new calls in " << kSteadyFrames << " frames";
+  if (steady.mallocs)
+    EXPECT_EQ(*steady.mallocs, 0u) << what << ": malloc calls in " << kSteadyFrames << " frames";
+}
+
+// The on-vehicle path: a real KITTI frame and the same frame with sector 1's points taken
+// away (a trouble phrase, "no returns in sector 1 ..."), alternately, projected, checked,
+// scored on the cpu backend, judged and debounced: after the warm-up no thread allocates, and
+// the reports say what poll()'s reports say.
+TEST(MonitorSteadyState, CloudsThroughTakeSpareAndPollIntoAllocateNothing) {
+  LIDARQ_REQUIRE_DATA();
+  auto frame = read_frame(test::data_path("kitti_hdl64/000000.bin"));
+  ASSERT_TRUE(frame.ok()) << frame.error().message;
+  const PointCloud clean = std::get<PointCloud>(*frame);
+  PointCloud blocked;
+  for (std::size_t i = 0; i < clean.size(); ++i) {
+    const double az = std::atan2(clean.y[i], clean.x[i]) * 180.0 / 3.14159265358979323846;
+    if (std::abs(az) > 22.5) blocked.push_back(clean.x[i], clean.y[i], clean.z[i], clean.intensity[i]);
+  }
+  const std::vector<PointCloud> frames = {clean, blocked};
+  std::vector<std::string> recycled, allocated;
+  const Allocations steady = steady_allocations(frames, recycled);
+  const Allocations old_api = allocating_api(frames, allocated);
+  std::printf("submit(copy) + wait_for: %llu operator new calls in %d steady frames\n",
+              static_cast<unsigned long long>(old_api.news), kSteadyFrames);
+  expect_no_steady_allocations(steady, "KITTI clouds, take_spare + wait_for_into");
+  ASSERT_EQ(recycled.size(), static_cast<std::size_t>(kSteadyFrames));
+  EXPECT_EQ(recycled, allocated);
+  EXPECT_NE(recycled[1].find("no returns in sector 1"), std::string::npos) << recycled[1];
+}
+
+// Range images submitted as they are (a capture's), synthetic: no data needed.
+TEST(MonitorSteadyState, ImagesThroughTakeSpareAndPollIntoAllocateNothing) {
+  const ImageGeometry g = default_frame_setup().geometry;
+  std::vector<RangeImage> frames;
+  for (unsigned seed : {1u, 2u, 3u}) {
+    RangeImage im = test::random_image(g.rows, g.cols, seed, /*hole_every=*/7);
+    im.geometry = g;
+    frames.push_back(std::move(im));
+  }
+  std::vector<std::string> recycled, allocated;
+  const Allocations steady = steady_allocations(frames, recycled);
+  allocating_api(frames, allocated);
+  expect_no_steady_allocations(steady, "random images, take_spare + wait_for_into");
+  EXPECT_EQ(recycled, allocated);
+}
+
+// poll_into and wait_for_into take the reports in order, as poll() does, and say when there
+// is none; take_spare says when it has nothing, and then leaves the cloud alone.
+TEST(MonitorSteadyState, PollIntoTakesReportsInOrderAndTakeSpareSaysWhenItHasNone) {
+  auto o = fake_options();
+  o.backpressure = Backpressure::block;
+  auto mon = make_monitor(std::move(o));
+  ASSERT_TRUE(mon);
+  PointCloud mine;
+  mine.push_back(1, 2, 3, 4);
+  EXPECT_FALSE(mon->take_spare(mine));
+  EXPECT_EQ(mine.size(), 1u);
+  MonitorReport r;
+  EXPECT_FALSE(mon->poll_into(r));
+  EXPECT_FALSE(mon->wait_for_into(r, 1ms));
+  for (int i = 0; i < 4; ++i) ASSERT_TRUE(mon->submit(scripted_frame(0.5), i).ok());
+  mon->close();
+  for (uint64_t i = 0; i < 4; ++i) {
+    ASSERT_TRUE(i % 2 ? mon->poll_into(r) : mon->wait_for_into(r, 10s));
+    EXPECT_EQ(r.sequence, i);
+    EXPECT_EQ(r.state, S::nominal);
+  }
+  EXPECT_FALSE(mon->poll_into(r));
+  EXPECT_EQ(r.sequence, 3u);  // untouched
 }
 
 }  // namespace

@@ -11,6 +11,14 @@
 // dropped and counted: for a health monitor the newest frame is the one that matters, and a
 // bounded queue keeps latency bounded. The hysteresis counts scored frames; dropped frames give
 // no evidence.
+//
+// Steady frames allocate nothing (cpu backend) for a caller that hands its buffers round:
+// take_spare() gives back a cloud the monitor has projected, to fill with the next frame and
+// submit (moved), and poll_into() / wait_for_into() swap the report into the caller's, whose
+// strings and vectors the monitor fills again. Inside, frames travel in recycled slots that
+// keep their images, the staging thread projects with its own Projector, the scorer collects
+// into a kept result and reports wait in a ring. poll() and a submit of a fresh cloud still
+// work as ever, allocating what they hand over.
 
 #include <chrono>
 #include <cstdint>
@@ -187,16 +195,36 @@ class Monitor {
   Monitor& operator=(const Monitor&) = delete;
 
   /// Hands a cloud over to be projected and scored; returns at once (under
-  /// Backpressure::block, once the frame fits). Fails only after close().
+  /// Backpressure::block, once the frame fits). Fails only after close(). Move the cloud in:
+  /// the monitor keeps its vectors, and once projected they are take_spare()'s.
   Status submit(PointCloud cloud, double timestamp);
   /// Hands a projected image over; fails at once for an image whose arrays do not match its
-  /// geometry or whose size the cells do not divide, and after close().
+  /// geometry or whose size the cells do not divide, and after close(). Moved in, it replaces
+  /// the image of an earlier frame, which take_spare(RangeImage&) then gives back.
   Status submit(RangeImage image, double timestamp);
+
+  /// A cloud the monitor has projected, swapped into `cloud` with no points and its capacity
+  /// kept, so the producer fills its next frame into memory that is already there (by
+  /// push_back, or a reader's next_into) and submits it, moved: with poll_into, a steady
+  /// stream then allocates nothing. False, and `cloud` left as it was, when none is free (the
+  /// first frames; frames still being projected). What `cloud` held is discarded. The monitor
+  /// keeps projected clouds for this (two at most) only once it has been called.
+  bool take_spare(PointCloud& cloud);
+  /// The same for submitted images: one that a newer submitted image replaced, swapped into
+  /// `image` as it was (its pixels the old frame's: overwrite every one, or reset() it).
+  bool take_spare(RangeImage& image);
 
   /// The oldest report not yet taken, if any.
   std::optional<MonitorReport> poll();
   /// Waits up to `timeout` for a report.
   std::optional<MonitorReport> wait_for(std::chrono::nanoseconds timeout);
+  /// poll() into `out`: the oldest report is swapped into it, and `out`'s old strings and
+  /// vectors go to the monitor, which fills a later report into them. A consumer that keeps
+  /// one report and polls into it takes reports without allocating. False, `out` untouched,
+  /// when none waits.
+  bool poll_into(MonitorReport& out);
+  /// wait_for() into `out`, as poll_into: false when no report came within `timeout`.
+  bool wait_for_into(MonitorReport& out, std::chrono::nanoseconds timeout);
   /// Refuses further frames and waits until every accepted frame is scored or dropped; the
   /// reports stay available to poll().
   void close();
