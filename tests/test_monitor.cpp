@@ -989,6 +989,17 @@ TEST(MonitorReplay, AFrameTheMonitorRefusesDoesNotShiftTheNames) {
 namespace lidarq {
 namespace {
 
+// `cloud` without the points of sector 1 (azimuth -22.5..22.5 deg, straight ahead), as a
+// blocked window there leaves it.
+PointCloud without_sector_one(const PointCloud& cloud) {
+  PointCloud out;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const double az = std::atan2(cloud.y[i], cloud.x[i]) * 180.0 / 3.14159265358979323846;
+    if (std::abs(az) > 22.5) out.push_back(cloud.x[i], cloud.y[i], cloud.z[i], cloud.intensity[i]);
+  }
+  return out;
+}
+
 // The Monitor's reports carry the input checks and where the trouble is, computed by the same
 // library code as the records: on a real KITTI frame, nothing stands out; with the points of
 // sector 1 (azimuth -22.5..22.5 deg, straight ahead) taken away the phrase names that sector as
@@ -998,11 +1009,7 @@ TEST(Monitor, ReportsSayWhereTheTroubleIsAndWhatIsWrongWithTheInput) {
   auto frame = read_frame(test::data_path("kitti_hdl64/000000.bin"));
   ASSERT_TRUE(frame.ok()) << frame.error().message;
   const PointCloud clean = std::get<PointCloud>(*frame);
-  PointCloud blocked;
-  for (std::size_t i = 0; i < clean.size(); ++i) {
-    const double az = std::atan2(clean.y[i], clean.x[i]) * 180.0 / 3.14159265358979323846;
-    if (std::abs(az) > 22.5) blocked.push_back(clean.x[i], clean.y[i], clean.z[i], clean.intensity[i]);
-  }
+  const PointCloud blocked = without_sector_one(clean);
   PointCloud constant = clean;
   std::fill(constant.intensity.begin(), constant.intensity.end(), 0.5f);
 
@@ -1200,11 +1207,7 @@ TEST(MonitorSteadyState, CloudsThroughTakeSpareAndPollIntoAllocateNothing) {
   auto frame = read_frame(test::data_path("kitti_hdl64/000000.bin"));
   ASSERT_TRUE(frame.ok()) << frame.error().message;
   const PointCloud clean = std::get<PointCloud>(*frame);
-  PointCloud blocked;
-  for (std::size_t i = 0; i < clean.size(); ++i) {
-    const double az = std::atan2(clean.y[i], clean.x[i]) * 180.0 / 3.14159265358979323846;
-    if (std::abs(az) > 22.5) blocked.push_back(clean.x[i], clean.y[i], clean.z[i], clean.intensity[i]);
-  }
+  const PointCloud blocked = without_sector_one(clean);
   const std::vector<PointCloud> frames = {clean, blocked};
   std::vector<std::string> recycled, allocated;
   const Allocations steady = steady_allocations(frames, recycled);
