@@ -174,10 +174,12 @@ struct MonitorOptions {
   ScorerFactory scorer_factory;
   ScorerOptions scorer;
   /// Called on the scoring thread for every report, instead of queueing it for poll(). Keep it
-  /// short: the next frame waits for it.
+  /// short: the next frame waits for it. The report is the one the scoring thread fills again
+  /// for the next frame (so nothing is allocated for it): copy what outlives the call.
   std::function<void(const MonitorReport&)> on_report;
   Backpressure backpressure = Backpressure::drop_oldest;
-  /// The most reports poll() can fall behind by; older ones are discarded and counted.
+  /// The most reports poll() can fall behind by; older ones are discarded and counted. The
+  /// queue's slots, kept for reuse, grow to the most reports that waited at once.
   std::size_t max_queued_reports = 256;
 };
 
