@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "bench/alloc_counter.hpp"
+#include "lidarq/extrinsic.hpp"
 #include "lidarq/io.hpp"
 #include "lidarq/monitor.hpp"
 #include "lidarq/projection.hpp"
@@ -1122,8 +1123,9 @@ std::string said(const MonitorReport& r) {
 }
 
 // A cpu monitor under Backpressure::block, judging frames by a rule, as a vehicle runs one.
-std::unique_ptr<Monitor> cpu_monitor() {
+std::unique_ptr<Monitor> cpu_monitor(const FrameSetup& setup) {
   MonitorOptions o;
+  o.setup = setup;
   o.backend = Backend::cpu;
   o.backpressure = Backpressure::block;
   o.verdicts = VerdictRule{0.45, 0.5, std::nullopt};
@@ -1136,8 +1138,9 @@ std::unique_ptr<Monitor> cpu_monitor() {
 // back, the report polled into one kept across frames. Returns the allocations of the steady
 // frames; `reports` gets what each report said.
 template <class Frame>
-Allocations steady_allocations(const std::vector<Frame>& frames, std::vector<std::string>& reports) {
-  auto mon = cpu_monitor();
+Allocations steady_allocations(const std::vector<Frame>& frames, std::vector<std::string>& reports,
+                               const FrameSetup& setup = default_frame_setup()) {
+  auto mon = cpu_monitor(setup);
   if (!mon) return {UINT64_MAX, std::nullopt};
   Frame next;
   MonitorReport report;
@@ -1166,8 +1169,9 @@ Allocations steady_allocations(const std::vector<Frame>& frames, std::vector<std
 // The same frames through submit of a copy and poll(): what the reports say, from frame
 // kWarmFrames on, and the allocations of those frames (the copies made before counting).
 template <class Frame>
-Allocations allocating_api(const std::vector<Frame>& frames, std::vector<std::string>& reports) {
-  auto mon = cpu_monitor();
+Allocations allocating_api(const std::vector<Frame>& frames, std::vector<std::string>& reports,
+                           const FrameSetup& setup = default_frame_setup()) {
+  auto mon = cpu_monitor(setup);
   if (!mon) return {UINT64_MAX, std::nullopt};
   std::vector<Frame> copies;
   for (int i = 0; i < kWarmFrames + kSteadyFrames; ++i)
@@ -1218,6 +1222,24 @@ TEST(MonitorSteadyState, CloudsThroughTakeSpareAndPollIntoAllocateNothing) {
   ASSERT_EQ(recycled.size(), static_cast<std::size_t>(kSteadyFrames));
   EXPECT_EQ(recycled, allocated);
   EXPECT_NE(recycled[1].find("no returns in sector 1"), std::string::npos) << recycled[1];
+}
+
+// Points stored in a vehicle frame, moved into the sensor's before projection (--extrinsic:
+// the sensor yawed 5 degrees): moved in the staging thread's own cloud, with no new one.
+TEST(MonitorSteadyState, CloudsMovedByAnExtrinsicAllocateNothing) {
+  LIDARQ_REQUIRE_DATA();
+  auto frame = read_frame(test::data_path("kitti_hdl64/000000.bin"));
+  ASSERT_TRUE(frame.ok()) << frame.error().message;
+  const PointCloud clean = std::get<PointCloud>(*frame);
+  FrameSetup setup = default_frame_setup();
+  setup.extrinsic = parse_extrinsic("0 0 0 0 0 5");
+  ASSERT_TRUE(setup.extrinsic);
+  const std::vector<PointCloud> frames = {clean, without_sector_one(clean)};
+  std::vector<std::string> recycled, allocated;
+  const Allocations steady = steady_allocations(frames, recycled, setup);
+  allocating_api(frames, allocated, setup);
+  expect_no_steady_allocations(steady, "KITTI clouds with an extrinsic, take_spare + wait_for_into");
+  EXPECT_EQ(recycled, allocated);
 }
 
 // Range images submitted as they are (a capture's), synthetic: no data needed.

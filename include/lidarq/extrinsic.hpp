@@ -31,5 +31,7 @@ std::string to_text(const Extrinsic& extrinsic);
 /// The cloud's points moved from the data's frame into the sensor's (the inverse transform);
 /// the other channels as they were.
 PointCloud to_sensor_frame(const PointCloud& cloud, const Extrinsic& extrinsic);
+/// to_sensor_frame in place: for a stream of frames, whose clouds are moved without a new one.
+void move_to_sensor_frame(PointCloud& cloud, const Extrinsic& extrinsic);
 
 }  // namespace lidarq

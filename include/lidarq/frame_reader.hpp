@@ -45,6 +45,7 @@ class FrameReader {
   ReadOptions read_;  // the setup's, without the beam table (as read_frame(path, setup))
   ReadBuffers buffers_;
   Frame frame_;
+  PointCloud moved_;  // image_of's cloud moved into the sensor frame (an extrinsic), reused
   Projector projector_;
   bool keep_points_ = false;
 };

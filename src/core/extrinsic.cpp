@@ -83,16 +83,20 @@ std::optional<Extrinsic> parse_extrinsic(std::string_view text) {
 std::string to_text(const Extrinsic& extrinsic) { return fmt::format("{}", fmt::join(extrinsic.matrix, " ")); }
 
 PointCloud to_sensor_frame(const PointCloud& cloud, const Extrinsic& extrinsic) {
+  PointCloud out = cloud;
+  move_to_sensor_frame(out, extrinsic);
+  return out;
+}
+
+void move_to_sensor_frame(PointCloud& cloud, const Extrinsic& extrinsic) {
   // p_sensor = R^T (p_data - t): the inverse of a rotation is its transpose.
   const auto& m = extrinsic.matrix;
-  PointCloud out = cloud;
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     const double dx = cloud.x[i] - m[3], dy = cloud.y[i] - m[7], dz = cloud.z[i] - m[11];
-    out.x[i] = static_cast<float>(m[0] * dx + m[4] * dy + m[8] * dz);
-    out.y[i] = static_cast<float>(m[1] * dx + m[5] * dy + m[9] * dz);
-    out.z[i] = static_cast<float>(m[2] * dx + m[6] * dy + m[10] * dz);
+    cloud.x[i] = static_cast<float>(m[0] * dx + m[4] * dy + m[8] * dz);
+    cloud.y[i] = static_cast<float>(m[1] * dx + m[5] * dy + m[9] * dz);
+    cloud.z[i] = static_cast<float>(m[2] * dx + m[6] * dy + m[10] * dz);
   }
-  return out;
 }
 
 }  // namespace lidarq

@@ -30,7 +30,7 @@ Status FrameReader::load(const std::string& path, SetupFrame& out) {
   auto& cloud = std::get<PointCloud>(frame_);
   // As frame_image does: into the sensor's frame first, then the intensity check, the
   // projection and the input checks on the moved points.
-  if (setup_.extrinsic) cloud = to_sensor_frame(cloud, *setup_.extrinsic);
+  if (setup_.extrinsic) move_to_sensor_frame(cloud, *setup_.extrinsic);
   if (auto ok = check_intensity(cloud, setup_); !ok) return ok.error().with_context(path);
   if (setup_.labels)
     if (auto ok = attach_labels(cloud, label_path_for(path)); !ok)
@@ -51,9 +51,11 @@ Status FrameReader::load(const std::string& path, SetupFrame& out) {
 }
 
 Status FrameReader::image_of(const PointCloud& data_cloud, SetupFrame& out) {
-  std::optional<PointCloud> moved;
-  if (setup_.extrinsic) moved = to_sensor_frame(data_cloud, *setup_.extrinsic);
-  const PointCloud& cloud = moved ? *moved : data_cloud;
+  if (setup_.extrinsic) {
+    moved_ = data_cloud;  // into the memory of the last frame's
+    move_to_sensor_frame(moved_, *setup_.extrinsic);
+  }
+  const PointCloud& cloud = setup_.extrinsic ? moved_ : data_cloud;
   LIDARQ_TRY(check_intensity(cloud, setup_));
   LIDARQ_TRY(project(cloud, out));
   out.cloud.reset();
