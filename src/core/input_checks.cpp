@@ -255,11 +255,13 @@ void angles_and_rows(const Cloud& c, const detail::RowLookup& lookup, std::vecto
 
 // floor(p / d) for every p below 2^31 by a multiplication and a shift (d >= 1), where a
 // double product and a conversion each way made a long chain per point. With
-// k = 31 + ceil(log2 d) and m = floor(2^k / d) + 1, p m / 2^k exceeds p / d by less than
-// p / 2^k < 2^-ceil(log2 d) <= 1 / d, so stays below the next integer; p m < 2^64.
+// k = 31 + ceil(log2 d) and m = floor(2^k / d) + 1, p m / 2^k exceeds p / d by at most
+// p / 2^k < 2^-ceil(log2 d) <= 1 / d, so stays below the next integer; p m < 2^63. d = 0 (no
+// valid geometry has it) gives 0 rather than a division by zero.
 class ExactQuotient {
  public:
   explicit ExactQuotient(uint32_t d) {
+    if (d == 0) return;
     int bits = 0;
     while ((uint64_t{1} << bits) < d) ++bits;
     shift_ = 31 + bits;
