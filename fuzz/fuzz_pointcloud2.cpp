@@ -23,11 +23,13 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     lidarq::fuzz::require_one_line(cloud.error().message);
   }
   // --intensity-field naming the last field (of any datatype, a coordinate or the ring too).
+  // A field may have an empty name, and an empty name is no name: the default fields then.
   if (!msg->fields.empty()) {
-    auto named = lidarq::ros::decode_pointcloud2(*msg, msg->fields.back().name);
+    const std::string& last = msg->fields.back().name;
+    auto named = lidarq::ros::decode_pointcloud2(*msg, last);
     if (named) {
       lidarq::fuzz::require_consistent(*named);
-      LIDARQ_FUZZ_REQUIRE(named->has_intensity_field);
+      LIDARQ_FUZZ_REQUIRE(named->has_intensity_field || last.empty());
     } else {
       lidarq::fuzz::require_one_line(named.error().message);
     }
