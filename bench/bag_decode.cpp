@@ -23,6 +23,7 @@
 #include "bench_bags.hpp"
 #include "data_dir.hpp"
 #include "io/ros/decompress.hpp"
+#include "scratch_dir.hpp"
 #include "lidarq/frame_source.hpp"
 #include "support/ros_writers.hpp"
 
@@ -31,30 +32,9 @@ namespace {
 
 constexpr int kMessages = kBagMessages;
 
-std::filesystem::path bag_dir() {
-  static const std::filesystem::path dir = [] {
-    auto d = std::filesystem::temp_directory_path() /
-             ("lidarq-bench-bags-" + std::to_string(::getpid()));
-    std::filesystem::create_directories(d);
-    return d;
-  }();
-  return dir;
-}
-
-/// Removes the folder at exit; holds its own copy of the path, as bag_dir's static may be
-/// destroyed first.
-struct Cleanup {
-  std::filesystem::path dir;
-  ~Cleanup() {
-    std::error_code ec;
-    std::filesystem::remove_all(dir, ec);
-  }
-};
-
 }  // namespace
 
 std::string bench_bag(const std::string& format) {
-  static const Cleanup cleanup{bag_dir()};
   static std::map<std::string, std::string> made;
   if (made.count(format)) return made[format];
   std::string& path = made[format];
@@ -68,7 +48,7 @@ std::string bench_bag(const std::string& format) {
     records.push_back(ros1 ? test::BagRecord{"/points", "sensor_msgs/PointCloud2", t, test::serialize_ros1(m)}
                            : test::BagRecord{"/points", "sensor_msgs/msg/PointCloud2", t, test::serialize_cdr(m)});
   }
-  const std::string out = (bag_dir() / (format + (ros1 ? ".bag" : format == "rosbag2-sqlite" ? ".db3" : ".mcap"))).string();
+  const std::string out = (scratch_dir() / (format + (ros1 ? ".bag" : format == "rosbag2-sqlite" ? ".db3" : ".mcap"))).string();
   if (ros1) {
     if (!test::write_ros1_bags({{out, format.substr(5)}}, records)) return path;
   } else if (format == "rosbag2-sqlite") {

@@ -16,6 +16,7 @@
 #include <fmt/format.h>
 
 #include "data_dir.hpp"
+#include "scratch_dir.hpp"
 #include "frame_usage.hpp"
 #include "core/beam_rows.hpp"
 #include "core/project_points.hpp"
@@ -316,24 +317,6 @@ void run_e2e_device(benchmark::State& state, const std::vector<std::string>& pat
   state.SetLabel(fmt::format("{} files", paths.size()));
 }
 
-std::string scratch_dir() {
-  // Removed at exit by the static that holds the path (an atexit handler registered while it
-  // was being made would run after its destructor, on a destroyed string).
-  struct Removed {
-    std::string dir;
-    ~Removed() {
-      std::error_code ec;
-      if (!dir.empty()) fs::remove_all(dir, ec);
-    }
-  };
-  static const Removed made = [] {
-    std::string d = (fs::temp_directory_path() / fmt::format("lidarq_bench_{}", ::getpid())).string();
-    fs::create_directories(d);
-    return Removed{d};
-  }();
-  return made.dir;
-}
-
 }  // namespace
 
 void register_pipeline_cases() {
@@ -382,7 +365,7 @@ void register_pipeline_cases() {
     auto cloud = read_bin(kitti[i], BinFields::xyzi);
     auto frame = load_frame(kitti[i], setup);
     if (!cloud || !frame) continue;
-    const std::string base = fmt::format("{}/{:06d}", scratch_dir(), i);
+    const std::string base = fmt::format("{}/{:06d}", scratch_dir().string(), i);
     if (write_pcd(base + ".pcd", *cloud, PcdEncoding::binary)) pcd.paths.push_back(base + ".pcd");
     if (write_npy(base + ".npy", frame->image)) npy.paths.push_back(base + ".npy");
   }
