@@ -293,6 +293,7 @@ TEST(CliScan, SigtermStopsCleanlyAndResumes) {
   const std::string message = slurp(err);
   EXPECT_NE(message.find("SIGTERM"), std::string::npos) << message;
   EXPECT_NE(message.find("--resume"), std::string::npos) << message;
+  EXPECT_NE(message.find(" of 105 frames;"), std::string::npos) << message;  // files: a known count
   const std::string text = slurp(out);
   ASSERT_FALSE(text.empty());
   EXPECT_EQ(text.back(), '\n') << "a clean stop leaves no partial record";

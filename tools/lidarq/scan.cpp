@@ -387,10 +387,17 @@ int run_scan(ScanOptions& o) {
   if (auto ok = journal.close(); !ok) return fail_run(ok.error());
   if (g_signal != 0) {
     const int signo = g_signal;
-    std::cerr << fmt::format("lidarq: scan: stopped by {} after {} of {} frames; the records "
-                             "so far are in {}. To continue: the same command with --resume\n",
-                             signo == SIGINT ? "SIGINT" : "SIGTERM", records.size(),
-                             plan.sequence.size(), o.output.empty() ? "stdout" : o.output);
+    // A capture or a bag holds an unknown number of frames: then the inputs are counted.
+    const std::size_t inputs = plan.sequence.size();
+    const bool frames_known = std::none_of(plan.sequence.begin(), plan.sequence.end(),
+                                           [](const ScanInput& s) { return is_container_file(s.path); });
+    const std::string done =
+        frames_known ? fmt::format("{} of {} frames", records.size(), inputs)
+                     : fmt::format("{} frames of {} input{}", records.size(), inputs, inputs == 1 ? "" : "s");
+    std::cerr << fmt::format("lidarq: scan: stopped by {} after {}; the records so far are in {}. "
+                             "To continue: the same command with --resume\n",
+                             signo == SIGINT ? "SIGINT" : "SIGTERM", done,
+                             o.output.empty() ? "stdout" : o.output);
     return report_validation(so, 128 + signo);
   }
   if (auto ok = write_reports(o, plan, records); !ok) code = fail_run(ok.error());
